@@ -1,0 +1,89 @@
+"""Exhaustive, vectorised enumeration of all valid primitive-code sequences.
+
+A sequence of d codes is packed into one integer with step k's code in bits
+``[m*k, m*k + m)`` (step 0 in the lowest bits). This is also the integer
+that measuring the primitive registers gives, so this order is the bit
+order of the whole project.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..scenario import Scenario
+
+
+@dataclass(frozen=True)
+class Enumeration:
+    """Outcome of every sequence of the search space.
+
+    Attributes
+    ----------
+    marked : ndarray of bool, shape (2**(m*d),)
+        Sequence index -> valid and ends in a goal.
+    final : ndarray of int64
+        Configuration reached by each sequence (meaningful where all steps are valid).
+    cost : ndarray of float
+        Total cost of each sequence.
+    bits_per_step, depth : int
+    """
+
+    marked: np.ndarray
+    final: np.ndarray
+    cost: np.ndarray
+    bits_per_step: int
+    depth: int
+
+    @property
+    def search_space(self) -> int:
+        return self.marked.size
+
+    @property
+    def num_solutions(self) -> int:
+        return int(np.count_nonzero(self.marked))
+
+    @property
+    def solution_indices(self) -> np.ndarray:
+        return np.flatnonzero(self.marked)
+
+    @property
+    def solutions(self) -> list[list[int]]:
+        """Marked sequences as code lists (step 0 first), ascending by index."""
+        return [unpack_codes(int(i), self.bits_per_step, self.depth) for i in self.solution_indices]
+
+
+def unpack_codes(index: int, bits_per_step: int, depth: int) -> list[int]:
+    """Sequence index -> code per step (step 0 first)."""
+    mask = (1 << bits_per_step) - 1
+    return [(index >> (bits_per_step * k)) & mask for k in range(depth)]
+
+
+def pack_codes(codes, bits_per_step: int) -> int:
+    """Code per step (step 0 first) -> sequence index."""
+    return sum(int(c) << (bits_per_step * k) for k, c in enumerate(codes))
+
+
+def enumerate_sequences(scenario: Scenario, max_space: int = 1 << 26) -> Enumeration:
+    """Evaluate every code sequence of the scenario at once (numpy).
+
+    Raises ValueError when the search space exceeds ``max_space`` sequences.
+    """
+    m, d = scenario.bits_per_step, scenario.depth
+    space = scenario.search_space
+    if space > max_space:
+        raise ValueError(f"search space 2^{m * d} is too large to enumerate (limit {max_space})")
+    tables = scenario.tables
+    seqs = np.arange(space, dtype=np.int64)
+    config = np.full(space, scenario.start_index, dtype=np.int64)
+    ok = np.ones(space, dtype=bool)
+    cost = np.zeros(space, dtype=np.float64)
+    mask = (1 << m) - 1
+    for k in range(d):
+        codes = (seqs >> (m * k)) & mask
+        ok &= tables.valid[codes, config]
+        cost += tables.cost[codes, config]
+        config = tables.next[codes, config]
+    marked = ok & scenario.goal_mask[config]
+    return Enumeration(marked=marked, final=config, cost=cost, bits_per_step=m, depth=d)

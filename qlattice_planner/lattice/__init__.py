@@ -1,0 +1,15 @@
+"""ROS-free state-lattice model: dimensions, primitives and V/P tables."""
+
+from .model import (Cell, Configuration, Lattice, MotionPrimitive, PrimitiveSet,
+                    bits_for, default_swept_cells, make_primitive)
+from .tables import LatticeTables, build_tables, occupancy_grid
+
+__all__ = [
+    "Cell", "Configuration", "Lattice", "LatticeTables", "MotionPrimitive",
+    "PrimitiveSet", "bits_for", "build_tables", "default_swept_cells",
+    "make_primitive", "occupancy_grid",
+]
+
+from .trajectory import Trajectory, follow  # noqa: E402
+
+__all__ += ["Trajectory", "follow"]

@@ -1,0 +1,216 @@
+"""State-lattice model: lattice dimensions, configurations and motion primitives.
+
+A configuration is (x, y, class) where x in [0, width), y in [0, height) and
+class indexes the third lattice dimension (velocity classes, headings, ...).
+Configurations are encoded as compact integers ``x + width * (y + height * c)``
+for table lookups, and as bit fields ``x | y << bx | c << (bx + by)`` for the
+circuit registers.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Iterator, Sequence
+
+Cell = tuple[int, int]
+
+
+def bits_for(count: int) -> int:
+    """Number of bits needed to hold values 0..count-1 (0 for count <= 1)."""
+    return max(0, math.ceil(math.log2(count))) if count > 1 else 0
+
+
+def default_swept_cells(dx: int, dy: int) -> tuple[Cell, ...]:
+    """Cells swept by a straight move (dx, dy), relative to the start cell.
+
+    With n = max(|dx|, |dy|) the cells are
+    (floor(dx*k/n + 0.5), floor(dy*k/n + 0.5)) for k = 1..n; the start cell
+    itself is not included, the end cell is.
+    """
+    n = max(abs(dx), abs(dy))
+    return tuple(
+        (math.floor(dx * k / n + 0.5), math.floor(dy * k / n + 0.5))
+        for k in range(1, n + 1)
+    )
+
+
+@dataclass(frozen=True)
+class Configuration:
+    """One lattice configuration (x, y in cells, class index)."""
+
+    x: int
+    y: int
+    c: int = 0
+
+
+@dataclass(frozen=True)
+class MotionPrimitive:
+    """A motion from a start class to an end class.
+
+    Attributes
+    ----------
+    dx, dy : int
+        Displacement in lattice cells.
+    start_class, end_class : int
+        Class index before and after the motion.
+    cells : tuple of (int, int)
+        Swept cells relative to the start cell (the start cell excluded).
+    cost : float
+        Cost of the motion (default: Euclidean length in cells).
+    """
+
+    dx: int
+    dy: int
+    start_class: int
+    end_class: int
+    cells: tuple[Cell, ...] = ()
+    cost: float = 0.0
+
+    @property
+    def is_null(self) -> bool:
+        """True for the stay-put primitive."""
+        return (self.dx == 0 and self.dy == 0 and not self.cells
+                and self.start_class == self.end_class and self.cost == 0.0)
+
+    @property
+    def length_cells(self) -> float:
+        """Euclidean length of the displacement, in cells."""
+        return math.hypot(self.dx, self.dy)
+
+    @staticmethod
+    def null(class_index: int) -> "MotionPrimitive":
+        """The null primitive of a class: stays put, always valid, cost 0."""
+        return MotionPrimitive(0, 0, class_index, class_index, (), 0.0)
+
+
+@dataclass(frozen=True)
+class Lattice:
+    """Discrete C-space of ``width x height`` cells times named classes."""
+
+    width: int
+    height: int
+    classes: tuple[str, ...] = ("default",)
+
+    def __post_init__(self) -> None:
+        if self.width < 1 or self.height < 1:
+            raise ValueError(f"lattice size must be positive, got {self.width}x{self.height}")
+        if len(self.classes) < 1 or len(set(self.classes)) != len(self.classes):
+            raise ValueError(f"lattice classes must be unique and non-empty: {self.classes}")
+
+    @property
+    def num_classes(self) -> int:
+        return len(self.classes)
+
+    @property
+    def num_configurations(self) -> int:
+        return self.width * self.height * self.num_classes
+
+    @property
+    def x_bits(self) -> int:
+        return bits_for(self.width)
+
+    @property
+    def y_bits(self) -> int:
+        return bits_for(self.height)
+
+    @property
+    def class_bits(self) -> int:
+        return bits_for(self.num_classes)
+
+    @property
+    def config_bits(self) -> int:
+        """Bits of the bit-field encoding of a configuration."""
+        return self.x_bits + self.y_bits + self.class_bits
+
+    def class_index(self, name: str) -> int:
+        return self.classes.index(name)
+
+    def contains(self, x: int, y: int) -> bool:
+        return 0 <= x < self.width and 0 <= y < self.height
+
+    def index(self, config: Configuration) -> int:
+        """Compact integer of a configuration."""
+        return config.x + self.width * (config.y + self.height * config.c)
+
+    def configuration(self, index: int) -> Configuration:
+        x = index % self.width
+        rest = index // self.width
+        return Configuration(x, rest % self.height, rest // self.height)
+
+    def bitfield(self, config: Configuration) -> int:
+        """Bit-field encoding used by the circuit's configuration register."""
+        return config.x | (config.y << self.x_bits) | (config.c << (self.x_bits + self.y_bits))
+
+
+@dataclass(frozen=True)
+class PrimitiveSet:
+    """Motion primitives per start class; codes 1..n in file order, 0 is null.
+
+    Attributes
+    ----------
+    classes : tuple of str
+        Class names, in index order.
+    by_class : tuple of tuple of MotionPrimitive
+        ``by_class[c][j - 1]`` is the primitive of code j from class c.
+    speeds_mps : tuple of float
+        Nominal speed of each class in metres per second; used to time
+        trajectories (a primitive takes its length over the mean of its start
+        and end class speeds).
+    """
+
+    classes: tuple[str, ...]
+    by_class: tuple[tuple[MotionPrimitive, ...], ...]
+    speeds_mps: tuple[float, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        if len(self.by_class) != len(self.classes):
+            raise ValueError("one primitive list per class is required")
+        for c, prims in enumerate(self.by_class):
+            for p in prims:
+                if p.start_class != c:
+                    raise ValueError(f"primitive {p} listed under class {self.classes[c]}")
+        if not self.speeds_mps:
+            object.__setattr__(self, "speeds_mps", (1.0,) * len(self.classes))
+
+    @property
+    def max_primitives(self) -> int:
+        return max(len(p) for p in self.by_class)
+
+    @property
+    def bits_per_step(self) -> int:
+        """Qubits of one step's primitive register (codes 0..n fit in it)."""
+        return max(1, bits_for(self.max_primitives + 1))
+
+    @property
+    def num_codes(self) -> int:
+        return 1 << self.bits_per_step
+
+    def primitive(self, class_index: int, code: int) -> MotionPrimitive | None:
+        """Primitive of a code from a class; None for an unused code."""
+        if code == 0:
+            return MotionPrimitive.null(class_index)
+        prims = self.by_class[class_index]
+        return prims[code - 1] if 1 <= code <= len(prims) else None
+
+    def duration_s(self, primitive: MotionPrimitive, resolution_m: float) -> float:
+        """Time to drive a primitive, from its length and class speeds."""
+        if primitive.length_cells == 0.0:
+            return 0.0
+        speed = 0.5 * (self.speeds_mps[primitive.start_class] + self.speeds_mps[primitive.end_class])
+        return primitive.length_cells * resolution_m / speed
+
+    def __iter__(self) -> Iterator[MotionPrimitive]:
+        for prims in self.by_class:
+            yield from prims
+
+
+def make_primitive(dx: int, dy: int, start_class: int, end_class: int,
+                   cells: Sequence[Cell] | None = None,
+                   cost: float | None = None) -> MotionPrimitive:
+    """Primitive with the default swept cells and cost filled in."""
+    swept = tuple((int(a), int(b)) for a, b in cells) if cells is not None else default_swept_cells(dx, dy)
+    if (dx, dy) != (0, 0) and (dx, dy) not in swept:
+        swept += ((int(dx), int(dy)),)  # the end cell is always swept
+    return MotionPrimitive(int(dx), int(dy), start_class, end_class, swept,
+                           float(math.hypot(dx, dy) if cost is None else cost))

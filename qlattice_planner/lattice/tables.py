@@ -1,0 +1,89 @@
+"""Validity and transition tables of a lattice (the V and P of the oracle).
+
+The tables cover every (code, configuration) pair at once and are built with
+numpy, because the circuit's V and P operations are generated from exactly
+these tables and the node rebuilds them on every new map.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .model import Lattice, PrimitiveSet
+
+
+@dataclass(frozen=True)
+class LatticeTables:
+    """Per-code tables over compact configuration indices.
+
+    Attributes
+    ----------
+    valid : ndarray of bool, shape (num_codes, num_configurations)
+        ``valid[j, s]``: primitive code j can be applied at configuration s
+        (all swept cells inside the lattice and free). Code 0 is always valid,
+        unused codes never.
+    next : ndarray of int64, same shape
+        Configuration reached; equals s where the move is invalid.
+    cost : ndarray of float, same shape
+        Cost of the move (0 where invalid).
+    """
+
+    valid: np.ndarray
+    next: np.ndarray
+    cost: np.ndarray
+
+    @property
+    def num_codes(self) -> int:
+        return self.valid.shape[0]
+
+
+def occupancy_grid(lattice: Lattice, obstacles) -> np.ndarray:
+    """Boolean array ``occupied[y, x]`` from an iterable of (x, y) cells."""
+    occupied = np.zeros((lattice.height, lattice.width), dtype=bool)
+    cells = np.asarray(list(obstacles), dtype=np.int64).reshape(-1, 2)
+    if len(cells):
+        occupied[cells[:, 1], cells[:, 0]] = True
+    return occupied
+
+
+def build_tables(lattice: Lattice, primitives: PrimitiveSet,
+                 occupied: np.ndarray) -> LatticeTables:
+    """Build validity, transition and cost tables for every configuration.
+
+    Parameters
+    ----------
+    lattice : Lattice
+    primitives : PrimitiveSet
+    occupied : ndarray of bool, shape (height, width)
+        C_obs as a grid.
+    """
+    if occupied.shape != (lattice.height, lattice.width):
+        raise ValueError(f"occupancy shape {occupied.shape} != (height, width) "
+                         f"({lattice.height}, {lattice.width})")
+    w, h = lattice.width, lattice.height
+    cells_per_class = w * h
+    ys, xs = np.divmod(np.arange(cells_per_class), w)
+    n_codes = primitives.num_codes
+    n_conf = lattice.num_configurations
+    valid = np.zeros((n_codes, n_conf), dtype=bool)
+    nxt = np.tile(np.arange(n_conf, dtype=np.int64), (n_codes, 1))
+    cost = np.zeros((n_codes, n_conf), dtype=np.float64)
+    valid[0, :] = True
+    for c in range(lattice.num_classes):
+        block = slice(c * cells_per_class, (c + 1) * cells_per_class)
+        for code, prim in enumerate(primitives.by_class[c], start=1):
+            ok = np.ones(cells_per_class, dtype=bool)
+            for cx, cy in prim.cells:
+                sx, sy = xs + cx, ys + cy
+                inside = (sx >= 0) & (sx < w) & (sy >= 0) & (sy < h)
+                ok &= inside
+                ok[inside] &= ~occupied[sy[inside], sx[inside]]
+            ex, ey = xs + prim.dx, ys + prim.dy
+            ok &= (ex >= 0) & (ex < w) & (ey >= 0) & (ey < h)
+            valid[code, block] = ok
+            target = ex + w * (ey + h * prim.end_class)
+            nxt[code, block] = np.where(ok, target, nxt[code, block])
+            cost[code, block] = np.where(ok, prim.cost, 0.0)
+    return LatticeTables(valid=valid, next=nxt, cost=cost)

@@ -1,0 +1,79 @@
+"""Trajectories: a code sequence followed step by step from the start.
+
+This walks the primitives themselves (not the tables), so it doubles as the
+classical check of every measured sequence.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .model import Cell, Configuration, Lattice, MotionPrimitive, PrimitiveSet
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A decoded, valid trajectory.
+
+    Attributes
+    ----------
+    codes : tuple of int
+        Non-null primitive codes, in order.
+    primitives : tuple of MotionPrimitive
+    configurations : tuple of Configuration
+        Start, then the configuration after each non-null primitive.
+    cost : float
+    """
+
+    codes: tuple[int, ...]
+    primitives: tuple[MotionPrimitive, ...]
+    configurations: tuple[Configuration, ...]
+    cost: float
+
+    @property
+    def num_primitives(self) -> int:
+        return len(self.codes)
+
+    def swept_cells(self) -> list[list[Cell]]:
+        """Absolute swept cells of each primitive, in travel order."""
+        out = []
+        for prim, conf in zip(self.primitives, self.configurations):
+            out.append([(conf.x + cx, conf.y + cy) for cx, cy in prim.cells])
+        return out
+
+    def as_lists(self) -> list[list]:
+        """Configurations as ``[x, y, class]`` lists (for JSON)."""
+        return [[c.x, c.y, c.c] for c in self.configurations]
+
+
+def follow(lattice: Lattice, primitives: PrimitiveSet, occupied: np.ndarray,
+           start: Configuration, codes) -> Trajectory | None:
+    """Apply codes from ``start``; None when any step is invalid.
+
+    A step is invalid when its code is unused for the current class, or when
+    the primitive leaves the lattice or sweeps an occupied cell.
+    """
+    conf = start
+    kept_codes, prims, confs, cost = [], [], [start], 0.0
+    for code in codes:
+        code = int(code)
+        prim = primitives.primitive(conf.c, code)
+        if prim is None:
+            return None
+        if code == 0:
+            continue
+        for cx, cy in prim.cells:
+            x, y = conf.x + cx, conf.y + cy
+            if not lattice.contains(x, y) or occupied[y, x]:
+                return None
+        nx, ny = conf.x + prim.dx, conf.y + prim.dy
+        if not lattice.contains(nx, ny):
+            return None
+        conf = Configuration(nx, ny, prim.end_class)
+        kept_codes.append(code)
+        prims.append(prim)
+        confs.append(conf)
+        cost += prim.cost
+    return Trajectory(tuple(kept_codes), tuple(prims), tuple(confs), cost)

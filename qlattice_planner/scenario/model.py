@@ -1,0 +1,101 @@
+"""A planning problem on a state lattice: lattice, primitives, C_obs, start, goals, depth."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from ..lattice import (Cell, Configuration, Lattice, LatticeTables, PrimitiveSet, Trajectory, follow,
+                       build_tables, occupancy_grid)
+
+
+@dataclass(frozen=True)
+class Goal:
+    """A goal cell; ``c`` None means any class."""
+
+    x: int
+    y: int
+    c: int | None = None
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything the planners need; immutable, tables derived on demand.
+
+    Attributes
+    ----------
+    lattice : Lattice
+    primitives : PrimitiveSet
+    start : Configuration
+    goals : tuple of Goal
+    depth : int
+        Number of primitive steps d of a trajectory (nulls allowed).
+    occupied : ndarray of bool, shape (height, width)
+        C_obs as a grid (``occupied[y, x]``).
+    name : str
+    """
+
+    lattice: Lattice
+    primitives: PrimitiveSet
+    start: Configuration
+    goals: tuple[Goal, ...]
+    depth: int
+    occupied: np.ndarray = field(compare=False, repr=False)
+    name: str = "scenario"
+
+    @staticmethod
+    def from_obstacles(lattice: Lattice, primitives: PrimitiveSet, start: Configuration,
+                       goals, depth: int, obstacles=(), name: str = "scenario") -> "Scenario":
+        return Scenario(lattice, primitives, start, tuple(goals), depth,
+                        occupancy_grid(lattice, obstacles), name)
+
+    @cached_property
+    def tables(self) -> LatticeTables:
+        return build_tables(self.lattice, self.primitives, self.occupied)
+
+    @property
+    def obstacles(self) -> list[Cell]:
+        ys, xs = np.nonzero(self.occupied)
+        return [(int(x), int(y)) for x, y in zip(xs, ys)]
+
+    @property
+    def start_index(self) -> int:
+        return self.lattice.index(self.start)
+
+    @cached_property
+    def goal_mask(self) -> np.ndarray:
+        """Boolean mask over compact configuration indices."""
+        lat = self.lattice
+        mask = np.zeros(lat.num_configurations, dtype=bool)
+        for g in self.goals:
+            classes = range(lat.num_classes) if g.c is None else (g.c,)
+            for c in classes:
+                mask[lat.index(Configuration(g.x, g.y, c))] = True
+        return mask
+
+    @property
+    def bits_per_step(self) -> int:
+        return self.primitives.bits_per_step
+
+    @property
+    def search_space(self) -> int:
+        """Number of primitive-code sequences, 2**(m*d)."""
+        return 1 << (self.bits_per_step * self.depth)
+
+    def with_changes(self, **changes) -> "Scenario":
+        """Copy with some fields replaced (tables are rebuilt lazily)."""
+        values = {k: getattr(self, k) for k in
+                  ("lattice", "primitives", "start", "goals", "depth", "occupied", "name")}
+        values.update(changes)
+        return Scenario(**values)
+
+    def follow(self, codes) -> "Trajectory | None":
+        """Decode a code sequence (nulls allowed); None if any step is invalid."""
+        return follow(self.lattice, self.primitives, self.occupied, self.start, codes)
+
+    def is_solution(self, codes) -> bool:
+        """Valid and ends in a goal: the classical check of a measured sequence."""
+        traj = self.follow(codes)
+        return traj is not None and bool(self.goal_mask[self.lattice.index(traj.configurations[-1])])

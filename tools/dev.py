@@ -1,0 +1,68 @@
+#!/usr/bin/env python3
+"""Set up the project's virtual environment and run its jobs; needs only Python 3.10+.
+
+    python3 tools/dev.py demo     # set up, then run the main job on the embedded scenario
+    python3 tools/dev.py test     # set up, then run the whole test suite
+    python3 tools/dev.py bench    # set up, then run the benchmarks
+
+The environment lives in ``.venv`` and is reused while ``setup.py`` is unchanged.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import subprocess
+import sys
+import venv
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+VENV = ROOT / ".venv"
+STAMP = VENV / ".qlattice-setup"
+
+
+def venv_python() -> Path:
+    return VENV / ("Scripts/python.exe" if os.name == "nt" else "bin/python")
+
+
+def setup_env() -> Path:
+    """Create .venv and install the package with its ros and test extras (idempotent)."""
+    digest = hashlib.sha256((ROOT / "setup.py").read_bytes()).hexdigest()
+    py = venv_python()
+    if py.exists() and STAMP.exists() and STAMP.read_text() == digest:
+        return py
+    if not py.exists():
+        print(f"dev.py: creating {VENV}", flush=True)
+        venv.EnvBuilder(with_pip=True).create(VENV)
+    print("dev.py: installing qlattice_planner with its dependencies", flush=True)
+    subprocess.run([str(py), "-m", "pip", "install", "-q", "--disable-pip-version-check",
+                    "-e", f"{ROOT}[ros,test]"], check=True)
+    STAMP.write_text(digest)
+    return py
+
+
+def run(cmd: list[str]) -> int:
+    env = dict(os.environ)
+    env["PATH"] = f"{VENV / 'bin'}{os.pathsep}{env.get('PATH', '')}"
+    env.setdefault("PYTHONUNBUFFERED", "1")
+    return subprocess.run(cmd, cwd=ROOT, env=env).returncode
+
+
+def main(argv: list[str]) -> int:
+    if not argv or argv[0] not in {"demo", "test", "bench", "setup"}:
+        print(__doc__.strip(), file=sys.stderr)
+        return 2
+    job, rest = argv[0], argv[1:]
+    py = str(setup_env())
+    if job == "setup":
+        return 0
+    if job == "demo":
+        return run([py, "-m", "qlattice_planner.demo", *rest])
+    if job == "bench":
+        return run([py, "benchmarks/run_all.py", *rest])
+    return run([py, "-m", "pytest", "-q", *rest])
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))
