@@ -46,6 +46,8 @@ setup(
     entry_points={
         "console_scripts": [
             "qlattice-plan = qlattice_planner.cli:main",
+            "qlattice_planner_node = qlattice_planner.ros.node:main",
+            "qlattice_planner_demo = qlattice_planner.ros.demo_client:main",
         ],
     },
 )

@@ -1,0 +1,298 @@
+"""The P/V/C oracle of lattice planning, generated from the lattice tables.
+
+Registers (named in the circuit):
+
+- ``p{k}``   m qubits per step k: the primitive code of step k
+- ``conf``   the configuration, bit-field encoded (x | y << bx | c << bx+by);
+             updated in place step after step (``conf{k}`` extra registers
+             appear only where an in-place update is impossible)
+- ``flag``   one qubit per step 0..d-2 whose primitive can be invalid: set
+             when that step's primitive is invalid (V)
+- ``phase``  the qubit in |-> that takes the phase kickback
+
+Per step: V (flag ^= primitive invalid here), then P (configuration ->
+next configuration). The last step needs no P: C marks "last primitive
+valid and lands in a goal, and no flag set" directly onto ``phase``. Then
+everything is uncomputed in reverse.
+
+Every operation is an ESOP of multi-controlled X gates synthesised from the
+validity/transition tables. Only inputs that occur matter: configurations
+reachable from the start by valid prefixes. Any other input is a don't-care,
+because a sequence that reaches it has a flag set already (so it is never
+marked) and the uncompute restores every qubit whatever the gates computed.
+This keeps the oracle small; a new C_obs means new tables and new gates,
+never a new design.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+
+import numpy as np
+from qiskit import QuantumCircuit, QuantumRegister
+from qiskit.circuit.library import MCXGate
+
+from ..scenario import Scenario
+from .boolean import Cube, esop_cost, synthesize
+
+#: Feasible bit orders whose ESOP cost is compared for an in-place P update.
+_ORDERS_COSTED = 8
+
+
+@dataclass(frozen=True)
+class Gate:
+    """X on ``target`` when every control qubit equals its bit of ``ctrl_state``."""
+
+    controls: tuple[int, ...]
+    ctrl_state: int
+    target: int
+
+
+@dataclass
+class OracleLayout:
+    """Qubit indices of the oracle's registers."""
+
+    prim: list[list[int]]
+    conf_registers: list[list[int]] = field(default_factory=list)
+    flags: list[int] = field(default_factory=list)
+    phase: int = -1
+    num_qubits: int = 0
+
+    @property
+    def prim_qubits(self) -> list[int]:
+        return [q for reg in self.prim for q in reg]
+
+
+@dataclass
+class Oracle:
+    """The oracle as a gate list plus its layout; ``circuit()`` gives Qiskit's form."""
+
+    scenario: Scenario
+    layout: OracleLayout
+    compute: list[Gate]
+    mark: list[Gate]
+    register_names: list[tuple[str, list[int]]]
+
+    @property
+    def gates(self) -> list[Gate]:
+        return self.compute + self.mark + self.compute[::-1]
+
+    @property
+    def num_qubits(self) -> int:
+        return self.layout.num_qubits
+
+    def circuit(self) -> QuantumCircuit:
+        """The oracle on named registers, with X/CX/CCX/MCX gates only."""
+        regs = [QuantumRegister(len(qubits), name) for name, qubits in self.register_names]
+        qc = QuantumCircuit(*regs, name="oracle")
+        order = [q for _, qubits in self.register_names for q in qubits]
+        position = {q: i for i, q in enumerate(order)}
+        bits = qc.qubits
+        for g in self.gates:
+            target = bits[position[g.target]]
+            if not g.controls:
+                qc.x(target)
+                continue
+            controls = [bits[position[c]] for c in g.controls]
+            qc.append(MCXGate(len(controls), ctrl_state=g.ctrl_state), controls + [target])
+        return qc
+
+    @property
+    def estimated_cx(self) -> int:
+        from .boolean import mcx_cost
+        return sum(mcx_cost(len(g.controls)) for g in self.gates)
+
+
+def encode(scenario: Scenario, compact: np.ndarray) -> np.ndarray:
+    """Compact configuration indices -> bit-field codes of the conf register."""
+    lat = scenario.lattice
+    compact = np.asarray(compact, dtype=np.int64)
+    x = compact % lat.width
+    rest = compact // lat.width
+    y = rest % lat.height
+    c = rest // lat.height
+    return x | (y << lat.x_bits) | (c << (lat.x_bits + lat.y_bits))
+
+
+class _Builder:
+    def __init__(self, scenario: Scenario) -> None:
+        self.sc = scenario
+        self.tables = scenario.tables
+        self.m = scenario.bits_per_step
+        self.d = scenario.depth
+        self.cb = scenario.lattice.config_bits
+        self.n_codes = scenario.primitives.num_codes
+        self.next_qubit = 0
+        self.registers: list[tuple[str, list[int]]] = []
+        self.compute: list[Gate] = []
+        self.mark: list[Gate] = []
+
+    def alloc(self, name: str, size: int) -> list[int]:
+        qubits = list(range(self.next_qubit, self.next_qubit + size))
+        self.next_qubit += size
+        if size:
+            self.registers.append((name, qubits))
+        return qubits
+
+    def emit(self, cubes: list[Cube], variables: list[int], target: int,
+             extra: tuple[tuple[int, int], ...] = (), into: list[Gate] | None = None) -> None:
+        """Append one MCX per cube; ``variables[v]`` is the qubit of variable v."""
+        out = self.compute if into is None else into
+        for cube in cubes:
+            lits = [(variables[v], val) for v, val in cube.literals] + list(extra)
+            controls = tuple(q for q, _ in lits)
+            state = sum(val << i for i, (_, val) in enumerate(lits))
+            out.append(Gate(controls, state, target))
+
+    def build(self) -> Oracle:
+        sc, tab, m, d, cb = self.sc, self.tables, self.m, self.d, self.cb
+        prim = [self.alloc(f"p{k}", m) for k in range(d)]
+        codes = np.arange(self.n_codes)
+        start = sc.start_index
+
+        # Reachable configurations before each step (compact indices).
+        reach = [np.array([start])]
+        for _ in range(d - 1):
+            s = reach[-1]
+            ok = tab.valid[:, s]
+            reach.append(np.unique(tab.next[:, s][ok]))
+
+        # Flags: steps 0..d-2 whose primitive can be invalid somewhere reachable.
+        need_flag = [bool((~tab.valid[:, reach[k]]).any()) for k in range(d - 1)]
+        conf = self.alloc("conf", cb) if d >= 2 else []
+        flag_q = self.alloc("flag", sum(need_flag))
+        phase = self.alloc("phase", 1)[0]
+        flag_of = {}
+        it = iter(flag_q)
+        for k in range(d - 1):
+            if need_flag[k]:
+                flag_of[k] = next(it)
+        conf_regs = [conf] if d >= 2 else []
+
+        if d == 1:
+            good = tab.valid[:, start] & sc.goal_mask[tab.next[:, start]]
+            self.emit(synthesize(good), prim[0], phase, into=self.mark)
+        else:
+            # Step 0: the start is classical, so V and P depend on p0 alone.
+            valid0 = tab.valid[:, start]
+            if 0 in flag_of:
+                self.emit(synthesize(~valid0), prim[0], flag_of[0])
+            nxt0 = encode(sc, tab.next[:, start])
+            for b in range(cb):
+                self.emit(synthesize(((nxt0 >> b) & 1).astype(bool), valid0), prim[0], conf[b])
+            # Middle steps 1..d-2: V then in-place P.
+            for k in range(1, d - 1):
+                states = reach[k]
+                enc = encode(sc, states)
+                variables = conf + prim[k]
+                inputs = (enc[None, :] | (codes[:, None] << cb)).ravel()
+                invalid = (~tab.valid[:, states]).ravel()
+                if k in flag_of:
+                    self.emit(_synth_samples(inputs, invalid, cb + m), variables, flag_of[k])
+                conf = self._update(conf, enc, tab.next[:, states], tab.valid[:, states],
+                                    prim[k], k)
+                if conf is not conf_regs[-1]:
+                    conf_regs.append(conf)
+            # Last step: C onto the phase qubit, guarded by every flag being 0.
+            states = reach[d - 1]
+            enc = encode(sc, states)
+            inputs = (enc[None, :] | (codes[:, None] << cb)).ravel()
+            good = (tab.valid[:, states] & sc.goal_mask[tab.next[:, states]]).ravel()
+            guard = tuple((flag_of[k], 0) for k in sorted(flag_of))
+            self.emit(_synth_samples(inputs, good, cb + m), conf + prim[d - 1], phase,
+                      extra=guard, into=self.mark)
+
+        layout = OracleLayout(prim=prim, conf_registers=[r for r in conf_regs if r], flags=flag_q, phase=phase,
+                              num_qubits=self.next_qubit)
+        return Oracle(sc, layout, self.compute, self.mark, self.registers)
+
+    def _update(self, conf: list[int], enc: np.ndarray, nxt: np.ndarray, valid: np.ndarray,
+                prim: list[int], step: int) -> list[int]:
+        """P: conf <- encoded next configuration, on the valid (state, code) pairs."""
+        cb, m = self.cb, self.m
+        codes = np.arange(self.n_codes)
+        cur = np.broadcast_to(enc[None, :], valid.shape)[valid]
+        code_of = np.broadcast_to(codes[:, None], valid.shape)[valid]
+        target = encode(self.sc, nxt[valid])
+        changing = [b for b in range(cb) if (((cur ^ target) >> b) & 1).any()]
+        best = None
+        tried = 0
+        for order in itertools.permutations(changing):
+            plan = _in_place_plan(cur, target, code_of, order, cb, m)
+            if plan is None:
+                continue
+            cost = sum(esop_cost(c) for _, c in plan)
+            if best is None or cost < best[0]:
+                best = (cost, plan)
+            tried += 1
+            if tried >= _ORDERS_COSTED:
+                break
+        if best is not None:
+            for b, cubes in best[1]:
+                variables = [conf[v] for v in range(cb) if v != b] + prim
+                self.emit(cubes, variables, conf[b])
+            return conf
+        # No in-place order exists: compute the next configuration out of place.
+        new = self.alloc(f"conf{step + 1}", cb)
+        inputs = cur | (code_of << cb)
+        for b in range(cb):
+            self.emit(_synth_samples(inputs, ((target >> b) & 1).astype(bool), cb + m),
+                      conf + prim, new[b])
+        return new
+
+
+def _in_place_plan(cur: np.ndarray, target: np.ndarray, code: np.ndarray, order, cb: int,
+                   m: int):
+    """ESOPs that turn ``cur`` into ``target`` one bit at a time, or None.
+
+    Bit b is flipped by a function of the other conf bits and the code; that
+    is reversible, and possible when no two inputs that agree on those bits
+    need different flips.
+    """
+    cur = cur.copy()
+    plan = []
+    for b in order:
+        flip = ((cur ^ target) >> b) & 1
+        low = cur & ((1 << b) - 1)
+        high = cur >> (b + 1)
+        inputs = low | (high << b) | (code << (cb - 1))
+        cubes = _synth_samples(inputs, flip.astype(bool), cb - 1 + m)
+        if cubes is None:
+            return None
+        plan.append((b, cubes))
+        cur = cur ^ (flip << b)
+    return plan
+
+
+def _synth_samples(inputs: np.ndarray, values: np.ndarray, n: int):
+    """ESOP of a partial function given by samples; None if samples conflict."""
+    key = (n, inputs.tobytes(), values.tobytes())
+    if key not in _SYNTH_CACHE:
+        if len(_SYNTH_CACHE) > 4096:
+            _SYNTH_CACHE.clear()
+        _SYNTH_CACHE[key] = _synth_samples_uncached(inputs, values, n)
+    return _SYNTH_CACHE[key]
+
+
+_SYNTH_CACHE: dict = {}
+
+
+def _synth_samples_uncached(inputs: np.ndarray, values: np.ndarray, n: int):
+    size = 1 << n
+    care = np.zeros(size, dtype=bool)
+    truth = np.zeros(size, dtype=bool)
+    ones = np.zeros(size, dtype=bool)
+    zeros = np.zeros(size, dtype=bool)
+    ones[inputs[values]] = True
+    zeros[inputs[~values]] = True
+    if (ones & zeros).any():
+        return None
+    care[inputs] = True
+    truth[ones] = True
+    return synthesize(truth, care)
+
+
+def build_oracle(scenario: Scenario) -> Oracle:
+    """Generate the oracle of a scenario from its lattice tables."""
+    return _Builder(scenario).build()
