@@ -13,7 +13,9 @@ import sys
 from pathlib import Path
 from typing import Callable
 
-from .classical import astar, enumerate_sequences
+from .backends import QubitBudgetError, make_backend, success_probability
+from .classical import astar, enumerate_sequences, unpack_codes
+from .planning import BACKENDS, IterationPolicy, PlannerConfig, PlanStatus, plan
 from .scenario import Scenario, ScenarioError, default_scenario_path, load_scenario
 
 EXIT_USAGE = 2
@@ -72,10 +74,180 @@ def cmd_astar(scenario: Scenario, args) -> int:
     return 0
 
 
+def _planner_config(args) -> PlannerConfig:
+    return PlannerConfig(backend=args.backend, policy=args.policy, iterations=args.iterations,
+                         schedule=tuple(args.schedule), shots=args.shots, seed=args.seed,
+                         max_attempts=args.max_attempts, max_qubits=args.max_qubits,
+                         device=args.device)
+
+
+def cmd_plan(scenario: Scenario, args) -> int:
+    result = plan(scenario, _planner_config(args))
+    out = result.to_dict()
+    if args.json:
+        _print_json(out)
+    else:
+        print(f"backend {result.backend} ({result.qubits} qubits), policy {result.policy}, "
+              f"search space {result.search_space}, iterations {result.iterations_used}, "
+              f"{result.attempts} attempt(s), {result.valid_shots}/{args.shots} valid shots "
+              f"in the last, {result.oracle_calls} oracle calls, {result.planning_time_s:.3f} s")
+        if result.trajectory is None:
+            print(f"no trajectory: {result.message}")
+        else:
+            traj = result.trajectory
+            names = scenario.lattice.classes
+            print(f"trajectory: primitives {list(traj.codes)}, cost {traj.cost:.3f}")
+            for c in traj.configurations:
+                print(f"  ({c.x}, {c.y}, {names[c.c]})")
+    return 0 if result.status is PlanStatus.FOUND else 1
+
+
+def cmd_sweep(scenario: Scenario, args) -> int:
+    config = _planner_config(args)
+    backend = make_backend(config.backend, scenario, config)
+    enum = enumerate_sequences(scenario)
+    ts = list(args.iterations_range)
+    counts = backend.sweep(ts, args.shots, args.seed)
+    rows = []
+    for t, c in zip(ts, counts):
+        valid = sum(k for idx, k in c.items() if enum.marked[idx])
+        rows.append({"iterations": t, "shots": args.shots, "valid_shots": valid,
+                     "expected_valid": args.shots * success_probability(
+                         t, enum.num_solutions, enum.search_space)})
+    best = max(range(len(rows)), key=lambda i: rows[i]["valid_shots"])
+    split: dict[tuple[int, ...], int] = {}
+    for idx, k in counts[best].items():
+        if enum.marked[idx]:
+            traj = scenario.follow(unpack_codes(idx, scenario.bits_per_step, scenario.depth))
+            split[traj.codes] = split.get(traj.codes, 0) + k
+    traj_counts = [{"primitives": list(codes), "count": k}
+                   for codes, k in sorted(split.items(), key=lambda kv: (-kv[1], kv[0]))]
+    out = {"backend": backend.name, "qubits": backend.qubits, "num_solutions": enum.num_solutions,
+           "search_space": enum.search_space, "rows": rows, "trajectory_counts": traj_counts}
+    if args.plot:
+        from .plots import plot_sweep
+        plot_sweep(out, args.plot, title=f"{scenario.name}: {backend.name}")
+    if args.json:
+        _print_json(out)
+        return 0
+    print(f"{backend.name} ({backend.qubits} qubits): M = {enum.num_solutions} of "
+          f"N = {enum.search_space}, {args.shots} shots per t")
+    print("   t  valid  expected")
+    for r in rows:
+        print(f"  {r['iterations']:2d}  {r['valid_shots']:5d}  {r['expected_valid']:8.1f}")
+    print(f"trajectories at t = {rows[best]['iterations']}:")
+    for tc in traj_counts:
+        print(f"  {tc['primitives']}: {tc['count']}")
+    if args.plot:
+        print(f"plot written to {args.plot}")
+    return 0
+
+
+def cmd_resources(scenario: Scenario, args) -> int:
+    from .quantum.resources import circuit_resources
+    out = circuit_resources(scenario)
+    if args.json:
+        _print_json(out)
+        return 0
+    o, it = out["oracle"], out["iteration"]
+    print(f"qubits {out['qubits']} (registers: {out['registers']})")
+    print(f"oracle:    {o['cx']} CX, {o['u']} U, depth {o['depth']}")
+    print(f"iteration: {it['cx']} CX, depth {it['depth']}  (transpiled to cx+u, "
+          f"optimization_level=1)")
+    return 0
+
+
+def cmd_verify(scenario: Scenario, args) -> int:
+    from .quantum.resources import verify_oracle
+    report = verify_oracle(scenario)
+    if args.json:
+        _print_json(report)
+    else:
+        state = "OK" if report["ok"] else "MISMATCH"
+        print(f"{state}: oracle marks {report['marked']} of {report['search_space']} sequences, "
+              f"classical reference {report['num_solutions']}; "
+              f"{report['missing']} missing, {report['extra']} extra; "
+              f"dirty qubits: {report['dirty_qubits'] or 'none'}")
+    return 0 if report["ok"] else 1
+
+
 COMMANDS: dict[str, tuple[Callable, str]] = {
     "solutions": (cmd_solutions, "enumerate every valid code sequence (classical reference)"),
     "astar": (cmd_astar, "cheapest trajectory by A* within the depth (classical reference)"),
+    "plan": (cmd_plan, "plan a trajectory by Grover search"),
+    "sweep": (cmd_sweep, "valid shots per Grover iteration count, against the sin^2 law"),
+    "resources": (cmd_resources, "qubits and transpiled gate counts of the oracle"),
+    "verify": (cmd_verify, "bit-level check of the oracle against the classical reference"),
 }
+
+
+def _int_list(text: str) -> list[int]:
+    try:
+        values = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}")
+    if not values or any(v < 0 for v in values):
+        raise argparse.ArgumentTypeError(f"expected non-negative integers, got {text!r}")
+    return values
+
+
+def _int_range(text: str) -> list[int]:
+    if "-" in text:
+        lo, _, hi = text.partition("-")
+        try:
+            a, b = int(lo), int(hi)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a range like 1-7, got {text!r}")
+        if a < 0 or b < a:
+            raise argparse.ArgumentTypeError(f"expected a range like 1-7, got {text!r}")
+        return list(range(a, b + 1))
+    return _int_list(text)
+
+
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def _non_negative(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
+    return value
+
+
+def _backend_args(p: argparse.ArgumentParser, default_backend: str) -> None:
+    p.add_argument("--backend", choices=BACKENDS, default=default_backend)
+    p.add_argument("--shots", type=_positive, default=1000)
+    p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--device", choices=("CPU", "GPU"), default="CPU")
+    p.add_argument("--max-qubits", type=_positive, default=32)
+
+
+def _plan_args(p: argparse.ArgumentParser) -> None:
+    _backend_args(p, "aer-statevector")
+    p.add_argument("--policy", choices=[x.value for x in IterationPolicy], default="optimal")
+    p.add_argument("--iterations", type=_non_negative, default=1,
+                   help="Grover iterations for --policy fixed")
+    p.add_argument("--schedule", type=_int_list, default=[1, 2, 4],
+                   help="iterations per attempt for --policy schedule, e.g. 1,2,4")
+    p.add_argument("--max-attempts", type=_positive, default=5)
+
+
+def _sweep_args(p: argparse.ArgumentParser) -> None:
+    _backend_args(p, "aer-statevector")
+    p.add_argument("--iterations", dest="iterations_range", type=_int_range, default=list(range(1, 8)),
+                   help="iteration counts, e.g. 1-7 or 1,2,4")
+    p.add_argument("--plot", type=Path, default=None, help="write the bar chart to this PNG")
+    p.set_defaults(policy="fixed", iterations=1, schedule=[1], max_attempts=1)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -90,8 +262,11 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-#: Subcommand-specific options, filled in by the modules that add commands.
-EXTRA_ARGS: dict[str, Callable[[argparse.ArgumentParser], None]] = {}
+#: Subcommand-specific options.
+EXTRA_ARGS: dict[str, Callable[[argparse.ArgumentParser], None]] = {
+    "plan": _plan_args,
+    "sweep": _sweep_args,
+}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -99,7 +274,7 @@ def main(argv: list[str] | None = None) -> int:
         args = build_parser().parse_args(argv)
         scenario = load_scenario(args.scenario or default_scenario_path())
         return COMMANDS[args.command][0](scenario, args)
-    except (ScenarioError, UsageError) as exc:
+    except (ScenarioError, UsageError, QubitBudgetError) as exc:
         print(f"qlattice-plan: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except ValueError as exc:

@@ -1,0 +1,97 @@
+"""Grover circuits: state preparation, oracle O, diffuser D, measurement.
+
+The measured classical register ``meas`` holds the primitive registers with
+bit i = primitive qubit i, so a measured integer is the sequence index of
+:mod:`qlattice_planner.classical.enumerate` (step 0 in the lowest bits).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from qiskit import ClassicalRegister, QuantumCircuit
+from qiskit.circuit.library import DiagonalGate, MCXGate
+
+from .oracle import Oracle
+
+
+def diffuser(num_qubits: int) -> QuantumCircuit:
+    """Standard Grover diffuser 2|s><s| - I (up to global phase) on n qubits."""
+    qc = QuantumCircuit(num_qubits, name="diffuser")
+    qubits = list(range(num_qubits))
+    qc.h(qubits)
+    qc.x(qubits)
+    if num_qubits == 1:
+        qc.z(0)
+    else:
+        qc.h(num_qubits - 1)
+        qc.append(MCXGate(num_qubits - 1), qubits)
+        qc.h(num_qubits - 1)
+    qc.x(qubits)
+    qc.h(qubits)
+    return qc
+
+
+def grover_iteration(oracle: Oracle) -> QuantumCircuit:
+    """One Grover iteration O then D on the oracle's full width."""
+    qc = oracle.circuit().copy_empty_like(name="grover_iteration")
+    qc.compose(oracle.circuit(), inplace=True)
+    qc.compose(diffuser(len(oracle.layout.prim_qubits)), qubits=oracle.layout.prim_qubits,
+               inplace=True)
+    return qc
+
+
+def grover_circuit(oracle: Oracle, iterations: int, measure: bool = True,
+                   save_each: bool = False) -> QuantumCircuit:
+    """Full gate-level circuit: |s> on the primitives, |-> on the phase qubit,
+    ``iterations`` times O then D, then measure the primitive registers.
+
+    With ``save_each`` the circuit saves the primitive registers' exact
+    probabilities after each iteration (labels ``t0``, ``t1``, ...; Aer only)
+    instead of measuring, so one simulation yields a whole t-sweep.
+    """
+    layout = oracle.layout
+    prims = layout.prim_qubits
+    oc = oracle.circuit()
+    qc = oc.copy_empty_like(name=f"grover_t{iterations}")
+    qc.h(prims)
+    qc.x(layout.phase)
+    qc.h(layout.phase)
+    it = grover_iteration(oracle)
+    if save_each:
+        qc.save_probabilities(prims, label="t0")
+    for t in range(iterations):
+        qc.compose(it, inplace=True)
+        if save_each:
+            qc.save_probabilities(prims, label=f"t{t + 1}")
+    if measure:
+        creg = ClassicalRegister(len(prims), "meas")
+        qc.add_register(creg)
+        qc.measure(prims, creg)
+    return qc
+
+
+def compiled_circuit(marked: np.ndarray, iterations: int, measure: bool = True,
+                     save_each: bool = False) -> QuantumCircuit:
+    """Grover over the primitive qubits alone with the oracle as a ±1 diagonal.
+
+    ``marked[i]`` is the verified oracle output on sequence index i; the
+    diagonal is exactly the phase the gate-level oracle applies.
+    """
+    n = int(marked.size).bit_length() - 1
+    qc = QuantumCircuit(n, name=f"compiled_grover_t{iterations}")
+    qubits = list(range(n))
+    qc.h(qubits)
+    phase = DiagonalGate(list(np.where(marked, -1.0, 1.0)))
+    dif = diffuser(n)
+    if save_each:
+        qc.save_probabilities(qubits, label="t0")
+    for t in range(iterations):
+        qc.append(phase, qubits)
+        qc.compose(dif, inplace=True)
+        if save_each:
+            qc.save_probabilities(qubits, label=f"t{t + 1}")
+    if measure:
+        creg = ClassicalRegister(n, "meas")
+        qc.add_register(creg)
+        qc.measure(qubits, creg)
+    return qc
