@@ -1,5 +1,17 @@
 """Maps: occupancy grids (map_server, Moving AI, OccupancyGrid) to lattices."""
 
 from .model import MapData
+from .map_server import MapError, load_map_image, load_map_yaml, save_map_yaml
+from .movingai import (MovingAIProblem, cell_to_scenario, load_movingai_map, load_scenarios,
+                       scenario_to_cell)
+from .lattice_builder import (LatticeGrid, downsample_any, inflate_mask, map_to_occupied,
+                              occupied_map_cells, window)
 
-__all__ = ["MapData"]
+__all__ = [
+    "MapData",
+    "MapError", "load_map_image", "load_map_yaml", "save_map_yaml",
+    "MovingAIProblem", "cell_to_scenario", "load_movingai_map", "load_scenarios",
+    "scenario_to_cell",
+    "LatticeGrid", "downsample_any", "inflate_mask", "map_to_occupied", "occupied_map_cells",
+    "window",
+]

@@ -174,7 +174,8 @@ def _pillow_quantums(img, where: str) -> tuple[np.ndarray, np.ndarray | None]:
     if np.array_equal(colour[:, :, 0], colour[:, :, 1]) and \
             np.array_equal(colour[:, :, 1], colour[:, :, 2]):
         colour = colour[:, :, 0]
-    return np.ascontiguousarray(colour), (np.ascontiguousarray(rgba[:, :, 3]) if has_alpha else None)
+    alpha = np.ascontiguousarray(rgba[:, :, 3]) if has_alpha else None
+    return np.ascontiguousarray(colour), alpha
 
 
 def _classify(shade: np.ndarray, opaque: np.ndarray | None, mode: str, negate: bool,
@@ -202,7 +203,7 @@ def _classify(shade: np.ndarray, opaque: np.ndarray | None, mode: str, negate: b
 
 def load_map_image(image_path: str | os.PathLike, *, resolution_m: float,
                    origin_xy_m: tuple[float, float] = (0.0, 0.0), negate: bool = False,
-                   occupied_thresh: float = 0.65, free_thresh: float = 0.25,
+                   occupied_thresh: float = 0.65, free_thresh: float = 0.196,
                    mode: str = "trinary", frame_id: str = "map") -> MapData:
     """Load an occupancy image with explicit map_server parameters (no yaml)."""
     where = f"image file '{image_path}'"
@@ -240,9 +241,11 @@ def load_map_image(image_path: str | os.PathLike, *, resolution_m: float,
 
 def _check_params(where: str, resolution, origin_xy, occupied_thresh, free_thresh, mode) -> None:
     if not _is_number(resolution) or not math.isfinite(resolution) or resolution <= 0:
-        raise MapError(f"{where}: 'resolution' must be a positive finite number, got {resolution!r}")
+        raise MapError(f"{where}: 'resolution' must be a positive finite number, "
+                       f"got {resolution!r}")
     if len(origin_xy) < 2 or not all(_is_number(v) and math.isfinite(v) for v in origin_xy[:2]):
-        raise MapError(f"{where}: 'origin' x and y must be finite numbers, got {list(origin_xy)!r}")
+        raise MapError(f"{where}: 'origin' x and y must be finite numbers, "
+                       f"got {list(origin_xy)!r}")
     if mode not in MAP_MODES:
         raise MapError(f"{where}: 'mode' must be one of {', '.join(MAP_MODES)}, got {mode!r}")
     for key, value in (("occupied_thresh", occupied_thresh), ("free_thresh", free_thresh)):
@@ -296,7 +299,8 @@ def load_map_yaml(path: str | os.PathLike, frame_id: str = "map") -> MapData:
     resolution = required("resolution")
     origin = required("origin")
     if not isinstance(origin, (list, tuple)) or len(origin) != 3:
-        raise MapError(f"{where}: 'origin' must be a list [x, y, yaw] of 3 numbers, got {origin!r}")
+        raise MapError(f"{where}: 'origin' must be a list [x, y, yaw] of 3 numbers, "
+                       f"got {origin!r}")
     if not all(_is_number(v) and math.isfinite(v) for v in origin):
         raise MapError(f"{where}: 'origin' must hold 3 finite numbers, got {origin!r}")
     if origin[2] != 0:
@@ -326,7 +330,7 @@ def _write_pgm(path: Path, grey: np.ndarray, comment: str) -> None:
 
 
 def save_map_yaml(map_data: MapData, path: str | os.PathLike, *, mode: str = "trinary",
-                  occupied_thresh: float = 0.65, free_thresh: float = 0.25,
+                  occupied_thresh: float = 0.65, free_thresh: float = 0.196,
                   image_format: str | None = None) -> Path:
     """Write a map as map_server yaml + image, as Nav2's map_saver does.
 
@@ -335,6 +339,9 @@ def save_map_yaml(map_data: MapData, path: str | os.PathLike, *, mode: str = "tr
     transparent unknown (PNG only); raw: the value itself, unknown -> 255.
     The image is written next to the yaml, named after it (``.pgm`` by default,
     ``.png`` for scale). Returns the image path.
+
+    ``free_thresh`` defaults to 0.196 (ROS 1 map_saver's value), not Nav2's 0.25:
+    with 0.25 the unknown grey 205 (p = 0.196) reloads as *free*.
     """
     path = Path(path)
     where = f"map yaml '{path}'"
@@ -362,7 +369,8 @@ def save_map_yaml(map_data: MapData, path: str | os.PathLike, *, mode: str = "tr
     image_path = path.with_suffix("." + fmt)
     try:
         if fmt == "pgm":
-            _write_pgm(image_path, grey, f"CREATOR: qlattice_planner {map_data.resolution_m:.3f} m/pix")
+            _write_pgm(image_path, grey,
+                       f"CREATOR: qlattice_planner {map_data.resolution_m:.3f} m/pix")
         else:
             from PIL import Image
             if alpha is None:

@@ -42,7 +42,7 @@ def scenario_to_cell(x: int, y: int, map_height: int) -> tuple[int, int]:
 
 
 def cell_to_scenario(mx: int, my: int, map_height: int) -> tuple[int, int]:
-    """MapData cell indices (mx, my) to scenario (x, y); the inverse of :func:`scenario_to_cell`."""
+    """MapData cell indices (mx, my) to scenario (x, y); inverse of :func:`scenario_to_cell`."""
     return int(mx), int(map_height) - 1 - int(my)
 
 
@@ -121,7 +121,8 @@ def load_movingai_map(path: str | os.PathLike, frame_id: str = "map") -> MapData
     grid = np.empty((height, width), dtype=np.int8)
     for y, row in enumerate(rows):
         if len(row) != width:
-            raise MapError(f"{where}: line {row0 + y + 1}: {len(row)} characters, width is {width}")
+            raise MapError(f"{where}: line {row0 + y + 1}: {len(row)} characters, "
+                           f"width is {width}")
         chars = np.frombuffer(row.encode("ascii"), dtype=np.uint8)
         blocked = np.isin(chars, np.frombuffer("".join(sorted(IMPASSABLE)).encode(), np.uint8))
         passable = np.isin(chars, np.frombuffer("".join(sorted(PASSABLE)).encode(), np.uint8))
@@ -159,12 +160,14 @@ def load_scenarios(path: str | os.PathLike) -> list[MovingAIProblem]:
             bucket, width, height, sx, sy, gx, gy = (int(fields[k]) for k in (0, 2, 3, 4, 5, 6, 7))
             length = float(fields[8])
         except ValueError:
-            raise MapError(f"{where}: line {i + 1}: non-numeric column in {line.strip()!r}") from None
+            raise MapError(f"{where}: line {i + 1}: non-numeric column in "
+                           f"{line.strip()!r}") from None
         if width < 1 or height < 1 or not math.isfinite(length) or length < 0:
             raise MapError(f"{where}: line {i + 1}: bad size or length in {line.strip()!r}")
         for name, (x, y) in (("start", (sx, sy)), ("goal", (gx, gy))):
             if not (0 <= x < width and 0 <= y < height):
-                raise MapError(f"{where}: line {i + 1}: {name} ({x}, {y}) outside {width}x{height}")
+                raise MapError(f"{where}: line {i + 1}: {name} ({x}, {y}) outside "
+                               f"{width}x{height}")
         problems.append(MovingAIProblem(bucket, fields[1].strip(), width, height, (sx, sy),
                                         (gx, gy), length))
     return problems
