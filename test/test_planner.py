@@ -1,0 +1,151 @@
+"""Iteration policies, retries, bounds and decoding of the planning loop."""
+
+import math
+
+import numpy as np
+import pytest
+from helpers_lattice import is_goal, load_paper_spec, naive_walk
+
+from qlattice_planner.backends import IdealBackend, QubitBudgetError
+from qlattice_planner.backends.aer import AerCompiledBackend, AerStatevectorBackend
+from qlattice_planner.classical import enumerate_sequences, unpack_codes
+from qlattice_planner.planning import (PlannerConfig, PlanStatus, bbht_bound, optimal_iterations,
+                                       plan)
+from qlattice_planner.scenario import Goal, config_dir
+
+
+@pytest.fixture(scope="module")
+def paper_spec():
+    return load_paper_spec(config_dir())
+
+
+@pytest.mark.parametrize("m,n", [(16, 512), (1, 512), (3, 64), (1, 4), (5, 8), (100, 4096)])
+def test_optimal_iterations_formula(m, n):
+    t = optimal_iterations(m, n)
+    assert t == math.floor(math.pi / (4 * math.asin(math.sqrt(m / n))))
+    # it is (close to) the maximiser of sin^2((2t+1) theta) among t <= T
+    theta = math.asin(math.sqrt(m / n))
+    p = [math.sin((2 * k + 1) * theta) ** 2 for k in range(t + 2)]
+    assert p[t] >= max(p[: t + 1]) - 1e-12
+
+
+def test_optimal_iterations_reference_and_edges():
+    assert optimal_iterations(16, 512) == 4
+    assert optimal_iterations(0, 512) == 0
+    assert optimal_iterations(512, 512) == 0
+
+
+@pytest.mark.parametrize("policy", ["optimal", "fixed", "bbht", "schedule"])
+def test_every_policy_returns_a_valid_goal_trajectory(paper, paper_spec, policy):
+    cfg = PlannerConfig(backend="aer-compiled", policy=policy, iterations=4, schedule=(1, 2, 4),
+                        shots=64, seed=7)
+    res = plan(paper, cfg)
+    assert res.status is PlanStatus.FOUND
+    traj = res.trajectory
+    walk = naive_walk(paper_spec, traj.codes)
+    assert walk is not None and is_goal(paper_spec, walk[0][-1])
+    assert [list(c) for c in walk[0]] == traj.as_lists()
+    assert math.isclose(walk[1], traj.cost)
+    assert res.attempts == len(res.iterations_used) >= 1
+    assert res.oracle_calls == sum(res.iterations_used) * cfg.shots
+    assert res.shots == res.attempts * cfg.shots
+    assert sum(s.count for s in res.samples) == cfg.shots
+    assert res.valid_shots == sum(s.count for s in res.samples if s.valid)
+    assert (res.num_solutions == 16) == (policy == "optimal")
+
+
+def test_result_is_the_cheapest_valid_sample(paper):
+    res = plan(paper, PlannerConfig(backend="ideal", policy="optimal", shots=1000, seed=1))
+    valid_costs = [paper.follow(s.codes).cost for s in res.samples if s.valid]
+    assert res.trajectory.cost == min(valid_costs)
+
+
+def test_invalid_results_trigger_retries_up_to_max_attempts(paper):
+    # t = 0 and one shot: each attempt succeeds with probability 16/512 only.
+    cfg = PlannerConfig(backend="ideal", policy="fixed", iterations=0, shots=1, seed=3,
+                        max_attempts=6)
+    res = plan(paper, cfg)
+    assert 1 <= res.attempts <= 6 and res.iterations_used == [0] * res.attempts
+    if res.status is PlanStatus.FOUND:
+        assert paper.is_solution(res.samples[0].codes)
+    else:
+        assert res.attempts == 6 and res.trajectory is None
+    retried = [plan(paper, PlannerConfig(backend="ideal", policy="fixed", iterations=0, shots=1,
+                                         seed=s, max_attempts=4)) for s in range(40)]
+    assert any(r.attempts > 1 for r in retried)
+    assert all(r.attempts == 4 for r in retried if r.status is not PlanStatus.FOUND)
+
+
+def test_schedule_stops_at_first_success(paper):
+    res = plan(paper, PlannerConfig(backend="ideal", policy="schedule", schedule=(4, 1, 2),
+                                    shots=100, seed=0))
+    assert res.iterations_used == [4] and res.status is PlanStatus.FOUND
+
+
+def test_bbht_reports_no_valid_trajectory_within_bound(paper):
+    far = paper.with_changes(goals=(Goal(3, 7),), depth=2)
+    assert enumerate_sequences(far).num_solutions == 0
+    res = plan(far, PlannerConfig(backend="aer-compiled", policy="bbht", shots=4, seed=1))
+    assert res.status is PlanStatus.NO_VALID_PATH
+    assert "no valid trajectory within depth 2" in res.message
+    bound = bbht_bound(far.search_space)
+    assert sum(max(t, 1) for t in res.iterations_used[:-1]) <= bound
+    # BBHT's range grows by 6/5 and never exceeds sqrt(N)
+    assert max(res.iterations_used) < math.sqrt(far.search_space)
+
+
+def test_bbht_finds_solutions_with_single_shots(paper):
+    found = [plan(paper, PlannerConfig(backend="ideal", policy="bbht", shots=1, seed=s))
+             for s in range(30)]
+    assert all(r.status is PlanStatus.FOUND for r in found)
+    assert np.median([sum(r.iterations_used) for r in found]) <= 4.5 * math.sqrt(512 / 16)
+
+
+def test_optimal_with_no_solution_runs_nothing(paper):
+    far = paper.with_changes(goals=(Goal(3, 7),), depth=1)
+    res = plan(far, PlannerConfig(backend="ideal", policy="optimal"))
+    assert res.status is PlanStatus.NO_VALID_PATH and res.attempts == 0 and res.num_solutions == 0
+
+
+def test_timeout_and_cancel(paper):
+    res = plan(paper, PlannerConfig(backend="ideal"), timeout_s=0.0)
+    assert res.status is PlanStatus.TIMEOUT and res.trajectory is None
+    res = plan(paper, PlannerConfig(backend="ideal"), should_cancel=lambda: True)
+    assert res.status is PlanStatus.CANCELED
+
+
+def test_qubit_budget(paper):
+    with pytest.raises(QubitBudgetError, match="needs 18 qubits"):
+        plan(paper, PlannerConfig(backend="aer-statevector", max_qubits=17))
+
+
+def test_config_rejects_bad_values():
+    for bad in [dict(backend="nope"), dict(shots=0), dict(max_attempts=0), dict(iterations=-1),
+                dict(policy="schedule", schedule=()), dict(device="TPU")]:
+        with pytest.raises(ValueError):
+            PlannerConfig(**bad)
+    with pytest.raises(ValueError):
+        PlannerConfig(policy="sometimes")
+
+
+def test_bit_order_end_to_end(paper):
+    """A goal with exactly one solution: the gate-level circuit's most frequent
+    measurement, decoded, is that sequence (step 0 in the lowest bits)."""
+    lat = paper.lattice
+    unique = []
+    for x in range(lat.width):
+        for y in range(lat.height):
+            cand = paper.with_changes(goals=(Goal(x, y),))
+            enum = enumerate_sequences(cand)
+            if enum.num_solutions == 1 and enum.solutions[0] != enum.solutions[0][::-1]:
+                unique.append((cand, enum))
+    assert unique, "no goal with a single, non-palindromic solution"
+    cand, enum = unique[0]
+    codes = enum.solutions[0]
+    t = optimal_iterations(1, cand.search_space)
+    for backend in (AerStatevectorBackend(cand), AerCompiledBackend(cand)):
+        counts = backend.sample(t, 200, seed=2)
+        top = max(counts, key=counts.get)
+        assert unpack_codes(top, 3, 3) == codes
+        assert counts[top] >= 190
+    assert IdealBackend(cand).sample(t, 10, 1).keys() >= {enum.solution_indices[0]}
