@@ -82,20 +82,22 @@ class _Synth:
         if hit is not None:
             return hit
         self.budget -= 1
-        best = None
-        order = list(range(len(variables)))
-        if self.budget < 0:
-            order = order[:1]  # out of budget: greedy, split on the first variable
-        for axis in order:
-            var = variables[axis]
-            rest = variables[:axis] + variables[axis + 1:]
+        halves = []
+        for axis, var in enumerate(variables):
             c0, c1 = np.take(care, 0, axis), np.take(care, 1, axis)
             t0, t1 = np.take(truth, 0, axis), np.take(truth, 1, axis)
             if not (c0 & c1 & (t0 ^ t1)).any():
                 # f does not depend on var on its care set: drop it (no literal).
-                cost, cubes = self._solve(c0 | c1, (t0 & c0) | (t1 & c1), rest)
-                best = _better(best, (cost, cubes))
-                continue
+                rest = variables[:axis] + variables[axis + 1:]
+                best = self._solve(c0 | c1, (t0 & c0) | (t1 & c1), rest)
+                self._memo[key] = best
+                return best
+            halves.append((axis, var, c0, c1, t0, t1))
+        if self.budget < 0:
+            halves = halves[:1]  # out of budget: greedy, split on the first variable
+        best = None
+        for axis, var, c0, c1, t0, t1 in halves:
+            rest = variables[:axis] + variables[axis + 1:]
             cost0, cubes0 = self._solve(c0, t0, rest)
             cost1, cubes1 = self._solve(c1, t1, rest)
             cubes = [c + ((var, 0),) for c in cubes0] + [c + ((var, 1),) for c in cubes1]
