@@ -92,7 +92,10 @@ def free(spec: Spec, x: int, y: int) -> bool:
 
 
 def naive_step(spec: Spec, conf: Conf, code: int) -> tuple[Conf, float] | None:
-    """One step from ``conf``; None when the code is unused or the move is blocked."""
+    """One step from ``conf``; None when the code is unused or the move is blocked.
+
+    Meant for configurations on free cells (the only ones a trajectory visits).
+    """
     x, y, c = conf
     if code == 0:
         return conf, 0.0
@@ -254,8 +257,9 @@ def prim_specs(draw, start_class: int, num_classes: int) -> PrimSpec:
     dx = draw(st.integers(-2, 2))
     dy = draw(st.integers(-2, 2))
     to = draw(st.integers(0, num_classes - 1))
-    cells = draw(st.none() | st.lists(st.tuples(st.integers(-2, 2), st.integers(-2, 2)),
-                                      max_size=3))
+    # explicit cells (sometimes): any cells of the move's bounding box
+    box = st.tuples(st.integers(min(0, dx), max(0, dx)), st.integers(min(0, dy), max(0, dy)))
+    cells = draw(st.none() | st.none() | st.lists(box, max_size=3))
     cost = draw(st.none() | st.sampled_from(COSTS))
     if dx == 0 and dy == 0 and to == start_class and not cells and not cost:
         cost = 1.0  # otherwise it would duplicate the implicit null primitive
@@ -264,23 +268,38 @@ def prim_specs(draw, start_class: int, num_classes: int) -> PrimSpec:
 
 @st.composite
 def lattice_specs(draw, max_depth: int = 3, max_prims: int = 6, max_side: int = 6) -> Spec:
-    """Small random problems: 1..6 x 1..6 cells, 1..3 classes, depth 1..max_depth."""
+    """Small random problems: 1..max_side cells a side, 1..3 classes, depth 1..max_depth.
+
+    Start and goals are free; about half the cases get a goal where a random valid
+    walk ends, so that most cases have solutions.
+    """
     width = draw(st.integers(1, max_side))
     height = draw(st.integers(1, max_side))
     n_classes = draw(st.integers(1, 3))
     plain = n_classes == 1 and draw(st.booleans())
     classes = None if plain else CLASS_NAMES[:n_classes]
-    prims = [draw(st.lists(prim_specs(c, n_classes), max_size=max_prims))
+    prims = [draw(st.lists(prim_specs(c, n_classes), max_size=max_prims,
+                           min_size=0 if draw(st.integers(0, 3)) == 0 else 1))
              for c in range(n_classes)]
     if not any(prims):
         prims[0].append(draw(prim_specs(0, n_classes)))
     cell = st.tuples(st.integers(0, width - 1), st.integers(0, height - 1))
     sx, sy = draw(cell)
     start = (sx, sy, 0 if plain else draw(st.integers(0, n_classes - 1)))
+    depth = max_depth + 1 - draw(st.integers(1, max_depth))  # leans towards max_depth
+    obstacles = draw(st.sets(cell, max_size=width * height // 2)) - {(sx, sy)}
+    spec = Spec(width, height, classes, prims, start, [], depth, obstacles)
     goal_class = st.none() if plain else st.none() | st.integers(0, n_classes - 1)
     goals = draw(st.lists(st.tuples(st.integers(0, width - 1), st.integers(0, height - 1),
-                                    goal_class), min_size=1, max_size=3))
-    obstacles = draw(st.sets(cell, max_size=width * height))
-    obstacles -= {(sx, sy)} | {(gx, gy) for gx, gy, _ in goals}
-    depth = draw(st.integers(1, max_depth))
-    return Spec(width, height, classes, prims, start, goals, depth, obstacles)
+                                    goal_class), max_size=3))
+    if not goals or draw(st.booleans()):
+        conf, m = start, bits_per_step(spec)
+        for _ in range(depth):
+            moves = [code for code in range(1, 1 << m) if naive_step(spec, conf, code)]
+            code = draw(st.sampled_from(moves + [0]))
+            conf = naive_step(spec, conf, code)[0]
+        end_class = None if plain else draw(st.sampled_from([None, conf[2]]))
+        goals.append((conf[0], conf[1], end_class))
+    spec.goals = draw(st.permutations(goals))
+    spec.obstacles -= {(gx, gy) for gx, gy, _ in goals}
+    return spec

@@ -118,7 +118,8 @@ def test_configuration_encodings_round_trip(width, height, n_classes):
                 assert 0 <= b < 2 ** lat.config_bits
                 # decode the bit field by hand
                 xb, yb = lat.x_bits, lat.y_bits
-                assert (b & ((1 << xb) - 1), (b >> xb) & ((1 << yb) - 1), b >> (xb + yb)) == (x, y, c)
+                decoded = (b & ((1 << xb) - 1), (b >> xb) & ((1 << yb) - 1), b >> (xb + yb))
+                assert decoded == (x, y, c)
                 seen_index.add(i)
                 seen_bits.add(b)
     assert seen_index == set(range(lat.num_configurations))

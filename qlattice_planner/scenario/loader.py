@@ -196,7 +196,7 @@ def _cell(value: Any, key: str, lattice: Lattice, with_class: bool,
     expected = "[x, y, class]" if with_class else "[x, y]"
     if not isinstance(value, list) or len(value) not in ((2, 3) if with_class else (2,)):
         raise ScenarioError(key, f"must be {expected}, got {value!r}")
-    if with_class and len(value) == 2 and not class_optional:
+    if with_class and not class_optional and (len(value) == 2 or value[2] is None):
         raise ScenarioError(key, f"must be {expected} (the lattice has classes), got {value!r}")
     x, y = _int(value[0], key), _int(value[1], key)
     if not lattice.contains(x, y):
@@ -234,6 +234,8 @@ def parse_scenario(data: Any, base_dir: Path = Path("."), name: str = "scenario"
         prim_path = Path(data["primitives"])
         if not prim_path.is_absolute():
             prim_path = base_dir / prim_path
+        if not prim_path.is_file():
+            raise ScenarioError("primitives", f"primitive file {prim_path} not found")
         primitives = load_primitive_file(prim_path, classes)
         if classes is None and primitives.classes != (DEFAULT_CLASS,):
             raise ScenarioError("lattice.classes", f"is required: the primitive file defines "

@@ -1,0 +1,238 @@
+"""The ``qlattice-plan`` command line (a contract) and the colcon package build."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from helpers_lattice import load_paper_spec, naive_solutions
+from qlattice_planner.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIG = ROOT / "config"
+PAPER = CONFIG / "scenarios" / "paper.yaml"
+PACKAGE = "qlattice_planner"
+
+
+def _env(**extra) -> dict:
+    """Environment in which ``-m qlattice_planner`` imports this checkout."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT)] + ([env["PYTHONPATH"]]
+                                                      if env.get("PYTHONPATH") else []))
+    env.update(extra)
+    return env
+
+
+def _run_module(*args, cwd) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", PACKAGE, *map(str, args)], cwd=cwd, env=_env(),
+                          capture_output=True, text=True, timeout=120)
+
+
+def _json_out(capsys, argv) -> dict:
+    assert main(argv) == 0
+    out, err = capsys.readouterr()
+    assert err == ""
+    assert out.count("\n") == 1  # one JSON object on one line
+    return json.loads(out)
+
+
+# ---------------------------------------------------------------- JSON contracts
+
+def test_solutions_json_paper(capsys):
+    data = _json_out(capsys, ["solutions", str(PAPER), "--json"])
+    assert list(data) == ["depth", "bits_per_step", "search_space", "num_solutions", "solutions"]
+    assert data["depth"] == 3
+    assert data["bits_per_step"] == 3
+    assert data["search_space"] == 512
+    assert data["num_solutions"] == 16
+    sols = data["solutions"]
+    assert len(sols) == 16 and all(isinstance(s, list) and len(s) == 3 for s in sols)
+    assert all(isinstance(c, int) and 0 <= c < 8 for s in sols for c in s)
+    assert [4, 0, 3] in sols
+    assert {tuple(s) for s in sols} == set(naive_solutions(load_paper_spec(CONFIG)))
+
+
+def test_solutions_default_scenario_is_paper(capsys):
+    assert _json_out(capsys, ["solutions", "--json"]) == \
+        _json_out(capsys, ["solutions", str(PAPER), "--json"])
+
+
+def test_astar_json_paper(capsys):
+    data = _json_out(capsys, ["astar", str(PAPER), "--json"])
+    assert list(data) == ["found", "cost", "primitives", "configurations", "expansions"]
+    assert data["found"] is True
+    assert data["cost"] == pytest.approx(2 + math.sqrt(10))
+    assert data["cost"] == pytest.approx(min(naive_solutions(load_paper_spec(CONFIG)).values()))
+    assert data["primitives"] == [4, 3]
+    assert data["configurations"] == [[0, 0, 0], [0, 2, 1], [1, 5, 1]]
+    assert isinstance(data["expansions"], int) and data["expansions"] >= 1
+
+
+def test_astar_json_unreachable(tmp_path, capsys):
+    path = tmp_path / "far.yaml"
+    path.write_text(yaml.safe_dump({"lattice": {"width": 2, "height": 9},
+                                    "primitives": [{"dx": 0, "dy": 1}],
+                                    "start": [0, 0], "goals": [[0, 8]], "depth": 3}))
+    data = _json_out(capsys, ["astar", str(path), "--json"])
+    assert data["found"] is False and data["cost"] is None
+    assert data["primitives"] == [] and data["configurations"] == []
+    sol = _json_out(capsys, ["solutions", str(path), "--json"])
+    assert (sol["num_solutions"], sol["solutions"], sol["search_space"]) == (0, [], 2 ** 3)
+    assert main(["astar", str(path)]) == 0
+    assert "no trajectory" in capsys.readouterr().out
+
+
+def test_text_output(capsys):
+    assert main(["solutions", str(PAPER)]) == 0
+    out = capsys.readouterr().out
+    assert "512" in out and "16 valid sequences" in out
+    assert len(out.strip().splitlines()) == 1 + 16
+    assert main(["astar", str(PAPER)]) == 0
+    out = capsys.readouterr().out
+    assert "cost 5.162" in out and "[4, 3]" in out and "(1, 5, high)" in out
+
+
+@pytest.mark.parametrize("argv", [["plan-everything"], [], ["solutions", "--colour"]],
+                         ids=["unknown-command", "no-command", "unknown-option"])
+def test_usage_errors(capsys, argv):
+    assert main(argv) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1 and "Traceback" not in err
+
+
+# ---------------------------------------------------------------- as a subprocess
+
+def test_module_subprocess_solutions(tmp_path):
+    proc = _run_module("solutions", PAPER, "--json", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    assert (data["search_space"], data["num_solutions"], data["bits_per_step"], data["depth"]) == \
+        (512, 16, 3, 3)
+
+
+_SUBPROCESS_ERRORS = [
+    ("malformed-yaml", "lattice: {width: 4\n", "yaml"),
+    ("missing-depth", {"lattice": {"width": 4, "height": 8}, "primitives": [{"dx": 0, "dy": 1}],
+                       "start": [0, 0], "goals": [[0, 2]]}, "depth"),
+    ("unknown-start-class", {"lattice": {"width": 4, "height": 8, "classes": ["low", "high"]},
+                             "primitives": "../prims.yaml", "start": [0, 0, "medium"],
+                             "goals": [[1, 5]], "depth": 3}, "start"),
+    ("depth-zero", {"lattice": {"width": 4, "height": 8}, "primitives": [{"dx": 0, "dy": 1}],
+                    "start": [0, 0], "goals": [[0, 2]], "depth": 0}, "depth"),
+    ("bad-primitives-path", {"lattice": {"width": 4, "height": 8, "classes": ["low", "high"]},
+                             "primitives": "no/such/file.yaml", "start": [0, 0, "low"],
+                             "goals": [[1, 5]], "depth": 3}, "primitives"),
+    ("goal-out-of-range", {"lattice": {"width": 4, "height": 8}, "primitives": [{"dx": 0, "dy": 1}],
+                           "start": [0, 0], "goals": [[0, 8]], "depth": 2}, "goals[0]"),
+]
+
+
+@pytest.mark.parametrize("contents, key", [c[1:] for c in _SUBPROCESS_ERRORS],
+                         ids=[c[0] for c in _SUBPROCESS_ERRORS])
+def test_module_subprocess_errors(tmp_path, contents, key):
+    shutil.copy(CONFIG / "primitives" / "paper_velocity.yaml", tmp_path / "prims.yaml")
+    sub = tmp_path / "scen"
+    sub.mkdir()
+    path = sub / "bad.yaml"
+    path.write_text(contents if isinstance(contents, str) else yaml.safe_dump(contents))
+    proc = _run_module("solutions", path, "--json", cwd=tmp_path)
+    assert proc.returncode == 2, (proc.stdout, proc.stderr)
+    assert proc.stdout == ""
+    assert proc.stderr.count("\n") == 1, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert f": {key}: " in proc.stderr, proc.stderr
+
+
+# ---------------------------------------------------------------- colcon package build
+
+def _colcon() -> list[str] | None:
+    """colcon for this interpreter: ``python -m colcon``, else the script beside it or on PATH."""
+    if importlib.util.find_spec("colcon_core") is not None:
+        return [sys.executable, "-m", "colcon"]
+    beside = Path(sys.executable).parent / "colcon"
+    if beside.is_file() and os.access(beside, os.X_OK):
+        return [str(beside)]
+    found = shutil.which("colcon")
+    return [found] if found else None
+
+
+_COPY_REQUIRED = ["package.xml", "setup.py", "setup.cfg", "resource", PACKAGE, "config"]
+_COPY_OPTIONAL = ["launch", "README.md", "LICENSE"]
+
+
+def test_colcon_build_installs_runnable_package(tmp_path):
+    colcon = _colcon()
+    if colcon is None:
+        pytest.skip("colcon is not installed (pip install colcon-common-extensions colcon-ros)")
+    src = tmp_path / "ws" / "src" / PACKAGE
+    src.mkdir(parents=True)
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info", ".hypothesis")
+    for name in _COPY_REQUIRED + [n for n in _COPY_OPTIONAL if (ROOT / n).exists()]:
+        origin = ROOT / name
+        assert origin.exists(), f"{name} is missing from the package"
+        if origin.is_dir():
+            shutil.copytree(origin, src / name, ignore=ignore)
+        else:
+            shutil.copy2(origin, src / name)
+
+    ws = tmp_path / "ws"
+    env = dict(os.environ)
+    env.pop("COLCON_DEFAULTS_FILE", None)
+    env["COLCON_HOME"] = str(tmp_path / "colcon_home")  # no user defaults or mixins
+    env.pop("PYTHONPATH", None)
+    proc = subprocess.run(colcon + ["build", "--base-paths", "src"], cwd=ws, env=env,
+                          capture_output=True, text=True, timeout=300)
+    log = ws / "log" / "latest_build" / PACKAGE / "stdout_stderr.log"
+    assert proc.returncode == 0, (proc.stdout[-3000:], proc.stderr[-3000:],
+                                  log.read_text()[-3000:] if log.is_file() else "")
+
+    prefix = ws / "install" / PACKAGE
+    script = prefix / "lib" / PACKAGE / "qlattice-plan"  # where `ros2 run` looks
+    assert script.is_file() and os.access(script, os.X_OK)
+    assert script.read_text().startswith("#!")
+    share = prefix / "share" / PACKAGE
+    assert (share / "package.xml").is_file()
+    assert (share / "config" / "scenarios" / "paper.yaml").is_file()
+    assert (share / "config" / "primitives" / "paper_velocity.yaml").is_file()
+    assert (prefix / "share" / "ament_index" / "resource_index" / "packages" / PACKAGE).is_file()
+    site = sorted(p for p in prefix.glob("**/*-packages") if (p / PACKAGE).is_dir())
+    assert site, f"no site-packages with {PACKAGE} under {prefix}"
+
+    # run the installed tree only (what `source install/setup.bash` puts on PYTHONPATH)
+    run_env = dict(env, PYTHONPATH=os.pathsep.join(map(str, site)))
+    where = subprocess.run(
+        [sys.executable, "-c", "import qlattice_planner.cli as c, qlattice_planner.scenario as s; "
+                               "print(c.__file__); print(s.default_scenario_path())"],
+        cwd=tmp_path, env=run_env, capture_output=True, text=True, timeout=60)
+    assert where.returncode == 0, where.stderr
+    module_file, scenario_file = where.stdout.split("\n")[:2]
+    assert Path(module_file).resolve().is_relative_to(prefix.resolve())
+    assert Path(scenario_file).resolve() == \
+        (share / "config" / "scenarios" / "paper.yaml").resolve()
+
+    proc = subprocess.run([sys.executable, str(script), "solutions", "--json"], cwd=tmp_path,
+                          env=run_env, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    assert data["num_solutions"] == 16 and data["search_space"] == 512
+
+    # the ROS way: source the workspace's setup script, then run the installed script
+    bash = shutil.which("bash")
+    if bash:
+        env_no_path = {k: v for k, v in env.items() if k not in ("PYTHONPATH", "AMENT_PREFIX_PATH",
+                                                                   "COLCON_PREFIX_PATH")}
+        proc = subprocess.run(
+            [bash, "-c", 'source install/setup.bash && exec "$0" "$1" solutions --json',
+             sys.executable, str(script)],
+            cwd=ws, env=env_no_path, capture_output=True, text=True, timeout=60)
+        assert proc.returncode == 0, proc.stderr
+        assert json.loads(proc.stdout)["num_solutions"] == 16
