@@ -1,0 +1,26 @@
+# Parameters of the qlattice_planner node, every one with its default.
+#
+#   ros2 run qlattice_planner qlattice_planner_node --ros-args --params-file config/planner.yaml
+#
+# With these defaults a 4x8 OccupancyGrid, a start in cell (0, 0) and a goal in
+# cell (1, 5) reproduce the reference scenario (config/scenarios/paper.yaml):
+# its primitive set, depth 3, lattice resolution = map resolution.
+qlattice_planner:
+  ros__parameters:
+    depth: 3                          # primitive steps d of a trajectory (nulls allowed), 1..16
+    iteration_policy: optimal         # fixed | optimal | bbht | schedule
+    iterations: 1                     # Grover iterations of the 'fixed' policy
+    schedule: [1, 2, 4]               # iterations per attempt of the 'schedule' policy
+    max_attempts: 5                   # attempts before giving up when no sample is valid
+    shots: 1000                       # measurements per attempt
+    backend: aer-compiled             # aer-compiled | aer-statevector | aer-mps | ideal
+    seed: -1                          # sampling seed, -1: random
+    primitives_file: primitives/paper_velocity.yaml  # relative: to the package's config folder
+    lattice_resolution: 0.0           # lattice cell size (m), 0.0: the map resolution
+    occupied_threshold: 65            # map values >= this are occupied (0..100)
+    allow_unknown: false              # unknown map cells (-1) free instead of occupied
+    robot_radius: 0.0                 # obstacle inflation radius (m)
+    max_qubits: 28                    # wider circuits plan in a window or fail with QUBIT_BUDGET
+    planning_timeout: 5.0             # seconds per request, 0.0: no limit
+    map_frame: map                    # frame of map, start and goal (no tf2 in this node)
+    start_class: ""                   # class of the start configuration, "": the first class

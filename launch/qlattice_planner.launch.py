@@ -1,0 +1,32 @@
+"""Start the qlattice_planner node with config/planner.yaml (or ``params_file:=...``).
+
+    ros2 launch qlattice_planner qlattice_planner.launch.py backend:=ideal
+"""
+
+import os
+
+from ament_index_python.packages import get_package_share_directory
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node
+
+
+def generate_launch_description():
+    default_params = os.path.join(get_package_share_directory("qlattice_planner"),
+                                  "config", "planner.yaml")
+    params_file = LaunchConfiguration("params_file")
+    backend = LaunchConfiguration("backend")
+    return LaunchDescription([
+        DeclareLaunchArgument("params_file", default_value=default_params,
+                              description="parameter file of the node"),
+        DeclareLaunchArgument("backend", default_value="aer-compiled",
+                              description="aer-compiled | aer-statevector | aer-mps | ideal"),
+        Node(
+            package="qlattice_planner",
+            executable="qlattice_planner_node",
+            name="qlattice_planner",
+            output="screen",
+            parameters=[params_file, {"backend": backend}],
+        ),
+    ])

@@ -1,0 +1,238 @@
+"""A small DDS client of the planning node (used by the demo client, the tests and the benchmark).
+
+It publishes ``map`` (transient local, like map_server), ``start_pose``,
+``initialpose`` and ``goal_pose``, and records every ``plan``,
+``<node>/plan_status`` and ``<node>/lattice_markers`` message with its
+arrival time (``time.perf_counter()``). All waiting is polling with a timeout
+on the client's own executor; nothing spins in the background.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import random
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import rclpy
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
+from nav_msgs.msg import OccupancyGrid, Path
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+from visualization_msgs.msg import MarkerArray
+
+from . import NODE_NAME
+from .conversions import quaternion_from_yaw, time_to_ns
+
+#: Pause after publishing a start pose before a goal (no acknowledgement exists for starts).
+START_SETTLE_S = 0.3
+
+
+def ros_environment(env: dict | None = None, domain_id: int | None = None) -> dict:
+    """Environment for ROS processes of a test or demo run.
+
+    Sets ``ROS_DOMAIN_ID`` (given, else the inherited one, else random in 1..100)
+    and keeps discovery on this host unless the caller chose otherwise.
+    """
+    env = dict(os.environ if env is None else env)
+    if domain_id is not None:
+        env["ROS_DOMAIN_ID"] = str(domain_id)
+    elif not env.get("ROS_DOMAIN_ID"):
+        env["ROS_DOMAIN_ID"] = str(random.SystemRandom().randint(1, 100))
+    if "ROS_LOCALHOST_ONLY" not in env:
+        env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    env.setdefault("PYTHONUNBUFFERED", "1")
+    env.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
+    return env
+
+
+@dataclass
+class Received:
+    msg: object
+    t: float
+
+
+class PlannerClient:
+    """Talks to a planning node ``<namespace>/<node_name>`` over DDS."""
+
+    def __init__(self, namespace: str = "", node_name: str = NODE_NAME,
+                 client_name: str = "qlattice_planner_client") -> None:
+        self.context = rclpy.Context()
+        rclpy.init(args=[], context=self.context)
+        self.node = rclpy.create_node(client_name, namespace=namespace or "/", context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.node_name = node_name
+        self.namespace = namespace.rstrip("/")
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.map_pub = self.node.create_publisher(OccupancyGrid, "map", latched)
+        self.start_pub = self.node.create_publisher(PoseStamped, "start_pose", 10)
+        self.initialpose_pub = self.node.create_publisher(PoseWithCovarianceStamped, "initialpose", 10)
+        self.goal_pub = self.node.create_publisher(PoseStamped, "goal_pose", 10)
+        self.paths: list[Received] = []
+        self.statuses: list[Received] = []
+        self.markers: list[Received] = []
+        self.node.create_subscription(Path, "plan", lambda m: self._record(self.paths, m), 10)
+        self.node.create_subscription(String, f"{node_name}/plan_status",
+                                      lambda m: self._record(self.statuses, m), 100)
+        self.node.create_subscription(MarkerArray, f"{node_name}/lattice_markers",
+                                      lambda m: self._record(self.markers, m), latched)
+        self._params: AsyncParameterClient | None = None
+
+    @staticmethod
+    def _record(store: list, msg) -> None:
+        store.append(Received(msg, time.perf_counter()))
+
+    # ------------------------------------------------------------------ waiting
+
+    def spin_until(self, predicate: Callable[[], bool], timeout_s: float) -> bool:
+        end = time.monotonic() + timeout_s
+        while not predicate():
+            left = end - time.monotonic()
+            if left <= 0:
+                return False
+            self.executor.spin_once(timeout_sec=min(0.05, left))
+        return True
+
+    def spin_for(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=min(0.05, max(0.0, end - time.monotonic())))
+
+    def wait_for_node(self, timeout_s: float = 30.0) -> bool:
+        """True once the node's goal, start and map subscriptions and status publisher are matched."""
+        def ready() -> bool:
+            return (self.goal_pub.get_subscription_count() >= 1
+                    and self.start_pub.get_subscription_count() >= 1
+                    and self.map_pub.get_subscription_count() >= 1
+                    and self.node.count_publishers(self._status_topic()) >= 1)
+        return self.spin_until(ready, timeout_s)
+
+    def _status_topic(self) -> str:
+        return f"{self.namespace}/{self.node_name}/plan_status"
+
+    # ------------------------------------------------------------------ sending
+
+    def now_ns(self) -> int:
+        return self.node.get_clock().now().nanoseconds
+
+    def send_map(self, grid: OccupancyGrid, timeout_s: float = 10.0) -> bool:
+        """Publish a map; True once the node acknowledged it with a markers message."""
+        sent_ns = self.now_ns()
+        grid.header.stamp = self.node.get_clock().now().to_msg()
+        self.map_pub.publish(grid)
+
+        def acked() -> bool:
+            for r in reversed(self.markers):
+                ms = r.msg.markers
+                if ms and time_to_ns(ms[0].header.stamp) >= sent_ns and \
+                        not any(m.ns == "goals" for m in ms):
+                    return True
+            return False
+        return self.spin_until(acked, timeout_s)
+
+    def _pose(self, x: float, y: float, yaw: float, frame_id: str) -> PoseStamped:
+        msg = PoseStamped()
+        msg.header.frame_id = frame_id
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        msg.pose.position.x, msg.pose.position.y = float(x), float(y)
+        msg.pose.orientation = quaternion_from_yaw(yaw)
+        return msg
+
+    def send_start(self, x: float, y: float, yaw: float = 0.0, frame_id: str = "map",
+                   settle_s: float = START_SETTLE_S, pose: PoseStamped | None = None,
+                   initialpose: bool = False) -> None:
+        msg = pose or self._pose(x, y, yaw, frame_id)
+        if initialpose:
+            cov = PoseWithCovarianceStamped()
+            cov.header = msg.header
+            cov.pose.pose = msg.pose
+            self.initialpose_pub.publish(cov)
+        else:
+            self.start_pub.publish(msg)
+        self.spin_for(settle_s)
+
+    def send_goal(self, x: float, y: float, yaw: float = 0.0, frame_id: str = "map",
+                  pose: PoseStamped | None = None) -> float:
+        """Publish a goal; returns the perf_counter time of publishing."""
+        msg = pose or self._pose(x, y, yaw, frame_id)
+        t = time.perf_counter()
+        self.goal_pub.publish(msg)
+        return t
+
+    def wait_statuses(self, count: int, timeout_s: float = 30.0) -> list[dict]:
+        """Wait until ``count`` statuses in total have arrived; all of them, parsed."""
+        self.spin_until(lambda: len(self.statuses) >= count, timeout_s)
+        return [json.loads(r.msg.data) for r in self.statuses]
+
+    def request(self, x: float, y: float, timeout_s: float = 30.0, **goal_kwargs) -> tuple[dict, Path | None]:
+        """Send one goal, wait for its status (and its Path when the code is NONE)."""
+        n_status, n_path = len(self.statuses), len(self.paths)
+        self.send_goal(x, y, **goal_kwargs)
+        if not self.spin_until(lambda: len(self.statuses) > n_status, timeout_s):
+            raise TimeoutError(f"no status within {timeout_s} s")
+        status = json.loads(self.statuses[n_status].msg.data)
+        path = None
+        if status["error_code"] == "NONE":
+            self.spin_until(lambda: len(self.paths) > n_path, 5.0)
+            path = self.paths[n_path].msg if len(self.paths) > n_path else None
+        return status, path
+
+    # ------------------------------------------------------------------ parameters
+
+    def param_client(self) -> AsyncParameterClient:
+        if self._params is None:
+            remote = f"{self.namespace}/{self.node_name}" if self.namespace else self.node_name
+            self._params = AsyncParameterClient(self.node, remote)
+        return self._params
+
+    def _wait_future(self, future, timeout_s: float):
+        if not self.spin_until(future.done, timeout_s):
+            raise TimeoutError("parameter service did not answer")
+        return future.result()
+
+    def set_parameters(self, values: dict, timeout_s: float = 10.0) -> list:
+        """Set parameters one by one; the SetParametersResult of each."""
+        client = self.param_client()
+        if not client.wait_for_services(timeout_sec=timeout_s):
+            raise TimeoutError("parameter services not available")
+        params = [value if isinstance(value, Parameter) else Parameter(name, value=value)
+                  for name, value in values.items()]
+        return list(self._wait_future(client.set_parameters(params), timeout_s).results)
+
+    def get_parameters(self, names: list[str], timeout_s: float = 10.0) -> dict:
+        client = self.param_client()
+        if not client.wait_for_services(timeout_sec=timeout_s):
+            raise TimeoutError("parameter services not available")
+        res = self._wait_future(client.get_parameters(names), timeout_s)
+        return {n: Parameter.from_parameter_msg(
+            _named(n, v)).value for n, v in zip(names, res.values)}
+
+    def close(self) -> None:
+        try:
+            self.executor.shutdown(timeout_sec=1.0)
+            self.node.destroy_node()
+        finally:
+            rclpy.try_shutdown(context=self.context)
+
+
+def _named(name: str, value):
+    from rcl_interfaces.msg import Parameter as ParameterMsg
+    return ParameterMsg(name=name, value=value)
+
+
+def cell_center(ix: int, iy: int, resolution: float, origin: tuple[float, float] = (0.0, 0.0)):
+    """World position of a lattice cell centre (lattice resolution = map resolution)."""
+    return origin[0] + (ix + 0.5) * resolution, origin[1] + (iy + 0.5) * resolution
+
+
+def yaw_of(pose) -> float:
+    q = pose.orientation
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))

@@ -1,0 +1,343 @@
+"""Conversions between ROS 2 messages and the ROS-free lattice objects.
+
+Everything here is a plain function of messages and core objects (no node, no
+executor), so it is unit-tested without DDS. Conventions:
+
+- OccupancyGrid: row-major ``data[my * width + mx]``; ``origin`` is the pose of
+  the outer corner of cell (0, 0). Lattice cells are ``grid.cell_center(ix, iy)
+  = origin + (cell + 0.5) * lattice_resolution`` (see ``maps.lattice_builder``).
+- A Path holds one pose per swept cell of every non-null primitive, in travel
+  order, at cell centres; each pose's orientation is the yaw of its primitive's
+  displacement (the direction of travel) and its stamp the request time plus
+  the planned time of arrival, from the primitive durations
+  (``PrimitiveSet.duration_s``). A swept cell is reached at the fraction of the
+  primitive given by its projection on the displacement.
+- A request failure is a :class:`RequestError` carrying the status error code.
+"""
+
+from __future__ import annotations
+
+import array
+import math
+from dataclasses import dataclass
+from typing import Iterable, Sequence
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
+from nav_msgs.msg import OccupancyGrid, Path
+from std_msgs.msg import ColorRGBA, Header
+from visualization_msgs.msg import Marker, MarkerArray
+
+from ..lattice import Configuration, PrimitiveSet, Trajectory
+from ..maps.model import MapData
+
+#: A quaternion whose norm is at most this is "zero" and cannot be normalised.
+QUATERNION_ZERO_NORM = 1e-6
+#: Norm deviation from 1 above which normalising is reported as a warning.
+QUATERNION_NORM_TOLERANCE = 1e-3
+#: Largest origin yaw (rad) still treated as an unrotated map.
+MAP_YAW_TOLERANCE = 1e-6
+#: Lattice-point and obstacle markers are left out above this many points (RViz gets slow).
+MAX_POINT_MARKERS = 250_000
+
+
+class RequestError(Exception):
+    """A planning request fails with a status ``code`` (see ``ERROR_CODES``) and a message."""
+
+    def __init__(self, code: str, message: str) -> None:
+        super().__init__(message)
+        self.code = code
+        self.message = message
+
+
+# --------------------------------------------------------------------------- time
+
+
+def time_to_ns(stamp: Time) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def ns_to_time(ns: int) -> Time:
+    ns = max(0, int(ns))
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+# --------------------------------------------------------------------------- maps
+
+
+def occupancy_grid_to_map(msg: OccupancyGrid) -> MapData:
+    """MapData from an OccupancyGrid; RequestError INVALID_MAP when malformed.
+
+    Checked: width and height >= 1, ``len(data) == width * height``, finite
+    resolution > 0, finite origin, unrotated origin (no tf2 here).
+    """
+    info = msg.info
+    w, h = int(info.width), int(info.height)
+    res = float(info.resolution)
+    n = len(msg.data)
+    if w < 1 or h < 1:
+        raise RequestError("INVALID_MAP", f"map size {w}x{h} is empty")
+    if n != w * h:
+        raise RequestError("INVALID_MAP", f"map data has {n} cells, width*height = {w}*{h} = {w * h}")
+    if not math.isfinite(res) or res <= 0.0:
+        raise RequestError("INVALID_MAP", f"map resolution must be finite and > 0, got {res}")
+    ox, oy = float(info.origin.position.x), float(info.origin.position.y)
+    if not (math.isfinite(ox) and math.isfinite(oy)):
+        raise RequestError("INVALID_MAP", f"map origin must be finite, got ({ox}, {oy})")
+    q = info.origin.orientation
+    comps = (q.x, q.y, q.z, q.w)
+    if not all(math.isfinite(c) for c in comps):
+        raise RequestError("INVALID_MAP", "map origin orientation is not finite")
+    if math.sqrt(sum(c * c for c in comps)) > QUATERNION_ZERO_NORM:  # zero: identity
+        yaw = yaw_from_quaternion(normalize_quaternion(*comps)[0])
+        if abs(yaw) > MAP_YAW_TOLERANCE or abs(q.x) + abs(q.y) > MAP_YAW_TOLERANCE:
+            raise RequestError("INVALID_MAP", f"rotated map origins are not supported "
+                               f"(origin yaw {yaw:.6g} rad)")
+    if isinstance(msg.data, array.array):
+        data = np.frombuffer(msg.data, dtype=np.int8)
+    else:
+        data = np.asarray(msg.data, dtype=np.int64).astype(np.int8)
+    occupancy = data.reshape(h, w).copy()
+    return MapData(occupancy=occupancy, resolution_m=res, origin_xy_m=(ox, oy),
+                   frame_id=msg.header.frame_id)
+
+
+def map_to_occupancy_grid(map_data: MapData, stamp_ns: int = 0) -> OccupancyGrid:
+    """OccupancyGrid of a MapData (the inverse of :func:`occupancy_grid_to_map`)."""
+    msg = OccupancyGrid()
+    msg.header = Header(frame_id=map_data.frame_id, stamp=ns_to_time(stamp_ns))
+    msg.info.map_load_time = ns_to_time(stamp_ns)
+    msg.info.resolution = float(map_data.resolution_m)
+    msg.info.width, msg.info.height = map_data.width, map_data.height
+    msg.info.origin.position.x, msg.info.origin.position.y = map(float, map_data.origin_xy_m)
+    msg.info.origin.orientation.w = 1.0
+    msg.data = array.array("b", np.ascontiguousarray(map_data.occupancy, dtype=np.int8).tobytes())
+    return msg
+
+
+def occupied_to_map(occupied: np.ndarray, resolution_m: float,
+                    origin_xy_m: tuple[float, float] = (0.0, 0.0),
+                    frame_id: str = "map") -> MapData:
+    """MapData with 100 in the occupied cells of ``occupied[y, x]`` and 0 elsewhere."""
+    occupancy = np.where(np.asarray(occupied, dtype=bool), 100, 0).astype(np.int8)
+    return MapData(occupancy=occupancy, resolution_m=float(resolution_m),
+                   origin_xy_m=(float(origin_xy_m[0]), float(origin_xy_m[1])), frame_id=frame_id)
+
+
+# --------------------------------------------------------------------------- poses
+
+
+def normalize_quaternion(x: float, y: float, z: float, w: float) -> tuple[tuple[float, ...], str]:
+    """Unit quaternion and a note ("" when it already was a unit quaternion).
+
+    Raises ValueError, saying why, for non-finite components or a zero quaternion.
+    """
+    comps = (float(x), float(y), float(z), float(w))
+    if not all(math.isfinite(c) for c in comps):
+        raise ValueError(f"orientation quaternion has non-finite components {comps}; rejected")
+    norm = math.sqrt(sum(c * c for c in comps))
+    if norm <= QUATERNION_ZERO_NORM:
+        raise ValueError(f"orientation quaternion is zero (norm {norm:.3g}); rejected, "
+                         "cannot normalise")
+    note = ""
+    if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
+        note = f"orientation quaternion of norm {norm:.6g} normalised"
+    return tuple(c / norm for c in comps), note
+
+
+def yaw_from_quaternion(q: Sequence[float]) -> float:
+    """Yaw (rotation about z) of a unit quaternion (x, y, z, w)."""
+    x, y, z, w = q
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def quaternion_from_yaw(yaw: float) -> Quaternion:
+    return Quaternion(x=0.0, y=0.0, z=math.sin(yaw / 2.0), w=math.cos(yaw / 2.0))
+
+
+@dataclass(frozen=True)
+class PlanarPose:
+    """A validated pose in the plane: position (m), yaw (rad), frame, and notes."""
+
+    x: float
+    y: float
+    yaw: float
+    frame_id: str
+    notes: tuple[str, ...] = ()
+
+
+def pose_to_planar(pose: Pose, frame_id: str, what: str = "goal") -> PlanarPose:
+    """Validate a pose: finite position, normalisable quaternion.
+
+    ``what`` is ``start`` or ``goal``; a rejected pose raises RequestError
+    ``START_OUTSIDE_MAP`` / ``GOAL_OUTSIDE_MAP`` (a non-finite pose lies in no
+    cell of the map) with the reason.
+    """
+    code = f"{what.upper()}_OUTSIDE_MAP"
+    p = pose.position
+    if not all(math.isfinite(v) for v in (p.x, p.y, p.z)):
+        raise RequestError(code, f"{what} pose rejected: position ({p.x}, {p.y}, {p.z}) is not finite")
+    q = pose.orientation
+    try:
+        unit, note = normalize_quaternion(q.x, q.y, q.z, q.w)
+    except ValueError as exc:
+        raise RequestError(code, f"{what} pose rejected: {exc}") from None
+    notes = (f"{what} pose: {note}",) if note else ()
+    return PlanarPose(float(p.x), float(p.y), yaw_from_quaternion(unit), frame_id, notes)
+
+
+def planar_to_cell(grid, pose: PlanarPose, what: str = "goal") -> tuple[int, int]:
+    """Lattice cell of a pose; RequestError ``*_OUTSIDE_MAP`` or ``*_OCCUPIED``."""
+    cell = grid.world_to_cell(pose.x, pose.y)
+    if cell is None:
+        h, w = grid.occupied.shape
+        ox, oy = grid.origin_xy_m
+        res = grid.lattice_resolution_m
+        raise RequestError(f"{what.upper()}_OUTSIDE_MAP",
+                           f"{what} ({pose.x:.3f}, {pose.y:.3f}) m is outside the {w}x{h} lattice "
+                           f"spanning [{ox:.3f}, {ox + w * res:.3f}] x [{oy:.3f}, {oy + h * res:.3f}] m")
+    ix, iy = int(cell[0]), int(cell[1])
+    if grid.occupied[iy, ix]:
+        raise RequestError(f"{what.upper()}_OCCUPIED",
+                           f"{what} ({pose.x:.3f}, {pose.y:.3f}) m lies in occupied lattice cell "
+                           f"({ix}, {iy})")
+    return ix, iy
+
+
+def pose_to_configuration(grid, pose: PlanarPose, class_index: int = 0,
+                          what: str = "start") -> Configuration:
+    """Lattice configuration of a validated pose (see :func:`planar_to_cell`)."""
+    ix, iy = planar_to_cell(grid, pose, what)
+    return Configuration(ix, iy, int(class_index))
+
+
+def configuration_to_pose(grid, config: Configuration, yaw: float = 0.0) -> Pose:
+    """Pose at the centre of a configuration's cell."""
+    x, y = grid.cell_center(config.x, config.y)
+    return Pose(position=Point(x=float(x), y=float(y), z=0.0), orientation=quaternion_from_yaw(yaw))
+
+
+# --------------------------------------------------------------------------- trajectories
+
+
+@dataclass(frozen=True)
+class TimedCell:
+    """One swept cell of a trajectory: lattice cell, yaw of travel, arrival time (s)."""
+
+    cell: tuple[int, int]
+    yaw: float
+    time_s: float
+
+
+def trajectory_cells(trajectory: Trajectory, primitives: PrimitiveSet, resolution_m: float,
+                     start_yaw: float = 0.0) -> list[TimedCell]:
+    """Swept cells of every non-null primitive with direction and planned arrival time."""
+    out: list[TimedCell] = []
+    t, yaw = 0.0, start_yaw
+    for prim, cells in zip(trajectory.primitives, trajectory.swept_cells()):
+        duration = primitives.duration_s(prim, resolution_m)
+        length2 = prim.dx * prim.dx + prim.dy * prim.dy
+        if length2:
+            yaw = math.atan2(prim.dy, prim.dx)
+        frac_prev = 0.0
+        for k, ((x, y), (cx, cy)) in enumerate(zip(cells, prim.cells)):
+            if length2:
+                frac = min(1.0, max(0.0, (cx * prim.dx + cy * prim.dy) / length2))
+            else:
+                frac = (k + 1) / len(prim.cells)
+            frac = max(frac, frac_prev)
+            frac_prev = frac
+            out.append(TimedCell((int(x), int(y)), yaw, t + frac * duration))
+        t += duration
+    return out
+
+
+def trajectory_to_path(trajectory: Trajectory, primitives: PrimitiveSet, grid, frame_id: str,
+                       stamp_ns: int, start_yaw: float = 0.0) -> Path:
+    """nav_msgs/Path of a trajectory (module docstring); positions in the grid's world frame.
+
+    A trajectory without moves (start already in the goal) gives one pose at the start.
+    """
+    path = Path()
+    path.header = Header(frame_id=frame_id, stamp=ns_to_time(stamp_ns))
+    cells = trajectory_cells(trajectory, primitives, grid.lattice_resolution_m, start_yaw)
+    if not cells:
+        start = trajectory.configurations[0]
+        cells = [TimedCell((start.x, start.y), start_yaw, 0.0)]
+    for tc in cells:
+        x, y = grid.cell_center(*tc.cell)
+        ps = PoseStamped()
+        ps.header = Header(frame_id=frame_id, stamp=ns_to_time(stamp_ns + round(tc.time_s * 1e9)))
+        ps.pose = Pose(position=Point(x=float(x), y=float(y), z=0.0),
+                       orientation=quaternion_from_yaw(tc.yaw))
+        path.poses.append(ps)
+    return path
+
+
+# --------------------------------------------------------------------------- markers
+
+
+def _color(r: float, g: float, b: float, a: float = 1.0) -> ColorRGBA:
+    return ColorRGBA(r=r, g=g, b=b, a=a)
+
+
+def _points(grid, cells: Iterable[tuple[int, int]], z: float = 0.0) -> list[Point]:
+    out = []
+    for ix, iy in cells:
+        x, y = grid.cell_center(int(ix), int(iy))
+        out.append(Point(x=float(x), y=float(y), z=z))
+    return out
+
+
+def lattice_markers(grid, frame_id: str, stamp_ns: int = 0,
+                    goals: Sequence[tuple[int, int]] = (),
+                    path: Path | None = None,
+                    start: tuple[int, int] | None = None,
+                    window: tuple[int, int, int, int] | None = None) -> MarkerArray:
+    """MarkerArray: lattice points, C_obs cells, goal set, trajectory (and planning window).
+
+    Namespaces ``lattice_points``, ``obstacles``, ``goals``, ``trajectory``,
+    ``window``; the first marker is DELETEALL so stale ones disappear.
+    ``goals``/``start`` are cells of ``grid``; ``window`` is (ox, oy, w, h) in cells.
+    """
+    header = Header(frame_id=frame_id, stamp=ns_to_time(stamp_ns))
+    res = float(grid.lattice_resolution_m)
+    h, w = grid.occupied.shape
+    markers = [Marker(header=header, action=Marker.DELETEALL)]
+
+    def marker(ns: str, mtype: int, scale: float, color: ColorRGBA) -> Marker:
+        m = Marker(header=header, ns=ns, id=0, type=mtype, action=Marker.ADD, color=color)
+        m.pose.orientation.w = 1.0
+        m.scale.x = m.scale.y = m.scale.z = scale
+        return m
+
+    if w * h <= MAX_POINT_MARKERS:
+        pts = marker("lattice_points", Marker.SPHERE_LIST, 0.15 * res, _color(0.3, 0.3, 0.3, 0.8))
+        ys, xs = np.nonzero(np.ones((h, w), dtype=bool))
+        pts.points = _points(grid, zip(xs, ys))
+        markers.append(pts)
+    ys, xs = np.nonzero(grid.occupied)
+    if len(xs) <= MAX_POINT_MARKERS:
+        obs = marker("obstacles", Marker.CUBE_LIST, res, _color(0.1, 0.1, 0.1, 0.9))
+        obs.scale.z = 0.1 * res
+        obs.points = _points(grid, zip(xs, ys))
+        markers.append(obs)
+    if goals:
+        gm = marker("goals", Marker.CUBE_LIST, 0.8 * res, _color(0.9, 0.2, 0.2, 0.6))
+        gm.scale.z = 0.05 * res
+        gm.points = _points(grid, goals, 0.01)
+        markers.append(gm)
+    if path is not None and path.poses:
+        tm = marker("trajectory", Marker.LINE_STRIP, 0.1 * res, _color(0.1, 0.4, 1.0, 1.0))
+        tm.points = ([_points(grid, [start], 0.05)[0]] if start is not None else [])
+        tm.points += [Point(x=p.pose.position.x, y=p.pose.position.y, z=0.05) for p in path.poses]
+        markers.append(tm)
+    if window is not None:
+        ox, oy, ww, wh = window
+        x0, y0 = grid.origin_xy_m
+        wm = marker("window", Marker.LINE_STRIP, 0.05 * res, _color(1.0, 0.6, 0.0, 1.0))
+        corners = [(ox, oy), (ox + ww, oy), (ox + ww, oy + wh), (ox, oy + wh), (ox, oy)]
+        wm.points = [Point(x=x0 + cx * res, y=y0 + cy * res, z=0.02) for cx, cy in corners]
+        markers.append(wm)
+    return MarkerArray(markers=markers)

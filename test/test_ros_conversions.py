@@ -1,0 +1,386 @@
+"""Message conversions of the ROS node (no DDS): grids, poses, Path, markers, windows, parameters."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+pytest.importorskip("rclpy")
+pytest.importorskip("nav_msgs.msg")
+
+from geometry_msgs.msg import Pose, Quaternion  # noqa: E402
+from nav_msgs.msg import OccupancyGrid  # noqa: E402
+
+from qlattice_planner.backends import QubitBudgetError  # noqa: E402
+from qlattice_planner.lattice import (Configuration, Lattice, PrimitiveSet, Trajectory,  # noqa: E402
+                                      make_primitive)
+from qlattice_planner.maps.lattice_builder import LatticeGrid, map_to_occupied  # noqa: E402
+from qlattice_planner.maps.model import MapData  # noqa: E402
+from qlattice_planner.ros import ERROR_CODES  # noqa: E402
+from qlattice_planner.ros.conversions import (PlanarPose, RequestError,  # noqa: E402
+                                              configuration_to_pose, lattice_markers,
+                                              map_to_occupancy_grid, normalize_quaternion,
+                                              occupancy_grid_to_map, occupied_to_map,
+                                              planar_to_cell, pose_to_configuration,
+                                              pose_to_planar, quaternion_from_yaw, time_to_ns,
+                                              trajectory_cells, trajectory_to_path,
+                                              yaw_from_quaternion)
+from qlattice_planner.ros.windowing import (BudgetExceeded, choose_window, max_step,  # noqa: E402
+                                            reach_box)
+from qlattice_planner.scenario import config_dir  # noqa: E402
+
+
+# ------------------------------------------------------------------ helpers
+
+
+def grid_msg(width, height, resolution=0.5, origin=(0.0, 0.0), data=None, frame="map"):
+    msg = OccupancyGrid()
+    msg.header.frame_id = frame
+    msg.info.width, msg.info.height = width, height
+    msg.info.resolution = resolution
+    msg.info.origin.position.x, msg.info.origin.position.y = origin
+    msg.info.origin.orientation.w = 1.0
+    msg.data = [0] * (width * height) if data is None else list(data)
+    return msg
+
+
+def pose(x, y, q=(0.0, 0.0, 0.0, 1.0)):
+    p = Pose()
+    p.position.x, p.position.y = x, y
+    p.orientation = Quaternion(x=q[0], y=q[1], z=q[2], w=q[3])
+    return p
+
+
+def ns(stamp):
+    return time_to_ns(stamp)
+
+
+# ------------------------------------------------------------------ grid <-> lattice
+
+
+def test_occupancy_grid_row_major_non_square_with_origin_offset():
+    w, h = 5, 3
+    data = [0] * (w * h)
+    data[1 * w + 4] = 100     # map cell (mx=4, my=1)
+    data[2 * w + 0] = -1      # unknown (0, 2)
+    msg = grid_msg(w, h, 0.25, origin=(-1.5, 2.0), data=data, frame="map")
+    m = occupancy_grid_to_map(msg)
+    assert (m.width, m.height) == (5, 3)
+    assert m.occupancy[1, 4] == 100 and m.occupancy[2, 0] == -1 and m.occupancy.sum() == 99
+    assert m.origin_xy_m == (-1.5, 2.0) and m.resolution_m == 0.25 and m.frame_id == "map"
+    back = map_to_occupancy_grid(m)
+    assert list(back.data) == data
+    assert (back.info.width, back.info.height, back.info.resolution) == (5, 3, 0.25)
+    assert (back.info.origin.position.x, back.info.origin.position.y) == (-1.5, 2.0)
+
+    grid = map_to_occupied(m, m.resolution_m)
+    assert grid.occupied.shape == (3, 5)
+    assert grid.occupied[1, 4] and grid.occupied[2, 0] and grid.occupied.sum() == 2
+    # cell centres carry the origin offset; world_to_cell inverts them
+    assert grid.cell_center(4, 1) == pytest.approx((-1.5 + 4.5 * 0.25, 2.0 + 1.5 * 0.25))
+    for ix in range(5):
+        for iy in range(3):
+            assert grid.world_to_cell(*grid.cell_center(ix, iy)) == (ix, iy)
+    assert grid.world_to_cell(-1.51, 2.1) is None
+    assert grid.world_to_cell(-1.5 + 5 * 0.25 + 1e-9, 2.1) is None
+
+
+def test_coarser_lattice_on_non_square_map():
+    occ = np.zeros((6, 10), dtype=bool)
+    occ[5, 9] = True
+    m = occupied_to_map(occ, 0.1, origin_xy_m=(1.0, -2.0))
+    grid = map_to_occupied(m, 0.2)
+    assert grid.occupied.shape == (3, 5)
+    assert grid.occupied[2, 4] and grid.occupied.sum() == 1
+    assert grid.cell_center(0, 0) == pytest.approx((1.1, -1.9))
+
+
+@pytest.mark.parametrize("mutate, needle", [
+    (lambda m: setattr(m, "data", [0] * 7), "7 cells"),
+    (lambda m: setattr(m.info, "resolution", 0.0), "resolution"),
+    (lambda m: setattr(m.info, "resolution", -1.0), "resolution"),
+    (lambda m: setattr(m.info, "resolution", float("nan")), "resolution"),
+    (lambda m: setattr(m.info, "resolution", float("inf")), "resolution"),
+    (lambda m: setattr(m.info, "width", 0) or setattr(m, "data", []), "empty"),
+    (lambda m: setattr(m.info.origin.position, "x", float("nan")), "origin"),
+    (lambda m: setattr(m.info.origin, "orientation", quaternion_from_yaw(0.5)), "rotated"),
+])
+def test_invalid_maps_are_rejected(mutate, needle):
+    msg = grid_msg(4, 2)
+    mutate(msg)
+    with pytest.raises(RequestError) as err:
+        occupancy_grid_to_map(msg)
+    assert err.value.code == "INVALID_MAP"
+    assert needle in err.value.message
+
+
+def test_zero_quaternion_origin_is_identity():
+    msg = grid_msg(4, 2)
+    msg.info.origin.orientation = Quaternion(x=0.0, y=0.0, z=0.0, w=0.0)
+    assert occupancy_grid_to_map(msg).width == 4
+
+
+# ------------------------------------------------------------------ poses
+
+
+def test_quaternion_normalise_or_reject():
+    q, note = normalize_quaternion(0.0, 0.0, 0.0, 1.0)
+    assert q == (0.0, 0.0, 0.0, 1.0) and note == ""
+    qz = quaternion_from_yaw(0.7)
+    q, note = normalize_quaternion(0.0, 0.0, 3 * qz.z, 3 * qz.w)
+    assert math.sqrt(sum(c * c for c in q)) == pytest.approx(1.0)
+    assert yaw_from_quaternion(q) == pytest.approx(0.7)
+    assert "normalised" in note
+    with pytest.raises(ValueError, match="zero"):
+        normalize_quaternion(0.0, 0.0, 0.0, 0.0)
+    with pytest.raises(ValueError, match="non-finite"):
+        normalize_quaternion(0.0, 0.0, float("nan"), 1.0)
+    with pytest.raises(ValueError, match="non-finite"):
+        normalize_quaternion(float("inf"), 0.0, 0.0, 1.0)
+
+
+@pytest.mark.parametrize("yaw", [0.0, 0.3, math.pi / 2, -2.0, math.pi - 1e-9])
+def test_yaw_round_trip(yaw):
+    q = quaternion_from_yaw(yaw)
+    assert yaw_from_quaternion((q.x, q.y, q.z, q.w)) == pytest.approx(yaw)
+
+
+def test_pose_validation_codes_and_messages():
+    ok = pose_to_planar(pose(1.0, 2.0, (0, 0, 0, 2.0)), "map", "goal")
+    assert (ok.x, ok.y, ok.yaw) == (1.0, 2.0, 0.0) and "normalised" in ok.notes[0]
+    for what in ("start", "goal"):
+        with pytest.raises(RequestError) as err:
+            pose_to_planar(pose(float("nan"), 0.0), "map", what)
+        assert err.value.code == f"{what.upper()}_OUTSIDE_MAP" and "not finite" in err.value.message
+        with pytest.raises(RequestError) as err:
+            pose_to_planar(pose(0.0, float("inf")), "map", what)
+        assert err.value.code == f"{what.upper()}_OUTSIDE_MAP"
+        with pytest.raises(RequestError) as err:
+            pose_to_planar(pose(0.0, 0.0, (0, 0, 0, 0)), "map", what)
+        assert "zero" in err.value.message and "rejected" in err.value.message
+        with pytest.raises(RequestError) as err:
+            pose_to_planar(pose(0.0, 0.0, (0, 0, float("nan"), 1)), "map", what)
+        assert "non-finite" in err.value.message
+
+
+def test_pose_to_configuration_and_back():
+    occ = np.zeros((3, 5), dtype=bool)
+    occ[2, 3] = True
+    grid = LatticeGrid(occ, 0.5, (-1.0, 1.0))
+    p = PlanarPose(-1.0 + 0.5 * 1.9, 1.0 + 0.5 * 0.1, 0.0, "map")   # inside cell (1, 0)
+    assert pose_to_configuration(grid, p, 1, "start") == Configuration(1, 0, 1)
+    back = configuration_to_pose(grid, Configuration(1, 0, 1), yaw=0.4)
+    assert (back.position.x, back.position.y) == pytest.approx((-1.0 + 0.75, 1.0 + 0.25))
+    assert yaw_from_quaternion((back.orientation.x, back.orientation.y, back.orientation.z,
+                                back.orientation.w)) == pytest.approx(0.4)
+    with pytest.raises(RequestError) as err:
+        planar_to_cell(grid, PlanarPose(-1.01, 1.2, 0.0, "map"), "start")
+    assert err.value.code == "START_OUTSIDE_MAP"
+    with pytest.raises(RequestError) as err:
+        planar_to_cell(grid, PlanarPose(*grid.cell_center(3, 2), 0.0, "map"), "goal")
+    assert err.value.code == "GOAL_OCCUPIED"
+    with pytest.raises(RequestError) as err:
+        planar_to_cell(grid, PlanarPose(10.0, 1.2, 0.0, "map"), "goal")
+    assert err.value.code == "GOAL_OUTSIDE_MAP"
+
+
+# ------------------------------------------------------------------ trajectory -> Path
+
+
+def test_reference_trajectory_to_path(paper):
+    traj = paper.follow((4, 3, 0))   # (0,0,low) -(0,2)-> (0,2,high) -(1,3)-> (1,5,high)
+    assert traj is not None and traj.configurations[-1] == Configuration(1, 5, 1)
+    res = 0.5
+    grid = LatticeGrid(paper.occupied, res, (2.0, -1.0))
+    t0 = 1_000_000_000 * 100 + 5
+    path = trajectory_to_path(traj, paper.primitives, grid, "map", t0)
+    assert path.header.frame_id == "map" and ns(path.header.stamp) == t0
+    swept = [c for cells in traj.swept_cells() for c in cells]
+    assert swept == [(0, 1), (0, 2), (0, 3), (1, 4), (1, 5)]
+    assert len(path.poses) == len(swept)
+    for ps, cell in zip(path.poses, swept):
+        assert ps.header.frame_id == "map"
+        assert grid.world_to_cell(ps.pose.position.x, ps.pose.position.y) == cell
+        assert (ps.pose.position.x, ps.pose.position.y) == pytest.approx(grid.cell_center(*cell))
+    yaws = [yaw_from_quaternion((p.pose.orientation.x, p.pose.orientation.y, p.pose.orientation.z,
+                                 p.pose.orientation.w)) for p in path.poses]
+    assert yaws[:2] == pytest.approx([math.atan2(2, 0)] * 2)
+    assert yaws[2:] == pytest.approx([math.atan2(3, 1)] * 3)
+    stamps = [ns(p.header.stamp) - t0 for p in path.poses]
+    assert all(a < b for a, b in zip(stamps, stamps[1:]))
+    d1 = paper.primitives.duration_s(traj.primitives[0], res)
+    d2 = paper.primitives.duration_s(traj.primitives[1], res)
+    # low (0.5 m/s) -> high (1.0 m/s) over 2 cells of 0.5 m: 1 m / 0.75 m/s
+    assert d1 == pytest.approx(1.0 / 0.75)
+    assert stamps[1] * 1e-9 == pytest.approx(d1, abs=1e-9)          # end of primitive 1
+    assert stamps[0] * 1e-9 == pytest.approx(d1 / 2, abs=1e-9)      # halfway
+    assert stamps[-1] * 1e-9 == pytest.approx(d1 + d2, abs=1e-9)    # arrival at the goal
+    assert stamps[2] * 1e-9 == pytest.approx(d1 + 0.3 * d2, abs=1e-9)  # projection 3/10
+
+
+def test_path_skips_nulls_and_handles_custom_cells():
+    classes = ("a",)
+    curve = make_primitive(2, 1, 0, 0, cells=[(1, 0), (1, 1), (2, 1)], cost=3.0)
+    prims = PrimitiveSet(classes, ((curve,),), (2.0,))
+    grid = LatticeGrid(np.zeros((4, 4), dtype=bool), 1.0)
+    from qlattice_planner.lattice import follow
+    traj = follow(Lattice(4, 4, classes), prims, grid.occupied, Configuration(0, 0, 0), (0, 1, 0))
+    assert traj.codes == (1,)
+    cells = trajectory_cells(traj, prims, 1.0)
+    assert [c.cell for c in cells] == [(1, 0), (1, 1), (2, 1)]
+    times = [c.time_s for c in cells]
+    assert times == sorted(times) and times[-1] == pytest.approx(math.hypot(2, 1) / 2.0)
+    assert all(c.yaw == pytest.approx(math.atan2(1, 2)) for c in cells)
+
+
+def test_path_of_a_trajectory_without_moves():
+    traj = Trajectory((), (), (Configuration(2, 1, 0),), 0.0)
+    grid = LatticeGrid(np.zeros((3, 4), dtype=bool), 0.5)
+    prims = PrimitiveSet(("a",), ((make_primitive(0, 1, 0, 0),),))
+    path = trajectory_to_path(traj, prims, grid, "map", 7, start_yaw=1.0)
+    assert len(path.poses) == 1
+    assert (path.poses[0].pose.position.x, path.poses[0].pose.position.y) == (1.25, 0.75)
+
+
+def test_lattice_markers(paper):
+    occ = np.zeros((8, 4), dtype=bool)
+    occ[3, 2] = True
+    grid = LatticeGrid(occ, 0.5)
+    traj = paper.follow((4, 3, 0))
+    path = trajectory_to_path(traj, paper.primitives, grid, "map", 0)
+    arr = lattice_markers(grid, "map", 0, goals=[(1, 5)], path=path, start=(0, 0),
+                          window=(0, 0, 4, 8))
+    by_ns = {m.ns: m for m in arr.markers}
+    assert arr.markers[0].action == arr.markers[0].DELETEALL
+    assert len(by_ns["lattice_points"].points) == 32
+    assert [(p.x, p.y) for p in by_ns["obstacles"].points] == [(1.25, 1.75)]
+    assert [(p.x, p.y) for p in by_ns["goals"].points] == [(0.75, 2.75)]
+    assert len(by_ns["trajectory"].points) == 1 + len(path.poses)
+    assert len(by_ns["window"].points) == 5
+    assert all(m.header.frame_id == "map" for m in arr.markers)
+
+
+# ------------------------------------------------------------------ windows
+
+
+def _fake_build(limit, per_bit=2, base=3):
+    """A build() whose qubit count grows with the window's bits, like a gate-level oracle."""
+    from qlattice_planner.lattice import bits_for
+    calls = []
+
+    def build(sub, offset):
+        q = base + per_bit * (bits_for(sub.width) + bits_for(sub.height))
+        calls.append((sub.width, sub.height, offset, q))
+        if q > limit:
+            raise QubitBudgetError(q, limit)
+        return q
+    return build, calls
+
+
+def test_reach_crop_is_exact_and_unreachable_goal(paper):
+    grid = LatticeGrid(np.zeros((64, 64), dtype=bool), 1.0)
+    step = max_step(paper.primitives)
+    assert step == 3
+    assert reach_box(grid, (30, 30), 1, step) == (27, 27, 33, 33)
+    build, calls = _fake_build(limit=100)
+    choice = choose_window(grid, (30, 30), (31, 32), 1, step, build)
+    assert choice.reason == "reach" and choice.rect == (27, 27, 7, 7)
+    build, calls = _fake_build(limit=100)
+    assert choose_window(grid, (30, 30), (30, 40), 1, step, build) is None and not calls
+    # the whole grid when the reach box covers it
+    small = LatticeGrid(np.zeros((8, 4), dtype=bool), 0.5)
+    choice = choose_window(small, (0, 0), (1, 5), 3, step, _fake_build(100)[0])
+    assert choice.reason == "full" and choice.grid is small and choice.offset == (0, 0)
+
+
+def test_qubit_budget_window_and_refusal():
+    grid = LatticeGrid(np.zeros((64, 64), dtype=bool), 1.0)
+    # reach box 64x64 (bits 6+6 -> 27 qubits); limit 19 -> bits 8 in total, e.g. 16x16
+    build, calls = _fake_build(limit=19)
+    choice = choose_window(grid, (10, 10), (14, 12), 20, 3, build)
+    assert choice.reason == "qubit_budget" and choice.built <= 19
+    w, h = choice.grid.width, choice.grid.height
+    assert (w, h) == (16, 16)
+    ox, oy = choice.offset
+    assert ox <= 10 <= ox + w - 1 and ox <= 14 <= ox + w - 1 and oy <= 10 and 12 < oy + h
+    assert len(calls) <= 6   # bisection, not every size
+    with pytest.raises(BudgetExceeded) as err:
+        choose_window(grid, (10, 10), (14, 12), 20, 3, _fake_build(limit=5)[0])
+    assert "27 qubits" in str(err.value) and "max_qubits = 5" in str(err.value)
+
+
+# ------------------------------------------------------------------ parameters
+
+
+def _values(**changes):
+    from qlattice_planner.ros.node import PARAMETERS
+    v = {k: spec.default for k, spec in PARAMETERS.items()}
+    v.update(changes)
+    return v
+
+
+def test_planner_yaml_holds_every_parameter_default():
+    from qlattice_planner.ros import NODE_NAME
+    from qlattice_planner.ros.node import PARAMETERS
+    data = yaml.safe_load((config_dir() / "planner.yaml").read_text())
+    params = data[NODE_NAME]["ros__parameters"]
+    assert set(params) == set(PARAMETERS)
+    for name, spec in PARAMETERS.items():
+        assert params[name] == spec.default, name
+        assert type(params[name]) is type(spec.default), name
+
+
+def test_default_settings_reproduce_the_reference(paper):
+    from qlattice_planner.ros.node import Settings
+    s = Settings.from_values(_values())
+    assert s.depth == paper.depth == 3
+    assert s.primitives == paper.primitives
+    assert s.primitives_path == config_dir() / "primitives" / "paper_velocity.yaml"
+    assert s.start_class == 0 and s.config.backend == "aer-compiled"
+    assert s.config.seed is None and s.lattice_resolution == 0.0
+
+
+@pytest.mark.parametrize("changes, needle", [
+    (dict(backend="nope"), "backend 'nope'"),
+    (dict(depth=0), "depth"),
+    (dict(shots=0), "shots"),
+    (dict(iteration_policy="schedule", schedule=[]), "schedule"),
+    (dict(iteration_policy="sometimes"), "iteration_policy"),
+    (dict(primitives_file="/nonexistent/prims.yaml"), "cannot read"),
+    (dict(start_class="medium"), "start_class 'medium'"),
+    (dict(map_frame=""), "map_frame"),
+])
+def test_invalid_settings_are_rejected_with_a_reason(changes, needle):
+    from qlattice_planner.ros.node import Settings
+    with pytest.raises(ValueError) as err:
+        Settings.from_values(_values(**changes))
+    assert needle in str(err.value)
+    assert "\n" not in str(err.value)
+
+
+def test_malformed_primitive_file_gives_the_scenario_error_line(tmp_path):
+    from qlattice_planner.ros.node import Settings
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("classes: [a]\nprimitives:\n  a:\n    - {dx: 1}\n")
+    with pytest.raises(ValueError) as err:
+        Settings.from_values(_values(primitives_file=str(bad)))
+    assert str(err.value).startswith(str(bad)) and "dy" in str(err.value)
+    good = tmp_path / "good.yaml"
+    good.write_text("classes: [a, b]\nprimitives:\n  a:\n    - {dx: 1, dy: 0, to: b}\n")
+    s = Settings.from_values(_values(primitives_file=str(good), start_class="b"))
+    assert s.start_class == 1 and s.primitives.classes == ("a", "b")
+
+
+def test_error_codes_cover_nav2_names():
+    for code in ("NONE", "START_OUTSIDE_MAP", "GOAL_OUTSIDE_MAP", "START_OCCUPIED",
+                 "GOAL_OCCUPIED", "NO_VALID_PATH", "TIMEOUT", "INVALID_MAP", "FRAME_MISMATCH",
+                 "QUBIT_BUDGET", "CANCELED"):
+        assert code in ERROR_CODES
+
+
+def test_occupancy_grid_to_map_returns_map_data():
+    # MapData is what occupancy_grid_to_map returns
+    assert isinstance(occupancy_grid_to_map(grid_msg(2, 2)), MapData)
