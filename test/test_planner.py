@@ -149,3 +149,27 @@ def test_bit_order_end_to_end(paper):
         assert unpack_codes(top, 3, 3) == codes
         assert counts[top] >= 190
     assert IdealBackend(cand).sample(t, 10, 1).keys() >= {enum.solution_indices[0]}
+
+
+def test_cost_bounded_oracle_marks_only_cheaper_solutions(paper):
+    from qlattice_planner.quantum.bitsim import run_oracle
+    from qlattice_planner.quantum.oracle import build_oracle
+    enum = enumerate_sequences(paper)
+    for bound in (5.17, 5.3, 6.0):
+        oracle = build_oracle(paper, cost_below=bound)
+        check = run_oracle(oracle.circuit(), oracle.layout.prim_qubits, oracle.layout.phase)
+        assert check.clean
+        assert np.array_equal(check.marked, enum.marked & (enum.cost < bound - 1e-9))
+
+
+@pytest.mark.parametrize("backend", ["ideal", "aer-compiled"])
+def test_adaptive_search_reaches_the_astar_optimum(paper, backend):
+    from qlattice_planner.classical import astar
+    best = astar(paper)
+    for seed in range(3):
+        res = plan(paper, PlannerConfig(backend=backend, policy="adaptive", shots=4, seed=seed))
+        assert res.status is PlanStatus.FOUND
+        assert math.isclose(res.trajectory.cost, best.cost)
+        assert res.cost_history == sorted(res.cost_history, reverse=True)
+        assert math.isclose(res.cost_history[-1], best.cost)
+        assert "optimal with high probability" in res.message

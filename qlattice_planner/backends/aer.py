@@ -112,6 +112,11 @@ class AerStatevectorBackend(_GateLevelBackend):
 
     def __init__(self, scenario: Scenario, device: str = "CPU", oracle: Oracle | None = None):
         super().__init__(scenario, AerSimulator(method="statevector", device=device), oracle)
+        self.device = device
+
+    def with_cost_bound(self, cost_below: float) -> "AerStatevectorBackend":
+        return AerStatevectorBackend(self.scenario, self.device,
+                                     build_oracle(self.scenario, cost_below))
 
 
 class AerMPSBackend(_GateLevelBackend):
@@ -120,6 +125,9 @@ class AerMPSBackend(_GateLevelBackend):
     def __init__(self, scenario: Scenario, oracle: Oracle | None = None):
         super().__init__(scenario, AerSimulator(method="matrix_product_state"), oracle)
 
+    def with_cost_bound(self, cost_below: float) -> "AerMPSBackend":
+        return AerMPSBackend(self.scenario, build_oracle(self.scenario, cost_below))
+
 
 class AerCompiledBackend(_SimulatedBackend):
     name = "aer-compiled"
@@ -127,6 +135,11 @@ class AerCompiledBackend(_SimulatedBackend):
     def __init__(self, scenario: Scenario, device: str = "CPU", oracle: Oracle | None = None):
         super().__init__(scenario, AerSimulator(method="statevector", device=device))
         self.oracle = oracle or build_oracle(scenario)
+        self.device = device
+
+    def with_cost_bound(self, cost_below: float) -> "AerCompiledBackend":
+        return AerCompiledBackend(self.scenario, self.device,
+                                  build_oracle(self.scenario, cost_below))
 
     @cached_property
     def marked(self) -> np.ndarray:
@@ -161,6 +174,10 @@ class QiskitBackend(Backend):
     @property
     def qubits(self) -> int:
         return self.oracle.num_qubits
+
+    def with_cost_bound(self, cost_below: float) -> "QiskitBackend":
+        return QiskitBackend(self.scenario, self.target, build_oracle(self.scenario, cost_below),
+                             self.optimization_level)
 
     def _is_sampler(self) -> bool:
         return not hasattr(self.target, "target") and hasattr(self.target, "run")

@@ -42,6 +42,11 @@ class Backend(ABC):
     def sample(self, iterations: int, shots: int, seed: int | None) -> Counts:
         """Counts of measured sequence indices after ``iterations`` Grover iterations."""
 
+    def with_cost_bound(self, cost_below: float) -> "Backend":
+        """The same backend over an oracle that marks only solutions cheaper than
+        ``cost_below`` (Grover adaptive search)."""
+        raise NotImplementedError(f"{self.name} does not support cost-bounded oracles")
+
     def sweep(self, iterations: Sequence[int], shots: int, seed: int | None) -> list[Counts]:
         """Counts for several iteration counts (backends may share one simulation)."""
         return [self.sample(t, shots, None if seed is None else seed + i)

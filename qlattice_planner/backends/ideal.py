@@ -41,6 +41,11 @@ class IdealBackend(Backend):
     def qubits(self) -> int:
         return self.scenario.bits_per_step * self.scenario.depth
 
+    def with_cost_bound(self, cost_below: float) -> "IdealBackend":
+        enum = enumerate_sequences(self.scenario)
+        cheaper = enum.marked & (enum.cost < cost_below - 1e-9)
+        return IdealBackend(self.scenario, np.flatnonzero(cheaper))
+
     def sample(self, iterations: int, shots: int, seed: int | None) -> Counts:
         rng = np.random.default_rng(seed)
         p_good = success_probability(iterations, len(self.marked), self.space)

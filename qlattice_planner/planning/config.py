@@ -13,6 +13,7 @@ class IterationPolicy(str, Enum):
     OPTIMAL = "optimal"    #: T = floor(pi / (4 asin(sqrt(M/N)))), M from the classical reference
     BBHT = "bbht"          #: Boyer-Brassard-Hoyer-Tapp, M unknown, lambda = 6/5
     SCHEDULE = "schedule"  #: attempt i uses ``schedule[i]``
+    ADAPTIVE = "adaptive"  #: Grover adaptive search: BBHT, then only cheaper trajectories marked
 
 
 BACKENDS = ("aer-statevector", "aer-mps", "aer-compiled", "ideal")

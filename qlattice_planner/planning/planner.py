@@ -17,11 +17,15 @@ from typing import Callable
 
 import numpy as np
 
-from ..backends import Backend, Counts, make_backend
+from ..backends import Backend, Counts, QubitBudgetError, make_backend
 from ..classical import enumerate_sequences, unpack_codes
 from ..lattice import Trajectory
 from ..scenario import Scenario
 from .config import IterationPolicy, PlannerConfig
+
+
+#: Costs closer than this are equal (float sums of primitive costs).
+_COST_EPS = 1e-9
 
 
 class PlanStatus(str, Enum):
@@ -59,6 +63,7 @@ class PlanResult:
     trajectory: Trajectory | None = None
     planning_time_s: float = 0.0
     message: str = ""
+    cost_history: list[float] = field(default_factory=list)
 
     def to_dict(self) -> dict:
         traj = None
@@ -75,6 +80,7 @@ class PlanResult:
             "samples": [{"primitives": list(s.codes), "count": s.count, "valid": s.valid}
                         for s in self.samples],
             "trajectory": traj, "planning_time_s": self.planning_time_s, "message": self.message,
+            "cost_history": self.cost_history,
         }
 
 
@@ -150,30 +156,39 @@ def plan(scenario: Scenario, config: PlannerConfig = PlannerConfig(),
                         num_solutions, policy.value)
     rng = np.random.default_rng(config.seed)
 
-    def attempt(iterations: int) -> bool:
+    def attempt(iterations: int, runner: Backend = backend, cost_below: float | None = None) -> bool:
+        """One circuit run; True when it measured a valid trajectory (cheaper than
+        ``cost_below`` when given). The best trajectory so far is kept."""
         if should_cancel is not None and should_cancel():
             raise _Stop(PlanStatus.CANCELED, "request superseded or canceled")
         if deadline is not None and time.perf_counter() > deadline:
             raise _Stop(PlanStatus.TIMEOUT, f"planning exceeded {timeout_s:.3g} s")
         seed = int(rng.integers(0, 2**31 - 1))
-        counts = backend.sample(iterations, config.shots, seed)
+        counts = runner.sample(iterations, config.shots, seed)
         samples, best, valid = check_counts(scenario, counts)
         result.attempts += 1
         result.iterations_used.append(iterations)
         result.oracle_calls += iterations * config.shots
         result.shots += config.shots
         result.samples, result.valid_shots = samples, valid
-        if best is not None:
-            result.trajectory = best
-            result.status = PlanStatus.FOUND
-            return True
-        return False
+        if best is None or (cost_below is not None and best.cost >= cost_below - _COST_EPS):
+            return False
+        result.trajectory = best
+        result.status = PlanStatus.FOUND
+        return True
 
+    def bbht(run) -> bool:
+        return _run_bbht(run, rng, space, config.bbht_lambda)
+
+    no_path = f"no valid trajectory within depth {scenario.depth}"
     try:
         if policy is IterationPolicy.OPTIMAL and num_solutions == 0:
-            result.message = f"no valid trajectory within depth {scenario.depth}"
-        elif policy is IterationPolicy.BBHT:
-            _run_bbht(attempt, rng, space, config.bbht_lambda, result, scenario.depth)
+            result.message = no_path
+        elif policy in (IterationPolicy.BBHT, IterationPolicy.ADAPTIVE):
+            if not bbht(attempt):
+                result.message = f"{no_path} (BBHT bound of {bbht_bound(space)} iterations reached)"
+            elif policy is IterationPolicy.ADAPTIVE:
+                _improve(scenario, config, backend, result, bbht, attempt)
         else:
             for i in range(config.max_attempts):
                 if policy is IterationPolicy.SCHEDULE:
@@ -196,17 +211,42 @@ def plan(scenario: Scenario, config: PlannerConfig = PlannerConfig(),
     return result
 
 
-def _run_bbht(attempt, rng: np.random.Generator, space: int, lam: float,
-              result: PlanResult, depth: int) -> None:
-    """Boyer-Brassard-Hoyer-Tapp: t uniform in [0, m), m grows by lambda up to sqrt(N)."""
+def _run_bbht(attempt, rng: np.random.Generator, space: int, lam: float) -> bool:
+    """Boyer-Brassard-Hoyer-Tapp: t uniform in [0, m), m grows by lambda up to sqrt(N).
+
+    Returns False once the total iterations pass :func:`bbht_bound`.
+    """
     m_range = 1.0
     bound = bbht_bound(space)
     used = 0
     while used <= bound:
         t = int(rng.integers(0, max(1, int(math.ceil(m_range)))))
         if attempt(t):
-            return
+            return True
         used += max(t, 1)
         m_range = min(lam * m_range, math.sqrt(space))
-    result.message = (f"no valid trajectory within depth {depth} "
-                      f"(BBHT bound of {bound} iterations reached)")
+    return False
+
+
+def _improve(scenario: Scenario, config: PlannerConfig, backend: Backend, result: PlanResult,
+             bbht, attempt) -> None:
+    """Grover adaptive search: mark only trajectories cheaper than the best so far,
+    search again with BBHT, and stop when no cheaper one turns up within its bound."""
+    result.cost_history = [result.trajectory.cost]
+    while True:
+        bound = result.trajectory.cost
+        try:
+            runner = backend.with_cost_bound(bound)
+        except QubitBudgetError as exc:
+            result.message = f"stopped improving: cost-bounded oracle {exc}"
+            return
+        if runner.qubits > config.max_qubits:
+            result.message = (f"stopped improving: cost-bounded oracle needs {runner.qubits} "
+                              f"qubits, more than max_qubits = {config.max_qubits}")
+            return
+        result.qubits = max(result.qubits, runner.qubits)
+        if not bbht(lambda t: attempt(t, runner, bound)):
+            result.message = (f"no trajectory cheaper than {bound:.6g} found within the BBHT "
+                              f"bound: optimal with high probability")
+            return
+        result.cost_history.append(result.trajectory.cost)

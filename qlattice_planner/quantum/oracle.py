@@ -115,13 +115,91 @@ def encode(scenario: Scenario, compact: np.ndarray) -> np.ndarray:
     return x | (y << lat.x_bits) | (c << (lat.x_bits + lat.y_bits))
 
 
+@dataclass(frozen=True)
+class StateMachine:
+    """What the oracle walks: states, their register codes and per-code tables.
+
+    For plain planning a state is a configuration. For Grover adaptive search
+    (a cost bound) it is a configuration with the cost spent so far.
+
+    Attributes
+    ----------
+    valid, next : ndarray, shape (num_codes, num_states)
+        V and P over state ids.
+    accept : ndarray of bool, same shape
+        The last step's C: the code is valid here and lands in an accepted state.
+    encoding : ndarray of int64, shape (num_states,)
+        Register value of each state.
+    bits : int
+        Width of the state register.
+    start : int
+        State id of the start.
+    """
+
+    valid: np.ndarray
+    next: np.ndarray
+    accept: np.ndarray
+    encoding: np.ndarray
+    bits: int
+    start: int
+
+
+def plain_machine(scenario: Scenario) -> StateMachine:
+    """States are configurations; accept = valid and the next configuration is a goal."""
+    tab = scenario.tables
+    ids = np.arange(scenario.lattice.num_configurations)
+    return StateMachine(tab.valid, tab.next, tab.valid & scenario.goal_mask[tab.next],
+                        encode(scenario, ids), scenario.lattice.config_bits, scenario.start_index)
+
+
+def cost_bounded_machine(scenario: Scenario, cost_below: float) -> StateMachine:
+    """States are (configuration, cost so far); accept also needs total cost < ``cost_below``.
+
+    Cost levels are the distinct partial costs reachable in d-1 steps that are
+    still below the bound; every costlier partial trajectory shares one
+    "too expensive" level (costs are non-negative, so it can never be accepted).
+    """
+    tab = scenario.tables
+    n_conf = scenario.lattice.num_configurations
+    eps = 1e-9
+    frontier = {(scenario.start_index, 0.0)}
+    seen_costs = {0.0}
+    for _ in range(scenario.depth - 1):
+        nxt = set()
+        for s, c in frontier:
+            for j in np.flatnonzero(tab.valid[:, s]):
+                total = round(c + float(tab.cost[j, s]), 9)
+                if total < cost_below - eps:
+                    nxt.add((int(tab.next[j, s]), total))
+                    seen_costs.add(total)
+        frontier |= nxt
+    levels = sorted(seen_costs) + [np.inf]           # last level: too expensive
+    level_of = {c: i for i, c in enumerate(levels)}
+    n_lev = len(levels)
+    cost_arr = np.array(levels)
+    state_conf = np.tile(np.arange(n_conf), n_lev)
+    state_level = np.repeat(np.arange(n_lev), n_conf)
+    valid = tab.valid[:, state_conf]
+    spent = cost_arr[state_level][None, :] + tab.cost[:, state_conf]
+    rounded = np.round(spent, 9)
+    nxt_level = np.full(spent.shape, n_lev - 1)
+    for c, i in level_of.items():
+        nxt_level[np.isclose(rounded, c, rtol=0, atol=1e-9)] = i
+    nxt = tab.next[:, state_conf] + n_conf * nxt_level
+    accept = valid & scenario.goal_mask[tab.next[:, state_conf]] & (spent < cost_below - eps)
+    cb = scenario.lattice.config_bits
+    level_bits = max(1, int(np.ceil(np.log2(n_lev))))
+    encoding = encode(scenario, state_conf) | (state_level << cb)
+    return StateMachine(valid, nxt, accept, encoding, cb + level_bits, scenario.start_index)
+
+
 class _Builder:
-    def __init__(self, scenario: Scenario) -> None:
+    def __init__(self, scenario: Scenario, machine: StateMachine) -> None:
         self.sc = scenario
-        self.tables = scenario.tables
+        self.mc = machine
         self.m = scenario.bits_per_step
         self.d = scenario.depth
-        self.cb = scenario.lattice.config_bits
+        self.cb = machine.bits
         self.n_codes = scenario.primitives.num_codes
         self.next_qubit = 0
         self.registers: list[tuple[str, list[int]]] = []
@@ -146,10 +224,10 @@ class _Builder:
             out.append(Gate(controls, state, target))
 
     def build(self) -> Oracle:
-        sc, tab, m, d, cb = self.sc, self.tables, self.m, self.d, self.cb
+        sc, tab, m, d, cb = self.sc, self.mc, self.m, self.d, self.cb
         prim = [self.alloc(f"p{k}", m) for k in range(d)]
         codes = np.arange(self.n_codes)
-        start = sc.start_index
+        start = tab.start
 
         # Reachable configurations before each step (compact indices).
         reach = [np.array([start])]
@@ -171,20 +249,19 @@ class _Builder:
         conf_regs = [conf] if d >= 2 else []
 
         if d == 1:
-            good = tab.valid[:, start] & sc.goal_mask[tab.next[:, start]]
-            self.emit(synthesize(good), prim[0], phase, into=self.mark)
+            self.emit(synthesize(tab.accept[:, start]), prim[0], phase, into=self.mark)
         else:
             # Step 0: the start is classical, so V and P depend on p0 alone.
             valid0 = tab.valid[:, start]
             if 0 in flag_of:
                 self.emit(synthesize(~valid0), prim[0], flag_of[0])
-            nxt0 = encode(sc, tab.next[:, start])
+            nxt0 = tab.encoding[tab.next[:, start]]
             for b in range(cb):
                 self.emit(synthesize(((nxt0 >> b) & 1).astype(bool), valid0), prim[0], conf[b])
             # Middle steps 1..d-2: V then in-place P.
             for k in range(1, d - 1):
                 states = reach[k]
-                enc = encode(sc, states)
+                enc = tab.encoding[states]
                 variables = conf + prim[k]
                 inputs = (enc[None, :] | (codes[:, None] << cb)).ravel()
                 invalid = (~tab.valid[:, states]).ravel()
@@ -196,9 +273,9 @@ class _Builder:
                     conf_regs.append(conf)
             # Last step: C onto the phase qubit, guarded by every flag being 0.
             states = reach[d - 1]
-            enc = encode(sc, states)
+            enc = tab.encoding[states]
             inputs = (enc[None, :] | (codes[:, None] << cb)).ravel()
-            good = (tab.valid[:, states] & sc.goal_mask[tab.next[:, states]]).ravel()
+            good = tab.accept[:, states].ravel()
             guard = tuple((flag_of[k], 0) for k in sorted(flag_of))
             self.emit(_synth_samples(inputs, good, cb + m), conf + prim[d - 1], phase,
                       extra=guard, into=self.mark)
@@ -214,7 +291,7 @@ class _Builder:
         codes = np.arange(self.n_codes)
         cur = np.broadcast_to(enc[None, :], valid.shape)[valid]
         code_of = np.broadcast_to(codes[:, None], valid.shape)[valid]
-        target = encode(self.sc, nxt[valid])
+        target = self.mc.encoding[nxt[valid]]
         changing = [b for b in range(cb) if (((cur ^ target) >> b) & 1).any()]
         best = None
         tried = 0
@@ -293,6 +370,12 @@ def _synth_samples_uncached(inputs: np.ndarray, values: np.ndarray, n: int):
     return synthesize(truth, care)
 
 
-def build_oracle(scenario: Scenario) -> Oracle:
-    """Generate the oracle of a scenario from its lattice tables."""
-    return _Builder(scenario).build()
+def build_oracle(scenario: Scenario, cost_below: float | None = None) -> Oracle:
+    """Generate the oracle of a scenario from its lattice tables.
+
+    With ``cost_below`` it marks only solutions cheaper than that (Grover
+    adaptive search); the state register then also carries the cost level.
+    """
+    machine = (plain_machine(scenario) if cost_below is None
+               else cost_bounded_machine(scenario, cost_below))
+    return _Builder(scenario, machine).build()
