@@ -5,10 +5,12 @@
 # With these defaults a 4x8 OccupancyGrid, a start in cell (0, 0) and a goal in
 # cell (1, 5) reproduce the reference scenario (config/scenarios/paper.yaml):
 # its primitive set, depth 3, lattice resolution = map resolution.
+# This file is the one source of the defaults: the node declares its parameters
+# with these values, and qlattice-plan and PlannerConfig take theirs from here.
 qlattice_planner:
   ros__parameters:
     depth: 3                          # primitive steps d of a trajectory (nulls allowed), 1..16
-    iteration_policy: optimal         # fixed | optimal | bbht | schedule
+    iteration_policy: optimal         # fixed | optimal | bbht | schedule | adaptive
     iterations: 1                     # Grover iterations of the 'fixed' policy
     schedule: [1, 2, 4]               # iterations per attempt of the 'schedule' policy
     max_attempts: 5                   # attempts before giving up when no sample is valid

@@ -224,26 +224,29 @@ def _non_negative(text: str) -> int:
     return value
 
 
-def _backend_args(p: argparse.ArgumentParser, default_backend: str) -> None:
-    p.add_argument("--backend", choices=BACKENDS, default=default_backend)
-    p.add_argument("--shots", type=_positive, default=1000)
-    p.add_argument("--seed", type=int, default=None)
-    p.add_argument("--device", choices=("CPU", "GPU"), default="CPU")
-    p.add_argument("--max-qubits", type=_positive, default=32)
+def _backend_args(p: argparse.ArgumentParser) -> PlannerConfig:
+    """Options shared by plan and sweep; defaults from config/planner.yaml."""
+    d = PlannerConfig()
+    p.add_argument("--backend", choices=BACKENDS, default=d.backend)
+    p.add_argument("--shots", type=_positive, default=d.shots)
+    p.add_argument("--seed", type=int, default=d.seed)
+    p.add_argument("--device", choices=("CPU", "GPU"), default=d.device)
+    p.add_argument("--max-qubits", type=_positive, default=d.max_qubits)
+    return d
 
 
 def _plan_args(p: argparse.ArgumentParser) -> None:
-    _backend_args(p, "aer-statevector")
-    p.add_argument("--policy", choices=[x.value for x in IterationPolicy], default="optimal")
-    p.add_argument("--iterations", type=_non_negative, default=1,
+    d = _backend_args(p)
+    p.add_argument("--policy", choices=[x.value for x in IterationPolicy], default=d.policy.value)
+    p.add_argument("--iterations", type=_non_negative, default=d.iterations,
                    help="Grover iterations for --policy fixed")
-    p.add_argument("--schedule", type=_int_list, default=[1, 2, 4],
+    p.add_argument("--schedule", type=_int_list, default=list(d.schedule),
                    help="iterations per attempt for --policy schedule, e.g. 1,2,4")
-    p.add_argument("--max-attempts", type=_positive, default=5)
+    p.add_argument("--max-attempts", type=_positive, default=d.max_attempts)
 
 
 def _sweep_args(p: argparse.ArgumentParser) -> None:
-    _backend_args(p, "aer-statevector")
+    _backend_args(p)
     p.add_argument("--iterations", dest="iterations_range", type=_int_range, default=list(range(1, 8)),
                    help="iteration counts, e.g. 1-7 or 1,2,4")
     p.add_argument("--plot", type=Path, default=None, help="write the bar chart to this PNG")

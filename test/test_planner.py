@@ -173,3 +173,20 @@ def test_adaptive_search_reaches_the_astar_optimum(paper, backend):
         assert res.cost_history == sorted(res.cost_history, reverse=True)
         assert math.isclose(res.cost_history[-1], best.cost)
         assert "optimal with high probability" in res.message
+
+
+def test_defaults_come_from_planner_yaml():
+    """config/planner.yaml is the one source of defaults for node, CLI and PlannerConfig."""
+    import yaml
+
+    from qlattice_planner.cli import build_parser
+    params = yaml.safe_load((config_dir() / "planner.yaml").read_text())
+    params = params["qlattice_planner"]["ros__parameters"]
+    cfg = PlannerConfig()
+    assert cfg.backend == params["backend"] and cfg.policy.value == params["iteration_policy"]
+    assert cfg.shots == params["shots"] and cfg.max_attempts == params["max_attempts"]
+    assert list(cfg.schedule) == params["schedule"] and cfg.iterations == params["iterations"]
+    assert cfg.max_qubits == params["max_qubits"]
+    args = build_parser().parse_args(["plan"])
+    assert (args.backend, args.policy, args.shots) == (params["backend"],
+                                                       params["iteration_policy"], params["shots"])

@@ -5,6 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from enum import Enum
 
+from .defaults import default
+
 
 class IterationPolicy(str, Enum):
     """How many Grover iterations each attempt uses."""
@@ -21,7 +23,7 @@ BACKENDS = ("aer-statevector", "aer-mps", "aer-compiled", "ideal")
 
 @dataclass(frozen=True)
 class PlannerConfig:
-    """Settings of one planning request.
+    """Settings of one planning request; defaults come from ``config/planner.yaml``.
 
     Attributes
     ----------
@@ -46,14 +48,14 @@ class PlannerConfig:
         Growth factor of BBHT's iteration range.
     """
 
-    backend: str = "aer-compiled"
-    policy: IterationPolicy = IterationPolicy.OPTIMAL
-    iterations: int = 1
-    schedule: tuple[int, ...] = field(default=(1, 2, 4))
-    shots: int = 1000
-    seed: int | None = None
-    max_attempts: int = 5
-    max_qubits: int = 32
+    backend: str = field(default_factory=lambda: default("backend"))
+    policy: IterationPolicy = field(default_factory=lambda: default("iteration_policy"))
+    iterations: int = field(default_factory=lambda: default("iterations"))
+    schedule: tuple[int, ...] = field(default_factory=lambda: tuple(default("schedule")))
+    shots: int = field(default_factory=lambda: default("shots"))
+    seed: int | None = field(default_factory=lambda: None if default("seed") < 0 else default("seed"))
+    max_attempts: int = field(default_factory=lambda: default("max_attempts"))
+    max_qubits: int = field(default_factory=lambda: default("max_qubits"))
     device: str = "CPU"
     bbht_lambda: float = 6.0 / 5.0
 

@@ -45,6 +45,7 @@ from ..maps.lattice_builder import LatticeGrid, map_to_occupied
 from ..maps.map_server import MapError
 from ..maps.model import MapData
 from ..planning import BACKENDS, IterationPolicy, PlannerConfig, PlanStatus, plan
+from ..planning.defaults import default
 from ..scenario import Goal, Scenario, ScenarioError, config_dir, load_primitive_file
 from . import NODE_NAME
 from .conversions import (PlanarPose, RequestError, lattice_markers, occupancy_grid_to_map,
@@ -60,44 +61,42 @@ MAX_PREBUILT_TABLE_ENTRIES = 1 << 22
 
 @dataclass(frozen=True)
 class ParamSpec:
-    default: Any
     description: str
     int_range: tuple[int, int] | None = None
     float_range: tuple[float, float] | None = None
     constraints: str = ""
 
 
-#: Every parameter with its default (``config/planner.yaml`` holds the same values).
+#: Every parameter; the defaults are those of ``config/planner.yaml`` (:func:`default`).
 PARAMETERS: dict[str, ParamSpec] = {
-    "depth": ParamSpec(3, "number of primitive steps d of a trajectory (nulls allowed)",
+    "depth": ParamSpec("number of primitive steps d of a trajectory (nulls allowed)",
                        int_range=(1, 16)),
-    "iteration_policy": ParamSpec("optimal", "Grover iterations per attempt",
+    "iteration_policy": ParamSpec("Grover iterations per attempt",
                                   constraints="one of: " + ", ".join(p.value for p in IterationPolicy)),
-    "iterations": ParamSpec(1, "Grover iterations of the 'fixed' policy", int_range=(0, 100000)),
-    "schedule": ParamSpec([1, 2, 4], "iterations per attempt of the 'schedule' policy",
+    "iterations": ParamSpec("Grover iterations of the 'fixed' policy", int_range=(0, 100000)),
+    "schedule": ParamSpec("iterations per attempt of the 'schedule' policy",
                           constraints="non-empty list of integers >= 0 with policy 'schedule'"),
-    "max_attempts": ParamSpec(5, "attempts before giving up when no sampled sequence is valid",
+    "max_attempts": ParamSpec("attempts before giving up when no sampled sequence is valid",
                               int_range=(1, 1000)),
-    "shots": ParamSpec(1000, "measurements per attempt", int_range=(1, 10_000_000)),
-    "backend": ParamSpec("aer-compiled", "simulation backend",
+    "shots": ParamSpec("measurements per attempt", int_range=(1, 10_000_000)),
+    "backend": ParamSpec("simulation backend",
                          constraints="one of: " + ", ".join(BACKENDS)),
-    "seed": ParamSpec(-1, "seed of the sampling (-1: random)", int_range=(-1, 2**31 - 1)),
-    "primitives_file": ParamSpec("primitives/paper_velocity.yaml",
-                                 "primitive file (YAML); a relative path is resolved against the "
+    "seed": ParamSpec("seed of the sampling (-1: random)", int_range=(-1, 2**31 - 1)),
+    "primitives_file": ParamSpec("primitive file (YAML); a relative path is resolved against the "
                                  "package's config folder"),
-    "lattice_resolution": ParamSpec(0.0, "lattice cell size in metres (0: the map resolution)",
+    "lattice_resolution": ParamSpec("lattice cell size in metres (0: the map resolution)",
                                     float_range=(0.0, 1000.0)),
-    "occupied_threshold": ParamSpec(65, "map values >= this are occupied (0..100)",
+    "occupied_threshold": ParamSpec("map values >= this are occupied (0..100)",
                                     int_range=(0, 100)),
-    "allow_unknown": ParamSpec(False, "treat unknown map cells (-1) as free"),
-    "robot_radius": ParamSpec(0.0, "inflate obstacles by this radius, metres",
+    "allow_unknown": ParamSpec("treat unknown map cells (-1) as free"),
+    "robot_radius": ParamSpec("inflate obstacles by this radius, metres",
                               float_range=(0.0, 100.0)),
-    "max_qubits": ParamSpec(28, "widest circuit allowed; wider problems plan in a window around "
+    "max_qubits": ParamSpec("widest circuit allowed; wider problems plan in a window around "
                                 "start and goal or fail with QUBIT_BUDGET", int_range=(1, 1024)),
-    "planning_timeout": ParamSpec(5.0, "seconds per request (0: no limit)",
+    "planning_timeout": ParamSpec("seconds per request (0: no limit)",
                                   float_range=(0.0, 3600.0)),
-    "map_frame": ParamSpec("map", "frame of the map; goals and starts must be in it"),
-    "start_class": ParamSpec("", "class of the start configuration (empty: the first class of "
+    "map_frame": ParamSpec("frame of the map; goals and starts must be in it"),
+    "start_class": ParamSpec("class of the start configuration (empty: the first class of "
                                  "the primitive file)"),
 }
 
@@ -224,7 +223,7 @@ class PlannerNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__(NODE_NAME, **kwargs)
         for name, spec in PARAMETERS.items():
-            self.declare_parameter(name, spec.default, _descriptor(name, spec))
+            self.declare_parameter(name, default(name), _descriptor(name, spec))
         values = {name: _normalize_value(self.get_parameter(name).value) for name in PARAMETERS}
         self._settings = Settings.from_values(values)  # ValueError: bad startup parameters
         self._lock = threading.RLock()
@@ -462,7 +461,7 @@ class PlannerNode(Node):
                                 (Goal(goal[0] - offset[0], goal[1] - offset[1], None),),
                                 depth, sub.occupied, f"request-{req.request_id}")
             if sub is grid and ms.tables is not None:
-                scenario.__dict__["tables"] = ms.tables  # reuse the map's prebuilt V tables
+                scenario.use_tables(ms.tables)  # reuse the map's prebuilt V tables
             return scenario, make_backend(config.backend, scenario, config)
 
         base = dict(start_cell=list(start), goal_cell=list(goal), warnings=warnings)
@@ -612,7 +611,7 @@ parameters (defaults in config/planner.yaml):
 def usage() -> str:
     lines = [USAGE]
     for name, spec in PARAMETERS.items():
-        lines.append(f"  {name} = {spec.default!r}: {spec.description}")
+        lines.append(f"  {name} = {default(name)!r}: {spec.description}")
     lines.append("\nexample: qlattice_planner_node --ros-args --params-file config/planner.yaml "
                  "-p backend:=ideal")
     return "\n".join(lines)

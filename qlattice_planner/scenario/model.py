@@ -55,6 +55,15 @@ class Scenario:
     def tables(self) -> LatticeTables:
         return build_tables(self.lattice, self.primitives, self.occupied)
 
+    def use_tables(self, tables: LatticeTables) -> "Scenario":
+        """Adopt prebuilt tables of the same lattice, primitives and C_obs (e.g. built
+        once per map by the node) instead of building them again."""
+        expected = (self.primitives.num_codes, self.lattice.num_configurations)
+        if tables.valid.shape != expected:
+            raise ValueError(f"tables of shape {tables.valid.shape} do not fit {expected}")
+        self.__dict__["tables"] = tables
+        return self
+
     @property
     def obstacles(self) -> list[Cell]:
         ys, xs = np.nonzero(self.occupied)
