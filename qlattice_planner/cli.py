@@ -38,6 +38,12 @@ def _configs(confs) -> list[list[int]]:
     return [[c.x, c.y, c.c] for c in confs]
 
 
+def _print_configurations(scenario: Scenario, confs) -> None:
+    names = scenario.lattice.classes
+    for c in confs:
+        print(f"  ({c.x}, {c.y}, {names[c.c]})")
+
+
 def cmd_solutions(scenario: Scenario, args) -> int:
     enum = enumerate_sequences(scenario)
     out = {"depth": scenario.depth, "bits_per_step": scenario.bits_per_step,
@@ -68,9 +74,7 @@ def cmd_astar(scenario: Scenario, args) -> int:
         return 0
     print(f"cheapest trajectory: cost {res.cost:.3f}, primitives {res.primitives}, "
           f"{res.expansions} expansions")
-    names = scenario.lattice.classes
-    for c in res.configurations:
-        print(f"  ({c.x}, {c.y}, {names[c.c]})")
+    _print_configurations(scenario, res.configurations)
     return 0
 
 
@@ -95,10 +99,8 @@ def cmd_plan(scenario: Scenario, args) -> int:
             print(f"no trajectory: {result.message}")
         else:
             traj = result.trajectory
-            names = scenario.lattice.classes
             print(f"trajectory: primitives {list(traj.codes)}, cost {traj.cost:.3f}")
-            for c in traj.configurations:
-                print(f"  ({c.x}, {c.y}, {names[c.c]})")
+            _print_configurations(scenario, traj.configurations)
     return 0 if result.status is PlanStatus.FOUND else 1
 
 

@@ -6,9 +6,12 @@ import importlib.util
 import json
 import math
 import os
+import random
 import shutil
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -236,3 +239,33 @@ def test_colcon_build_installs_runnable_package(tmp_path):
             cwd=ws, env=env_no_path, capture_output=True, text=True, timeout=60)
         assert proc.returncode == 0, proc.stderr
         assert json.loads(proc.stdout)["num_solutions"] == 16
+
+    # the node executable that `ros2 run qlattice_planner qlattice_planner_node` would start
+    node = prefix / "lib" / PACKAGE / "qlattice_planner_node"
+    assert node.is_file() and os.access(node, os.X_OK)
+    assert (share / "config" / "planner.yaml").is_file()
+    assert (share / "launch" / "qlattice_planner.launch.py").is_file()
+    proc = subprocess.run([sys.executable, str(node), "--help"], cwd=tmp_path, env=run_env,
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0 and "planning_timeout" in proc.stdout, proc.stderr
+    log = tmp_path / "colcon_node.log"
+    node_env = dict(run_env, ROS_DOMAIN_ID=str(random.SystemRandom().randint(101, 200)),
+                    ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    with open(log, "w") as fh:
+        started = subprocess.Popen([sys.executable, str(node), "--ros-args", "-p", "backend:=ideal"],
+                                   cwd=tmp_path, env=node_env, stdout=fh, stderr=subprocess.STDOUT)
+    try:
+        deadline = time.monotonic() + 60
+        while "ready" not in log.read_text() and started.poll() is None \
+                and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert "ready" in log.read_text(), log.read_text()
+        # defaults and primitives come from the install tree, not from this checkout
+        assert str((share / "config" / "primitives").resolve()) in log.read_text(), log.read_text()
+    finally:
+        started.send_signal(signal.SIGINT)
+        try:
+            started.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            started.kill()
+            started.wait()

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from helpers_lattice import build_scenario, lattice_specs, naive_solutions, pack
 from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from qlattice_planner.classical import enumerate_sequences
 from qlattice_planner.quantum.bitsim import run_oracle, simulate
@@ -111,3 +112,17 @@ def test_depth_one_and_single_configuration_lattices(tmp_path):
     s = load_scenario(path)
     _check(s, [2])
     _check(s.with_changes(depth=3), enumerate_sequences(s.with_changes(depth=3)).solution_indices.tolist())
+
+
+@settings(max_examples=60, deadline=None)
+@given(lattice_specs(max_depth=3), st.floats(0.0, 8.0))
+def test_cost_bounded_oracle_matches_naive_enumeration(spec, bound):
+    """Grover adaptive search's oracle marks exactly the solutions cheaper than the bound."""
+    scenario = build_scenario(spec)
+    m = scenario.bits_per_step
+    expected = [pack(codes, m) for codes, cost in naive_solutions(spec).items()
+                if cost < bound - 1e-9]
+    oracle = build_oracle(scenario, cost_below=bound)
+    check = run_oracle(oracle.circuit(), oracle.layout.prim_qubits, oracle.layout.phase)
+    assert check.dirty_qubits == []
+    assert sorted(np.flatnonzero(check.marked).tolist()) == sorted(expected)

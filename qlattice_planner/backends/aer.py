@@ -67,11 +67,16 @@ class _SimulatedBackend(Backend):
     def _build(self, iterations: int, save_each: bool) -> QuantumCircuit:
         raise NotImplementedError
 
+    #: False where the circuit holds only instructions Aer runs natively.
+    needs_transpile = True
+
     def _prepared(self, iterations: int, save_each: bool) -> QuantumCircuit:
         key = (iterations, save_each)
         if key not in self._transpiled:
-            self._transpiled[key] = transpile(self._build(iterations, save_each), self.simulator,
-                                              optimization_level=1, seed_transpiler=0)
+            circuit = self._build(iterations, save_each)
+            self._transpiled[key] = (transpile(circuit, self.simulator, optimization_level=1,
+                                               seed_transpiler=0)
+                                     if self.needs_transpile else circuit)
         return self._transpiled[key]
 
     def sample(self, iterations: int, shots: int, seed: int | None) -> Counts:
@@ -131,6 +136,8 @@ class AerMPSBackend(_GateLevelBackend):
 
 class AerCompiledBackend(_SimulatedBackend):
     name = "aer-compiled"
+    #: H, X, MCX and one diagonal: all native to Aer's statevector method.
+    needs_transpile = False
 
     def __init__(self, scenario: Scenario, device: str = "CPU", oracle: Oracle | None = None):
         super().__init__(scenario, AerSimulator(method="statevector", device=device))

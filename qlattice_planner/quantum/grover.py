@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 from qiskit import ClassicalRegister, QuantumCircuit
+from qiskit.circuit import CircuitInstruction
 from qiskit.circuit.library import DiagonalGate, MCXGate
 
 from .oracle import Oracle
@@ -81,12 +82,13 @@ def compiled_circuit(marked: np.ndarray, iterations: int, measure: bool = True,
     qc = QuantumCircuit(n, name=f"compiled_grover_t{iterations}")
     qubits = list(range(n))
     qc.h(qubits)
-    phase = DiagonalGate(list(np.where(marked, -1.0, 1.0)))
+    phase = CircuitInstruction(DiagonalGate(list(np.where(marked, -1.0, 1.0))),
+                               tuple(qc.qubits))
     dif = diffuser(n)
     if save_each:
         qc.save_probabilities(qubits, label="t0")
     for t in range(iterations):
-        qc.append(phase, qubits)
+        qc._append(phase)  # one shared instruction: append() would re-validate 2**n entries
         qc.compose(dif, inplace=True)
         if save_each:
             qc.save_probabilities(qubits, label=f"t{t + 1}")

@@ -153,44 +153,78 @@ def plain_machine(scenario: Scenario) -> StateMachine:
 
 
 def cost_bounded_machine(scenario: Scenario, cost_below: float) -> StateMachine:
-    """States are (configuration, cost so far); accept also needs total cost < ``cost_below``.
+    """States are (step, configuration, budget class); accept also needs total cost < bound.
 
-    Cost levels are the distinct partial costs reachable in d-1 steps that are
-    still below the bound; every costlier partial trajectory shares one
-    "too expensive" level (costs are non-negative, so it can never be accepted).
+    What matters of the cost c spent before step k is which completions still
+    fit: with R_k the sorted sums of d-k single-step costs, the budget class
+    q = #{r in R_k : c + r < bound}. It determines the class after a step of
+    cost x (q' = #{r in R_k+1 : x + r <= R_k[q-1]}) and the final acceptance
+    (x <= R_d-1[q-1]), so the register holds q instead of c. A step into
+    q = 0 can never be accepted and counts as invalid (its flag is set), so
+    only live classes are encoded. Only states reachable from the start exist.
     """
     tab = scenario.tables
-    n_conf = scenario.lattice.num_configurations
+    d = scenario.depth
     eps = 1e-9
-    frontier = {(scenario.start_index, 0.0)}
-    seen_costs = {0.0}
-    for _ in range(scenario.depth - 1):
-        nxt = set()
-        for s, c in frontier:
-            for j in np.flatnonzero(tab.valid[:, s]):
-                total = round(c + float(tab.cost[j, s]), 9)
-                if total < cost_below - eps:
-                    nxt.add((int(tab.next[j, s]), total))
-                    seen_costs.add(total)
-        frontier |= nxt
-    levels = sorted(seen_costs) + [np.inf]           # last level: too expensive
-    level_of = {c: i for i, c in enumerate(levels)}
-    n_lev = len(levels)
-    cost_arr = np.array(levels)
-    state_conf = np.tile(np.arange(n_conf), n_lev)
-    state_level = np.repeat(np.arange(n_lev), n_conf)
-    valid = tab.valid[:, state_conf]
-    spent = cost_arr[state_level][None, :] + tab.cost[:, state_conf]
-    rounded = np.round(spent, 9)
-    nxt_level = np.full(spent.shape, n_lev - 1)
-    for c, i in level_of.items():
-        nxt_level[np.isclose(rounded, c, rtol=0, atol=1e-9)] = i
-    nxt = tab.next[:, state_conf] + n_conf * nxt_level
-    accept = valid & scenario.goal_mask[tab.next[:, state_conf]] & (spent < cost_below - eps)
+    step_costs = np.unique(np.round(tab.cost[tab.valid], 9))
+    sums = [step_costs]
+    for _ in range(d - 1):
+        sums.insert(0, np.unique(np.round(sums[0][:, None] + step_costs[None, :], 9)))
+
+    def after(k: int, q: int, x: float) -> int:
+        """Budget class before step k+1 after a step of cost x from class q."""
+        limit = sums[k][q - 1] + eps
+        return int(np.count_nonzero(np.round(x + sums[k + 1], 9) <= limit))
+
+    n_codes = tab.valid.shape[0]
+    ids: dict[tuple[int, int, int], int] = {}
+    states: list[tuple[int, int, int]] = []
+
+    def state_id(key: tuple[int, int, int]) -> int:
+        if key not in ids:
+            ids[key] = len(states)
+            states.append(key)
+        return ids[key]
+
+    q0 = int(np.searchsorted(sums[0], cost_below - eps, side="left"))
+    start = state_id((0, scenario.start_index, q0))
+    columns = []  # (valid, next, accept) per state, in id order
+    i = 0
+    while i < len(states):
+        k, conf, q = states[i]
+        valid = tab.valid[:, conf].copy()
+        nxt = np.full(n_codes, i, dtype=np.int64)
+        accept = np.zeros(n_codes, dtype=bool)
+        for j in np.flatnonzero(valid):
+            x = float(np.round(tab.cost[j, conf], 9))
+            target = int(tab.next[j, conf])
+            if k == d - 1:
+                accept[j] = q >= 1 and x <= sums[k][q - 1] + eps and scenario.goal_mask[target]
+                continue
+            q_next = after(k, q, x) if q >= 1 else 0
+            if q_next == 0:
+                valid[j] = False  # over budget whatever follows: flagged like a collision
+                continue
+            nxt[j] = state_id((k + 1, target, q_next))
+        columns.append((valid, nxt, accept))
+        i += 1
+    valid = np.stack([c[0] for c in columns], axis=1)
+    nxt = np.stack([c[1] for c in columns], axis=1)
+    accept = np.stack([c[2] for c in columns], axis=1)
+    # Dense budget-class index per step, then the register code of every state.
+    classes_at: dict[int, list[int]] = {}
+    for k, _, q in states:
+        classes_at.setdefault(k, [])
+        if q not in classes_at[k]:
+            classes_at[k].append(q)
+    rank = {(k, q): r for k, qs in classes_at.items() for r, q in enumerate(sorted(qs))}
+    widest = max(len(qs) for qs in classes_at.values())
+    class_bits = int(np.ceil(np.log2(widest))) if widest > 1 else 0
+    confs = np.array([c for _, c, _ in states], dtype=np.int64)
+    level = np.array([rank[(k, q)] for k, _, q in states], dtype=np.int64)
     cb = scenario.lattice.config_bits
-    level_bits = max(1, int(np.ceil(np.log2(n_lev))))
-    encoding = encode(scenario, state_conf) | (state_level << cb)
-    return StateMachine(valid, nxt, accept, encoding, cb + level_bits, scenario.start_index)
+    encoding = encode(scenario, confs) | (level << cb)
+    return StateMachine(valid, nxt, accept, encoding, cb + class_bits, start)
 
 
 class _Builder:

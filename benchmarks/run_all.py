@@ -1,0 +1,58 @@
+#!/usr/bin/env python3
+"""Run every benchmark in one go and record their tables in docs/benchmarks.md.
+
+    python benchmarks/run_all.py [--quick]
+
+Each script prints a markdown table; this runs them one after the other (so
+that their figures share one machine state) and replaces each script's
+section of docs/benchmarks.md between ``<!-- NAME:begin/end -->`` markers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import subprocess
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+from bench_grover import write_section  # noqa: E402
+
+SCRIPTS = {
+    "bench_grover": ["--repeats", "3"],
+    "bench_ros": ["--goals", "20"],
+    "bench_maps": ["--runs", "5"],
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true",
+                        help="fewer repeats, no largest-plan ladder (a smoke run)")
+    parser.add_argument("--no-write", action="store_true", help="print only")
+    args = parser.parse_args(argv)
+    status = 0
+    for name, extra in SCRIPTS.items():
+        if args.quick:
+            extra = {"bench_grover": ["--repeats", "1", "--no-ladder"],
+                     "bench_ros": ["--goals", "5"], "bench_maps": ["--runs", "1"]}[name]
+        print(f"== {name} {' '.join(extra)}", flush=True)
+        proc = subprocess.run([sys.executable, str(HERE / f"{name}.py"), *extra],
+                              capture_output=True, text=True)
+        print(proc.stdout, end="")
+        if proc.returncode != 0:
+            print(proc.stderr, file=sys.stderr)
+            status = 1
+            continue
+        if not args.no_write:
+            stamp = datetime.date.today().isoformat()
+            write_section(f"Recorded {stamp} by `benchmarks/run_all.py` "
+                          f"(`{name}.py {' '.join(extra)}`).\n\n{proc.stdout}", marker=name)
+    return status
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
