@@ -117,7 +117,8 @@ def ladder(timeout_s: float) -> list[dict]:
         for backend in BACKENDS:
             for name, path in scenarios:
                 sc = load_scenario(path)
-                qubits = build_oracle(sc).num_qubits
+                qubits = (sc.bits_per_step * sc.depth if backend in ("aer-compiled", "ideal")
+                          else build_oracle(sc).num_qubits)
                 row = {"backend": backend, "scenario": name, "space": sc.search_space,
                        "qubits": qubits}
                 if backend == "aer-statevector" and qubits > STATEVECTOR_MAX_QUBITS:
