@@ -35,7 +35,7 @@ setup(
     ],
     extras_require={
         "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-common-interfaces"],
-        "test": ["pytest>=8", "hypothesis>=6", "colcon-common-extensions", "colcon-ros"],
+        "test": ["pytest>=8", "hypothesis>=6", "ruff", "colcon-common-extensions", "colcon-ros"],
     },
     zip_safe=True,
     maintainer="qlattice_planner developers",

@@ -187,9 +187,9 @@ def _int_list(text: str) -> list[int]:
     try:
         values = [int(v) for v in text.split(",") if v.strip()]
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}") from None
     if not values or any(v < 0 for v in values):
-        raise argparse.ArgumentTypeError(f"expected non-negative integers, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected non-negative integers, got {text!r}") from None
     return values
 
 
@@ -199,9 +199,9 @@ def _int_range(text: str) -> list[int]:
         try:
             a, b = int(lo), int(hi)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a range like 1-7, got {text!r}")
+            raise argparse.ArgumentTypeError(f"expected a range like 1-7, got {text!r}") from None
         if a < 0 or b < a:
-            raise argparse.ArgumentTypeError(f"expected a range like 1-7, got {text!r}")
+            raise argparse.ArgumentTypeError(f"expected a range like 1-7, got {text!r}") from None
         return list(range(a, b + 1))
     return _int_list(text)
 
@@ -210,9 +210,9 @@ def _positive(text: str) -> int:
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
     if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
     return value
 
 
@@ -220,9 +220,9 @@ def _non_negative(text: str) -> int:
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
     if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
     return value
 
 
@@ -284,5 +284,9 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_USAGE
     except ValueError as exc:
         print(f"qlattice-plan: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as exc:  # e.g. --plot into a folder that cannot be written
+        print(f"qlattice-plan: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "),
+              file=sys.stderr)
         return EXIT_USAGE
 

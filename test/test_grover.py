@@ -142,3 +142,12 @@ def test_diffuser_is_inversion_about_the_mean():
     phase = op[0, 0] / ref[0, 0]
     assert abs(abs(phase) - 1) < 1e-9
     assert np.allclose(op, phase * ref, atol=1e-9)
+
+
+def test_qiskit_sampler_v2_path(paper, oracle, marked):
+    """The hardware path: a SamplerV2 (Aer's here) runs the full circuit."""
+    from qiskit_aer.primitives import SamplerV2
+    backend = QiskitBackend(paper, SamplerV2(seed=3), oracle=oracle)
+    counts = backend.sample(4, 500, seed=None)
+    assert sum(counts.values()) == 500 and _valid(counts, marked) >= 490
+    assert backend.qubits == oracle.num_qubits

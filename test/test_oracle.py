@@ -31,7 +31,7 @@ def _check(scenario, expected_indices):
 
 def test_reference_oracle_marks_the_16_solutions(paper):
     enum = enumerate_sequences(paper)
-    oracle = _check(paper, enum.solution_indices.tolist())
+    _check(paper, enum.solution_indices.tolist())
     assert enum.num_solutions == 16
 
 

@@ -28,7 +28,7 @@ from qlattice_planner.ros.conversions import (PlanarPose, RequestError,  # noqa:
                                               pose_to_planar, quaternion_from_yaw, time_to_ns,
                                               trajectory_cells, trajectory_to_path,
                                               yaw_from_quaternion)
-from qlattice_planner.ros.windowing import (BudgetExceeded, choose_window, max_step,  # noqa: E402
+from qlattice_planner.ros.windowing import (BudgetExceededError, choose_window, max_step,  # noqa: E402
                                             reach_box)
 from qlattice_planner.scenario import config_dir  # noqa: E402
 
@@ -307,7 +307,7 @@ def test_qubit_budget_window_and_refusal():
     ox, oy = choice.offset
     assert ox <= 10 <= ox + w - 1 and ox <= 14 <= ox + w - 1 and oy <= 10 and 12 < oy + h
     assert len(calls) <= 6   # bisection, not every size
-    with pytest.raises(BudgetExceeded) as err:
+    with pytest.raises(BudgetExceededError) as err:
         choose_window(grid, (10, 10), (14, 12), 20, 3, _fake_build(limit=5)[0])
     assert "27 qubits" in str(err.value) and "max_qubits = 5" in str(err.value)
 

@@ -121,13 +121,13 @@ def check_counts(scenario: Scenario, counts: Counts) -> tuple[list[Sample], Traj
     return samples, best, valid_shots
 
 
-class _Stop(Exception):
+class _StopError(Exception):
     def __init__(self, status: PlanStatus, message: str) -> None:
         self.status = status
         self.message = message
 
 
-def plan(scenario: Scenario, config: PlannerConfig = PlannerConfig(),
+def plan(scenario: Scenario, config: PlannerConfig | None = None,
          backend: Backend | None = None, timeout_s: float | None = None,
          should_cancel: Callable[[], bool] | None = None) -> PlanResult:
     """Plan a trajectory by Grover search.
@@ -135,7 +135,8 @@ def plan(scenario: Scenario, config: PlannerConfig = PlannerConfig(),
     Parameters
     ----------
     scenario : Scenario
-    config : PlannerConfig
+    config : PlannerConfig, optional
+        Default: ``PlannerConfig()`` (the defaults of config/planner.yaml).
     backend : Backend, optional
         A ready backend (e.g. wrapping a Qiskit BackendV2); default: built
         from ``config.backend``.
@@ -145,6 +146,7 @@ def plan(scenario: Scenario, config: PlannerConfig = PlannerConfig(),
         Polled between attempts; True aborts with status CANCELED.
     """
     t0 = time.perf_counter()
+    config = config or PlannerConfig()
     deadline = None if timeout_s is None else t0 + timeout_s
     backend = backend or make_backend(config.backend, scenario, config)
     policy = config.policy
@@ -160,9 +162,9 @@ def plan(scenario: Scenario, config: PlannerConfig = PlannerConfig(),
         """One circuit run; True when it measured a valid trajectory (cheaper than
         ``cost_below`` when given). The best trajectory so far is kept."""
         if should_cancel is not None and should_cancel():
-            raise _Stop(PlanStatus.CANCELED, "request superseded or canceled")
+            raise _StopError(PlanStatus.CANCELED, "request superseded or canceled")
         if deadline is not None and time.perf_counter() > deadline:
-            raise _Stop(PlanStatus.TIMEOUT, f"planning exceeded {timeout_s:.3g} s")
+            raise _StopError(PlanStatus.TIMEOUT, f"planning exceeded {timeout_s:.3g} s")
         seed = int(rng.integers(0, 2**31 - 1))
         counts = runner.sample(iterations, config.shots, seed)
         samples, best, valid = check_counts(scenario, counts)
@@ -205,7 +207,7 @@ def plan(scenario: Scenario, config: PlannerConfig = PlannerConfig(),
                 result.message = (f"no valid sequence measured in {result.attempts} attempts"
                                   + ("" if num_solutions else
                                      f"; none may exist within depth {scenario.depth}"))
-    except _Stop as stop:
+    except _StopError as stop:
         result.status, result.message = stop.status, stop.message
     result.planning_time_s = time.perf_counter() - t0
     return result
@@ -245,7 +247,7 @@ def _improve(scenario: Scenario, config: PlannerConfig, backend: Backend, result
                               f"qubits, more than max_qubits = {config.max_qubits}")
             return
         result.qubits = max(result.qubits, runner.qubits)
-        if not bbht(lambda t: attempt(t, runner, bound)):
+        if not bbht(lambda t, runner=runner, bound=bound: attempt(t, runner, bound)):
             result.message = (f"no trajectory cheaper than {bound:.6g} found within the BBHT "
                               f"bound: optimal with high probability")
             return

@@ -314,7 +314,8 @@ class _Builder:
             self.emit(_synth_samples(inputs, good, cb + m), conf + prim[d - 1], phase,
                       extra=guard, into=self.mark)
 
-        layout = OracleLayout(prim=prim, conf_registers=[r for r in conf_regs if r], flags=flag_q, phase=phase,
+        layout = OracleLayout(prim=prim, conf_registers=[r for r in conf_regs if r], flags=flag_q,
+                              phase=phase,
                               num_qubits=self.next_qubit)
         return Oracle(sc, layout, self.compute, self.mark, self.registers)
 

@@ -50,7 +50,7 @@ from ..scenario import Goal, Scenario, ScenarioError, config_dir, load_primitive
 from . import NODE_NAME
 from .conversions import (PlanarPose, RequestError, lattice_markers, occupancy_grid_to_map,
                           planar_to_cell, pose_to_planar, trajectory_to_path)
-from .windowing import BudgetExceeded, WindowTimeout, choose_window, max_step
+from .windowing import BudgetExceededError, WindowTimeoutError, choose_window, max_step
 
 #: Tables of lattices up to this many (code, configuration) entries are built with each map.
 MAX_PREBUILT_TABLE_ENTRIES = 1 << 22
@@ -468,10 +468,10 @@ class PlannerNode(Node):
         t_build = time.perf_counter()
         try:
             choice = choose_window(grid, start, goal, depth, max_step(prims), build, deadline)
-        except BudgetExceeded as exc:
+        except BudgetExceededError as exc:
             return self._status(req, "QUBIT_BUDGET", str(exc), qubits=exc.needed_full,
                                 **base), None, None
-        except WindowTimeout:
+        except WindowTimeoutError:
             return self._status(req, "TIMEOUT", f"planning exceeded {s.planning_timeout:g} s "
                                 "while fitting the circuit", **base), None, None
         if choice is None:

@@ -46,11 +46,11 @@ def reach_box(grid: LatticeGrid, start: tuple[int, int], depth: int,
     return (max(0, sx - r), max(0, sy - r), min(grid.width - 1, sx + r), min(grid.height - 1, sy + r))
 
 
-class WindowTimeout(Exception):
+class WindowTimeoutError(Exception):
     """The deadline passed while looking for a window."""
 
 
-class BudgetExceeded(Exception):
+class BudgetExceededError(Exception):
     """No window around start and goal fits the qubit budget."""
 
     def __init__(self, needed_full: int, needed_smallest: int | None, limit: int,
@@ -90,8 +90,8 @@ def choose_window(grid: LatticeGrid, start: tuple[int, int], goal: tuple[int, in
 
     ``build(sub_grid, offset)`` raises :class:`QubitBudgetError` when too wide.
     Returns None when the goal lies outside the reach box (unreachable within
-    ``depth``); raises :class:`BudgetExceeded` when nothing fits and
-    :class:`WindowTimeout` when ``deadline`` (``time.perf_counter()``) passes.
+    ``depth``); raises :class:`BudgetExceededError` when nothing fits and
+    :class:`WindowTimeoutError` when ``deadline`` (``time.perf_counter()``) passes.
     """
     x0, y0, x1, y1 = reach_box(grid, start, depth, step)
     gx, gy = goal
@@ -133,7 +133,7 @@ def choose_window(grid: LatticeGrid, start: tuple[int, int], goal: tuple[int, in
     def attempt(total: int):
         nonlocal tries
         if deadline is not None and time.perf_counter() > deadline:
-            raise WindowTimeout()
+            raise WindowTimeoutError()
         w, h = size_for(total)
         sub, (ox, oy) = window(sub0, [(start[0] - off0[0], start[1] - off0[1]),
                                       (gx - off0[0], gy - off0[1])], w, h)
@@ -146,10 +146,10 @@ def choose_window(grid: LatticeGrid, start: tuple[int, int], goal: tuple[int, in
 
     lo, hi = bx_min + by_min, bx_max + by_max - 1
     if hi < lo:
-        raise BudgetExceeded(needed_full, None, limit, None, (w0, h0, reason0))
+        raise BudgetExceededError(needed_full, None, limit, None, (w0, h0, reason0))
     best, needed_small = attempt(lo)
     if best is None:
-        raise BudgetExceeded(needed_full, needed_small, limit, size_for(lo), (w0, h0, reason0))
+        raise BudgetExceededError(needed_full, needed_small, limit, size_for(lo), (w0, h0, reason0))
     lo += 1
     while lo <= hi:  # largest total in [lo, hi] that fits
         mid = (lo + hi + 1) // 2
