@@ -172,8 +172,19 @@ def _parse_speeds(value: Any, classes: tuple[str, ...]) -> tuple[float, ...]:
 
 
 def load_primitive_file(path: str | Path, classes: tuple[str, ...] | None = None) -> PrimitiveSet:
-    """Read a primitive file; its ``classes`` must match ``classes`` if both are given."""
+    """Read a primitive file; its ``classes`` must match ``classes`` if both are given.
+
+    A ``.json`` file is read as a Nav2 Smac State Lattice file (headings as classes).
+    """
     path = Path(path)
+    if path.suffix.lower() == ".json":
+        from .nav2_lattice import load_nav2_lattice
+        prims = load_nav2_lattice(path)
+        if classes is not None and prims.classes != classes:
+            raise ScenarioError("classes", f"the Nav2 lattice file has headings "
+                                f"{list(prims.classes)}, the lattice {list(classes)}",
+                                str(path))
+        return prims
     try:
         data = _read_yaml(path)
         if isinstance(data, list):

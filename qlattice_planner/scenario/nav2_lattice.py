@@ -1,0 +1,101 @@
+"""Read Nav2 Smac State Lattice primitive files (JSON) as heading-class primitive sets.
+
+Nav2's ``lattice_primitives`` generator writes ``lattice_metadata``
+(``grid_resolution`` in metres, ``num_of_headings``, ...) and ``primitives``,
+each with ``start_angle_index``, ``end_angle_index``, ``trajectory_length``
+(metres) and ``poses``: [x, y, yaw] in metres relative to the start, the start
+pose itself left out. Here every heading is a lattice class (``h0``, ``h1``,
+...); a primitive's end pose must lie on a cell, its swept cells are the cells
+of its poses, and its cost is its length in cells.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from ..lattice import PrimitiveSet, make_primitive
+from .errors import ScenarioError
+
+#: How far (in cells) an end pose may be from a cell centre.
+CELL_TOLERANCE = 0.05
+
+
+def heading_class_names(num_headings: int) -> tuple[str, ...]:
+    return tuple(f"h{i}" for i in range(num_headings))
+
+
+def _number(value: Any, key: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ScenarioError(key, f"must be a finite number, got {value!r}")
+    return float(value)
+
+
+def parse_nav2_lattice(data: Any) -> PrimitiveSet:
+    """Primitive set from the parsed JSON of a Nav2 lattice file."""
+    if not isinstance(data, dict) or "lattice_metadata" not in data or "primitives" not in data:
+        raise ScenarioError("lattice_metadata", "a Nav2 lattice file needs lattice_metadata and "
+                            "primitives")
+    meta = data["lattice_metadata"]
+    if not isinstance(meta, dict):
+        raise ScenarioError("lattice_metadata", "must be an object")
+    res = _number(meta.get("grid_resolution"), "lattice_metadata.grid_resolution")
+    if res <= 0:
+        raise ScenarioError("lattice_metadata.grid_resolution", f"must be > 0, got {res}")
+    headings = meta.get("num_of_headings")
+    if isinstance(headings, bool) or not isinstance(headings, int) or headings < 1:
+        raise ScenarioError("lattice_metadata.num_of_headings",
+                            f"must be an integer >= 1, got {headings!r}")
+    if not isinstance(data["primitives"], list) or not data["primitives"]:
+        raise ScenarioError("primitives", "must be a non-empty list")
+    by_class: list[list] = [[] for _ in range(headings)]
+    for i, prim in enumerate(data["primitives"]):
+        key = f"primitives[{i}]"
+        if not isinstance(prim, dict):
+            raise ScenarioError(key, "must be an object")
+        start, end = prim.get("start_angle_index"), prim.get("end_angle_index")
+        for name, value in (("start_angle_index", start), ("end_angle_index", end)):
+            if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value < headings:
+                raise ScenarioError(f"{key}.{name}", f"must be a heading index 0..{headings - 1}, "
+                                    f"got {value!r}")
+        poses = prim.get("poses")
+        if not isinstance(poses, list) or not poses:
+            raise ScenarioError(f"{key}.poses", "must be a non-empty list of [x, y, yaw]")
+        cells: list[tuple[int, int]] = []
+        for j, pose in enumerate(poses):
+            if not isinstance(pose, list) or len(pose) != 3:
+                raise ScenarioError(f"{key}.poses[{j}]", f"must be [x, y, yaw], got {pose!r}")
+            x = _number(pose[0], f"{key}.poses[{j}]") / res
+            y = _number(pose[1], f"{key}.poses[{j}]") / res
+            cell = (math.floor(x + 0.5), math.floor(y + 0.5))
+            if cell != (0, 0) and (not cells or cells[-1] != cell):
+                cells.append(cell)
+        ex, ey = poses[-1][0] / res, poses[-1][1] / res
+        dx, dy = round(ex), round(ey)
+        if abs(ex - dx) > CELL_TOLERANCE or abs(ey - dy) > CELL_TOLERANCE:
+            raise ScenarioError(f"{key}.poses", f"end pose ({ex:.3f}, {ey:.3f}) cells is not on a "
+                                "lattice cell")
+        length = prim.get("trajectory_length")
+        cost = (_number(length, f"{key}.trajectory_length") / res if length is not None
+                else math.hypot(dx, dy))
+        if dx == 0 and dy == 0 and start == end:
+            raise ScenarioError(key, "stays in place without turning (duplicates the null primitive)")
+        by_class[start].append(make_primitive(dx, dy, start, end, cells, max(cost, 0.0)))
+    return PrimitiveSet(heading_class_names(headings), tuple(tuple(p) for p in by_class))
+
+
+def load_nav2_lattice(path: str | Path) -> PrimitiveSet:
+    """Read a Nav2 lattice JSON file; ScenarioError (one line, with the file) when malformed."""
+    path = Path(path)
+    try:
+        try:
+            data = json.loads(path.read_text())
+        except OSError as exc:
+            raise ScenarioError("file", f"cannot read {path}: {exc.strerror or exc}") from None
+        except json.JSONDecodeError as exc:
+            raise ScenarioError("json", f"{exc.msg} at line {exc.lineno}") from None
+        return parse_nav2_lattice(data)
+    except ScenarioError as exc:
+        raise exc.with_source(str(path)) from None
