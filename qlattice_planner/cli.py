@@ -15,6 +15,7 @@ from typing import Callable
 
 from .backends import QubitBudgetError, make_backend, success_probability
 from .classical import astar, enumerate_sequences, unpack_codes
+from .lattice import configuration_lists
 from .planning import BACKENDS, IterationPolicy, PlannerConfig, PlanStatus, plan
 from .scenario import Scenario, ScenarioError, default_scenario_path, load_scenario
 
@@ -34,8 +35,9 @@ def _print_json(obj) -> None:
     print(json.dumps(obj, separators=(", ", ": ")))
 
 
-def _configs(confs) -> list[list[int]]:
-    return [[c.x, c.y, c.c] for c in confs]
+def _configs(scenario: Scenario, confs) -> list[list]:
+    """``[x, y, class name]`` per configuration, as in scenario files."""
+    return configuration_lists(confs, scenario.json_class_names)
 
 
 def _print_configurations(scenario: Scenario, confs) -> None:
@@ -57,7 +59,7 @@ def cmd_solutions(scenario: Scenario, args) -> int:
     for codes in enum.solutions:
         traj = scenario.follow(codes)
         print(f"  codes {codes}  ->  {len(traj.codes)} primitives, cost {traj.cost:.3f}, "
-              f"end {_configs(traj.configurations)[-1]}")
+              f"end {_configs(scenario, traj.configurations)[-1]}")
     return 0
 
 
@@ -65,7 +67,7 @@ def cmd_astar(scenario: Scenario, args) -> int:
     res = astar(scenario)
     if args.json:
         _print_json({"found": res.found, "cost": res.cost if res.found else None,
-                     "primitives": res.primitives, "configurations": _configs(res.configurations),
+                     "primitives": res.primitives, "configurations": _configs(scenario, res.configurations),
                      "expansions": res.expansions})
         return 0
     if not res.found:

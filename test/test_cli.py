@@ -76,7 +76,7 @@ def test_astar_json_paper(capsys):
     assert data["cost"] == pytest.approx(2 + math.sqrt(10))
     assert data["cost"] == pytest.approx(min(naive_solutions(load_paper_spec(CONFIG)).values()))
     assert data["primitives"] == [4, 3]
-    assert data["configurations"] == [[0, 0, 0], [0, 2, 1], [1, 5, 1]]
+    assert data["configurations"] == [[0, 0, "low"], [0, 2, "high"], [1, 5, "high"]]
     assert isinstance(data["expansions"], int) and data["expansions"] >= 1
 
 

@@ -30,7 +30,7 @@ def test_plan_json_contract(capsys):
     assert sum(s["count"] for s in out["samples"]) == 1000
     assert all(len(s["primitives"]) == 3 for s in out["samples"])
     traj = out["trajectory"]
-    assert traj["configurations"][0] == [0, 0, 0] and traj["configurations"][-1][:2] == [1, 5]
+    assert traj["configurations"][0] == [0, 0, "low"] and traj["configurations"][-1][:2] == [1, 5]
     assert 0 not in traj["primitives"]
 
 

@@ -10,6 +10,6 @@ __all__ = [
     "make_primitive", "occupancy_grid",
 ]
 
-from .trajectory import Trajectory, follow  # noqa: E402
+from .trajectory import Trajectory, configuration_lists, follow  # noqa: E402
 
-__all__ += ["Trajectory", "follow"]
+__all__ += ["Trajectory", "configuration_lists", "follow"]

@@ -43,9 +43,17 @@ class Trajectory:
             out.append([(conf.x + cx, conf.y + cy) for cx, cy in prim.cells])
         return out
 
-    def as_lists(self) -> list[list]:
-        """Configurations as ``[x, y, class]`` lists (for JSON)."""
-        return [[c.x, c.y, c.c] for c in self.configurations]
+    def as_lists(self, class_names=None) -> list[list]:
+        """Configurations as ``[x, y, class]`` lists (for JSON); the class as its
+        name when ``class_names`` is given (None entries for class-less lattices)."""
+        return configuration_lists(self.configurations, class_names)
+
+
+def configuration_lists(configurations, class_names=None) -> list[list]:
+    """``[x, y, class]`` per configuration, with the class name where names are given."""
+    if class_names is None:
+        return [[c.x, c.y, c.c] for c in configurations]
+    return [[c.x, c.y, class_names[c.c]] for c in configurations]
 
 
 def follow(lattice: Lattice, primitives: PrimitiveSet, occupied: np.ndarray,

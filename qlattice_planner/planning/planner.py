@@ -64,12 +64,14 @@ class PlanResult:
     planning_time_s: float = 0.0
     message: str = ""
     cost_history: list[float] = field(default_factory=list)
+    #: Class names for JSON output (see ``Scenario.json_class_names``).
+    class_names: tuple = ()
 
     def to_dict(self) -> dict:
         traj = None
         if self.trajectory is not None:
             traj = {"primitives": list(self.trajectory.codes),
-                    "configurations": self.trajectory.as_lists(),
+                    "configurations": self.trajectory.as_lists(self.class_names or None),
                     "cost": self.trajectory.cost}
         return {
             "status": self.status.value, "backend": self.backend, "qubits": self.qubits,
@@ -155,7 +157,7 @@ def plan(scenario: Scenario, config: PlannerConfig | None = None,
     if policy is IterationPolicy.OPTIMAL:
         num_solutions = enumerate_sequences(scenario).num_solutions
     result = PlanResult(PlanStatus.NO_VALID_PATH, backend.name, backend.qubits, space,
-                        num_solutions, policy.value)
+                        num_solutions, policy.value, class_names=scenario.json_class_names)
     rng = np.random.default_rng(config.seed)
 
     def attempt(iterations: int, runner: Backend = backend, cost_below: float | None = None) -> bool:

@@ -85,6 +85,15 @@ class Scenario:
         return mask
 
     @property
+    def json_class_names(self) -> tuple:
+        """Class of a configuration as written in JSON output: its name, or None
+        when the lattice has no classes (mirroring the scenario file)."""
+        from .loader import DEFAULT_CLASS
+        if self.lattice.classes == (DEFAULT_CLASS,):
+            return (None,)
+        return self.lattice.classes
+
+    @property
     def bits_per_step(self) -> int:
         return self.primitives.bits_per_step
 
