@@ -25,4 +25,5 @@ qlattice_planner:
     max_qubits: 28                    # wider circuits plan in a window or fail with QUBIT_BUDGET
     planning_timeout: 5.0             # seconds per request, 0.0: no limit
     map_frame: map                    # frame of map, start and goal (no tf2 in this node)
-    start_class: ""                   # class of the start configuration, "": the first class
+    start_class: ""                   # class of the start, "": nearest heading to the start yaw
+                                      # (Nav2 lattice files), else the first class

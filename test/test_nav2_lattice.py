@@ -8,9 +8,10 @@ from helpers_lattice import expected_cells
 
 from qlattice_planner.classical import astar, enumerate_sequences
 from qlattice_planner.quantum.resources import verify_oracle
-from qlattice_planner.scenario import ScenarioError, load_primitive_file, load_scenario
+from qlattice_planner.scenario import ScenarioError, config_dir, load_primitive_file, load_scenario
 
 RES = 0.05
+CONFIG = config_dir()
 
 
 def _straight(start: int, dx: int, dy: int, samples: int = 4) -> dict:
@@ -100,3 +101,27 @@ def test_malformed_nav2_files_name_the_key(tmp_path, mutate, key):
         load_primitive_file(path)
     assert key in str(err.value) and "\n" not in str(err.value)
     assert str(path) in str(err.value)
+
+
+def test_start_heading_class_follows_the_start_yaw(tmp_path):
+    prims = load_primitive_file(_lattice_file(tmp_path, _four_heading_set()))
+    assert prims.class_headings_rad == pytest.approx((0.0, math.pi / 2, math.pi, 3 * math.pi / 2))
+    assert prims.nearest_heading_class(0.1) == 0
+    assert prims.nearest_heading_class(math.pi / 2 - 0.3) == 1
+    assert prims.nearest_heading_class(-math.pi / 2) == 3      # wraps around
+    assert prims.nearest_heading_class(3.0) == 2
+    velocity = load_primitive_file(CONFIG / "primitives" / "paper_velocity.yaml")
+    assert velocity.nearest_heading_class(1.0) is None
+
+
+def test_node_settings_take_the_start_class_from_the_yaw(tmp_path):
+    pytest.importorskip("rclpy")
+    from qlattice_planner.planning.defaults import default
+    from qlattice_planner.ros.node import PARAMETERS, Settings
+    path = _lattice_file(tmp_path, _four_heading_set())
+    values = {k: default(k) for k in PARAMETERS}
+    values.update(primitives_file=str(path))
+    s = Settings.from_values(values)
+    assert s.start_class_for(math.pi) == 2 and s.start_class_for(0.2) == 0
+    values.update(start_class="h1")
+    assert Settings.from_values(values).start_class_for(math.pi) == 1

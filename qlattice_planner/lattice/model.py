@@ -157,11 +157,15 @@ class PrimitiveSet:
         Nominal speed of each class in metres per second; used to time
         trajectories (a primitive takes its length over the mean of its start
         and end class speeds).
+    class_headings_rad : tuple of float
+        Heading of each class, when the classes are headings (Nav2 lattice
+        files); empty otherwise.
     """
 
     classes: tuple[str, ...]
     by_class: tuple[tuple[MotionPrimitive, ...], ...]
     speeds_mps: tuple[float, ...] = field(default=())
+    class_headings_rad: tuple[float, ...] = field(default=())
 
     def __post_init__(self) -> None:
         if len(self.by_class) != len(self.classes):
@@ -172,6 +176,16 @@ class PrimitiveSet:
                     raise ValueError(f"primitive {p} listed under class {self.classes[c]}")
         if not self.speeds_mps:
             object.__setattr__(self, "speeds_mps", (1.0,) * len(self.classes))
+        if self.class_headings_rad and len(self.class_headings_rad) != len(self.classes):
+            raise ValueError("one heading per class is required")
+
+    def nearest_heading_class(self, yaw_rad: float) -> int | None:
+        """Class whose heading is closest to ``yaw_rad``; None without headings."""
+        if not self.class_headings_rad:
+            return None
+        def gap(h: float) -> float:
+            return abs(math.remainder(yaw_rad - h, 2 * math.pi))
+        return min(range(len(self.class_headings_rad)), key=lambda i: gap(self.class_headings_rad[i]))
 
     @property
     def max_primitives(self) -> int:

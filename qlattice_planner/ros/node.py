@@ -96,8 +96,9 @@ PARAMETERS: dict[str, ParamSpec] = {
     "planning_timeout": ParamSpec("seconds per request (0: no limit)",
                                   float_range=(0.0, 3600.0)),
     "map_frame": ParamSpec("frame of the map; goals and starts must be in it"),
-    "start_class": ParamSpec("class of the start configuration (empty: the first class of "
-                                 "the primitive file)"),
+    "start_class": ParamSpec("class of the start configuration (empty: the heading class nearest "
+                             "the start yaw for heading lattices, else the first class of "
+                             "the primitive file)"),
 }
 
 #: Parameters whose change rebuilds the lattice grid of the current map.
@@ -125,6 +126,7 @@ class Settings:
     robot_radius: float
     planning_timeout: float
     map_frame: str
+    start_class_explicit: bool = False
 
     @staticmethod
     def from_values(values: dict) -> "Settings":
@@ -177,7 +179,17 @@ class Settings:
             raise ValueError("map_frame must not be empty")
         return Settings(v, config, depth, primitives, path, start_class,
                         floats["lattice_resolution"], threshold, bool(v["allow_unknown"]),
-                        floats["robot_radius"], floats["planning_timeout"], map_frame)
+                        floats["robot_radius"], floats["planning_timeout"], map_frame,
+                        start_class_explicit=bool(start_class_name))
+
+    def start_class_for(self, yaw_rad: float) -> int:
+        """The start's class: the parameter when set, else the heading class closest
+        to the start pose's yaw (heading lattices), else the first class."""
+        if not self.start_class_explicit:
+            nearest = self.primitives.nearest_heading_class(yaw_rad)
+            if nearest is not None:
+                return nearest
+        return self.start_class
 
     def grid_key(self) -> tuple:
         return (self.lattice_resolution, self.occupied_threshold, self.allow_unknown,
@@ -452,12 +464,13 @@ class PlannerNode(Node):
 
         deadline = None if s.planning_timeout <= 0 else req.t_received + s.planning_timeout
         config, depth, prims = s.config, s.depth, s.primitives
+        start_class = s.start_class_for(req.start.yaw if isinstance(req.start, PlanarPose) else 0.0)
 
         def build(sub: LatticeGrid, offset: tuple[int, int]) -> tuple[Scenario, Backend]:
             lattice = Lattice(sub.width, sub.height, prims.classes)
             scenario = Scenario(lattice, prims,
                                 Configuration(start[0] - offset[0], start[1] - offset[1],
-                                              s.start_class),
+                                              start_class),
                                 (Goal(goal[0] - offset[0], goal[1] - offset[1], None),),
                                 depth, sub.occupied, f"request-{req.request_id}")
             if sub is grid and ms.tables is not None:

@@ -83,7 +83,12 @@ def parse_nav2_lattice(data: Any) -> PrimitiveSet:
         if dx == 0 and dy == 0 and start == end:
             raise ScenarioError(key, "stays in place without turning (duplicates the null primitive)")
         by_class[start].append(make_primitive(dx, dy, start, end, cells, max(cost, 0.0)))
-    return PrimitiveSet(heading_class_names(headings), tuple(tuple(p) for p in by_class))
+    angles = meta.get("heading_angles")
+    if not (isinstance(angles, list) and len(angles) == headings
+            and all(isinstance(a, (int, float)) and math.isfinite(a) for a in angles)):
+        angles = [2 * math.pi * i / headings for i in range(headings)]
+    return PrimitiveSet(heading_class_names(headings), tuple(tuple(p) for p in by_class),
+                        class_headings_rad=tuple(float(a) for a in angles))
 
 
 def load_nav2_lattice(path: str | Path) -> PrimitiveSet:
