@@ -424,3 +424,51 @@ def test_installed_executable_starts_and_stops(tmp_path):
     assert Path(exe[0]).name == NODE_EXE or exe[1:3] == ["-m", "qlattice_planner.ros.node"]
     if Path(exe[0]).name != NODE_EXE:
         pytest.skip(f"console script not installed next to {sys.executable}; ran python -m")
+
+
+def test_real_map_server_map_gives_a_collision_free_path(node):
+    """A real map (lse_arena, map_server yaml + pgm, 80x60 cells of 0.05 m) on a 0.2 m lattice
+    with 0.05 m inflation: the Path stays in free lattice cells and ends in the goal cell."""
+    from qlattice_planner.lattice import Configuration, Lattice
+    from qlattice_planner.maps.lattice_builder import map_to_occupied
+    from qlattice_planner.maps.map_server import load_map_yaml
+    from qlattice_planner.scenario import Goal, Scenario, load_primitive_file
+
+    data = load_map_yaml(Path(__file__).parent / "data" / "maps" / "lse_arena" / "lse_arena.yaml")
+    grid = map_to_occupied(data, 0.2, robot_radius_m=0.05)
+    prims = load_primitive_file(config_dir() / "primitives" / "paper_velocity.yaml")
+    lattice = Lattice(grid.width, grid.height, prims.classes)
+    # a start whose depth-3 reach holds a goal needing three primitives (chosen classically)
+    choice = None
+    for iy in range(grid.height):
+        for ix in range(grid.width):
+            if grid.occupied[iy, ix]:
+                continue
+            probe = Scenario(lattice, prims, Configuration(ix, iy, 0), (Goal(ix, iy),), 3,
+                             np.asarray(grid.occupied))
+            walks = [probe.follow(codes) for codes in np.ndindex(7, 7, 7)]
+            long = [t for t in walks if t is not None and t.num_primitives == 3]
+            if long:
+                end = max(long, key=lambda t: t.configurations[-1].y).configurations[-1]
+                choice = ((ix, iy), (end.x, end.y))
+                break
+        if choice:
+            break
+    assert choice is not None
+    start, goal = choice
+    c = node.client
+    try:
+        assert c.send_map(map_to_occupancy_grid(data)), "map not acknowledged"
+        assert _set(node, lattice_resolution=0.2).successful  # must not be finer than the map
+        assert _set(node, robot_radius=0.05).successful
+        c.send_start(*grid.cell_center(*start))
+        status, path = c.request(*grid.cell_center(*goal))
+        assert status["error_code"] == "NONE", status
+        cells = path_cells(path, grid)
+        assert cells[-1] == goal
+        assert all(cell is not None and not grid.occupied[cell[1], cell[0]] for cell in cells)
+        assert status["window_reason"] == "reach"
+    finally:
+        assert _set(node, lattice_resolution=0.0).successful
+        assert _set(node, robot_radius=0.0).successful
+        node.restore()
