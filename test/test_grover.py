@@ -151,3 +151,14 @@ def test_qiskit_sampler_v2_path(paper, oracle, marked):
     counts = backend.sample(4, 500, seed=None)
     assert sum(counts.values()) == 500 and _valid(counts, marked) >= 490
     assert backend.qubits == oracle.num_qubits
+
+
+def test_line_routed_circuit_uses_neighbours_only(oracle):
+    from qlattice_planner.quantum.grover import line_routed_grover_circuit
+    qc = line_routed_grover_circuit(oracle, 2)
+    for inst in qc.data:
+        qubits = [qc.find_bit(q).index for q in inst.qubits]
+        if inst.operation.name in ("cx", "swap"):
+            assert abs(qubits[0] - qubits[1]) == 1, inst
+        elif inst.operation.name not in ("measure", "barrier"):
+            assert len(qubits) == 1, inst.operation.name

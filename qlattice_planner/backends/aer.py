@@ -26,7 +26,7 @@ from qiskit import QuantumCircuit, transpile
 from qiskit_aer import AerSimulator
 
 from ..quantum.bitsim import run_oracle
-from ..quantum.grover import compiled_circuit, grover_circuit
+from ..quantum.grover import compiled_circuit, grover_circuit, line_routed_grover_circuit
 from ..quantum.oracle import Oracle, build_oracle
 from ..scenario import Scenario
 from .base import Backend, Counts
@@ -125,10 +125,23 @@ class AerStatevectorBackend(_GateLevelBackend):
 
 
 class AerMPSBackend(_GateLevelBackend):
+    """Matrix product state simulation of the full circuit, routed to a line.
+
+    Aer's MPS has no native MCX and swaps qubits together for every distant
+    gate, leaving them moved; routing one iteration to a line and restoring the
+    layout after it keeps the bond dimension flat (see ``docs/benchmarks.md``).
+    """
+
     name = "aer-mps"
+    #: The routed circuit is already in Aer's MPS basis (u, cx, swap).
+    needs_transpile = False
 
     def __init__(self, scenario: Scenario, oracle: Oracle | None = None):
         super().__init__(scenario, AerSimulator(method="matrix_product_state"), oracle)
+
+    def _build(self, iterations: int, save_each: bool) -> QuantumCircuit:
+        return line_routed_grover_circuit(self.oracle, iterations, measure=not save_each,
+                                          save_each=save_each)
 
     def with_cost_bound(self, cost_below: float) -> "AerMPSBackend":
         return AerMPSBackend(self.scenario, build_oracle(self.scenario, cost_below))

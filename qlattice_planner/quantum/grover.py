@@ -97,3 +97,52 @@ def compiled_circuit(marked: np.ndarray, iterations: int, measure: bool = True,
         qc.add_register(creg)
         qc.measure(qubits, creg)
     return qc
+
+
+def line_routed_grover_circuit(oracle: Oracle, iterations: int, measure: bool = True,
+                               save_each: bool = False, seed: int = 0) -> QuantumCircuit:
+    """The Grover circuit with every two-qubit gate between neighbours on a line.
+
+    One iteration is routed once (Sabre, basis u/cx/swap), followed by swaps
+    that bring every qubit back to its initial position, and that block is
+    repeated. Matrix-product-state simulation then never moves qubits itself,
+    so the bond dimension stays flat across iterations. Measured bits keep the
+    order of :func:`grover_circuit` (bit i = primitive qubit i).
+    """
+    from qiskit import transpile
+    from qiskit.transpiler import CouplingMap
+
+    n = oracle.num_qubits
+    routed = transpile(grover_iteration(oracle), basis_gates=["u", "cx", "swap"],
+                       coupling_map=CouplingMap.from_line(n), optimization_level=1,
+                       seed_transpiler=seed, qubits_initially_zero=False)
+    initial = routed.layout.initial_index_layout(filter_ancillas=True)
+    final = routed.layout.final_index_layout(filter_ancillas=True)
+    body = QuantumCircuit(n, name="grover_iteration_line")
+    body.compose(routed, inplace=True)
+    # Odd-even transposition sort of the final positions back to the initial ones.
+    goal_of = [0] * n  # goal_of[physical position] = initial position of the qubit there
+    for virtual in range(n):
+        goal_of[final[virtual]] = initial[virtual]
+    for rnd in range(n):
+        for p in range(rnd % 2, n - 1, 2):
+            if goal_of[p] > goal_of[p + 1]:
+                goal_of[p], goal_of[p + 1] = goal_of[p + 1], goal_of[p]
+                body.swap(p, p + 1)
+    prims = [initial[q] for q in oracle.layout.prim_qubits]
+    phase = initial[oracle.layout.phase]
+    qc = QuantumCircuit(n, name=f"grover_line_t{iterations}")
+    qc.h(prims)
+    qc.x(phase)
+    qc.h(phase)
+    if save_each:
+        qc.save_probabilities(prims, label="t0")
+    for t in range(iterations):
+        qc.compose(body, inplace=True)
+        if save_each:
+            qc.save_probabilities(prims, label=f"t{t + 1}")
+    if measure:
+        creg = ClassicalRegister(len(prims), "meas")
+        qc.add_register(creg)
+        qc.measure(prims, creg)
+    return qc
