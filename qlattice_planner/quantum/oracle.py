@@ -22,6 +22,10 @@ because a sequence that reaches it has a flag set already (so it is never
 marked) and the uncompute restores every qubit whatever the gates computed.
 This keeps the oracle small; a new C_obs means new tables and new gates,
 never a new design.
+
+For Grover adaptive search (``cost_below``) the same builder walks states
+that pair a configuration with a budget class of the cost spent so far
+(:func:`cost_bounded_machine`); ``conf`` then holds both.
 """
 
 from __future__ import annotations
@@ -34,7 +38,7 @@ from qiskit import QuantumCircuit, QuantumRegister
 from qiskit.circuit.library import MCXGate
 
 from ..scenario import Scenario
-from .boolean import Cube, esop_cost, synthesize
+from .boolean import Cube, esop_cost, mcx_cost, synthesize
 
 #: Feasible bit orders whose ESOP cost is compared for an in-place P update.
 _ORDERS_COSTED = 8
@@ -100,7 +104,7 @@ class Oracle:
 
     @property
     def estimated_cx(self) -> int:
-        from .boolean import mcx_cost
+        """CX estimate of the gate list (before transpiling)."""
         return sum(mcx_cost(len(g.controls)) for g in self.gates)
 
 
@@ -315,8 +319,7 @@ class _Builder:
                       extra=guard, into=self.mark)
 
         layout = OracleLayout(prim=prim, conf_registers=[r for r in conf_regs if r], flags=flag_q,
-                              phase=phase,
-                              num_qubits=self.next_qubit)
+                              phase=phase, num_qubits=self.next_qubit)
         return Oracle(sc, layout, self.compute, self.mark, self.registers)
 
     def _update(self, conf: list[int], enc: np.ndarray, nxt: np.ndarray, valid: np.ndarray,
