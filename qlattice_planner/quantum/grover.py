@@ -51,17 +51,22 @@ def grover_circuit(oracle: Oracle, iterations: int, measure: bool = True,
     instead of measuring, so one simulation yields a whole t-sweep.
     """
     layout = oracle.layout
-    prims = layout.prim_qubits
-    oc = oracle.circuit()
-    qc = oc.copy_empty_like(name=f"grover_t{iterations}")
+    qc = oracle.circuit().copy_empty_like(name=f"grover_t{iterations}")
+    return _repeat(qc, grover_iteration(oracle), layout.prim_qubits, layout.phase, iterations,
+                   measure, save_each)
+
+
+def _repeat(qc: QuantumCircuit, iteration: QuantumCircuit, prims: list[int], phase: int,
+            iterations: int, measure: bool, save_each: bool) -> QuantumCircuit:
+    """|s> on ``prims``, |-> on ``phase``, the iteration block repeated, then
+    measurement into ``meas`` (bit i = prims[i]) or saved probabilities per t."""
     qc.h(prims)
-    qc.x(layout.phase)
-    qc.h(layout.phase)
-    it = grover_iteration(oracle)
+    qc.x(phase)
+    qc.h(phase)
     if save_each:
         qc.save_probabilities(prims, label="t0")
     for t in range(iterations):
-        qc.compose(it, inplace=True)
+        qc.compose(iteration, inplace=True)
         if save_each:
             qc.save_probabilities(prims, label=f"t{t + 1}")
     if measure:
@@ -130,19 +135,5 @@ def line_routed_grover_circuit(oracle: Oracle, iterations: int, measure: bool = 
                 goal_of[p], goal_of[p + 1] = goal_of[p + 1], goal_of[p]
                 body.swap(p, p + 1)
     prims = [initial[q] for q in oracle.layout.prim_qubits]
-    phase = initial[oracle.layout.phase]
     qc = QuantumCircuit(n, name=f"grover_line_t{iterations}")
-    qc.h(prims)
-    qc.x(phase)
-    qc.h(phase)
-    if save_each:
-        qc.save_probabilities(prims, label="t0")
-    for t in range(iterations):
-        qc.compose(body, inplace=True)
-        if save_each:
-            qc.save_probabilities(prims, label=f"t{t + 1}")
-    if measure:
-        creg = ClassicalRegister(len(prims), "meas")
-        qc.add_register(creg)
-        qc.measure(prims, creg)
-    return qc
+    return _repeat(qc, body, prims, initial[oracle.layout.phase], iterations, measure, save_each)

@@ -18,6 +18,7 @@ from typing import Any
 
 from ..lattice import PrimitiveSet, make_primitive
 from .errors import ScenarioError
+from .loader import _number
 
 #: How far (in cells) an end pose may be from a cell centre.
 CELL_TOLERANCE = 0.05
@@ -25,12 +26,6 @@ CELL_TOLERANCE = 0.05
 
 def heading_class_names(num_headings: int) -> tuple[str, ...]:
     return tuple(f"h{i}" for i in range(num_headings))
-
-
-def _number(value: Any, key: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ScenarioError(key, f"must be a finite number, got {value!r}")
-    return float(value)
 
 
 def parse_nav2_lattice(data: Any) -> PrimitiveSet:
