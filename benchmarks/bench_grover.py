@@ -56,10 +56,10 @@ def reference_sweep(repeats: int) -> list[dict]:
              "detail": f"enumeration {enum_t * 1e3:.2f} ms, A* {astar_t * 1e3:.2f} ms"}]
     for name in BACKENDS:
         cfg = PlannerConfig(backend=name)
-        build_t, backend = median_time(lambda: make_backend(name, scenario, cfg), 1)
+        build_t, backend = median_time(lambda: make_backend(name, scenario, cfg.limits), 1)
 
         def one_simulation():
-            return make_backend(name, scenario, cfg).sweep(TS, SHOTS, seed=1)
+            return make_backend(name, scenario, cfg.limits).sweep(TS, SHOTS, seed=1)
 
         sweep_t, counts = median_time(one_simulation, repeats)
         valid = [sum(k for i, k in c.items() if marked[i]) for c in counts]
@@ -71,7 +71,7 @@ def reference_sweep(repeats: int) -> list[dict]:
             reps = 1 if name == "aer-mps" else repeats
 
             def seven_runs():
-                b = make_backend(name, scenario, cfg)
+                b = make_backend(name, scenario, cfg.limits)
                 run = getattr(b, "run_shots", b.sample)  # Aer's own measurement where it has one
                 return [run(t, SHOTS, seed=t) for t in TS]
 

@@ -37,7 +37,7 @@ sys.path.insert(0, str(ROOT))
 from qlattice_planner.backends import make_backend  # noqa: E402
 from qlattice_planner.classical import astar, enumerate_sequences  # noqa: E402
 from qlattice_planner.planning import PlannerConfig, plan  # noqa: E402
-from qlattice_planner.planning.planner import bbht_expected_bound, bbht_ranges  # noqa: E402
+from qlattice_planner.planning.bbht import bbht_expected_bound, bbht_ranges  # noqa: E402
 from qlattice_planner.scenario import default_scenario_path, load_scenario  # noqa: E402
 
 
@@ -71,7 +71,7 @@ def scenarios(count: int, density: float = 0.2) -> list:
 
 def mean_calls(scenario, backend: str, policy: str, runs: int) -> tuple[float, float]:
     config = PlannerConfig(backend=backend, policy=policy)
-    runner = make_backend(backend, scenario, config)  # one oracle for all seeds
+    runner = make_backend(backend, scenario, config.limits)  # one oracle for all seeds
     calls, found = [], 0
     for seed in range(runs):
         res = plan(scenario, PlannerConfig(backend=backend, policy=policy, seed=seed),

@@ -14,15 +14,14 @@ import sys
 from pathlib import Path
 from typing import Callable
 
-from .backends import BudgetError, make_backend, success_probability
+from .backends import BudgetError, check_budget, make_backend, success_probability
 from .cli_args import (check_written, int_list, int_range, non_negative_float, non_negative_int,
                        plot_file, positive_int)
-from .planning.planner import check_budget
 from .classical import astar, enumerate_sequences, unpack_codes
 from .lattice import configuration_lists
 from .planning import BACKENDS, IterationPolicy, PlannerConfig, PlanStatus, plan
 from .planning.config import DEVICES
-from .planning.defaults import default
+from .params import default
 from .scenario import Scenario, ScenarioError, default_scenario_path, load_scenario
 
 EXIT_USAGE = 2
@@ -153,10 +152,10 @@ def cmd_plan(scenario: Scenario, args) -> int:
 
 def cmd_sweep(scenario: Scenario, args) -> int:
     config = _planner_config(args)
-    backend = make_backend(config.backend, scenario, config)
+    backend = make_backend(config.backend, scenario, config.limits)
     enum = enumerate_sequences(scenario)
     ts = list(args.iterations_range)
-    estimate = check_budget(backend, config, max(ts), None)
+    estimate = check_budget(backend, config.limits, max(ts), None).to_dict()
     counts = backend.sweep(ts, args.shots, config.seed)
     rows = []
     for t, c in zip(ts, counts):

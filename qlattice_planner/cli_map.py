@@ -20,7 +20,8 @@ from .cli_args import (check_written, non_negative_float, plot_file, positive_fl
                        positive_int)
 from .maps import MapError, load_map_yaml, load_movingai_map, map_to_occupied
 from .mapplan import MapPlanError, MapPlanOptions, Pose2D, ResolutionPolicy, plan_on_map
-from .planning.defaults import default
+from .params import default
+from .results import ErrorCode
 from .scenario import config_dir, load_primitive_file
 
 
@@ -76,7 +77,7 @@ def _to_pose(values: tuple[float, ...], movingai: bool, height: int) -> Pose2D:
     if movingai:
         x, y = values[0], values[1]
         if x != int(x) or y != int(y):
-            raise MapPlanError("INVALID_PARAMETER", f"Moving AI cells must be integers, got "
+            raise MapPlanError(ErrorCode.INVALID_PARAMETER, f"Moving AI cells must be integers, got "
                                f"{values[0]:g},{values[1]:g}")
         return Pose2D(int(x) + 0.5, (height - 1 - int(y)) + 0.5, yaw)
     return Pose2D(values[0], values[1], yaw)

@@ -12,7 +12,7 @@ import argparse
 import sys
 
 from .cli_args import int_range, plot_file, positive_int
-from .noise.sweep import DEFAULT_P1_RATIO, NoiseSweep, log_grid, run_report
+from .studies.noise_sweep import DEFAULT_P1_RATIO, NoiseSweep, log_grid, run_report
 
 #: Fake devices of the default sweep: a 127-qubit Eagle and a 133-qubit Heron.
 DEFAULT_DEVICES = "fake_sherbrooke,fake_torino"

@@ -14,8 +14,8 @@ from qlattice_planner.backends.aer import AerMPSBackend, AerStatevectorBackend, 
 from qlattice_planner.backends.emulated import success_probability
 from qlattice_planner.classical import enumerate_sequences
 from qlattice_planner.planning import PlannerConfig, PlanStatus, plan
-from qlattice_planner.planning.planner import (BBHT_CAPPED_ROUNDS, bbht_bound,
-                                               bbht_expected_bound, bbht_ranges)
+from qlattice_planner.planning.bbht import (BBHT_CAPPED_ROUNDS, bbht_bound,
+                                            bbht_expected_bound, bbht_ranges)
 from qlattice_planner.quantum.counting import counting_distribution, precision_bound
 from qlattice_planner.quantum.oracle import build_oracle, oracle_layout
 from qlattice_planner.scenario import Goal
@@ -88,7 +88,7 @@ def test_auto_keeps_gate_level_within_gate_level_max_seconds(paper):
 @pytest.mark.parametrize("name", ["aer-statevector", "aer-mps", "aer-compiled", "ideal", "auto"])
 def test_max_qubits_applies_to_the_circuit_width_on_every_backend(paper, name):
     with pytest.raises(QubitBudgetError, match="circuit needs 18 qubits, more than max_qubits = 17"):
-        make_backend(name, paper, PlannerConfig(backend=name, max_qubits=17))
+        make_backend(name, paper, PlannerConfig(backend=name, max_qubits=17).limits)
 
 
 def test_memory_budget_is_checked_before_running(paper):
@@ -257,7 +257,7 @@ def test_gate_level_counting_circuit_has_the_exact_distribution(paper):
 def test_counting_policy_reports_its_circuit_and_estimate(paper):
     res = plan(paper, PlannerConfig(backend="ideal", policy="counting", counting_qubits=7, seed=4))
     assert res.status is PlanStatus.FOUND
-    assert res.counting["oracle_calls"] == 127 and res.counting["circuit_qubits"] == 19
-    assert res.circuit_qubits == 19 and res.estimated_solutions == res.counting["estimate"]
+    assert res.counting.oracle_calls == 127 and res.counting.circuit_qubits == 19
+    assert res.circuit_qubits == 19 and res.estimated_solutions == res.counting.estimate
     assert res.oracle_calls == 127 + sum(res.iterations_used)
     assert success_probability(res.iterations_used[0], 16, 512) > 0.5

@@ -95,15 +95,15 @@ def _job_result():
 
 def test_node_status_summary_is_pinned():
     """What the node's status reports of a plan (the summary fields and the answer)."""
-    from qlattice_planner.server.job import status_fields
+    from qlattice_planner.server.status import plan_summary
     result = _job_result()
     doc = {"code": result.code, "message": result.message, "warnings": result.warnings,
-           "path": result.path, "summary": status_fields(result.report)}
+           "path": result.path, "summary": plan_summary(result.plan)}
     check_golden("node_status_lse_ideal", doc)
 
 
 #: Nav2 ComputePathToPose error code of every status code (Jazzy's numbers).
-ACTION_CODES = {
+NAV2_CODES = {
     "NONE": 0, "UNKNOWN": 200, "INVALID_PLANNER": 201, "TF_ERROR": 202,
     "START_OUTSIDE_MAP": 203, "GOAL_OUTSIDE_MAP": 204, "START_OCCUPIED": 205,
     "GOAL_OCCUPIED": 206, "TIMEOUT": 207, "NO_VALID_PATH": 208,
@@ -113,6 +113,5 @@ ACTION_CODES = {
 
 
 def test_action_codes_are_pinned():
-    pytest.importorskip("rclpy")
-    from qlattice_planner.ros.node import ACTION_CODES as codes
-    assert codes == ACTION_CODES
+    from qlattice_planner.results import ErrorCode
+    assert {code.value: code.nav2_code for code in ErrorCode} == NAV2_CODES

@@ -198,8 +198,8 @@ def test_kinematically_unreachable_goal_answers_before_any_segment():
                          MapPlanOptions(prims, depth=2, config=config))
     assert result.status is MapPlanStatus.NO_VALID_PATH and not result.reached
     assert "reachability check" in result.message
-    assert result.segments == [] and result.oracle_calls == 0
-    assert result.reachability_check["reachable"] is False
+    assert not result.segments and result.oracle_calls == 0
+    assert result.reachability_check.reachable is False
     # without the check the segments find it out themselves (BBHT bounds, then the fallback)
     slow = plan_on_map(grid, Pose2D(3.1, 0.6), Pose2D(0.6, 0.6),
                        MapPlanOptions(prims, depth=2, config=replace(config, backend="ideal"),

@@ -122,7 +122,7 @@ def test_start_class_from_the_yaw_unless_the_node_parameter_names_one(tmp_path):
 
     from qlattice_planner.mapplan import Pose2D
     from qlattice_planner.mapplan.goals import start_class
-    from qlattice_planner.planning.defaults import default
+    from qlattice_planner.params import default
     from qlattice_planner.ros.parameters import PARAMETERS, Settings
     path = _lattice_file(tmp_path, _four_heading_set())
     values = {k: default(k) for k in PARAMETERS}

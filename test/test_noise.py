@@ -19,7 +19,7 @@ from qlattice_planner.noise import NoiseSpecError, parse_noise
 from qlattice_planner.noise.circuits import cx_u_block, saved_circuit
 from qlattice_planner.noise.model import apply_readout
 from qlattice_planner.noise.stats import Estimate, Verdict
-from qlattice_planner.noise.sweep import NoisyPoint, find_threshold, log_grid
+from qlattice_planner.studies.noise_sweep import NoisyPoint, find_threshold, log_grid
 from qlattice_planner.planning import PlannerConfig
 from qlattice_planner.scenario import Goal
 
@@ -149,8 +149,9 @@ def test_threshold_outside_the_grid():
 # ---------------------------------------------------------------- noisy runs
 
 def test_zero_noise_reproduces_the_noiseless_counts(small):
-    plain = make_backend("aer-statevector", small, PlannerConfig())
-    zero = make_backend("aer-statevector", small, PlannerConfig(noise_model="depolarizing:0,0"))
+    plain = make_backend("aer-statevector", small, PlannerConfig().limits)
+    zero = make_backend("aer-statevector", small,
+                        PlannerConfig(noise_model="depolarizing:0,0").limits)
     assert zero.sweep([0, 1, 2], 500, 11) == plain.sweep([0, 1, 2], 500, 11)
     assert zero.noise["model"] == "depolarizing:0,0" and plain.noise is None
 
@@ -182,7 +183,7 @@ def test_plan_with_noise_echoes_the_model(capsys, small_file):
 
 def test_full_depolarizing_gives_random_guessing(small):
     config = PlannerConfig(noise_model="depolarizing:1,1", shots=300)
-    backend = make_backend("auto", small, config)
+    backend = make_backend("auto", small, config.limits)
     enum = enumerate_sequences(small)
     guess = enum.num_solutions / enum.search_space
     for t, counts in zip([1, 2], backend.sweep([1, 2], 300, 5)):
@@ -198,7 +199,8 @@ def test_full_depolarizing_gives_random_guessing(small):
 def test_fake_device_run_uses_only_its_gates_and_coupling_map(small):
     from qlattice_planner.noise.devices import fake_backend
     device = fake_backend("fake_torino")
-    backend = make_backend("aer-statevector", small, PlannerConfig(noise_model="device:torino"))
+    backend = make_backend("aer-statevector", small,
+                           PlannerConfig(noise_model="device:torino").limits)
     dc = backend._device_circuit(2, [0, 1, 2])
     edges = set(device.coupling_map.get_edges())
     allowed = set(device.target.operation_names)
@@ -268,7 +270,7 @@ def test_trajectories_agree_with_the_exact_density_matrix(small):
 
 
 def test_node_parameter_noise_model_passes_through():
-    from qlattice_planner.planning.defaults import default
+    from qlattice_planner.params import default
     from qlattice_planner.ros.parameters import PARAMETERS, Settings
     values = {k: default(k) for k in PARAMETERS}
     assert values["noise_model"] == "" and Settings.from_values(values).config.noise is None

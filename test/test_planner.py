@@ -11,7 +11,7 @@ from qlattice_planner.backends.aer import AerStatevectorBackend
 from qlattice_planner.classical import enumerate_sequences, unpack_codes
 from qlattice_planner.planning import (PlannerConfig, PlanStatus, bbht_bound, optimal_iterations,
                                        plan)
-from qlattice_planner.planning.planner import BBHT_CAPPED_ROUNDS, bbht_ranges
+from qlattice_planner.planning.bbht import BBHT_CAPPED_ROUNDS, bbht_ranges
 from qlattice_planner.scenario import Goal, config_dir
 
 
@@ -176,7 +176,7 @@ def test_adaptive_search_reaches_the_astar_optimum(paper, backend):
         res = plan(paper, PlannerConfig(backend=backend, policy="adaptive", seed=seed))
         assert res.status is PlanStatus.FOUND
         assert math.isclose(res.trajectory.cost, best.cost)
-        assert res.cost_history == sorted(res.cost_history, reverse=True)
+        assert list(res.cost_history) == sorted(res.cost_history, reverse=True)
         assert math.isclose(res.cost_history[-1], best.cost)
         assert "optimal with high probability" in res.message
 

@@ -17,12 +17,12 @@ from nav_msgs.msg import OccupancyGrid  # noqa: E402
 
 from qlattice_planner.maps.lattice_builder import LatticeGrid, map_to_occupied  # noqa: E402
 from qlattice_planner.maps.model import MapData  # noqa: E402
-from qlattice_planner.ros import ERROR_CODES  # noqa: E402
 from qlattice_planner.ros.conversions import (RequestError, lattice_markers,  # noqa: E402
                                               map_to_occupancy_grid, normalize_quaternion,
                                               occupancy_grid_to_map, occupied_to_map,
                                               pose_to_planar, poses_to_path, quaternion_from_yaw,
                                               time_to_ns, yaw_from_quaternion)
+from qlattice_planner.results import ErrorCode  # noqa: E402
 from qlattice_planner.scenario import config_dir  # noqa: E402
 
 
@@ -200,7 +200,7 @@ def test_lattice_markers():
 
 
 def _values(**changes):
-    from qlattice_planner.planning.defaults import default
+    from qlattice_planner.params import default
     from qlattice_planner.ros.node import PARAMETERS
     v = {k: default(k) for k in PARAMETERS}
     v.update(changes)
@@ -282,7 +282,7 @@ def test_error_codes_cover_nav2_names():
     for code in ("NONE", "START_OUTSIDE_MAP", "GOAL_OUTSIDE_MAP", "START_OCCUPIED",
                  "GOAL_OCCUPIED", "NO_VALID_PATH", "TIMEOUT", "INVALID_MAP", "FRAME_MISMATCH",
                  "QUBIT_BUDGET", "CANCELED"):
-        assert code in ERROR_CODES
+        assert ErrorCode(code).value == code
 
 
 def test_occupancy_grid_to_map_returns_map_data():

@@ -30,7 +30,8 @@ from ..quantum.oracle import Oracle, build_oracle
 from ..scenario import Scenario
 from . import estimates
 from .aer_settings import aer_options, describe
-from .base import Backend, Counts, Fidelity, ResourceEstimate, sample_probabilities
+from ..results import Fidelity
+from .base import Backend, Counts, ResourceEstimate, sample_probabilities
 
 
 class DeviceError(ValueError):

@@ -19,21 +19,18 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import asdict, dataclass
-from enum import Enum
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
+from ..results import Fidelity
 from ..scenario import Scenario
 
+if TYPE_CHECKING:
+    from ..quantum.counting import CountingResult
+    from ..quantum.oracle import Oracle
+
 Counts = dict[int, int]
-
-
-class Fidelity(str, Enum):
-    """How faithfully a backend runs the gate-level circuit."""
-
-    GATE_LEVEL = "gate-level"  #: every gate of the full circuit is simulated (or run on hardware)
-    EMULATED = "emulated"      #: the exact output distribution, computed another way
 
 
 class BudgetError(ValueError):
@@ -112,6 +109,11 @@ class Backend(ABC):
     noisy: bool = False
     #: The noise model as run, echoed in results (None: noiseless, no model given).
     noise: dict | None = None
+    #: The gate-level oracle the backend runs or emulates (None: no circuit is built).
+    oracle: Oracle | None = None
+    #: Grover iterations the simulator itself ran so far (later runs may continue
+    #: from a saved state, so this can be less than the oracle calls a device makes).
+    simulated_iterations: int = 0
 
     def __init__(self, scenario: Scenario) -> None:
         self.scenario = scenario
@@ -157,6 +159,10 @@ class Backend(ABC):
         """The same backend over an oracle that marks only solutions cheaper than
         ``cost_below`` (Grover adaptive search)."""
         raise NotImplementedError(f"{self.name} does not support cost-bounded oracles")
+
+    def count(self, counting_qubits: int, seed: int | None) -> CountingResult:
+        """Quantum counting: one phase-estimation outcome of the Grover operator."""
+        raise NotImplementedError(f"{self.name} does not support quantum counting")
 
     def sweep(self, iterations: Sequence[int], shots: int, seed: int | None) -> list[Counts]:
         """Counts for several iteration counts (backends may share one simulation)."""

@@ -32,7 +32,8 @@ from ..quantum.counting import CountingResult, counting_distribution, counting_r
 from ..quantum.oracle import Oracle, build_oracle, oracle_layout
 from ..scenario import Scenario
 from . import estimates
-from .base import Backend, Counts, Fidelity, ResourceEstimate
+from ..results import Fidelity
+from .base import Backend, Counts, ResourceEstimate
 
 
 class OracleVerificationError(RuntimeError):

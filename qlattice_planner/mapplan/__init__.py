@@ -8,13 +8,18 @@
 - :mod:`.geometry`  path poses in metres from the primitives' own geometry
 - :mod:`.report`    per run / segment / plan reports, ``to_dict`` for JSON
 - :mod:`.motions`   per-primitive validity over a whole grid (lattice A*, fallback)
+
+May import: results, params, lattice, maps, scenario, classical, quantum, noise, backends,
+    planning
 """
 
 from .geometry import path_length_m, path_poses, trajectory_poses
 from .options import MapPlanError, MapPlanOptions, Pose2D, ProgressInfo, ResolutionPolicy
 from .planner import plan_on_map
-from .report import MapPlanResult, MapPlanStatus, RunReport, SegmentReport
+from .report import (Fallback, MapPlanResult, MapPlanStatus, MapPlanTimes, ReachabilityCheck,
+                     RunReport, SegmentReport)
 
-__all__ = ["MapPlanError", "MapPlanOptions", "MapPlanResult", "MapPlanStatus", "Pose2D",
-           "ProgressInfo", "ResolutionPolicy", "RunReport", "SegmentReport", "path_length_m",
-           "path_poses", "plan_on_map", "trajectory_poses"]
+__all__ = ["Fallback", "MapPlanError", "MapPlanOptions", "MapPlanResult", "MapPlanStatus",
+           "MapPlanTimes", "Pose2D", "ProgressInfo", "ReachabilityCheck", "ResolutionPolicy",
+           "RunReport", "SegmentReport", "path_length_m", "path_poses", "plan_on_map",
+           "trajectory_poses"]

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..lattice import PrimitiveSet
 from ..maps.lattice_builder import LatticeGrid
+from ..results import ErrorCode
 from .options import MapPlanError, Pose2D
 
 
@@ -56,7 +57,8 @@ def cell_of(grid: LatticeGrid, pose: Pose2D, what: str) -> tuple[int, int]:
     if cell is None:
         ox, oy = grid.origin_xy_m
         res = grid.lattice_resolution_m
-        raise MapPlanError(f"{what.upper()}_OUTSIDE_MAP",
+        code = ErrorCode.START_OUTSIDE_MAP if what == "start" else ErrorCode.GOAL_OUTSIDE_MAP
+        raise MapPlanError(code,
                            f"{what} ({pose.x_m:.3f}, {pose.y_m:.3f}) m is outside the "
                            f"{grid.width}x{grid.height} lattice spanning [{ox:.3f}, "
                            f"{ox + grid.width * res:.3f}] x [{oy:.3f}, {oy + grid.height * res:.3f}] m")
@@ -75,7 +77,7 @@ def goal_region(grid: LatticeGrid, primitives: PrimitiveSet, goal: Pose2D,
     near[gy, gx] = True
     cells = near & ~grid.occupied
     if not cells.any():
-        raise MapPlanError("GOAL_OCCUPIED",
+        raise MapPlanError(ErrorCode.GOAL_OCCUPIED,
                            f"goal ({goal.x_m:.3f}, {goal.y_m:.3f}) m lies in occupied lattice cell "
                            f"({gx}, {gy}) and no free cell centre is within the goal tolerance "
                            f"{tolerance_m:g} m")

@@ -5,10 +5,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import Enum
+from typing import ClassVar
 
 from ..lattice import PrimitiveSet
-from ..planning.config import PlannerConfig
-from ..planning.defaults import default
+from ..params import check, default
+from ..planning import PlannerConfig
+from ..results import ErrorCode
 
 
 @dataclass(frozen=True)
@@ -97,28 +99,26 @@ class MapPlanOptions:
     candidate_shots: int = 16
     reachability_check_max_configs: int = 250_000
 
+    #: Fields checked by the node parameter they come from.
+    PARAMETER_OF: ClassVar[dict[str, str]] = {
+        "depth": "depth", "goal_tolerance_m": "goal_tolerance",
+        "goal_yaw_tolerance_rad": "goal_yaw_tolerance", "max_segments": "max_segments",
+        "cost_weight": "cost_weight"}
+
     def __post_init__(self) -> None:
         object.__setattr__(self, "resolution_policy", ResolutionPolicy(self.resolution_policy))
         problems = []
-        if isinstance(self.depth, bool) or not isinstance(self.depth, int) or not 1 <= self.depth <= 16:
-            problems.append(f"depth must be an integer 1..16, got {self.depth!r}")
-        for name in ("goal_tolerance_m", "goal_yaw_tolerance_rad", "cost_weight"):
-            value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-                problems.append(f"{name} must be a finite number >= 0, got {value!r}")
-        if isinstance(self.max_segments, bool) or not isinstance(self.max_segments, int) \
-                or self.max_segments < 1:
-            problems.append(f"max_segments must be an integer >= 1, got {self.max_segments!r}")
+        for name, param in self.PARAMETER_OF.items():
+            try:
+                check(param, getattr(self, name))
+            except ValueError as exc:
+                problems.append(str(exc))
         if self.timeout_s is not None and not (self.timeout_s > 0 and math.isfinite(self.timeout_s)):
             problems.append(f"timeout_s must be > 0 (or None), got {self.timeout_s!r}")
-        if isinstance(self.candidate_shots, bool) or not isinstance(self.candidate_shots, int) \
-                or self.candidate_shots < 1:
-            problems.append(f"candidate_shots must be an integer >= 1, got {self.candidate_shots!r}")
-        if isinstance(self.reachability_check_max_configs, bool) \
-                or not isinstance(self.reachability_check_max_configs, int) \
-                or self.reachability_check_max_configs < 0:
-            problems.append(f"reachability_check_max_configs must be an integer >= 0, got "
-                            f"{self.reachability_check_max_configs!r}")
+        for name, low in (("candidate_shots", 1), ("reachability_check_max_configs", 0)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                problems.append(f"{name} must be an integer >= {low}, got {value!r}")
         if self.start_class is not None and not 0 <= self.start_class < len(self.primitives.classes):
             problems.append(f"start_class {self.start_class} is not a class of the primitives")
         if problems:
@@ -137,10 +137,10 @@ class ProgressInfo:
 
 
 class MapPlanError(ValueError):
-    """A request that cannot be planned at all; ``code`` is the Nav2-style error name
-    (START_OUTSIDE_MAP, GOAL_OUTSIDE_MAP, START_OCCUPIED, GOAL_OCCUPIED, INVALID_PARAMETER)."""
+    """A request that cannot be planned at all; ``code`` is its answer (START_OUTSIDE_MAP,
+    GOAL_OUTSIDE_MAP, START_OCCUPIED, GOAL_OCCUPIED, INVALID_PARAMETER)."""
 
-    def __init__(self, code: str, message: str) -> None:
+    def __init__(self, code: ErrorCode, message: str) -> None:
         super().__init__(message)
         self.code = code
         self.message = message

@@ -29,21 +29,25 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
-from ..lattice import Configuration, MotionPrimitive
+from ..lattice import Configuration, MotionPrimitive, PrimitiveSet, Trajectory
 from ..maps.lattice_builder import LatticeGrid
+from ..planning import IterationPolicy
+from ..results import ErrorCode
 from .costtogo import descent_directions, grid_cost_to_go, lattice_cost_to_go
 from .geometry import path_length_m, path_poses
-from ..planning import IterationPolicy
 from .goals import GoalRegion, cell_of, goal_region, start_class
 from .motions import MoveTable
 from .options import MapPlanError, MapPlanOptions, Pose2D, ProgressInfo, ResolutionPolicy
-from .report import MapPlanResult, MapPlanStatus, SegmentReport
-from .segment import (GoalSet, SegmentStopError, Window, cell_goals, config_goals, make_window,
-                      margins, orient_classes, register_formula_qubits, search_segment)
+from .report import (Fallback, MapPlanResult, MapPlanStatus, MapPlanTimes, ReachabilityCheck,
+                     RunReport, SegmentReport)
+from .segment import (GoalSet, SearchOutcome, SegmentStopError, Window, cell_goals, config_goals,
+                      make_window, margins, orient_classes, register_formula_qubits,
+                      search_segment)
 
 
 #: Weight of the heading misalignment of a segment end (cells per radian).
@@ -58,7 +62,7 @@ class _Potential:
         self.lattice_h: np.ndarray | None = None
         self._descent: np.ndarray | None = None
 
-    def alignment(self, primitives, win: Window) -> np.ndarray | None:
+    def alignment(self, primitives: PrimitiveSet, win: Window) -> np.ndarray | None:
         """(classes, h, w) of each class heading's angle to the grid descent direction
         (rad, 0 where undefined); None without headings or with the lattice h."""
         if not primitives.has_headings or self.lattice_h is not None:
@@ -103,13 +107,13 @@ def _region_goals(region: GoalRegion, win: Window) -> tuple:
     return config_goals(mask)
 
 
-def _conf_list(primitives, conf: Configuration) -> list:
+def _conf_list(primitives: PrimitiveSet, conf: Configuration) -> list:
     name = primitives.classes[conf.c] if primitives.has_headings or len(primitives.classes) > 1 \
         else None
     return [conf.x, conf.y, name]
 
 
-def _segment_problem(grid: LatticeGrid, prims, options: MapPlanOptions, potential: _Potential,
+def _segment_problem(grid: LatticeGrid, prims: PrimitiveSet, options: MapPlanOptions, potential: _Potential,
                      region: GoalRegion, cur: Configuration, depth: int, level: int,
                      adaptive: bool, orienting: bool, goal_yaw: float | None,
                      name: str) -> tuple[Window, np.ndarray, list[GoalSet]]:
@@ -150,6 +154,319 @@ def _segment_problem(grid: LatticeGrid, prims, options: MapPlanOptions, potentia
     return win, terminal, goal_sets
 
 
+class _PlanEndError(Exception):
+    """The plan ends with this status and message."""
+
+    def __init__(self, status: MapPlanStatus, message: str) -> None:
+        super().__init__(message)
+        self.status = status
+        self.message = message
+
+
+@dataclass(frozen=True)
+class _Start:
+    """The request's fixed facts: the start cell and class, the goal region, h at the start."""
+
+    cell: tuple[int, int]
+    c0: int
+    region: GoalRegion
+    h0: float
+
+    @property
+    def configuration(self) -> Configuration:
+        return Configuration(self.cell[0], self.cell[1], self.c0)
+
+
+class _MapPlanner:
+    """One :func:`plan_on_map` request: its state while segments are searched and executed."""
+
+    def __init__(self, grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: MapPlanOptions,
+                 should_cancel: Callable[[], bool] | None,
+                 progress: Callable[[ProgressInfo], None] | None) -> None:
+        self.t0 = time.perf_counter()
+        self.grid, self.start_pose, self.goal, self.options = grid, start, goal, options
+        self.should_cancel, self.progress = should_cancel, progress
+        self.prims, self.config = options.primitives, options.config
+        self.res = grid.lattice_resolution_m
+        self.deadline = None if options.timeout_s is None else self.t0 + options.timeout_s
+        self.adaptive = self.config.policy is IterationPolicy.ADAPTIVE
+        self.warnings: list[str] = []
+        self.segments: list[SegmentReport] = []
+        self.discarded: list[SegmentReport] = []
+        self.unused_runs: list[RunReport] = []
+        self.fallbacks: list[Fallback] = []
+        self.steps: list[tuple[Configuration, MotionPrimitive]] = []
+        self.reachability: ReachabilityCheck | None = None
+        self.refused_circuit_qubits: int | None = None
+        self.exact_h: np.ndarray | None = None
+        self.level = 0
+        self.sim_time = 0.0
+        self.cost_to_go_time_s = 0.0
+
+    # ----------------------------------------------------------------- before the segments
+
+    def prepare(self) -> None:
+        """Check the request, build the goal region and the grid cost-to-go, pick the
+        start class, and run the reachability check where the map is small enough."""
+        grid, prims, start = self.grid, self.prims, self.start_pose
+        note = prims.resolution_mismatch(self.res)
+        if note:
+            if self.options.resolution_policy is ResolutionPolicy.REFUSE:
+                raise MapPlanError(ErrorCode.INVALID_PARAMETER,
+                                   note + "; refused (resolution_policy: refuse)")
+            self.warnings.append(note)
+        sx, sy = cell_of(grid, start, "start")
+        if grid.occupied[sy, sx]:
+            raise MapPlanError(ErrorCode.START_OCCUPIED, f"start ({start.x_m:.3f}, "
+                               f"{start.y_m:.3f}) m lies in occupied lattice cell ({sx}, {sy})")
+        region = goal_region(grid, prims, self.goal, self.options.goal_tolerance_m,
+                             self.options.goal_yaw_tolerance_rad)
+        if self.goal.yaw_rad is not None and not prims.has_headings:
+            self.warnings.append("goal yaw ignored: the primitives have no heading classes")
+        tc = time.perf_counter()
+        self.potential = _Potential(grid_cost_to_go(grid.occupied, region.cells, grid.cell_cost,
+                                                    self.options.cost_weight))
+        self.cost_to_go_time_s = time.perf_counter() - tc
+        c0, assumed = start_class(prims, start, self.potential.grid_h, (sx, sy),
+                                  self.options.start_class)
+        if assumed:
+            self.warnings.append(assumed)
+        self.cur = Configuration(sx, sy, c0)
+        self.fixed = _Start((sx, sy), c0, region, self.potential.at(self.cur))
+        self.visited = {self.cur}
+        self._reachability_check()
+
+    def _reachability_check(self) -> None:
+        options, grid, prims = self.options, self.grid, self.prims
+        free_configs = int(np.count_nonzero(~grid.occupied)) * len(prims.classes)
+        if not (math.isfinite(self.fixed.h0) and options.lattice_fallback
+                and free_configs <= options.reachability_check_max_configs):
+            return
+        tr = time.perf_counter()
+        self.exact_h = lattice_cost_to_go(
+            MoveTable(grid.occupied, prims, grid.cell_cost, options.cost_weight),
+            self.fixed.region.configurations(len(prims.classes)))
+        cur = self.cur
+        reachable = bool(math.isfinite(self.exact_h[cur.c, cur.y, cur.x]))
+        self.reachability = ReachabilityCheck(time.perf_counter() - tr, reachable, free_configs)
+        if not reachable:
+            self.fallbacks.append(Fallback(0, self.reachability.time_s,
+                                           "reachability check before the first segment"))
+
+    def initial_failure(self) -> None:
+        """Raise _PlanEndError when no segment needs to be searched to know the answer."""
+        if not math.isfinite(self.fixed.h0):
+            raise _PlanEndError(MapPlanStatus.NO_VALID_PATH, "the goal region is not connected to "
+                            "the start on the inflated lattice grid")
+        cur = self.cur
+        if self.exact_h is not None and not math.isfinite(self.exact_h[cur.c, cur.y, cur.x]):
+            raise _PlanEndError(MapPlanStatus.NO_VALID_PATH,
+                            f"no primitive sequence leads from {self.conf(cur)} to the goal "
+                            f"region (exact lattice cost-to-go, classical reachability check; "
+                            f"no segment was searched)")
+
+    # ----------------------------------------------------------------- the segment loop
+
+    def conf(self, conf: Configuration) -> list:
+        return _conf_list(self.prims, conf)
+
+    def check_stop(self) -> None:
+        """Raise _PlanEndError at the goal, a cancel, the timeout or max_segments."""
+        cur, options = self.cur, self.options
+        if self.fixed.region.contains(cur.x, cur.y, cur.c):
+            raise _PlanEndError(MapPlanStatus.FOUND,
+                            f"goal region reached in {len(self.segments)} segments")
+        if self.should_cancel is not None and self.should_cancel():
+            raise _PlanEndError(MapPlanStatus.CANCELED, "request canceled")
+        if self.deadline is not None and time.perf_counter() > self.deadline:
+            raise _PlanEndError(MapPlanStatus.TIMEOUT, f"planning exceeded {options.timeout_s:g} s")
+        if len(self.segments) >= options.max_segments:
+            raise _PlanEndError(MapPlanStatus.MAX_SEGMENTS,
+                            f"goal not reached within max_segments = {options.max_segments}")
+
+    def step(self) -> None:
+        """Search one segment from the current configuration and execute it (or fall
+        back to the exact cost-to-go, or finish)."""
+        self.check_stop()
+        ts = time.perf_counter()
+        h_cur = self.potential.at(self.cur)
+        orienting = bool(self.fixed.region.cells[self.cur.y, self.cur.x]) \
+            and self.potential.kind == "grid"
+        win, outcome, seg_depth = self.search(orienting)
+        self.sim_time += outcome.simulation_time_s
+        for kind, width, _ in outcome.refused:
+            self.warnings.append(f"segment {len(self.segments)}: a {kind} goal set needs "
+                                 f"{width} qubits, more than max_qubits = "
+                                 f"{self.config.max_qubits}: skipped")
+        if outcome.trajectory is None or not outcome.trajectory.codes:
+            self.unused_runs.extend(outcome.runs)
+            self.no_segment(orienting, seg_depth)
+            return
+        self.execute(win, outcome, h_cur, ts)
+
+    def search(self, orienting: bool) -> tuple[Window, SearchOutcome, int]:
+        """The segment's Grover search; one step shallower when this window's oracle
+        needs out-of-place registers that the register formula did not count."""
+        options, config = self.options, self.config
+        seg_depth = options.depth
+        while True:
+            win, terminal, goal_sets = _segment_problem(
+                self.grid, self.prims, options, self.potential, self.fixed.region, self.cur,
+                seg_depth, self.level, self.adaptive, orienting, self.goal.yaw_rad,
+                f"segment {len(self.segments)}")
+            try:
+                outcome = search_segment(win, goal_sets, config, terminal, self.deadline,
+                                         self.should_cancel, self.revisits(win),
+                                         options.candidate_shots)
+                return win, outcome, seg_depth
+            except SegmentStopError as stop:
+                if stop.status is MapPlanStatus.QUBIT_BUDGET and seg_depth == options.depth > 1 \
+                        and register_formula_qubits(win.scenario) <= config.max_qubits:
+                    self.warnings.append(
+                        f"segment {len(self.segments)}: the depth-{seg_depth} circuit needs "
+                        f"{stop.circuit_qubits} qubits (out-of-place registers), more than "
+                        f"max_qubits = {config.max_qubits}: searched at depth {seg_depth - 1}")
+                    seg_depth -= 1
+                    continue
+                self.refused_circuit_qubits = stop.circuit_qubits
+                raise _PlanEndError(stop.status, stop.message) from None
+
+    def revisits(self, win: Window) -> Callable[[Trajectory], int]:
+        visited = self.visited
+
+        def count(traj: Trajectory) -> int:
+            """How often a sequence reaches a configuration twice (within it, or a
+            segment end of the plan); such sequences are executed only if no other is."""
+            seen = set(visited)
+            n = 0
+            for c in traj.configurations[1:]:
+                g = win.to_global(c)
+                n += g in seen
+                seen.add(g)
+            return n
+        return count
+
+    def no_segment(self, orienting: bool, seg_depth: int) -> None:
+        """Every goal set failed: at a goal cell with the wrong heading, or a dead end of
+        the grid estimate (switch to the exact cost-to-go once), else no path."""
+        prims, cur = self.prims, self.cur
+        fallback = self.options.lattice_fallback and self.potential.kind == "grid"
+        if orienting and not fallback:
+            assert self.goal.yaw_rad is not None
+            gap = math.degrees(prims.heading_gap_rad(cur.c, self.goal.yaw_rad))
+            self.warnings.append(f"goal position reached with heading {prims.classes[cur.c]}, "
+                                 f"{gap:.1f} deg from the goal yaw: no segment of depth "
+                                 f"{seg_depth} turns closer")
+            raise _PlanEndError(MapPlanStatus.NO_VALID_PATH, "goal cell reached but not the goal heading")
+        if fallback:
+            self.switch_to_lattice(orienting, seg_depth)
+            return
+        raise _PlanEndError(MapPlanStatus.NO_VALID_PATH,
+                        f"no segment of depth {seg_depth} from {self.conf(cur)} reaches the goal "
+                        f"region or lowers the {self.potential.kind} cost-to-go (BBHT bound "
+                        f"reached for every goal set)")
+
+    def switch_to_lattice(self, orienting: bool, seg_depth: int) -> None:
+        """The exact (x, y, heading) cost-to-go replaces the grid estimate; from a kinematic
+        dead end the plan restarts at the start."""
+        tf = time.perf_counter()
+        if self.exact_h is None:
+            moves = MoveTable(self.grid.occupied, self.prims, self.grid.cell_cost,
+                              self.options.cost_weight)
+            self.exact_h = lattice_cost_to_go(
+                moves, self.fixed.region.configurations(len(self.prims.classes)))
+        self.potential.lattice_h = self.exact_h
+        spent = time.perf_counter() - tf
+        reason = (f"no segment of depth {seg_depth} from {self.conf(self.cur)} "
+                  + ("turns closer to the goal heading" if orienting
+                     else "lowers the grid cost-to-go"))
+        restarted = None
+        self.warnings.append(f"switched to the exact lattice cost-to-go at segment "
+                             f"{len(self.segments)} ({spent:.3f} s, classical)")
+        origin = self.fixed.configuration
+        if not math.isfinite(self.potential.at(self.cur)) and self.cur != origin \
+                and math.isfinite(self.potential.at(origin)):
+            # a kinematic dead end (e.g. forward-only primitives): plan again from the
+            # start, now on the exact cost-to-go
+            restarted = len(self.segments)
+            self.warnings.append(f"{self.conf(self.cur)} is a dead end (no primitive sequence "
+                                 f"leads on to the goal region): the {len(self.segments)} "
+                                 f"segments to it were discarded and the plan restarted from "
+                                 f"the start")
+            self.discarded.extend(self.segments)
+            self.segments = []
+            self.steps.clear()
+            self.cur = origin
+        self.fallbacks.append(Fallback(len(self.segments) if restarted is None else restarted,
+                                       spent, reason, restarted))
+        if not math.isfinite(self.potential.at(self.cur)):
+            raise _PlanEndError(MapPlanStatus.NO_VALID_PATH,
+                            f"no primitive sequence leads from {self.conf(self.cur)} to the goal "
+                            f"region (lattice cost-to-go is infinite)")
+        self.level = 0
+        self.visited = {self.cur}  # a new potential: its descent starts afresh (never loops)
+
+    def execute(self, win: Window, outcome: SearchOutcome, h_cur: float, ts: float) -> None:
+        """Append the measured segment; finish when its end was reached before."""
+        assert outcome.goal_set is not None and outcome.trajectory is not None
+        if outcome.goal_set.kind == "progress":
+            self.level = outcome.goal_set.level
+        traj = outcome.trajectory
+        seg_steps = [(win.to_global(conf), prim)
+                     for conf, prim in zip(traj.configurations[:-1], traj.primitives)]
+        end = win.to_global(traj.configurations[-1])
+        poses = path_poses(seg_steps, seg_steps[0][0], self.prims, self.res,
+                           self.grid.origin_xy_m)
+        self.segments.append(SegmentReport(
+            index=len(self.segments), start=self.conf(self.cur), end=self.conf(end),
+            codes=list(traj.codes),
+            configurations=[self.conf(win.to_global(c)) for c in traj.configurations],
+            cost=traj.cost, cost_to_go_start=h_cur, cost_to_go_end=self.potential.at(end),
+            window=win.rect, goal_set=outcome.goal_set.kind, runs=tuple(outcome.runs),
+            simulation_time_s=outcome.simulation_time_s,
+            classical_time_s=time.perf_counter() - ts - outcome.simulation_time_s,
+            poses_m=[list(p) for p in poses]))
+        self.steps.extend(seg_steps)
+        repeated = end in self.visited
+        self.cur = end
+        if repeated:
+            raise _PlanEndError(MapPlanStatus.NO_VALID_PATH, f"segment end {self.conf(end)} "
+                            f"reached twice: stopped instead of looping")
+        self.visited.add(end)
+        if self.progress is not None:
+            left = self.potential.at(self.cur)
+            self.progress(ProgressInfo(len(self.segments), self.options.max_segments,
+                                       left * self.res if math.isfinite(left) else math.inf,
+                                       self.fixed.h0 * self.res, time.perf_counter() - self.t0))
+
+    # ----------------------------------------------------------------- the answer
+
+    def finish(self, status: MapPlanStatus, message: str) -> MapPlanResult:
+        grid, prims, cur, goal, start = self.grid, self.prims, self.cur, self.goal, self.start_pose
+        region = self.fixed.region
+        poses = path_poses(self.steps, self.fixed.configuration, prims, self.res,
+                           grid.origin_xy_m, (start.x_m, start.y_m, start.yaw_rad))
+        end_x, end_y = grid.cell_center(cur.x, cur.y)
+        total = time.perf_counter() - self.t0
+        h0 = self.fixed.h0
+        return MapPlanResult(
+            status, reached=region.contains(cur.x, cur.y, cur.c), path=[list(p) for p in poses],
+            length_m=path_length_m(poses), segments=tuple(self.segments),
+            start_configuration=self.conf(self.fixed.configuration),
+            goal_cell=list(region.goal_cell), goal_classes=[prims.classes[c] for c in region.classes],
+            cost_to_go_start_m=h0 * self.res if math.isfinite(h0) else None,
+            times=MapPlanTimes(self.cost_to_go_time_s, total - self.sim_time, self.sim_time, total),
+            heuristic=self.potential.kind, fallbacks=tuple(self.fallbacks),
+            final_position_error_m=math.hypot(end_x - goal.x_m, end_y - goal.y_m),
+            final_yaw_error_rad=(prims.heading_gap_rad(cur.c, goal.yaw_rad)
+                                 if goal.yaw_rad is not None and prims.has_headings else None),
+            refused_circuit_qubits=self.refused_circuit_qubits, lattice_resolution_m=self.res,
+            cost_to_go=self.potential.grid_h, depth=self.options.depth,
+            backend=self.config.backend, policy=self.config.policy.value, message=message,
+            warnings=tuple(self.warnings), discarded_segments=tuple(self.discarded),
+            reachability_check=self.reachability, unused_runs=tuple(self.unused_runs))
+
+
 def plan_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: MapPlanOptions,
                 should_cancel: Callable[[], bool] | None = None,
                 progress: Callable[[ProgressInfo], None] | None = None) -> MapPlanResult:
@@ -162,224 +479,11 @@ def plan_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: MapPlan
         INVALID_PARAMETER for primitives made for another resolution under
         ``resolution_policy: refuse``.
     """
-    t0 = time.perf_counter()
-    prims = options.primitives
-    config = options.config
-    res = grid.lattice_resolution_m
-    deadline = None if options.timeout_s is None else t0 + options.timeout_s
-    result = MapPlanResult(MapPlanStatus.NO_VALID_PATH, lattice_resolution_m=res,
-                           depth=options.depth, backend=config.backend, policy=config.policy.value)
-    note = prims.resolution_mismatch(res)
-    if note:
-        if options.resolution_policy is ResolutionPolicy.REFUSE:
-            raise MapPlanError("INVALID_PARAMETER", note + "; refused (resolution_policy: refuse)")
-        result.warnings.append(note)
-
-    sx, sy = cell_of(grid, start, "start")
-    if grid.occupied[sy, sx]:
-        raise MapPlanError("START_OCCUPIED", f"start ({start.x_m:.3f}, {start.y_m:.3f}) m lies in "
-                           f"occupied lattice cell ({sx}, {sy})")
-    region = goal_region(grid, prims, goal, options.goal_tolerance_m,
-                         options.goal_yaw_tolerance_rad)
-    result.goal_cell = list(region.goal_cell)
-    result.goal_classes = [prims.classes[c] for c in region.classes]
-    if goal.yaw_rad is not None and not prims.has_headings:
-        result.warnings.append("goal yaw ignored: the primitives have no heading classes")
-
-    tc = time.perf_counter()
-    potential = _Potential(grid_cost_to_go(grid.occupied, region.cells, grid.cell_cost,
-                                           options.cost_weight))
-    result.cost_to_go_time_s = time.perf_counter() - tc
-    c0, assumed = start_class(prims, start, potential.grid_h, (sx, sy), options.start_class)
-    if assumed:
-        result.warnings.append(assumed)
-    cur = Configuration(sx, sy, c0)
-    result.start_configuration = _conf_list(prims, cur)
-    h0 = potential.at(cur)
-    result.cost_to_go_start_m = h0 * res if math.isfinite(h0) else None
-
-    exact_h = None
-    free_configs = int(np.count_nonzero(~grid.occupied)) * len(prims.classes)
-    if math.isfinite(h0) and options.lattice_fallback \
-            and free_configs <= options.reachability_check_max_configs:
-        tr = time.perf_counter()
-        exact_h = lattice_cost_to_go(MoveTable(grid.occupied, prims, grid.cell_cost,
-                                               options.cost_weight),
-                                     region.configurations(len(prims.classes)))
-        reachable = bool(math.isfinite(exact_h[cur.c, cur.y, cur.x]))
-        result.reachability_check = {"time_s": time.perf_counter() - tr, "reachable": reachable,
-                                     "configurations": free_configs}
-        if not reachable:
-            result.fallbacks.append({"segment": 0, "time_s": result.reachability_check["time_s"],
-                                     "reason": "reachability check before the first segment"})
-
-    steps: list[tuple[Configuration, MotionPrimitive]] = []
-    visited = {cur}
-    level = 0
-    sim_time = 0.0
-    num_classes = len(prims.classes)
-    adaptive = config.policy is IterationPolicy.ADAPTIVE
-
-    def finish(status: MapPlanStatus, message: str) -> MapPlanResult:
-        result.status, result.message = status, message
-        result.reached = region.contains(cur.x, cur.y, cur.c)
-        poses = path_poses(steps, Configuration(sx, sy, c0), prims, res, grid.origin_xy_m,
-                           (start.x_m, start.y_m, start.yaw_rad))
-        result.path = [list(p) for p in poses]
-        result.length_m = path_length_m(poses)
-        end_x, end_y = grid.cell_center(cur.x, cur.y)
-        result.final_position_error_m = math.hypot(end_x - goal.x_m, end_y - goal.y_m)
-        result.final_yaw_error_rad = (prims.heading_gap_rad(cur.c, goal.yaw_rad)
-                                      if goal.yaw_rad is not None and prims.has_headings else None)
-        result.heuristic = potential.kind
-        result.cost_to_go = potential.grid_h
-        result.planning_time_s = time.perf_counter() - t0
-        result.simulation_time_s = sim_time
-        result.classical_time_s = result.planning_time_s - sim_time
-        return result
-
-    if not math.isfinite(h0):
-        return finish(MapPlanStatus.NO_VALID_PATH,
-                      "the goal region is not connected to the start on the inflated lattice grid")
-    if exact_h is not None and not math.isfinite(exact_h[cur.c, cur.y, cur.x]):
-        return finish(MapPlanStatus.NO_VALID_PATH,
-                      f"no primitive sequence leads from {_conf_list(prims, cur)} to the goal "
-                      f"region (exact lattice cost-to-go, classical reachability check; no "
-                      f"segment was searched)")
-
-    while True:
-        if region.contains(cur.x, cur.y, cur.c):
-            return finish(MapPlanStatus.FOUND,
-                          f"goal region reached in {len(result.segments)} segments")
-        if should_cancel is not None and should_cancel():
-            return finish(MapPlanStatus.CANCELED, "request canceled")
-        if deadline is not None and time.perf_counter() > deadline:
-            return finish(MapPlanStatus.TIMEOUT, f"planning exceeded {options.timeout_s:g} s")
-        if len(result.segments) >= options.max_segments:
-            return finish(MapPlanStatus.MAX_SEGMENTS,
-                          f"goal not reached within max_segments = {options.max_segments}")
-        ts = time.perf_counter()
-        h_cur = potential.at(cur)
-        orienting = bool(region.cells[cur.y, cur.x]) and potential.kind == "grid"
-        seg_depth = options.depth
+    planner = _MapPlanner(grid, start, goal, options, should_cancel, progress)
+    planner.prepare()
+    try:
+        planner.initial_failure()
         while True:
-            win, terminal, goal_sets = _segment_problem(
-                grid, prims, options, potential, region, cur, seg_depth, level, adaptive,
-                orienting, goal.yaw_rad, f"segment {len(result.segments)}")
-
-            def revisits(traj, win=win, visited=visited) -> int:
-                """How often a sequence reaches a configuration twice (within it, or a
-                segment end of the plan); such sequences are executed only if no other is."""
-                seen = set(visited)
-                count = 0
-                for c in traj.configurations[1:]:
-                    g = win.to_global(c)
-                    count += g in seen
-                    seen.add(g)
-                return count
-
-            try:
-                outcome = search_segment(win, goal_sets, config, terminal, deadline,
-                                         should_cancel, revisits, options.candidate_shots)
-                break
-            except SegmentStopError as stop:
-                # the depth fits by the register formula, but this window's oracle needs
-                # out-of-place registers: search this one segment a step shallower
-                if stop.status == "QUBIT_BUDGET" and seg_depth == options.depth > 1 \
-                        and register_formula_qubits(win.scenario) <= config.max_qubits:
-                    result.warnings.append(
-                        f"segment {len(result.segments)}: the depth-{seg_depth} circuit needs "
-                        f"{stop.circuit_qubits} qubits (out-of-place registers), more than "
-                        f"max_qubits = {config.max_qubits}: searched at depth {seg_depth - 1}")
-                    seg_depth -= 1
-                    continue
-                result.refused_circuit_qubits = stop.circuit_qubits
-                return finish(MapPlanStatus(stop.status), stop.message)
-        sim_time += outcome.simulation_time_s
-        for kind, width, _ in outcome.refused:
-            result.warnings.append(f"segment {len(result.segments)}: a {kind} goal set needs "
-                                   f"{width} qubits, more than max_qubits = {config.max_qubits}: "
-                                   f"skipped")
-
-        if outcome.trajectory is None or not outcome.trajectory.codes:
-            result.unused_runs.extend(outcome.runs)
-            if orienting and not (options.lattice_fallback and potential.kind == "grid"):
-                gap = math.degrees(prims.heading_gap_rad(cur.c, goal.yaw_rad))
-                result.warnings.append(f"goal position reached with heading "
-                                       f"{prims.classes[cur.c]}, {gap:.1f} deg from the goal yaw: "
-                                       f"no segment of depth {seg_depth} turns closer")
-                result.reached = False
-                out = finish(MapPlanStatus.NO_VALID_PATH,
-                             "goal cell reached but not the goal heading")
-                return out
-            if options.lattice_fallback and potential.kind == "grid":
-                tf = time.perf_counter()
-                if exact_h is None:
-                    moves = MoveTable(grid.occupied, prims, grid.cell_cost, options.cost_weight)
-                    exact_h = lattice_cost_to_go(moves, region.configurations(num_classes))
-                potential.lattice_h = exact_h
-                spent = time.perf_counter() - tf
-                result.fallbacks.append({
-                    "segment": len(result.segments), "time_s": spent,
-                    "reason": f"no segment of depth {seg_depth} from {_conf_list(prims, cur)} "
-                              + ("turns closer to the goal heading" if orienting
-                                 else "lowers the grid cost-to-go")})
-                result.warnings.append(f"switched to the exact lattice cost-to-go at segment "
-                                       f"{len(result.segments)} ({spent:.3f} s, classical)")
-                origin = Configuration(sx, sy, c0)
-                if not math.isfinite(potential.at(cur)) and cur != origin \
-                        and math.isfinite(potential.at(origin)):
-                    # a kinematic dead end (e.g. forward-only primitives): plan again from
-                    # the start, now on the exact cost-to-go
-                    result.discarded_segments.extend(result.segments)
-                    result.fallbacks[-1]["restarted_from_start"] = len(result.segments)
-                    result.warnings.append(f"{_conf_list(prims, cur)} is a dead end (no "
-                                           f"primitive sequence leads on to the goal region): "
-                                           f"the {len(result.segments)} segments to it were "
-                                           f"discarded and the plan restarted from the start")
-                    result.segments = []
-                    steps.clear()
-                    cur = origin
-                if not math.isfinite(potential.at(cur)):
-                    return finish(MapPlanStatus.NO_VALID_PATH,
-                                  f"no primitive sequence leads from {_conf_list(prims, cur)} "
-                                  f"to the goal region (lattice cost-to-go is infinite)")
-                level = 0
-                visited = {cur}  # a new potential: its descent starts afresh (and never loops)
-                continue
-            return finish(MapPlanStatus.NO_VALID_PATH,
-                          f"no segment of depth {seg_depth} from {_conf_list(prims, cur)} "
-                          f"reaches the goal region or lowers the {potential.kind} cost-to-go "
-                          f"(BBHT bound reached for every goal set)")
-        if outcome.goal_set.kind == "progress":
-            level = outcome.goal_set.level
-        traj = outcome.trajectory
-        seg_steps = []
-        for conf, prim in zip(traj.configurations[:-1], traj.primitives):
-            seg_steps.append((win.to_global(conf), prim))
-        end = win.to_global(traj.configurations[-1])
-        repeated = end in visited
-        seg = SegmentReport(
-            index=len(result.segments), start=_conf_list(prims, cur), end=_conf_list(prims, end),
-            codes=list(traj.codes),
-            configurations=[_conf_list(prims, win.to_global(c)) for c in traj.configurations],
-            cost=traj.cost, cost_to_go_start=h_cur, cost_to_go_end=potential.at(end),
-            window=win.rect, goal_set=outcome.goal_set.kind, runs=outcome.runs,
-            simulation_time_s=outcome.simulation_time_s)
-        seg.poses_m = [list(p) for p in path_poses(seg_steps, seg_steps[0][0], prims, res,
-                                                   grid.origin_xy_m)]
-        seg.classical_time_s = time.perf_counter() - ts - outcome.simulation_time_s
-        result.segments.append(seg)
-        steps.extend(seg_steps)
-        if repeated:
-            cur = end
-            return finish(MapPlanStatus.NO_VALID_PATH,
-                          f"segment end {_conf_list(prims, end)} reached twice: "
-                          f"stopped instead of looping")
-        visited.add(end)
-        cur = end
-        if progress is not None:
-            left = potential.at(cur)
-            progress(ProgressInfo(len(result.segments), options.max_segments,
-                                  left * res if math.isfinite(left) else math.inf,
-                                  h0 * res, time.perf_counter() - t0))
+            planner.step()
+    except _PlanEndError as done:
+        return planner.finish(done.status, done.message)

@@ -1,10 +1,21 @@
-"""What a whole-map plan reports: per Grover run, per segment, per plan (JSON-ready)."""
+"""What a whole-map plan reports: per Grover run, per segment, per plan.
+
+Each Grover run keeps the :class:`~qlattice_planner.results.Accounting` its planner
+made; a segment and a plan combine those records (:meth:`SegmentReport.accounting`,
+:meth:`MapPlanResult.accounting`), so every counter is computed once. ``to_dict``
+of each is the command line's JSON.
+"""
 
 from __future__ import annotations
 
 import statistics
 from dataclasses import dataclass, field
 from enum import Enum
+from typing import Any
+
+import numpy as np
+
+from ..results import Accounting, ErrorCode
 
 
 class MapPlanStatus(str, Enum):
@@ -15,6 +26,22 @@ class MapPlanStatus(str, Enum):
     CANCELED = "CANCELED"
     QUBIT_BUDGET = "QUBIT_BUDGET"    #: a segment's circuit does not fit max_qubits
 
+    @property
+    def error_code(self) -> ErrorCode:
+        """The answer of a request that ended so (FOUND answers NONE when the goal
+        region was reached)."""
+        return _ERROR_CODES[self]
+
+
+_ERROR_CODES = {
+    MapPlanStatus.FOUND: ErrorCode.NONE,
+    MapPlanStatus.NO_VALID_PATH: ErrorCode.NO_VALID_PATH,
+    MapPlanStatus.MAX_SEGMENTS: ErrorCode.NO_VALID_PATH,
+    MapPlanStatus.TIMEOUT: ErrorCode.TIMEOUT,
+    MapPlanStatus.CANCELED: ErrorCode.CANCELED,
+    MapPlanStatus.QUBIT_BUDGET: ErrorCode.QUBIT_BUDGET,
+}
+
 
 @dataclass(frozen=True)
 class RunReport:
@@ -23,35 +50,56 @@ class RunReport:
     ``goal_set`` is ``goal`` (the goal region), ``progress`` (configurations whose
     cost-to-go is lower by ``margin_cells``), ``orient`` (goal cells with a heading
     closer to the goal yaw) or ``adaptive`` (a Grover adaptive search step).
+    ``accounting`` is what its planner ran; ``time_s`` its wall time.
     """
 
     goal_set: str
     margin_cells: float
     goal_configurations: int
     found: bool
-    backend: str
     policy: str
-    qubits: int
-    circuit_qubits: int
-    simulated_qubits: int
-    fidelity: str
-    search_space: int
-    iterations_used: list[int]
-    oracle_calls: int
-    attempts: int
-    shots: int
+    accounting: Accounting
     time_s: float
     message: str = ""
     #: Grover adaptive search: cost + cost-to-go of the end after each improvement.
-    cost_history: list[float] = field(default_factory=list)
+    cost_history: tuple[float, ...] = ()
     #: Why this backend ran (``auto``: the circuit width, or gate_level_max_seconds).
     backend_reason: str = ""
 
-    def to_dict(self) -> dict:
-        return dict(self.__dict__)
+    @property
+    def backend(self) -> str:
+        return self.accounting.backend
+
+    @property
+    def circuit_qubits(self) -> int:
+        return self.accounting.circuit_qubits
+
+    @property
+    def simulated_qubits(self) -> int:
+        return self.accounting.simulated_qubits
+
+    @property
+    def fidelity(self) -> str:
+        return self.accounting.fidelity
+
+    @property
+    def oracle_calls(self) -> int:
+        return self.accounting.oracle_calls
+
+    def to_dict(self) -> dict[str, Any]:
+        acc = self.accounting
+        return {"goal_set": self.goal_set, "margin_cells": self.margin_cells,
+                "goal_configurations": self.goal_configurations, "found": self.found,
+                "backend": acc.backend, "policy": self.policy, "qubits": acc.circuit_qubits,
+                "circuit_qubits": acc.circuit_qubits, "simulated_qubits": acc.simulated_qubits,
+                "fidelity": acc.fidelity, "search_space": acc.search_space,
+                "iterations_used": list(acc.iterations_used), "oracle_calls": acc.oracle_calls,
+                "attempts": acc.attempts, "shots": acc.shots, "time_s": self.time_s,
+                "message": self.message, "cost_history": list(self.cost_history),
+                "backend_reason": self.backend_reason}
 
 
-@dataclass
+@dataclass(frozen=True)
 class SegmentReport:
     """One executed segment: where it started and ended, and every Grover run it took."""
 
@@ -65,52 +113,96 @@ class SegmentReport:
     cost_to_go_end: float
     window: list[int]
     goal_set: str
-    runs: list[RunReport] = field(default_factory=list)
+    runs: tuple[RunReport, ...] = ()
     classical_time_s: float = 0.0
     simulation_time_s: float = 0.0
     #: The segment's poses [x, y, yaw] in metres (for pictures; not in ``to_dict``).
     poses_m: list[list[float]] = field(default_factory=list, repr=False)
 
     @property
+    def accounting(self) -> Accounting:
+        return Accounting.combine(r.accounting for r in self.runs)
+
+    @property
     def circuit_qubits(self) -> int:
-        return max((r.circuit_qubits for r in self.runs), default=0)
+        return self.accounting.circuit_qubits
 
     @property
     def simulated_qubits(self) -> int:
-        return max((r.simulated_qubits for r in self.runs), default=0)
+        return self.accounting.simulated_qubits
 
     @property
     def oracle_calls(self) -> int:
-        return sum(r.oracle_calls for r in self.runs)
+        return self.accounting.oracle_calls
 
-    @property
-    def grover_runs(self) -> int:
-        return sum(r.attempts for r in self.runs)
-
-    @property
-    def shots(self) -> int:
-        return sum(r.shots for r in self.runs)
-
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        acc = self.accounting
         return {"index": self.index, "start": self.start, "end": self.end, "primitives": self.codes,
                 "configurations": self.configurations, "cost": self.cost,
                 "cost_to_go_start": self.cost_to_go_start, "cost_to_go_end": self.cost_to_go_end,
                 "window": self.window, "goal_set": self.goal_set,
-                "circuit_qubits": self.circuit_qubits, "simulated_qubits": self.simulated_qubits,
-                "fidelity": sorted({r.fidelity for r in self.runs}),
-                "grover_runs": self.grover_runs, "oracle_calls": self.oracle_calls,
-                "shots": self.shots, "classical_time_s": self.classical_time_s,
+                "circuit_qubits": acc.circuit_qubits, "simulated_qubits": acc.simulated_qubits,
+                "fidelity": [f.value for f in acc.fidelities],
+                "grover_runs": acc.attempts, "oracle_calls": acc.oracle_calls,
+                "shots": acc.shots, "classical_time_s": self.classical_time_s,
                 "simulation_time_s": self.simulation_time_s,
                 "runs": [r.to_dict() for r in self.runs]}
 
 
-def _max_median(values: list[int]) -> dict:
+def _max_median(values: list[int]) -> dict[str, float]:
     if not values:
         return {"max": 0, "median": 0}
     return {"max": max(values), "median": statistics.median(values)}
 
 
-@dataclass
+@dataclass(frozen=True)
+class Fallback:
+    """A switch to the exact lattice cost-to-go (classical), and why."""
+
+    segment: int
+    time_s: float
+    reason: str
+    #: Segments discarded when the plan restarted from the start (None: no restart).
+    restarted_from_start: int | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"segment": self.segment, "time_s": self.time_s,
+                               "reason": self.reason}
+        if self.restarted_from_start is not None:
+            out["restarted_from_start"] = self.restarted_from_start
+        return out
+
+
+@dataclass(frozen=True)
+class ReachabilityCheck:
+    """The classical check before the first segment whether the goal region is
+    reachable on the lattice at all."""
+
+    time_s: float
+    reachable: bool
+    configurations: int
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"time_s": self.time_s, "reachable": self.reachable,
+                "configurations": self.configurations}
+
+
+@dataclass(frozen=True)
+class MapPlanTimes:
+    """Where a plan's time went (s): the grid cost-to-go, the rest of the classical
+    work, and the Grover planner (``simulation_s``); ``total_s`` is their sum."""
+
+    cost_to_go_s: float = 0.0
+    classical_s: float = 0.0
+    simulation_s: float = 0.0
+    total_s: float = 0.0
+
+    def to_dict(self) -> dict[str, float]:
+        return {"cost_to_go_s": self.cost_to_go_s, "classical_s": self.classical_s,
+                "simulation_s": self.simulation_s, "total_s": self.total_s}
+
+
+@dataclass(frozen=True)
 class MapPlanResult:
     """Outcome of :func:`~qlattice_planner.mapplan.planner.plan_on_map`.
 
@@ -124,16 +216,16 @@ class MapPlanResult:
         primitives' own poses, the configuration reached last (see
         :mod:`.geometry`). On failure: the segments executed so far.
     length_m : float
-    segments : list of SegmentReport
-    cost_to_go_time_s, classical_time_s, simulation_time_s, planning_time_s : float
-        ``simulation_time_s`` is the time inside the Grover planner (backend and
-        oracle construction, simulation or emulation, the classical check of each
-        measured sequence); ``classical_time_s`` is the rest (cost-to-go, goal
-        sets, windows, tables, choosing); they add up to ``planning_time_s``.
+    segments : tuple of SegmentReport
+    times : MapPlanTimes
+        ``simulation_s`` is the time inside the Grover planner (backend and oracle
+        construction, simulation or emulation, the classical check of each measured
+        sequence); ``classical_s`` is the rest (cost-to-go, goal sets, windows,
+        tables, choosing).
     heuristic : str
         ``grid`` or, after a fallback, ``lattice`` (see :mod:`.costtogo`).
-    fallbacks : list of dict
-        Each switch to the lattice cost-to-go: segment index, time, reason.
+    fallbacks : tuple of Fallback
+        Each switch to the lattice cost-to-go.
     final_position_error_m, final_yaw_error_rad : float or None
     """
 
@@ -141,58 +233,82 @@ class MapPlanResult:
     reached: bool = False
     path: list[list[float]] = field(default_factory=list)
     length_m: float = 0.0
-    segments: list[SegmentReport] = field(default_factory=list)
+    segments: tuple[SegmentReport, ...] = ()
     start_configuration: list | None = None
     goal_cell: list[int] | None = None
     goal_classes: list | None = None
     cost_to_go_start_m: float | None = None
-    cost_to_go_time_s: float = 0.0
-    classical_time_s: float = 0.0
-    simulation_time_s: float = 0.0
-    planning_time_s: float = 0.0
+    times: MapPlanTimes = MapPlanTimes()
     heuristic: str = "grid"
-    fallbacks: list[dict] = field(default_factory=list)
+    fallbacks: tuple[Fallback, ...] = ()
     final_position_error_m: float | None = None
     final_yaw_error_rad: float | None = None
     #: The circuit width a segment was refused for (QUBIT_BUDGET), if any.
     refused_circuit_qubits: int | None = None
     lattice_resolution_m: float = 0.0
     #: The grid cost-to-go h[y, x] in cells (for pictures and markers; not in ``to_dict``).
-    cost_to_go: object = field(default=None, repr=False)
+    cost_to_go: np.ndarray | None = field(default=None, repr=False)
     depth: int = 0
     backend: str = ""
     policy: str = ""
     message: str = ""
-    warnings: list[str] = field(default_factory=list)
+    warnings: tuple[str, ...] = ()
     #: Segments executed into a kinematic dead end, then dropped when the plan restarted
     #: from the start on the exact lattice cost-to-go (see ``fallbacks``).
-    discarded_segments: list[SegmentReport] = field(default_factory=list)
-    #: The classical check before the first segment whether the goal region is reachable
-    #: on the lattice at all (time_s, reachable, configurations), when it ran.
-    reachability_check: dict | None = None
+    discarded_segments: tuple[SegmentReport, ...] = ()
+    #: The classical reachability check before the first segment, when it ran.
+    reachability_check: ReachabilityCheck | None = None
     #: Grover runs of segment searches that executed nothing (every goal set failed).
-    unused_runs: list[RunReport] = field(default_factory=list)
+    unused_runs: tuple[RunReport, ...] = ()
+
+    @property
+    def accounting(self) -> Accounting:
+        """Every Grover run of the plan: segments, discarded segments and searches
+        that found none."""
+        return Accounting.combine([s.accounting for s in self.segments + self.discarded_segments]
+                                  + [r.accounting for r in self.unused_runs])
+
+    @property
+    def error_code(self) -> ErrorCode:
+        """The request's answer: NONE only when the goal region was reached."""
+        code = self.status.error_code
+        return ErrorCode.NO_VALID_PATH if code is ErrorCode.NONE and not self.reached else code
 
     @property
     def oracle_calls(self) -> int:
-        """All oracle calls: segments, discarded segments and searches that found none."""
-        return (sum(s.oracle_calls for s in self.segments + self.discarded_segments)
-                + sum(r.oracle_calls for r in self.unused_runs))
+        return self.accounting.oracle_calls
 
     @property
     def grover_runs(self) -> int:
-        return (sum(s.grover_runs for s in self.segments + self.discarded_segments)
-                + len(self.unused_runs))
+        return self.accounting.attempts
 
     @property
     def shots(self) -> int:
-        return (sum(s.shots for s in self.segments + self.discarded_segments)
-                + sum(r.shots for r in self.unused_runs))
+        return self.accounting.shots
 
-    def to_dict(self) -> dict:
+    @property
+    def planning_time_s(self) -> float:
+        return self.times.total_s
+
+    @property
+    def simulation_time_s(self) -> float:
+        return self.times.simulation_s
+
+    @property
+    def classical_time_s(self) -> float:
+        return self.times.classical_s
+
+    @property
+    def cost(self) -> float:
+        """Cost of the executed path (sum of its segments' costs)."""
+        return sum(s.cost for s in self.segments)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The command line's JSON object of this plan."""
+        acc = self.accounting
         return {
             "status": self.status.value, "reached": self.reached, "path": self.path,
-            "length_m": self.length_m, "message": self.message, "warnings": self.warnings,
+            "length_m": self.length_m, "message": self.message, "warnings": list(self.warnings),
             "backend": self.backend, "policy": self.policy, "depth": self.depth,
             "lattice_resolution_m": self.lattice_resolution_m,
             "start_configuration": self.start_configuration, "goal_cell": self.goal_cell,
@@ -201,15 +317,16 @@ class MapPlanResult:
             "final_yaw_error_rad": self.final_yaw_error_rad,
             "num_segments": len(self.segments),
             "num_discarded_segments": len(self.discarded_segments),
-            "reachability_check": self.reachability_check,
+            "reachability_check": (None if self.reachability_check is None
+                                   else self.reachability_check.to_dict()),
             "unused_runs": [r.to_dict() for r in self.unused_runs],
             "refused_circuit_qubits": self.refused_circuit_qubits,
             "circuit_qubits": _max_median([s.circuit_qubits for s in self.segments]),
             "simulated_qubits": _max_median([s.simulated_qubits for s in self.segments]),
-            "fidelity": sorted({r.fidelity for s in self.segments for r in s.runs}),
-            "grover_runs": self.grover_runs, "oracle_calls": self.oracle_calls,
-            "shots": self.shots, "heuristic": self.heuristic, "fallbacks": self.fallbacks,
-            "time": {"cost_to_go_s": self.cost_to_go_time_s, "classical_s": self.classical_time_s,
-                     "simulation_s": self.simulation_time_s, "total_s": self.planning_time_s},
+            "fidelity": [f.value for f in acc.fidelities],
+            "grover_runs": acc.attempts, "oracle_calls": acc.oracle_calls,
+            "shots": acc.shots, "heuristic": self.heuristic,
+            "fallbacks": [f.to_dict() for f in self.fallbacks],
+            "time": self.times.to_dict(),
             "segments": [s.to_dict() for s in self.segments],
         }

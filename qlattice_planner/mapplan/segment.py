@@ -28,32 +28,29 @@ its bound; its best is executed.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Callable
 
 import numpy as np
 
-from ..backends import BudgetError, QubitBudgetError, TimeBudgetError, make_backend
+from ..backends import BudgetError, QubitBudgetError, TimeBudgetError
 from ..lattice import Configuration, Lattice, LatticeTables, PrimitiveSet, Trajectory, build_tables
 from ..maps.lattice_builder import LatticeGrid, reach_box, window
 from ..planning import IterationPolicy, PlannerConfig, PlanResult, PlanStatus, plan
 from ..scenario import Goal, Scenario
-from .report import RunReport
+from .report import MapPlanStatus, RunReport
 
 #: Progress margins, as fractions of d x the median primitive length, most ambitious first.
 MARGIN_LADDER = (0.75, 0.55, 0.4, 0.25, 0.1, 0.0)
 #: The smallest decrease of the cost-to-go that counts as progress (cells).
 MIN_PROGRESS = 1e-6
 
-#: Fidelity of the built-in backends when the backend object does not say.
-_FIDELITY = {"ideal": "emulated", "aer-compiled": "emulated"}
-
-
 class SegmentStopError(Exception):
     """A Grover run ended the plan (timeout, cancel, qubit budget)."""
 
-    def __init__(self, status: str, message: str, circuit_qubits: int | None = None) -> None:
+    def __init__(self, status: MapPlanStatus, message: str,
+                 circuit_qubits: int | None = None) -> None:
         super().__init__(message)
         self.status = status
         self.message = message
@@ -149,7 +146,7 @@ def _run(win: Window, goal_set: GoalSet, config: PlannerConfig, deadline: float 
     """One Grover search of a goal set; raises SegmentStopError on timeout, cancel or budget.
 
     ``terminal`` (classes, height, width) is the terminal cost of the window's
-    configurations: Grover adaptive search then minimises cost + terminal(end).    """
+    configurations: Grover adaptive search then minimises cost + terminal(end)."""
     flat = None if terminal is None else np.ascontiguousarray(terminal, dtype=np.float64).ravel()
     scen = win.scenario.with_changes(goals=goal_set.goals, terminal_cost=flat).use_tables(win.tables)
     t0 = time.perf_counter()
@@ -157,54 +154,27 @@ def _run(win: Window, goal_set: GoalSet, config: PlannerConfig, deadline: float 
     if deadline is not None:
         remaining = deadline - t0
         if remaining <= 0:
-            raise SegmentStopError("TIMEOUT", "planning timeout reached")
+            raise SegmentStopError(MapPlanStatus.TIMEOUT, "planning timeout reached")
     try:
-        backend = make_backend(config.backend, scen, config)
-        result = plan(scen, config, backend=backend, timeout_s=remaining,
-                      should_cancel=should_cancel)
+        result = plan(scen, config, timeout_s=remaining, should_cancel=should_cancel,
+                      candidate_shots=candidate_shots)
     except QubitBudgetError as exc:
-        raise SegmentStopError("QUBIT_BUDGET", f"segment circuit: {exc}", exc.needed) from None
+        raise SegmentStopError(MapPlanStatus.QUBIT_BUDGET, f"segment circuit: {exc}",
+                               exc.needed) from None
     except TimeBudgetError as exc:
-        raise SegmentStopError("TIMEOUT", f"segment: {exc}") from None
+        raise SegmentStopError(MapPlanStatus.TIMEOUT, f"segment: {exc}") from None
     except BudgetError as exc:
-        raise SegmentStopError("QUBIT_BUDGET", f"segment: {exc}") from None
-    if (result.status is PlanStatus.FOUND and config.policy is IterationPolicy.BBHT
-            and candidate_shots > 1 and result.iterations_used):
-        _more_shots(scen, config, backend, result, candidate_shots - 1)
+        raise SegmentStopError(MapPlanStatus.QUBIT_BUDGET, f"segment: {exc}") from None
     elapsed = time.perf_counter() - t0
     if result.status in (PlanStatus.TIMEOUT, PlanStatus.CANCELED):
-        raise SegmentStopError(result.status.value, result.message)
-    circuit = max(result.circuit_qubits or 0, getattr(backend, "circuit_qubits", 0) or 0)
-    simulated = max(result.simulated_qubits or 0, getattr(backend, "simulated_qubits", 0) or 0)
-    fidelity = getattr(result, "fidelity", None) or getattr(backend, "fidelity", None)
+        raise SegmentStopError(MapPlanStatus(result.status.value), result.message)
     report = RunReport(
         goal_set=goal_set.kind, margin_cells=goal_set.margin_cells,
         goal_configurations=int(np.count_nonzero(scen.goal_mask)),
-        found=result.status is PlanStatus.FOUND, backend=result.backend, policy=result.policy,
-        qubits=result.qubits,
-        circuit_qubits=int(circuit) if circuit else register_formula_qubits(scen),
-        simulated_qubits=int(simulated) if simulated else int(backend.qubits),
-        fidelity=str(fidelity) if fidelity else _FIDELITY.get(result.backend, "gate-level"),
-        search_space=result.search_space, iterations_used=list(result.iterations_used),
-        oracle_calls=result.oracle_calls, attempts=result.attempts, shots=result.shots,
-        time_s=elapsed, message=result.message, cost_history=list(result.cost_history),
-        backend_reason=result.backend_reason or "")
+        found=result.status is PlanStatus.FOUND, policy=result.policy,
+        accounting=result.accounting, time_s=elapsed, message=result.message,
+        cost_history=result.cost_history, backend_reason=result.backend_reason)
     return report, result, scen, elapsed
-
-
-def _more_shots(scen: Scenario, config: PlannerConfig, backend, result: PlanResult,
-                shots: int) -> None:
-    """After BBHT's success at t iterations, ``shots`` more runs of the same circuit, one
-    measurement each: more candidates to choose the segment from. Accounted as BBHT's
-    own attempts are (one shot, t oracle calls each)."""
-    t = result.iterations_used[-1]
-    more = plan(scen, replace(config, policy=IterationPolicy.FIXED, iterations=t,
-                              shots=shots, max_attempts=1), backend=backend)
-    result.samples = result.samples + more.samples
-    result.oracle_calls += t * shots
-    result.shots += shots
-    result.attempts += shots
-    result.iterations_used.extend([t] * shots)
 
 
 def _prefixes(scen: Scenario, traj: Trajectory):
@@ -267,7 +237,7 @@ def search_segment(win: Window, goal_sets: list[GoalSet], config: PlannerConfig,
             report, result, scen, elapsed = _run(win, goal_set, config, deadline, should_cancel,
                                                  terminal if adaptive else None, candidate_shots)
         except SegmentStopError as stop:
-            if stop.status != "QUBIT_BUDGET":
+            if stop.status is not MapPlanStatus.QUBIT_BUDGET:
                 raise
             refused.append((goal_set.kind, stop.circuit_qubits, stop.message))
             continue
@@ -279,7 +249,7 @@ def search_segment(win: Window, goal_sets: list[GoalSet], config: PlannerConfig,
         return SearchOutcome(best, goal_set, runs, sim, refused)
     if refused and not runs:
         kind, width, message = max(refused, key=lambda r: r[1] or 0)
-        raise SegmentStopError("QUBIT_BUDGET", message, width)
+        raise SegmentStopError(MapPlanStatus.QUBIT_BUDGET, message, width)
     return SearchOutcome(None, None, runs, sim, refused)
 
 

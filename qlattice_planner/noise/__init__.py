@@ -1,4 +1,4 @@
-"""Noisy and hardware-like execution: noise models, fake devices, error budgets, sweeps.
+"""Noise as the backends simulate it: specs, Aer models, fake devices, budgets, statistics.
 
 - :mod:`.spec`: ``--noise`` terms and the ``noise_model`` parameter -> :class:`NoiseSpec`;
 - :mod:`.devices`: offline fake IBM devices by name;
@@ -6,10 +6,12 @@
 - :mod:`.circuits`: the circuits noisy runs simulate (cx + u, or a device);
 - :mod:`.budget`: the error budget prod(1 - p) beside the measurement;
 - :mod:`.stats`: P(valid) estimates and the verdict "beats random";
-- :mod:`.sweep`: P(valid) against t and noise strength, per device, and the
-  threshold: the largest two-qubit error that still beats random.
+- :mod:`.errors`: :class:`NoiseSpecError`.
 
-The noisy backends themselves live in :mod:`qlattice_planner.backends.noisy`.
+The noisy backends themselves live in :mod:`qlattice_planner.backends.noisy`, the
+noise sweep in :mod:`qlattice_planner.studies.noise_sweep`.
+
+May import: lattice, scenario, classical, quantum
 """
 
 from .spec import NoiseSpec, NoiseSpecError, parse_noise

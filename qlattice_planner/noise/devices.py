@@ -11,7 +11,7 @@ from __future__ import annotations
 import warnings
 from functools import lru_cache
 
-from .spec import NoiseSpecError
+from .errors import NoiseSpecError
 
 #: Shown first when a name is unknown: current 127-qubit Eagle and 133/156-qubit Heron devices.
 SUGGESTED = ("fake_sherbrooke", "fake_brisbane", "fake_torino", "fake_fez", "fake_marrakesh")

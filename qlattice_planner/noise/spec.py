@@ -22,12 +22,11 @@ from dataclasses import asdict, dataclass, replace
 from functools import lru_cache
 from typing import Iterable
 
+from .devices import canonical_device_name
+from .errors import NoiseSpecError
+
 #: What the terms look like, for error messages.
 SYNTAX = "depolarizing:P1,P2, readout:P or device:NAME"
-
-
-class NoiseSpecError(ValueError):
-    """A noise model that cannot be parsed or refers to an unknown device (one line)."""
 
 
 @dataclass(frozen=True)
@@ -124,7 +123,6 @@ def parse_noise(texts: str | Iterable[str] | None) -> NoiseSpec | None:
         elif kind == "readout":
             fields["readout"] = _probability(term, value)
         elif kind == "device":
-            from .devices import canonical_device_name
             fields["device"] = canonical_device_name(value)
         else:
             raise NoiseSpecError(f"unknown noise term {term!r}: expected {SYNTAX}")

@@ -1,8 +1,17 @@
-"""Iteration policies and the planning loop over any backend."""
+"""Grover planning of one scenario: settings, iteration policies and the planning loop.
 
+- :mod:`.config`   :class:`PlannerConfig` (checked by the parameter declarations)
+- :mod:`.bbht`     optimal iteration counts and BBHT's schedule
+- :mod:`.result`   :class:`PlanResult`, :class:`PlanStatus`, :class:`Sample`
+- :mod:`.planner`  :func:`plan`: sample, check classically, retry, per policy
+
+May import: results, params, lattice, scenario, classical, quantum, noise, backends
+"""
+
+from .bbht import bbht_bound, optimal_iterations
 from .config import BACKENDS, IterationPolicy, PlannerConfig
-from .planner import (PlanResult, PlanStatus, Sample, bbht_bound, check_counts,
-                      optimal_iterations, plan)
+from .planner import check_counts, plan
+from .result import PlanResult, PlanStatus, Sample
 
 __all__ = ["BACKENDS", "IterationPolicy", "PlanResult", "PlanStatus", "PlannerConfig", "Sample",
            "bbht_bound", "check_counts", "optimal_iterations", "plan"]

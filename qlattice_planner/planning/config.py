@@ -3,31 +3,27 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import Enum
+from typing import Any
 
-from ..backends import BACKEND_NAMES
+from ..backends import BackendLimits
 from ..noise.spec import NoiseSpec, parse_noise_cached
-from .defaults import default
+from ..params import BackendName, Device, IterationPolicy, check, default
+
+BACKENDS = BackendName.values()
+DEVICES = Device.values()
 
 
-class IterationPolicy(str, Enum):
-    """How many Grover iterations each attempt uses."""
-
-    FIXED = "fixed"        #: the given ``iterations``
-    OPTIMAL = "optimal"    #: T = floor(pi / (4 asin(sqrt(M/N)))), M from the classical reference
-    BBHT = "bbht"          #: Boyer-Brassard-Hoyer-Tapp, M unknown, lambda = 6/5
-    SCHEDULE = "schedule"  #: attempt i uses ``schedule[i]``
-    ADAPTIVE = "adaptive"  #: Grover adaptive search: BBHT, then only cheaper trajectories marked
-    COUNTING = "counting"  #: quantum counting estimates M, then T from the estimate
-
-
-BACKENDS = BACKEND_NAMES
-DEVICES = ("CPU", "GPU", "auto")
+def _default(name: str) -> Any:
+    return field(default_factory=lambda: default(name))
 
 
 @dataclass(frozen=True)
 class PlannerConfig:
     """Settings of one planning request; defaults come from ``config/planner.yaml``.
+
+    Every field that is a node parameter is checked by that parameter's declaration
+    (:mod:`qlattice_planner.params.schema`), so node, CLI and this class refuse the
+    same values with the same one-line message.
 
     Attributes
     ----------
@@ -50,6 +46,8 @@ class PlannerConfig:
         every backend (emulators included).
     gate_level_max_qubits : int
         Widest circuit ``auto`` simulates gate-level.
+    gate_level_max_seconds : float
+        ``auto``: gate level only when the run's estimate is within this.
     max_memory_mb : float
         Refuse runs whose estimated memory exceeds this; 0: 75 % of the memory
         available when the run starts.
@@ -66,65 +64,74 @@ class PlannerConfig:
         separated by ``;``.
     """
 
-    backend: str = field(default_factory=lambda: default("backend"))
-    policy: IterationPolicy = field(default_factory=lambda: default("iteration_policy"))
-    iterations: int = field(default_factory=lambda: default("iterations"))
+    backend: str = _default("backend")
+    policy: IterationPolicy = field(default_factory=lambda: IterationPolicy(
+        default("iteration_policy")))
+    iterations: int = _default("iterations")
     schedule: tuple[int, ...] = field(default_factory=lambda: tuple(default("schedule")))
-    shots: int = field(default_factory=lambda: default("shots"))
-    seed: int | None = field(default_factory=lambda: None if default("seed") < 0 else default("seed"))
-    max_attempts: int = field(default_factory=lambda: default("max_attempts"))
-    max_qubits: int = field(default_factory=lambda: default("max_qubits"))
-    gate_level_max_qubits: int = field(default_factory=lambda: default("gate_level_max_qubits"))
-    gate_level_max_seconds: float = field(
-        default_factory=lambda: default("gate_level_max_seconds"))
-    max_memory_mb: float = field(default_factory=lambda: default("max_memory_mb"))
-    counting_qubits: int = field(default_factory=lambda: default("counting_qubits"))
-    device: str = field(default_factory=lambda: default("device"))
+    shots: int = _default("shots")
+    seed: int | None = field(default_factory=lambda: None if default("seed") < 0
+                             else default("seed"))
+    max_attempts: int = _default("max_attempts")
+    max_qubits: int = _default("max_qubits")
+    gate_level_max_qubits: int = _default("gate_level_max_qubits")
+    gate_level_max_seconds: float = _default("gate_level_max_seconds")
+    max_memory_mb: float = _default("max_memory_mb")
+    counting_qubits: int = _default("counting_qubits")
+    device: str = _default("device")
     bbht_lambda: float = 6.0 / 5.0
-    noise_model: str = field(default_factory=lambda: default("noise_model"))
+    noise_model: str = _default("noise_model")
+
+    #: Fields checked by the node parameter of another name (the rest share the name).
+    PARAMETER_OF = {"policy": "iteration_policy"}
+    #: Fields that are no node parameter (checked here).
+    OWN_FIELDS = ("seed", "bbht_lambda")
 
     @property
     def noise(self) -> NoiseSpec | None:
         """The parsed :attr:`noise_model` (None: no noise)."""
         return parse_noise_cached(self.noise_model)
 
+    @property
+    def limits(self) -> BackendLimits:
+        """What of these settings bounds a backend and steers ``auto``."""
+        return BackendLimits(self.max_qubits, self.gate_level_max_qubits,
+                             self.gate_level_max_seconds, self.max_memory_mb, self.device,
+                             self.noise_model, self.shots)
+
     def __post_init__(self) -> None:
+        problems = []
+        for name in self.__dataclass_fields__:
+            if name in self.OWN_FIELDS:
+                continue
+            value = getattr(self, name)
+            if name == "schedule" and isinstance(value, tuple):
+                value = list(value)
+            if name == "max_memory_mb" and isinstance(value, float) and value.is_integer():
+                value = int(value)
+            try:
+                check(self.PARAMETER_OF.get(name, name), value)
+            except ValueError as exc:
+                problems.append(str(exc))
+        problems += self._own_problems()
+        if problems:
+            raise ValueError("; ".join(problems))
         object.__setattr__(self, "policy", IterationPolicy(self.policy))
         object.__setattr__(self, "schedule", tuple(int(t) for t in self.schedule))
+
+    def _own_problems(self) -> list[str]:
+        """What the parameter declarations cannot check: the fields that are no
+        parameter, and the values that depend on each other."""
         problems = []
-        if self.backend not in BACKENDS:
-            problems.append(f"backend {self.backend!r} is not one of {', '.join(BACKENDS)}")
-        if self.iterations < 0:
-            problems.append(f"iterations must be >= 0, got {self.iterations}")
-        if self.policy is IterationPolicy.SCHEDULE and not self.schedule:
-            problems.append("schedule must list at least one iteration count")
-        if any(t < 0 for t in self.schedule):
-            problems.append(f"schedule entries must be >= 0, got {list(self.schedule)}")
-        if self.shots < 1:
-            problems.append(f"shots must be >= 1, got {self.shots}")
-        if self.max_attempts < 1:
-            problems.append(f"max_attempts must be >= 1, got {self.max_attempts}")
-        if self.max_qubits < 1:
-            problems.append(f"max_qubits must be >= 1, got {self.max_qubits}")
-        if self.gate_level_max_qubits < 0:
-            problems.append(f"gate_level_max_qubits must be >= 0, got {self.gate_level_max_qubits}")
-        if not self.gate_level_max_seconds >= 0:
-            problems.append(f"gate_level_max_seconds must be >= 0, got "
-                            f"{self.gate_level_max_seconds}")
-        if not self.max_memory_mb >= 0:
-            problems.append(f"max_memory_mb must be >= 0, got {self.max_memory_mb}")
-        if not 0 <= self.counting_qubits <= 16:
-            problems.append(f"counting_qubits must be in 0..16, got {self.counting_qubits}")
-        if self.device not in DEVICES:
-            problems.append(f"device must be one of {', '.join(DEVICES)}, got {self.device!r}")
+        if self.seed is not None and not (isinstance(self.seed, int) and self.seed >= 0):
+            problems.append(f"seed must be None or an integer >= 0, got {self.seed!r}")
         if not self.bbht_lambda > 1.0:
             problems.append(f"bbht_lambda must be > 1, got {self.bbht_lambda}")
-        if not isinstance(self.noise_model, str):
-            problems.append(f"noise_model must be a string, got {self.noise_model!r}")
-        else:
+        if self.policy == IterationPolicy.SCHEDULE and not self.schedule:
+            problems.append("schedule must list at least one iteration count")
+        if isinstance(self.noise_model, str):
             try:
                 parse_noise_cached(self.noise_model)
             except ValueError as exc:
                 problems.append(f"noise_model: {exc}")
-        if problems:
-            raise ValueError("; ".join(problems))
+        return problems

@@ -27,6 +27,7 @@ from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ..maps.model import MapData
+from ..results import ErrorCode
 
 #: A quaternion whose norm is at most this is "zero" and cannot be normalised.
 QUATERNION_ZERO_NORM = 1e-6
@@ -39,9 +40,9 @@ MAX_POINT_MARKERS = 250_000
 
 
 class RequestError(Exception):
-    """A planning request fails with a status ``code`` (see ``ERROR_CODES``) and a message."""
+    """A planning request fails with a status ``code`` and a message."""
 
-    def __init__(self, code: str, message: str) -> None:
+    def __init__(self, code: ErrorCode, message: str) -> None:
         super().__init__(message)
         self.code = code
         self.message = message
@@ -84,22 +85,22 @@ def occupancy_grid_to_map(msg: OccupancyGrid) -> MapData:
     res = _wire_resolution(info.resolution)
     n = len(msg.data)
     if w < 1 or h < 1:
-        raise RequestError("INVALID_MAP", f"map size {w}x{h} is empty")
+        raise RequestError(ErrorCode.INVALID_MAP, f"map size {w}x{h} is empty")
     if n != w * h:
-        raise RequestError("INVALID_MAP", f"map data has {n} cells, width*height = {w}*{h} = {w * h}")
+        raise RequestError(ErrorCode.INVALID_MAP, f"map data has {n} cells, width*height = {w}*{h} = {w * h}")
     if not math.isfinite(res) or res <= 0.0:
-        raise RequestError("INVALID_MAP", f"map resolution must be finite and > 0, got {res}")
+        raise RequestError(ErrorCode.INVALID_MAP, f"map resolution must be finite and > 0, got {res}")
     ox, oy = float(info.origin.position.x), float(info.origin.position.y)
     if not (math.isfinite(ox) and math.isfinite(oy)):
-        raise RequestError("INVALID_MAP", f"map origin must be finite, got ({ox}, {oy})")
+        raise RequestError(ErrorCode.INVALID_MAP, f"map origin must be finite, got ({ox}, {oy})")
     q = info.origin.orientation
     comps = (q.x, q.y, q.z, q.w)
     if not all(math.isfinite(c) for c in comps):
-        raise RequestError("INVALID_MAP", "map origin orientation is not finite")
+        raise RequestError(ErrorCode.INVALID_MAP, "map origin orientation is not finite")
     if math.sqrt(sum(c * c for c in comps)) > QUATERNION_ZERO_NORM:  # zero: identity
         yaw = yaw_from_quaternion(normalize_quaternion(*comps)[0])
         if abs(yaw) > MAP_YAW_TOLERANCE or abs(q.x) + abs(q.y) > MAP_YAW_TOLERANCE:
-            raise RequestError("INVALID_MAP", f"rotated map origins are not supported "
+            raise RequestError(ErrorCode.INVALID_MAP, f"rotated map origins are not supported "
                                f"(origin yaw {yaw:.6g} rad)")
     if isinstance(msg.data, array.array):
         data = np.frombuffer(msg.data, dtype=np.int8)
@@ -181,7 +182,7 @@ def pose_to_planar(pose: Pose, frame_id: str, what: str = "goal") -> PlanarPose:
     ``START_OUTSIDE_MAP`` / ``GOAL_OUTSIDE_MAP`` (a non-finite pose lies in no
     cell of the map) with the reason.
     """
-    code = f"{what.upper()}_OUTSIDE_MAP"
+    code = ErrorCode.START_OUTSIDE_MAP if what == "start" else ErrorCode.GOAL_OUTSIDE_MAP
     p = pose.position
     if not all(math.isfinite(v) for v in (p.x, p.y, p.z)):
         raise RequestError(code, f"{what} pose rejected: position ({p.x}, {p.y}, {p.z}) is not finite")

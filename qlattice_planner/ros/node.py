@@ -25,8 +25,6 @@ one action result).
 
 from __future__ import annotations
 
-import json
-import math
 import sys
 import threading
 import time
@@ -40,7 +38,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
                                 SetParametersResult)
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.exceptions import ParameterException
+from rclpy.exceptions import InvalidHandle, ParameterException
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.parameter import Parameter
@@ -50,29 +48,22 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from ..backends.estimates import memory_limit_mb
 from ..mapplan import Pose2D
-from ..planning.defaults import default
+from ..params import Kind, Param, default
+from ..results import ErrorCode
 from ..server.dispatcher import Dispatcher, Outcome, Ticket
-from ..server.job import status_fields
 from ..server.mapstore import GridParameters, MapState, MapStore
+from ..server.status import PathSummary, status_document, status_json
 from . import NODE_NAME
 from .conversions import (PlanarPose, RequestError, lattice_markers, occupancy_grid_to_map,
                           pose_to_planar, poses_to_path, with_trajectory)
-from .parameters import ALIASES, GRID_PARAMETERS, PARAMETERS, ParamSpec, Settings, normalize_value
+from .parameters import (ALIASES, GRID_PARAMETERS, PARAMETERS, Settings, constraints,
+                         normalize_value)
 
 try:  # Nav2's interface: the real nav2_msgs, or the bundled build (tools/build_interfaces.py)
     from nav2_msgs.action import ComputePathToPose
 except ImportError:  # pragma: no cover - topics still work without it
     ComputePathToPose = None
 
-#: Error codes of the status messages, mapped to ComputePathToPose's where it lacks one;
-#: the precise name is kept at the front of the action's error_msg.
-ACTION_CODES = {
-    "NONE": 0, "UNKNOWN": 200, "INVALID_PLANNER": 201, "TF_ERROR": 202,
-    "START_OUTSIDE_MAP": 203, "GOAL_OUTSIDE_MAP": 204, "START_OCCUPIED": 205,
-    "GOAL_OCCUPIED": 206, "TIMEOUT": 207, "NO_VALID_PATH": 208,
-    "FRAME_MISMATCH": 202, "INVALID_MAP": 200, "QUBIT_BUDGET": 200, "CANCELED": 200,
-    "INVALID_PARAMETER": 200,
-}
 #: GIL switch interval of the node process (Python's default is 5 ms).
 SWITCH_INTERVAL_S = 0.0005
 #: Depth of the goal and start subscriptions: a burst of goals is queued, never dropped.
@@ -102,14 +93,11 @@ class PlannerNode(LifecycleNode):
     def __init__(self, **kwargs) -> None:
         super().__init__(NODE_NAME, **kwargs)
         self._lock = threading.RLock()
-        for name, spec in PARAMETERS.items():
-            self.declare_parameter(name, default(name), _descriptor(name, spec))
+        for name, param in PARAMETERS.items():
+            self.declare_parameter(name, default(name), descriptor(param))
         for alias, name in ALIASES.items():
-            spec = PARAMETERS[name]
             self.declare_parameter(alias, self.get_parameter(name).value,
-                                   _descriptor(alias, ParamSpec(f"Nav2 name of {name}: "
-                                                                f"{spec.description}",
-                                                                spec.int_range, spec.float_range)))
+                                   descriptor(PARAMETERS[name], alias))
         self._values = self._startup_values()
         self._settings = Settings.from_values(self._values)  # ValueError: bad startup parameters
         self._settings_version = 1
@@ -128,7 +116,7 @@ class PlannerNode(LifecycleNode):
         self._path_pub = self._status_pub = self._marker_pub = None
         self._group = ReentrantCallbackGroup()
         self._topics = MutuallyExclusiveCallbackGroup()
-        if self._settings.values["autostart"]:
+        if self._settings.autostart:
             self.trigger_configure()
             self.trigger_activate()
         else:
@@ -197,9 +185,7 @@ class PlannerNode(LifecycleNode):
                 self._syncing = False
 
     def _grid_parameters(self) -> GridParameters:
-        s = self._settings
-        return GridParameters(s.lattice_resolution, s.occupied_threshold, s.allow_unknown,
-                              s.robot_radius)
+        return GridParameters(*self._settings.grid_parameters)
 
     def _job_settings(self):
         with self._lock:
@@ -384,20 +370,20 @@ class PlannerNode(LifecycleNode):
         """Frames and poses of a request (the map itself is checked by the planner)."""
         goal_frame = req.goal.header.frame_id
         if goal_frame and goal_frame != s.map_frame:
-            raise RequestError("FRAME_MISMATCH", f"goal frame '{goal_frame}' is not the map frame "
+            raise RequestError(ErrorCode.FRAME_MISMATCH, f"goal frame '{goal_frame}' is not the map frame "
                                f"'{s.map_frame}' (no tf2 transform in this node)")
         state = self._maps.current() if self._maps is not None else None
         map_frame = state.map_data.frame_id if state is not None and state.map_data else ""
         if map_frame and map_frame != s.map_frame:
-            raise RequestError("FRAME_MISMATCH", f"map frame '{map_frame}' is not map_frame "
+            raise RequestError(ErrorCode.FRAME_MISMATCH, f"map frame '{map_frame}' is not map_frame "
                                f"'{s.map_frame}'")
         if start is None:
-            raise RequestError("START_OUTSIDE_MAP", "no start pose received yet (on 'initialpose' "
+            raise RequestError(ErrorCode.START_OUTSIDE_MAP, "no start pose received yet (on 'initialpose' "
                                "or 'start_pose'; this node has no tf2 for the robot's pose)")
         if isinstance(start, RequestError):
             raise start
         if start_frame and start_frame != s.map_frame:
-            raise RequestError("FRAME_MISMATCH", f"start frame '{start_frame}' is not the map "
+            raise RequestError(ErrorCode.FRAME_MISMATCH, f"start frame '{start_frame}' is not the map "
                                f"frame '{s.map_frame}' (no tf2 transform in this node)")
         if not goal_frame:
             req.warnings.append(f"goal has an empty frame_id; taken as '{s.map_frame}'")
@@ -414,7 +400,7 @@ class PlannerNode(LifecycleNode):
         result = ComputePathToPose.Result()
         refused = None
         if goal.planner_id and s.planner_id and goal.planner_id != s.planner_id:
-            refused = RequestError("INVALID_PLANNER", f"planner_id '{goal.planner_id}' is not "
+            refused = RequestError(ErrorCode.INVALID_PLANNER, f"planner_id '{goal.planner_id}' is not "
                                    f"this planner's '{s.planner_id}' (or empty)")
         if goal.use_start:
             start: PlanarPose | RequestError | None
@@ -433,17 +419,14 @@ class PlannerNode(LifecycleNode):
             if not rclpy.ok(context=self.context):
                 break
         outcome = req.outcome
-        code = outcome.code if outcome is not None else "CANCELED"
+        code = outcome.code if outcome is not None else ErrorCode.CANCELED
         message = outcome.message if outcome is not None else "the node is shutting down"
-        result.error_code = ACTION_CODES.get(code, 200)
-        result.error_msg = "" if code == "NONE" else f"{code}: {message}"
-        if outcome is not None and outcome.result is not None:
-            result.planning_time.sec = int(outcome.result.planning_time_s)
-            result.planning_time.nanosec = int((outcome.result.planning_time_s % 1.0) * 1e9)
-        if code == "NONE":
-            result.path = req.path_msg
+        fill_action_result(result, code, message,
+                           None if outcome is None or outcome.result is None
+                           else outcome.result.planning_time_s, req.path_msg)
+        if code is ErrorCode.NONE:
             goal_handle.succeed()
-        elif code == "CANCELED" and goal_handle.is_cancel_requested:
+        elif code is ErrorCode.CANCELED and goal_handle.is_cancel_requested:
             goal_handle.canceled()
         else:
             goal_handle.abort()
@@ -453,29 +436,18 @@ class PlannerNode(LifecycleNode):
 
     def _on_outcome(self, outcome: Outcome) -> None:
         """Every request ends here exactly once: status, Path, markers, action result."""
-        ticket, req = outcome.ticket, outcome.ticket.context
+        req = outcome.ticket.context
         s = self._settings
         result = outcome.result
-        status = {"request_id": ticket.request_id, "interface": req.interface,
-                  "error_code": outcome.code, "error_msg": outcome.message if outcome.code != "NONE"
-                  else "", "backend_requested": s.config.backend,
-                  "goal_stamp": _stamp_s(req.goal.header.stamp),
-                  "planning_time_s": (outcome.finished - ticket.received),
-                  "map_version": outcome.map_version, "replans": outcome.replans,
-                  "warnings": list(req.warnings)}
-        status.update(status_fields(result.report if result is not None else {}))
-        status["backend"] = status["backend"] or s.config.backend
-        status["policy"] = status["policy"] or s.config.policy.value
-        if result is not None:
-            status["warnings"] += [w for w in result.warnings if w not in status["warnings"]]
-            status["search_time_s"] = result.planning_time_s
-        path = None
-        if outcome.code == "NONE" and result is not None and result.path:
+        path, summary = None, None
+        poses = None if result is None else result.path
+        if outcome.code is ErrorCode.NONE and poses:
             speed = sum(s.primitives.speeds_mps) / len(s.primitives.speeds_mps)
-            path = poses_to_path(result.path, s.map_frame, req.received_ns, speed)
-            status.update(num_poses=len(path.poses), path_start=result.path[0], path_end=result.path[-1],
-                          arrival_time_s=_stamp_s(path.poses[-1].header.stamp)
-                          - req.received_ns * 1e-9)
+            path = poses_to_path(poses, s.map_frame, req.received_ns, speed)
+            summary = PathSummary(len(path.poses), poses[0], poses[-1],
+                                  _stamp_s(path.poses[-1].header.stamp) - req.received_ns * 1e-9)
+        status = status_document(outcome, req.interface, _stamp_s(req.goal.header.stamp),
+                                 s.config.backend, s.config.policy.value, req.warnings, summary)
         req.path_msg = path
         req.outcome = outcome
         if req.done is not None:  # the action result first: its client waits on nothing else
@@ -490,7 +462,7 @@ class PlannerNode(LifecycleNode):
                 if state is not None and state.grid is not None:
                     self._publish(self._marker_pub, lattice_markers(
                         state.grid, s.map_frame, req.received_ns, path=path))
-        self._publish_status(status)
+        self._publish_status(outcome, status, path)
 
     def _publish(self, pub, msg) -> None:
         try:
@@ -500,18 +472,16 @@ class PlannerNode(LifecycleNode):
             if rclpy.ok(context=self.context):
                 self.get_logger().error(f"publishing failed: {exc!r}")
 
-    def _publish_status(self, status: dict) -> None:
-        code = status["error_code"]
-        log = self.get_logger()
-        if code == "NONE":
-            log.info(f"request {status['request_id']}: path of {status.get('num_poses')} poses, "
-                     f"{status['planning_time_s'] * 1e3:.1f} ms")
-        elif code == "CANCELED":
-            log.info(f"request {status['request_id']}: CANCELED ({status['error_msg']})")
+    def _publish_status(self, outcome: Outcome, status: dict, path: Path | None) -> None:
+        log, rid, code = self.get_logger(), outcome.ticket.request_id, outcome.code
+        if code is ErrorCode.NONE:
+            ms = 1e3 * (outcome.finished - outcome.ticket.received)
+            log.info(f"request {rid}: path of {len(path.poses) if path else 0} poses, {ms:.1f} ms")
+        elif code is ErrorCode.CANCELED:
+            log.info(f"request {rid}: CANCELED ({outcome.message})")
         else:
-            log.warning(f"request {status['request_id']}: {code}: {status['error_msg']}")
-        text = json.dumps(_json_safe(status), separators=(", ", ": "), allow_nan=False)
-        self._publish(self._status_pub, String(data=text))
+            log.warning(f"request {rid}: {code.value}: {outcome.message}")
+        self._publish(self._status_pub, String(data=status_json(status)))
 
     # ----------------------------------------------------------------- shutdown
 
@@ -521,32 +491,35 @@ class PlannerNode(LifecycleNode):
         super().destroy_node()
 
 
-def _descriptor(name: str, spec: ParamSpec) -> ParameterDescriptor:
-    d = ParameterDescriptor(name=name, description=spec.description,
-                            additional_constraints=spec.constraints)
-    if spec.int_range is not None:
-        d.integer_range = [IntegerRange(from_value=spec.int_range[0], to_value=spec.int_range[1],
+def descriptor(param: Param, alias: str | None = None) -> ParameterDescriptor:
+    """The ROS descriptor of a parameter declaration (of its Nav2 alias when given)."""
+    description = param.description if alias is None else \
+        f"Nav2 name of {param.name}: {param.description}"
+    d = ParameterDescriptor(name=alias or param.name, description=description,
+                            additional_constraints=constraints(param))
+    if param.low is not None and param.high is not None and param.kind is Kind.INT:
+        d.integer_range = [IntegerRange(from_value=int(param.low), to_value=int(param.high),
                                         step=0)]
-    if spec.float_range is not None:
-        d.floating_point_range = [FloatingPointRange(from_value=spec.float_range[0],
-                                                     to_value=spec.float_range[1], step=0.0)]
+    elif param.low is not None and param.high is not None and param.kind is Kind.FLOAT:
+        d.floating_point_range = [FloatingPointRange(from_value=float(param.low),
+                                                     to_value=float(param.high), step=0.0)]
     return d
+
+
+def fill_action_result(result, code: ErrorCode, message: str, planning_time_s: float | None,
+                       path: Path | None) -> None:
+    """A ComputePathToPose result: Nav2's code, the precise name first in error_msg."""
+    result.error_code = code.nav2_code
+    result.error_msg = "" if code is ErrorCode.NONE else f"{code.value}: {message}"
+    if planning_time_s is not None:
+        result.planning_time.sec = int(planning_time_s)
+        result.planning_time.nanosec = int((planning_time_s % 1.0) * 1e9)
+    if code is ErrorCode.NONE and path is not None:
+        result.path = path
 
 
 def _stamp_s(stamp) -> float:
     return int(stamp.sec) + int(stamp.nanosec) * 1e-9
-
-
-def _json_safe(value):
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_safe(v) for v in value]
-    if hasattr(value, "item"):  # numpy scalars
-        return _json_safe(value.item())
-    return value
 
 
 USAGE = """usage: qlattice_planner_node [-h] [--ros-args ...]
@@ -564,8 +537,8 @@ parameters (defaults in config/planner.yaml; Nav2 aliases: {aliases}):
 def usage() -> str:
     aliases = ", ".join(f"{a} = {n}" for a, n in ALIASES.items())
     lines = [USAGE.format(aliases=aliases)]
-    for name, spec in PARAMETERS.items():
-        lines.append(f"  {name} = {default(name)!r}: {spec.description}")
+    for name, param in PARAMETERS.items():
+        lines.append(f"  {name} = {default(name)!r}: {param.description}")
     lines.append("\nexample: qlattice_planner_node --ros-args --params-file config/planner.yaml "
                  "-p backend:=ideal")
     return "\n".join(lines)
@@ -599,7 +572,7 @@ def main(args=None) -> int:
     try:
         node = PlannerNode()
         executor.add_node(node)
-        executor.spin()
+        spin(executor, node.context)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ValueError, ParameterException) as exc:  # invalid parameters at startup
@@ -611,6 +584,22 @@ def main(args=None) -> int:
         executor.shutdown(timeout_sec=1.0)
         rclpy.try_shutdown()
     return rc
+
+
+def spin(executor: MultiThreadedExecutor, context) -> None:
+    """``executor.spin()`` that survives an entity destroyed mid-wait.
+
+    A lifecycle transition (deactivate, cleanup) destroys subscriptions and the action
+    server on a worker thread while the spin thread may be adding their QoS event
+    handlers to the next wait set; rclpy then raises InvalidHandle out of ``spin``
+    (the handler is not guarded there as subscriptions are). The next wait set no
+    longer holds the destroyed entity, so spinning on is correct.
+    """
+    while context.ok():
+        try:
+            executor.spin_once(timeout_sec=0.5)
+        except InvalidHandle:
+            continue
 
 
 def _unreadable_params_file(argv: list[str]) -> str | None:

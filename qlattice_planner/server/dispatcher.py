@@ -18,8 +18,8 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-from ..mapplan import Pose2D
-from ..mapplan import MapPlanOptions
+from ..mapplan import MapPlanOptions, Pose2D
+from ..results import ErrorCode
 from .job import JobResult, PlanJob
 from .mapstore import MapStore
 from .worker import PlannerWorker, WorkerError
@@ -48,7 +48,7 @@ class Outcome:
     """The one answer of a ticket."""
 
     ticket: Ticket
-    code: str
+    code: ErrorCode
     message: str
     result: JobResult | None = None
     map_version: int = 0
@@ -94,7 +94,7 @@ class Dispatcher:
                 self._running.canceled = f"superseded by request {ticket.request_id}"
             self._cond.notify_all()
         if superseded is not None:
-            self._on_done(Outcome(superseded, "CANCELED",
+            self._on_done(Outcome(superseded, ErrorCode.CANCELED,
                                   f"superseded by request {ticket.request_id}"))
 
     def cancel(self, request_id: int, reason: str) -> None:
@@ -108,7 +108,7 @@ class Dispatcher:
                     and self._running.canceled is None:
                 self._running.canceled = reason
         if queued is not None:
-            self._on_done(Outcome(queued, "CANCELED", reason))
+            self._on_done(Outcome(queued, ErrorCode.CANCELED, reason))
 
     def cancel_all(self, reason: str) -> None:
         with self._cond:
@@ -141,7 +141,7 @@ class Dispatcher:
             try:
                 outcome = self._plan(ticket)
             except Exception as exc:  # never dies on a request
-                outcome = Outcome(ticket, "UNKNOWN", f"internal error: {exc!r}")
+                outcome = Outcome(ticket, ErrorCode.UNKNOWN, f"internal error: {exc!r}")
             with self._cond:
                 self._running = None
             self._on_done(outcome)
@@ -150,24 +150,24 @@ class Dispatcher:
         replans = 0
         while True:
             if ticket.canceled is not None:
-                return Outcome(ticket, "CANCELED", ticket.canceled, replans=replans)
+                return Outcome(ticket, ErrorCode.CANCELED, ticket.canceled, replans=replans)
             state = self.maps.wait(self.maps.current().version, ticket.deadline)
             if not state.ready:
                 if ticket.deadline is not None and time.monotonic() >= ticket.deadline:
-                    return Outcome(ticket, "TIMEOUT", "planning timeout reached while the map's "
+                    return Outcome(ticket, ErrorCode.TIMEOUT, "planning timeout reached while the map's "
                                    "lattice was being built", map_version=state.version)
                 continue
             if state.version == 0:
-                return Outcome(ticket, "INVALID_MAP", "no map received yet on the map topic")
+                return Outcome(ticket, ErrorCode.INVALID_MAP, "no map received yet on the map topic")
             if state.error is not None:
-                return Outcome(ticket, "INVALID_MAP", f"the last map was rejected: {state.error}",
+                return Outcome(ticket, ErrorCode.INVALID_MAP, f"the last map was rejected: {state.error}",
                                map_version=state.version)
             version, settings, memory_mb = self._settings()
             self.worker.set_memory_limit(memory_mb)
             self.worker.set_map(state.version, state.grid)
             left = None if ticket.deadline is None else ticket.deadline - time.monotonic()
             if left is not None and left <= 0:
-                return Outcome(ticket, "TIMEOUT", "planning timeout reached before planning "
+                return Outcome(ticket, ErrorCode.TIMEOUT, "planning timeout reached before planning "
                                "started", map_version=state.version, replans=replans)
             job = PlanJob(ticket.request_id, state.version, version, ticket.start, ticket.goal,
                           settings, left)
@@ -175,12 +175,12 @@ class Dispatcher:
                 result = self.worker.run(job, ticket.deadline,
                                          abort=lambda: ticket.canceled is not None)
             except WorkerError as exc:
-                message = ticket.canceled if exc.code == "CANCELED" and ticket.canceled else \
+                message = ticket.canceled if exc.code is ErrorCode.CANCELED and ticket.canceled else \
                     exc.message
                 return Outcome(ticket, exc.code, message, map_version=state.version,
                                replans=replans)
-            if result.code == "CANCELED" and ticket.canceled is not None:
-                return Outcome(ticket, "CANCELED", ticket.canceled, result, state.version, replans)
+            if result.code is ErrorCode.CANCELED and ticket.canceled is not None:
+                return Outcome(ticket, ErrorCode.CANCELED, ticket.canceled, result, state.version, replans)
             changed = []
             if self.maps.current().version != state.version:
                 changed.append("map")
@@ -191,6 +191,6 @@ class Dispatcher:
                                replans)
             replans += 1
             if replans > MAX_REPLANS:
-                return Outcome(ticket, "CANCELED", f"the {' and '.join(changed)} changed "
+                return Outcome(ticket, ErrorCode.CANCELED, f"the {' and '.join(changed)} changed "
                                f"{replans} times while request {ticket.request_id} was planned",
                                map_version=state.version, replans=replans)

@@ -10,22 +10,13 @@ version and answers a :class:`JobResult` with a Nav2-style error code.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Callable
 
 from ..backends import BudgetError, TimeBudgetError
-from ..mapplan import MapPlanError, MapPlanOptions, MapPlanResult, MapPlanStatus, Pose2D, plan_on_map
+from ..mapplan import MapPlanError, MapPlanOptions, MapPlanResult, Pose2D, plan_on_map
 from ..maps.lattice_builder import LatticeGrid
-
-#: Error code of each plan outcome (the node's status names; Nav2's where it has one).
-STATUS_CODES = {
-    MapPlanStatus.FOUND: "NONE",
-    MapPlanStatus.NO_VALID_PATH: "NO_VALID_PATH",
-    MapPlanStatus.MAX_SEGMENTS: "NO_VALID_PATH",
-    MapPlanStatus.TIMEOUT: "TIMEOUT",
-    MapPlanStatus.CANCELED: "CANCELED",
-    MapPlanStatus.QUBIT_BUDGET: "QUBIT_BUDGET",
-}
+from ..results import ErrorCode
 
 
 @dataclass(frozen=True)
@@ -42,20 +33,30 @@ class PlanJob:
     timeout_s: float | None
 
 
-@dataclass
+@dataclass(frozen=True)
 class JobResult:
-    """What the worker answers: an error code (``NONE`` on success), the path
-    ``[[x, y, yaw], ...]`` (metres, radians; None on failure) and the plan report."""
+    """What the worker answers: an error code (``NONE`` on success), a message, and
+    the typed plan (None when nothing was planned; without the cost-to-go grid,
+    which stays in the worker)."""
 
     request_id: int
     map_version: int
     settings_version: int
-    code: str
+    code: ErrorCode
     message: str
-    path: list[list[float]] | None = None
-    report: dict = field(default_factory=dict)
-    warnings: list[str] = field(default_factory=list)
+    plan: MapPlanResult | None = None
     planning_time_s: float = 0.0
+
+    @property
+    def path(self) -> list[list[float]] | None:
+        """``[[x, y, yaw], ...]`` (metres, radians) on success, else None."""
+        if self.code is not ErrorCode.NONE or self.plan is None:
+            return None
+        return [list(map(float, p)) for p in self.plan.path]
+
+    @property
+    def warnings(self) -> list[str]:
+        return [] if self.plan is None else list(self.plan.warnings)
 
 
 def run_job(grid: LatticeGrid, job: PlanJob,
@@ -68,15 +69,11 @@ def run_job(grid: LatticeGrid, job: PlanJob,
     """
     t0 = time.perf_counter()
 
-    def answer(code: str, message: str, result: MapPlanResult | None = None) -> JobResult:
-        out = JobResult(job.request_id, job.map_version, job.settings_version, code, message,
-                        planning_time_s=time.perf_counter() - t0)
-        if result is not None:
-            out.report = result.to_dict()
-            out.warnings = list(result.warnings)
-            if code == "NONE":
-                out.path = [list(map(float, p)) for p in result.path]
-        return out
+    def answer(code: ErrorCode, message: str, plan: MapPlanResult | None = None) -> JobResult:
+        if plan is not None:
+            plan = replace(plan, cost_to_go=None)
+        return JobResult(job.request_id, job.map_version, job.settings_version, code, message,
+                         plan, time.perf_counter() - t0)
 
     try:
         options = replace(job.settings, timeout_s=job.timeout_s)
@@ -84,56 +81,13 @@ def run_job(grid: LatticeGrid, job: PlanJob,
     except MapPlanError as exc:
         return answer(exc.code, exc.message)
     except TimeBudgetError as exc:
-        return answer("TIMEOUT", str(exc))
+        return answer(ErrorCode.TIMEOUT, str(exc))
     except BudgetError as exc:
-        return answer("QUBIT_BUDGET", str(exc))
+        return answer(ErrorCode.QUBIT_BUDGET, str(exc))
     except MemoryError as exc:
-        return answer("QUBIT_BUDGET", f"the planning process ran out of its memory limit "
-                                      f"(max_memory_mb): {exc or 'MemoryError'}")
+        return answer(ErrorCode.QUBIT_BUDGET, f"the planning process ran out of its memory "
+                                              f"limit (max_memory_mb): {exc or 'MemoryError'}")
     except Exception as exc:  # a bug or an unforeseen input: answered, never fatal
-        return answer("UNKNOWN", f"internal error while planning: {exc!r}")
-    code = STATUS_CODES[result.status]
-    message = result.message if code != "NONE" else ""
-    if code == "NONE" and not result.reached:
-        code, message = "NO_VALID_PATH", result.message
-    return answer(code, message, result)
-
-
-#: The summary fields of :func:`status_fields` for a request that planned nothing.
-EMPTY_STATUS = {"backend": None, "policy": None, "circuit_qubits": None, "qubits": None,
-                "simulated_qubits": None, "fidelity": None, "search_space": None,
-                "iterations_used": [], "oracle_calls": 0, "shots": 0, "attempts": 0,
-                "grover_searches": 0, "segments": 0, "cost": None, "length_m": None,
-                "final_position_error_m": None, "final_yaw_error_rad": None, "time": None,
-                "fallbacks": []}
-
-
-def status_fields(report: dict) -> dict:
-    """The node status summary of a plan report: what ran and what it cost (the keys
-    of :data:`EMPTY_STATUS`)."""
-    if not report:
-        return dict(EMPTY_STATUS)
-    runs = [r for seg in report.get("segments", []) for r in seg.get("runs", [])]
-    backends = sorted({r["backend"] for r in runs})
-    width = max(report["circuit_qubits"]["max"], report.get("refused_circuit_qubits") or 0)
-    return {
-        "backend": ", ".join(backends) if backends else report.get("backend"),
-        "policy": report.get("policy"),
-        "circuit_qubits": width or None,
-        "qubits": width or None,
-        "simulated_qubits": report["simulated_qubits"]["max"] or None,
-        "fidelity": ", ".join(report.get("fidelity", [])) or None,
-        "search_space": max((r["search_space"] for r in runs), default=None),
-        "iterations_used": [t for r in runs for t in r["iterations_used"]],
-        "oracle_calls": report.get("oracle_calls", 0),
-        "shots": report.get("shots", 0),
-        "attempts": report.get("grover_runs", 0),
-        "grover_searches": len(runs),
-        "segments": report.get("num_segments", 0),
-        "cost": sum(seg.get("cost", 0.0) for seg in report.get("segments", [])),
-        "length_m": report.get("length_m"),
-        "final_position_error_m": report.get("final_position_error_m"),
-        "final_yaw_error_rad": report.get("final_yaw_error_rad"),
-        "time": report.get("time"),
-        "fallbacks": report.get("fallbacks", []),
-    }
+        return answer(ErrorCode.UNKNOWN, f"internal error while planning: {exc!r}")
+    code = result.error_code
+    return answer(code, "" if code is ErrorCode.NONE else result.message, result)

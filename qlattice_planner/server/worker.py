@@ -28,6 +28,7 @@ import time
 from enum import Enum
 from typing import Callable
 
+from ..results import ErrorCode
 from .job import JobResult, PlanJob
 
 #: Seconds a cancelled job may take to notice the flag before its worker is killed.
@@ -50,7 +51,7 @@ class WorkerState(str, Enum):
 class WorkerError(RuntimeError):
     """A job ended without a result from the worker; ``code`` is the status to answer."""
 
-    def __init__(self, code: str, message: str) -> None:
+    def __init__(self, code: ErrorCode, message: str) -> None:
         super().__init__(message)
         self.code = code
         self.message = message
@@ -116,10 +117,10 @@ def _worker_main(conn, cancel, memory_limit_mb: float) -> None:
         job: PlanJob = msg[1]
         if refused is not None:
             result = JobResult(job.request_id, job.map_version, job.settings_version,
-                               "QUBIT_BUDGET", f"{refused} exceeds the planning process's memory "
+                               ErrorCode.QUBIT_BUDGET, f"{refused} exceeds the planning process's memory "
                                f"limit (max_memory_mb = {memory_limit_mb:g})")
         elif grid is None or version != job.map_version:
-            result = JobResult(job.request_id, job.map_version, job.settings_version, "UNKNOWN",
+            result = JobResult(job.request_id, job.map_version, job.settings_version, ErrorCode.UNKNOWN,
                                f"the worker holds map version {version}, not {job.map_version}")
         else:
             result = run_job(grid, job, lambda job=job: cancel.value == job.request_id)
@@ -256,15 +257,15 @@ class PlannerWorker:
             abort, QUBIT_BUDGET / UNKNOWN when the worker died (it is restarted).
         """
         if self._map is None or self._map[0] != job.map_version:
-            raise WorkerError("UNKNOWN", f"map version {job.map_version} was never given")
+            raise WorkerError(ErrorCode.UNKNOWN, f"map version {job.map_version} was never given")
         left = None if deadline is None else deadline - time.monotonic()
         if not self.wait_ready(START_TIMEOUT_S if left is None else max(0.0, left)):
             reason = self._death_reason()
             self.restart()
             if deadline is not None and time.monotonic() >= deadline:
-                raise WorkerError("TIMEOUT", "planning timeout reached while the planning "
+                raise WorkerError(ErrorCode.TIMEOUT, "planning timeout reached while the planning "
                                   "process was starting")
-            raise WorkerError("UNKNOWN", f"the planning process did not start: {reason}")
+            raise WorkerError(ErrorCode.UNKNOWN, f"the planning process did not start: {reason}")
         self._cancel.value = -1
         try:
             if self._sent_version != job.map_version:
@@ -274,7 +275,7 @@ class PlannerWorker:
         except (BrokenPipeError, OSError):
             reason = self._death_reason()
             self.restart()
-            raise WorkerError("UNKNOWN", f"the planning process {reason}") from None
+            raise WorkerError(ErrorCode.UNKNOWN, f"the planning process {reason}") from None
         self.state = WorkerState.BUSY
         canceled_at = None
         while True:
@@ -283,7 +284,7 @@ class PlannerWorker:
                     kind, result = self._conn.recv()
                     self.state = WorkerState.READY
                     if canceled_at is not None:
-                        raise WorkerError("CANCELED", "canceled")
+                        raise WorkerError(ErrorCode.CANCELED, "canceled")
                     return result
             except (EOFError, OSError):
                 pass
@@ -292,14 +293,14 @@ class PlannerWorker:
             now = time.monotonic()
             if deadline is not None and now >= deadline:
                 self.restart()
-                raise WorkerError("TIMEOUT", "planning timeout reached: the planning process "
+                raise WorkerError(ErrorCode.TIMEOUT, "planning timeout reached: the planning process "
                                   "was stopped and restarted")
             if canceled_at is None and abort():
                 self._cancel.value = job.request_id
                 canceled_at = now
             if canceled_at is not None and now - canceled_at > CANCEL_GRACE_S:
                 self.restart()
-                raise WorkerError("CANCELED", "canceled (the planning process was stopped "
+                raise WorkerError(ErrorCode.CANCELED, "canceled (the planning process was stopped "
                                   "mid-simulation and restarted)")
 
     def _death_reason(self) -> str:
@@ -314,9 +315,9 @@ class PlannerWorker:
         self.restart()
         limit = self.info.get("limit_vm_mb")
         if exitcode in (-signal.SIGABRT, -signal.SIGKILL, -signal.SIGSEGV) and limit:
-            return WorkerError("QUBIT_BUDGET", f"the planning process {reason} while planning "
+            return WorkerError(ErrorCode.QUBIT_BUDGET, f"the planning process {reason} while planning "
                                f"request {job.request_id}, most likely at its memory limit "
                                f"(max_memory_mb: {self.memory_limit_mb:g} MB over its "
                                f"{self.info.get('base_vm_mb', 0):.0f} MB base); it was restarted")
-        return WorkerError("UNKNOWN", f"the planning process {reason} while planning request "
+        return WorkerError(ErrorCode.UNKNOWN, f"the planning process {reason} while planning request "
                            f"{job.request_id}; it was restarted")

@@ -5,7 +5,7 @@ of K noise trajectories up to the largest t, saving the exact distribution of
 every trajectory after every t: one run gives the whole t-curve of one noise
 model. Beside each measurement stand the random-guess baseline M/N, the
 noiseless sin^2 law, the noiseless gate-level simulation of the same circuit,
-and the error budget (:mod:`.budget`). M and N come from the classical
+and the error budget (:mod:`qlattice_planner.noise.budget`). M and N come from the classical
 enumeration (to score the runs, never to steer them).
 """
 
@@ -19,12 +19,12 @@ import numpy as np
 
 from ..backends.emulated import success_probability
 from ..classical import enumerate_sequences
-from ..planning.planner import optimal_iterations
+from ..planning.bbht import optimal_iterations
 from ..quantum.oracle import Oracle, build_oracle
 from ..scenario import Scenario
-from .budget import predicted_p_valid
-from .spec import NoiseSpec
-from .stats import Verdict, from_trajectories, verdict, wilson, z_value
+from ..noise.budget import predicted_p_valid
+from ..noise.spec import NoiseSpec
+from ..noise.stats import Verdict, from_trajectories, verdict, wilson, z_value
 
 #: Default P2 grid: a log grid from 1e-5 to 1e-1.
 GRID_LOW, GRID_HIGH = 1e-5, 1e-1

@@ -1,0 +1,215 @@
+"""Which backend runs a problem, and whether it may run at all: the one home of ``auto``.
+
+:func:`make_backend` builds a backend by registry name (``auto`` included) under
+:class:`BackendLimits`; :func:`budgeted_backend` checks its resource estimate before
+anything runs and, for ``auto``, falls back to the emulator when the gate-level
+choice would exceed the memory or time budget. ``auto`` decides by:
+
+1. **width**: the gate-level statevector when the full circuit fits
+   ``gate_level_max_qubits`` (:func:`choose_backend`), else the emulator;
+2. **time**: still the emulator when the gate-level run is estimated over
+   ``gate_level_max_seconds`` (without known iterations: BBHT's whole range, the
+   costly case of a goal set out of reach);
+3. **memory**: still the emulator when the statevector exceeds ``max_memory_mb``.
+
+With a noise model ``auto`` always means gate level (noise needs gates).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+from typing import TYPE_CHECKING
+
+from ..noise.spec import NoiseSpec, parse_noise_cached
+from ..params import BackendName
+from ..scenario import Scenario
+from .base import (Backend, BudgetError, MemoryBudgetError, QubitBudgetError, ResourceEstimate,
+                   TimeBudgetError)
+from .emulated import AerCompiledBackend, IdealBackend
+from .estimates import memory_limit_mb
+
+if TYPE_CHECKING:
+    from ..quantum.oracle import Oracle
+
+#: Registry names; ``auto`` picks one of the others per problem.
+BACKEND_NAMES = BackendName.values()
+#: What ``auto`` runs when the gate-level circuit is too wide (or too slow) for gate level.
+AUTO_EMULATOR = BackendName.COMPILED.value
+
+
+@dataclass(frozen=True)
+class BackendLimits:
+    """What bounds a backend and steers ``auto`` (the planner's settings that concern it).
+
+    Attributes
+    ----------
+    max_qubits : int
+        Widest full gate-level circuit, on every backend (emulators included).
+    gate_level_max_qubits : int
+        Widest circuit ``auto`` simulates gate-level.
+    gate_level_max_seconds : float
+        ``auto``: gate level only when the run's estimate is within this (0: any).
+    max_memory_mb : float
+        Memory limit of every estimate; 0: 75 % of the memory available.
+    device : str
+        Aer device of the statevector backend (``CPU``, ``GPU``, ``auto``).
+    noise_model : str
+        Noise of the gate-level simulation (:mod:`qlattice_planner.noise.spec`).
+    trajectories : int
+        Noise trajectories of a noisy backend (the request's shots).
+    """
+
+    max_qubits: int = 36
+    gate_level_max_qubits: int = 20
+    gate_level_max_seconds: float = 2.0
+    max_memory_mb: float = 0.0
+    device: str = "CPU"
+    noise_model: str = ""
+    trajectories: int = 1000
+
+    @cached_property
+    def noise(self) -> NoiseSpec | None:
+        return parse_noise_cached(self.noise_model)
+
+
+def choose_backend(circuit_qubits: int, limits: BackendLimits) -> tuple[str, str]:
+    """``auto`` by width: gate-level statevector when the circuit fits
+    ``gate_level_max_qubits``, else the emulator; returns (backend name, reason)."""
+    limit = limits.gate_level_max_qubits
+    if circuit_qubits <= limit:
+        return "aer-statevector", (f"the {circuit_qubits}-qubit circuit fits "
+                                   f"gate_level_max_qubits = {limit}: gate-level statevector")
+    return AUTO_EMULATOR, (f"the {circuit_qubits}-qubit circuit exceeds gate_level_max_qubits = "
+                           f"{limit}: emulated ({AUTO_EMULATOR})")
+
+
+def make_backend(name: str, scenario: Scenario, limits: BackendLimits,
+                 oracle: Oracle | None = None) -> Backend:
+    """Backend by registry name (``auto`` included).
+
+    Raises QubitBudgetError when the gate-level circuit is wider than
+    ``max_qubits``, whatever the backend simulates, and DeviceError when the
+    device is not available. The chosen backend carries ``requested`` and
+    ``reason`` (why it was chosen).
+
+    With a noise model the gate-level backends simulate that noise (``auto``
+    then means gate-level statevector, and emulated backends are refused). A
+    model whose every error is 0 runs the noiseless backend itself, so the same
+    seed gives the same counts; its ``noise`` field still echoes the model.
+    """
+    from ..quantum.oracle import build_oracle, oracle_layout
+    if name not in BACKEND_NAMES:
+        raise ValueError(f"backend {name!r} is not one of {', '.join(BACKEND_NAMES)}")
+    width = oracle.num_qubits if oracle is not None else oracle_layout(scenario).num_qubits
+    if width > limits.max_qubits:  # refused from the register layout, before any synthesis
+        raise QubitBudgetError(width, limits.max_qubits)
+    spec = limits.noise
+    if spec is not None and not spec.is_zero:
+        return _noisy_backend(name, scenario, limits, spec, oracle, width)
+    reason = "requested"
+    chosen = name
+    if name == "auto":
+        chosen, reason = choose_backend(width, limits)
+    backend: Backend
+    if chosen == "ideal":
+        backend = IdealBackend(scenario, circuit_qubits=width)
+    elif chosen == "aer-compiled":
+        backend = AerCompiledBackend(scenario, oracle or build_oracle(scenario))
+    else:
+        from .aer import make_aer_backend, resolve_device
+        device = resolve_device(limits.device) if chosen == "aer-statevector" else "CPU"
+        backend = make_aer_backend(chosen, scenario, device, oracle or build_oracle(scenario))
+        if chosen == "aer-statevector" and name == "auto":
+            reason += f" on the {device}"
+    backend.requested = name
+    backend.reason = reason
+    if spec is not None:
+        backend.noise = {**spec.to_dict(), "simulation": "every error probability is 0: the "
+                         "noiseless simulation, exactly (same seed, same counts)"}
+    return backend
+
+
+def _noisy_backend(name: str, scenario: Scenario, limits: BackendLimits, spec: NoiseSpec,
+                   oracle: Oracle | None, width: int) -> Backend:
+    """The noisy gate-level backend of a noise model (see :func:`make_backend`)."""
+    from .aer import resolve_device
+    from .noisy import make_noisy_backend
+    chosen, reason = name, "requested"
+    if name in ("ideal", AUTO_EMULATOR):
+        raise ValueError(f"backend {name} is emulated (no gates to put noise on): noise "
+                         f"{spec.text} needs aer-statevector, aer-mps or auto")
+    if name == "auto":
+        limit = limits.gate_level_max_qubits
+        if width > limit:
+            raise ValueError(f"noise is simulated gate-level only: the {width}-qubit circuit "
+                             f"exceeds gate_level_max_qubits = {limit} (raise it, or pass "
+                             "--backend aer-mps for depolarizing noise)")
+        chosen = "aer-statevector"
+        reason = f"noise model {spec.text}: gate-level statevector ({width} qubits)"
+    device = resolve_device(limits.device) if chosen == "aer-statevector" else "CPU"
+    backend = make_noisy_backend(chosen, scenario, spec, device, oracle,
+                                 trajectories=limits.trajectories)
+    backend.requested = name
+    backend.reason = reason
+    return backend
+
+
+def check_budget(backend: Backend, limits: BackendLimits, iterations: int | None,
+                 timeout_s: float | None) -> ResourceEstimate:
+    """Refuse a run over ``max_memory_mb`` (or, when ``iterations`` is known in
+    advance, over the time limit) before it starts; returns the estimate.
+
+    Without known iterations (bbht, adaptive) the estimate covers BBHT's whole
+    range, up to sqrt(N) iterations, and only its memory is enforced: the time
+    limit is then checked between rounds.
+    """
+    known = iterations is not None
+    if iterations is None:  # BBHT's range grows to sqrt(N); re-runs to twice that at most
+        iterations = 2 * max(1, math.ceil(math.sqrt(backend.scenario.search_space)))
+    est = backend.estimate(iterations)
+    limit = memory_limit_mb(limits.max_memory_mb)
+    if est.memory_mb > limit:
+        raise MemoryBudgetError(est, limit)
+    if known and timeout_s is not None and timeout_s > 0 and est.time_s > timeout_s:
+        raise TimeBudgetError(est, timeout_s)
+    return est
+
+
+def _check_gate_level_time(backend: Backend, limits: BackendLimits,
+                           iterations: int | None) -> None:
+    """``auto``'s time criterion: TimeBudgetError when the gate-level run is estimated
+    over ``gate_level_max_seconds``. Without known iterations (bbht, adaptive) the
+    estimate is BBHT's whole range, sqrt(N) simulated iterations (a statevector run
+    continues from the previous round's state), which bounds a search that finds
+    nothing, the costly case of segments whose goal set is out of reach."""
+    limit = limits.gate_level_max_seconds
+    if limit <= 0:
+        return
+    if iterations is None:
+        iterations = max(1, math.ceil(math.sqrt(backend.scenario.search_space)))
+    est = backend.estimate(iterations)
+    if est.time_s > limit:
+        raise TimeBudgetError(est, limit, "gate_level_max_seconds")
+
+
+def budgeted_backend(backend: Backend, limits: BackendLimits, iterations: int | None,
+                     timeout_s: float | None) -> tuple[Backend, ResourceEstimate]:
+    """The backend with its estimate; ``auto`` falls back to the emulator when the
+    gate-level choice would exceed the memory or time budget (a noisy run needs gate
+    level, so it never falls back). Raises BudgetError otherwise."""
+    may_emulate = backend.requested == "auto" and backend.name != AUTO_EMULATOR and not backend.noisy
+    try:
+        estimate = check_budget(backend, limits, iterations, timeout_s)
+        if may_emulate:
+            _check_gate_level_time(backend, limits, iterations)
+        return backend, estimate
+    except BudgetError as exc:
+        if not may_emulate:
+            raise
+        fallback = make_backend(AUTO_EMULATOR, backend.scenario, limits,
+                                getattr(backend, "oracle", None))
+        fallback.requested = "auto"
+        fallback.reason = f"{backend.reason}, but {exc}; emulated ({AUTO_EMULATOR}) instead"
+        return fallback, check_budget(fallback, limits, iterations, timeout_s)

@@ -1,0 +1,14 @@
+"""Typed results every layer shares: error codes and what ran (the quantum accounting).
+
+- :mod:`.codes`       :class:`ErrorCode`, every answer a request can get, with its Nav2 code
+- :mod:`.accounting`  :class:`Fidelity` and :class:`Accounting`: backends, circuit and
+                      simulated width, oracle calls, shots, iterations, classical inputs,
+                      summed and maximised from single runs up to whole-map plans
+
+May import: nothing
+"""
+
+from .accounting import Accounting, Fidelity
+from .codes import ErrorCode
+
+__all__ = ["Accounting", "ErrorCode", "Fidelity"]

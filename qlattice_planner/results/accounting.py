@@ -1,0 +1,108 @@
+"""What ran and what it cost: one type from a single Grover run up to a whole-map plan.
+
+A backend run is accounted where it happens (:func:`~qlattice_planner.planning.plan`);
+a segment, a plan and the node's status combine those records with
+:meth:`Accounting.combine` (widths are maxima, counts and times are sums), so every
+figure is computed once and no layer copies counters field by field.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Iterable
+
+
+class Fidelity(str, Enum):
+    """How faithfully a backend runs the gate-level circuit."""
+
+    GATE_LEVEL = "gate-level"  #: every gate of the full circuit is simulated (or run on hardware)
+    EMULATED = "emulated"      #: the exact output distribution, computed another way
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass(frozen=True)
+class Accounting:
+    """The quantum and classical cost of one or more Grover runs.
+
+    Attributes
+    ----------
+    backends : tuple of str
+        Backends that ran, sorted, each once.
+    fidelities : tuple of Fidelity
+        Their fidelities, sorted, each once.
+    circuit_qubits : int
+        Widest full gate-level circuit (every ancilla): what a quantum computer
+        would need, whatever the backend simulated.
+    simulated_qubits : int
+        Widest state a backend held.
+    search_space : int
+        Largest search space N searched.
+    oracle_calls : int
+        Oracle applications a device would make (iterations x shots per run).
+    attempts : int
+        Circuit executions (Grover runs).
+    shots : int
+        Measurements.
+    iterations_used : tuple of int
+        Grover iterations of every execution, in order.
+    classical_inputs : tuple of str
+        What came from classical computation, each once, in order.
+    simulation_time_s : float
+        Time inside the Grover planner: backend and oracle construction, simulation or
+        emulation, the classical check of each measured sequence.
+    classical_time_s : float
+        Other classical work around it (cost-to-go, windows, tables, choosing).
+    """
+
+    backends: tuple[str, ...] = ()
+    fidelities: tuple[Fidelity, ...] = ()
+    circuit_qubits: int = 0
+    simulated_qubits: int = 0
+    search_space: int = 0
+    oracle_calls: int = 0
+    attempts: int = 0
+    shots: int = 0
+    iterations_used: tuple[int, ...] = field(default=())
+    classical_inputs: tuple[str, ...] = ()
+    simulation_time_s: float = 0.0
+    classical_time_s: float = 0.0
+
+    @property
+    def backend(self) -> str:
+        """The backends that ran, comma-separated (one name for a single run)."""
+        return ", ".join(self.backends)
+
+    @property
+    def fidelity(self) -> str:
+        """The fidelities, comma-separated (one for a single run)."""
+        return ", ".join(f.value for f in self.fidelities)
+
+    @property
+    def time_s(self) -> float:
+        return self.simulation_time_s + self.classical_time_s
+
+    @staticmethod
+    def combine(parts: Iterable[Accounting]) -> Accounting:
+        """The accounting of several runs (segments, a plan): widths and the search
+        space are maxima, counts and times sums, lists concatenated in order."""
+        parts = list(parts)
+        inputs: dict[str, None] = {}
+        for p in parts:
+            inputs.update(dict.fromkeys(p.classical_inputs))
+        return Accounting(
+            backends=tuple(sorted({b for p in parts for b in p.backends})),
+            fidelities=tuple(sorted({f for p in parts for f in p.fidelities},
+                                    key=lambda f: f.value)),
+            circuit_qubits=max((p.circuit_qubits for p in parts), default=0),
+            simulated_qubits=max((p.simulated_qubits for p in parts), default=0),
+            search_space=max((p.search_space for p in parts), default=0),
+            oracle_calls=sum(p.oracle_calls for p in parts),
+            attempts=sum(p.attempts for p in parts),
+            shots=sum(p.shots for p in parts),
+            iterations_used=tuple(t for p in parts for t in p.iterations_used),
+            classical_inputs=tuple(inputs),
+            simulation_time_s=sum(p.simulation_time_s for p in parts),
+            classical_time_s=sum(p.classical_time_s for p in parts))
