@@ -58,7 +58,7 @@ from qiskit import QuantumCircuit, QuantumRegister
 from qiskit.circuit.library import MCXGate
 
 from ..scenario import Scenario
-from .boolean import Cube, esop_cost, mcx_cost, synthesize_samples
+from .boolean import Cube, esop_cost, synthesize_samples
 
 #: Feasible bit orders whose ESOP cost is compared for an in-place P update.
 _ORDERS_COSTED = 8
@@ -182,16 +182,6 @@ class Oracle:
             controls = [bits[position[c]] for c in g.controls]
             qc.append(gates[kind], controls + [target], copy=False)
         return qc
-
-    @property
-    def estimated_cx(self) -> int:
-        """CX estimate of the gate list (before transpiling)."""
-        return sum(mcx_cost(len(g.controls)) for g in self.gates)
-
-    @property
-    def mcx_count(self) -> int:
-        """Number of gates with at least one control."""
-        return sum(1 for g in self.gates if g.controls)
 
 
 def encode(scenario: Scenario, compact: np.ndarray) -> np.ndarray:
