@@ -17,7 +17,8 @@ from hypothesis import strategies as st
 from qlattice_planner.classical import enumerate_sequences
 from qlattice_planner.lattice import Configuration, Lattice
 from qlattice_planner.quantum.bitsim import run_oracle, simulate
-from qlattice_planner.quantum.oracle import UpdateKind, _feasible_orders, build_oracle, oracle_layout
+from qlattice_planner.quantum.oracle import UpdateKind, build_oracle, oracle_layout
+from qlattice_planner.quantum.oracle.order import feasible_orders as _feasible_orders
 from qlattice_planner.quantum.resources import circuit_resources, verify_oracle
 from qlattice_planner.scenario import Goal, Scenario, config_dir, load_primitive_file, load_scenario
 
