@@ -116,7 +116,8 @@ class _Synth:
         complement = len(zeros) < len(ones)
         if complement:
             ones, zeros = zeros, ones  # cover not-f, then XOR the constant cube
-        best, best_cost = None, 0
+        best: list = []  # the first split always sets it (i == 0 is never pruned)
+        best_cost = 0
         for i, var in enumerate(splits):
             bit = 1 << var
             rest = variables[:i] + variables[i + 1:]
@@ -125,7 +126,7 @@ class _Synth:
             cubes = [c + ((var, 0),) for c in self._half(ones - ones1, zeros - zeros1, rest)]
             if complement:
                 cubes.insert(0, ())
-            if best is not None and _tuple_cost(cubes) >= best_cost:
+            if i and _tuple_cost(cubes) >= best_cost:
                 continue  # the v = 1 half only adds cost: this split cannot win
             cubes += [c + ((var, 1),) for c in self._half(frozenset(map(bit.__xor__, ones1)),
                                                           frozenset(map(bit.__xor__, zeros1)),
@@ -134,7 +135,7 @@ class _Synth:
                 best = cubes
                 break
             cost = _tuple_cost(cubes)
-            if best is None or cost < best_cost:
+            if not i or cost < best_cost:
                 best, best_cost = cubes, cost
         for key in keys:
             self.memo[key] = best
