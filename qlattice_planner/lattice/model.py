@@ -326,13 +326,6 @@ class PrimitiveSet:
         prims = self.by_class[class_index]
         return prims[code - 1] if 1 <= code <= len(prims) else None
 
-    def duration_s(self, primitive: MotionPrimitive, resolution_m: float) -> float:
-        """Time to drive a primitive, from its length and class speeds."""
-        if primitive.length_cells == 0.0:
-            return 0.0
-        speed = 0.5 * (self.speeds_mps[primitive.start_class] + self.speeds_mps[primitive.end_class])
-        return primitive.length_cells * resolution_m / speed
-
     def __iter__(self) -> Iterator[MotionPrimitive]:
         for prims in self.by_class:
             yield from prims

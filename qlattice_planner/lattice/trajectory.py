@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import Cell, Configuration, Lattice, MotionPrimitive, PrimitiveSet
+from .model import Configuration, Lattice, MotionPrimitive, PrimitiveSet
 
 
 @dataclass(frozen=True)
@@ -35,13 +35,6 @@ class Trajectory:
     @property
     def num_primitives(self) -> int:
         return len(self.codes)
-
-    def swept_cells(self) -> list[list[Cell]]:
-        """Absolute swept cells of each primitive, in travel order."""
-        out = []
-        for prim, conf in zip(self.primitives, self.configurations):
-            out.append([(conf.x + cx, conf.y + cy) for cx, cy in prim.cells])
-        return out
 
     def as_lists(self, class_names=None) -> list[list]:
         """Configurations as ``[x, y, class]`` lists (for JSON); the class as its
