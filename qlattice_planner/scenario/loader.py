@@ -23,9 +23,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
-from ..lattice import Configuration, Lattice, PrimitiveSet, make_primitive, occupancy_grid
+from ..lattice import (Configuration, Lattice, MotionPrimitive, PrimitiveSet, make_primitive,
+                       occupancy_grid)
 from .errors import ScenarioError
 from .model import Goal, Scenario
 from .nav2_lattice import load_nav2_lattice
@@ -70,48 +72,67 @@ def parse_classes(value: Any, key: str = "lattice.classes") -> tuple[str, ...]:
     return tuple(names)
 
 
+def _end_class(e: dict, k: str, classes: tuple[str, ...], has_classes: bool) -> int:
+    """A primitive's ``to`` class: required with classes, absent (or the default) without."""
+    if has_classes:
+        if "to" not in e:
+            raise ScenarioError(f"{k}.to", "is required when the lattice has classes")
+        return _class_index(e["to"], classes, f"{k}.to")
+    if e.get("to") not in (None, DEFAULT_CLASS):
+        raise ScenarioError(f"{k}.to", "given but the lattice has no classes")
+    return 0
+
+
+def _swept_cells(value: Any, k: str) -> list[tuple[int, int]] | None:
+    """A primitive's optional ``cells`` as (dx, dy) offsets; None for the default ones."""
+    if value is None:
+        return None
+    cells = []
+    for j, cell in enumerate(_list(value, f"{k}.cells")):
+        ck = f"{k}.cells[{j}]"
+        if not isinstance(cell, list) or len(cell) != 2:
+            raise ScenarioError(ck, f"must be [dx, dy], got {cell!r}")
+        cells.append((_int(cell[0], ck), _int(cell[1], ck)))
+    return cells
+
+
+def _primitive_cost(value: Any, k: str) -> float | None:
+    """A primitive's optional ``cost`` (>= 0); None for the default (its length)."""
+    if value is None:
+        return None
+    cost = _number(value, f"{k}.cost")
+    if cost < 0:
+        raise ScenarioError(f"{k}.cost", f"must be >= 0, got {cost}")
+    return cost
+
+
+def _parse_primitive(entry: Any, k: str, start: int, classes: tuple[str, ...],
+                     has_classes: bool) -> MotionPrimitive:
+    """One entry of a class's primitive list."""
+    e = _mapping(entry, k)
+    unknown = set(e) - {"dx", "dy", "to", "cells", "cost"}
+    if unknown:
+        raise ScenarioError(k, f"unknown keys {sorted(unknown)}")
+    for req in ("dx", "dy"):
+        if req not in e:
+            raise ScenarioError(f"{k}.{req}", "is required")
+    dx, dy = _int(e["dx"], f"{k}.dx"), _int(e["dy"], f"{k}.dy")
+    end = _end_class(e, k, classes, has_classes)
+    cells = _swept_cells(e.get("cells"), k)
+    cost = _primitive_cost(e.get("cost"), k)
+    try:
+        prim = make_primitive(dx, dy, start, end, cells, cost)
+    except ValueError as exc:
+        raise ScenarioError(k, str(exc)) from None
+    if prim.is_null:
+        raise ScenarioError(k, "duplicates the implicit null primitive (code 0)")
+    return prim
+
+
 def _parse_primitive_list(entries: Any, key: str, start: int, classes: tuple[str, ...],
-                          has_classes: bool) -> tuple:
-    prims = []
-    for i, entry in enumerate(_list(entries, key)):
-        k = f"{key}[{i}]"
-        e = _mapping(entry, k)
-        unknown = set(e) - {"dx", "dy", "to", "cells", "cost"}
-        if unknown:
-            raise ScenarioError(k, f"unknown keys {sorted(unknown)}")
-        for req in ("dx", "dy"):
-            if req not in e:
-                raise ScenarioError(f"{k}.{req}", "is required")
-        dx, dy = _int(e["dx"], f"{k}.dx"), _int(e["dy"], f"{k}.dy")
-        if has_classes:
-            if "to" not in e:
-                raise ScenarioError(f"{k}.to", "is required when the lattice has classes")
-            end = _class_index(e["to"], classes, f"{k}.to")
-        else:
-            if e.get("to") not in (None, DEFAULT_CLASS):
-                raise ScenarioError(f"{k}.to", "given but the lattice has no classes")
-            end = 0
-        cells = None
-        if e.get("cells") is not None:
-            cells = []
-            for j, cell in enumerate(_list(e["cells"], f"{k}.cells")):
-                ck = f"{k}.cells[{j}]"
-                if not isinstance(cell, list) or len(cell) != 2:
-                    raise ScenarioError(ck, f"must be [dx, dy], got {cell!r}")
-                cells.append((_int(cell[0], ck), _int(cell[1], ck)))
-        cost = None
-        if e.get("cost") is not None:
-            cost = _number(e["cost"], f"{k}.cost")
-            if cost < 0:
-                raise ScenarioError(f"{k}.cost", f"must be >= 0, got {cost}")
-        try:
-            prim = make_primitive(dx, dy, start, end, cells, cost)
-        except ValueError as exc:
-            raise ScenarioError(k, str(exc)) from None
-        if prim.is_null:
-            raise ScenarioError(k, "duplicates the implicit null primitive (code 0)")
-        prims.append(prim)
-    return tuple(prims)
+                          has_classes: bool) -> tuple[MotionPrimitive, ...]:
+    return tuple(_parse_primitive(entry, f"{key}[{i}]", start, classes, has_classes)
+                 for i, entry in enumerate(_list(entries, key)))
 
 
 def parse_primitives(value: Any, classes: tuple[str, ...] | None,
@@ -197,22 +218,29 @@ def _cell(value: Any, key: str, lattice: Lattice, with_class: bool,
     c = None
     if len(value) == 3 and value[2] is not None:
         c = _class_index(value[2], lattice.classes, key)
-    elif not with_class:
-        c = None
     return x, y, c
 
 
-def parse_scenario(data: Any, base_dir: Path = Path("."), name: str = "scenario") -> Scenario:
-    """Scenario from already-parsed YAML data."""
-    data = _mapping(data, "scenario")
-    known = {"lattice", "primitives", "start", "goals", "depth", "obstacles", "name", "speeds_mps"}
-    unknown = set(data) - known
+#: Top-level keys of a scenario file, and those of them that are required.
+SCENARIO_KEYS = frozenset({"lattice", "primitives", "start", "goals", "depth", "obstacles", "name",
+                           "speeds_mps"})
+REQUIRED_KEYS = ("lattice", "primitives", "start", "goals", "depth")
+
+
+def _check_keys(data: dict) -> None:
+    """No unknown top-level key, every required one present."""
+    unknown = set(data) - SCENARIO_KEYS
     if unknown:
-        raise ScenarioError(sorted(unknown)[0], f"unknown key (known: {', '.join(sorted(known))})")
-    for req in ("lattice", "primitives", "start", "goals", "depth"):
+        raise ScenarioError(sorted(unknown)[0],
+                            f"unknown key (known: {', '.join(sorted(SCENARIO_KEYS))})")
+    for req in REQUIRED_KEYS:
         if req not in data:
             raise ScenarioError(req, "is required")
-    lat = _mapping(data["lattice"], "lattice")
+
+
+def _parse_lattice(value: Any) -> tuple[Lattice, tuple[str, ...] | None]:
+    """The ``lattice`` section: the lattice, and its class names (None when it defines none)."""
+    lat = _mapping(value, "lattice")
     for req in ("width", "height"):
         if req not in lat:
             raise ScenarioError(f"lattice.{req}", "is required")
@@ -224,51 +252,91 @@ def parse_scenario(data: Any, base_dir: Path = Path("."), name: str = "scenario"
         lattice = Lattice(width, height, classes or (DEFAULT_CLASS,))
     except ValueError as exc:
         raise ScenarioError("lattice", str(exc)) from None
-    with_class = classes is not None
+    return lattice, classes
 
-    if isinstance(data["primitives"], str):
-        prim_path = Path(data["primitives"])
-        if not prim_path.is_absolute():
-            prim_path = base_dir / prim_path
-        if not prim_path.is_file():
-            raise ScenarioError("primitives", f"primitive file {prim_path} not found")
-        primitives = load_primitive_file(prim_path, classes)
-        if classes is None and primitives.classes != (DEFAULT_CLASS,):
-            raise ScenarioError("lattice.classes", f"is required: the primitive file defines "
-                                f"classes {list(primitives.classes)}")
-    else:
-        primitives = parse_primitives(data["primitives"], classes, speeds=data.get("speeds_mps"))
 
-    depth = data["depth"]
-    if isinstance(depth, bool) or not isinstance(depth, int) or depth < 1:
-        raise ScenarioError("depth", f"must be an integer >= 1, got {depth!r}")
+def _scenario_primitives(data: dict, classes: tuple[str, ...] | None,
+                         base_dir: Path) -> PrimitiveSet:
+    """The ``primitives`` section: inline, or a primitive file relative to ``base_dir``."""
+    if not isinstance(data["primitives"], str):
+        return parse_primitives(data["primitives"], classes, speeds=data.get("speeds_mps"))
+    prim_path = Path(data["primitives"])
+    if not prim_path.is_absolute():
+        prim_path = base_dir / prim_path
+    if not prim_path.is_file():
+        raise ScenarioError("primitives", f"primitive file {prim_path} not found")
+    primitives = load_primitive_file(prim_path, classes)
+    if classes is None and primitives.classes != (DEFAULT_CLASS,):
+        raise ScenarioError("lattice.classes", f"is required: the primitive file defines "
+                            f"classes {list(primitives.classes)}")
+    return primitives
 
-    sx, sy, sc = _cell(data["start"], "start", lattice, with_class)
-    start = Configuration(sx, sy, sc if sc is not None else 0)
 
-    goals_raw = _list(data["goals"], "goals")
+def _parse_depth(value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ScenarioError("depth", f"must be an integer >= 1, got {value!r}")
+    return value
+
+
+def _parse_start(value: Any, lattice: Lattice, with_class: bool) -> Configuration:
+    sx, sy, sc = _cell(value, "start", lattice, with_class)
+    return Configuration(sx, sy, sc if sc is not None else 0)
+
+
+def _parse_goals(value: Any, lattice: Lattice, with_class: bool) -> tuple[Goal, ...]:
+    """The ``goals`` list: at least one cell, each with an optional class."""
+    goals_raw = _list(value, "goals")
     if not goals_raw:
         raise ScenarioError("goals", "must list at least one goal")
     goals = []
     for i, g in enumerate(goals_raw):
         gx, gy, gc = _cell(g, f"goals[{i}]", lattice, with_class, class_optional=True)
         goals.append(Goal(gx, gy, gc))
+    return tuple(goals)
 
+
+def _parse_obstacles(value: Any, lattice: Lattice) -> np.ndarray:
+    """The optional ``obstacles`` list as the C_obs grid."""
     obstacles = []
-    for i, o in enumerate(_list(data.get("obstacles") or [], "obstacles")):
+    for i, o in enumerate(_list(value or [], "obstacles")):
         ox, oy, _ = _cell(o, f"obstacles[{i}]", lattice, False)
         obstacles.append((ox, oy))
-    occupied = occupancy_grid(lattice, obstacles)
+    return occupancy_grid(lattice, obstacles)
+
+
+def _check_free(occupied: np.ndarray, start: Configuration, goals: tuple[Goal, ...]) -> None:
+    """The start and every goal lie on free cells."""
     if occupied[start.y, start.x]:
         raise ScenarioError("start", f"cell ({start.x}, {start.y}) is an obstacle")
     for i, g in enumerate(goals):
         if occupied[g.y, g.x]:
             raise ScenarioError(f"goals[{i}]", f"cell ({g.x}, {g.y}) is an obstacle")
 
-    scenario_name = data.get("name", name)
-    if not isinstance(scenario_name, str):
-        raise ScenarioError("name", f"must be a string, got {scenario_name!r}")
-    return Scenario(lattice, primitives, start, tuple(goals), depth, occupied, scenario_name)
+
+def _parse_name(value: Any) -> str:
+    if not isinstance(value, str):
+        raise ScenarioError("name", f"must be a string, got {value!r}")
+    return value
+
+
+def parse_scenario(data: Any, base_dir: Path = Path("."), name: str = "scenario") -> Scenario:
+    """Scenario from already-parsed YAML data.
+
+    The sections are read in a fixed order (keys, lattice, primitives, depth, start,
+    goals, obstacles, name), so a file with several errors always reports the same one.
+    """
+    data = _mapping(data, "scenario")
+    _check_keys(data)
+    lattice, classes = _parse_lattice(data["lattice"])
+    primitives = _scenario_primitives(data, classes, base_dir)
+    depth = _parse_depth(data["depth"])
+    with_class = classes is not None
+    start = _parse_start(data["start"], lattice, with_class)
+    goals = _parse_goals(data["goals"], lattice, with_class)
+    occupied = _parse_obstacles(data.get("obstacles"), lattice)
+    _check_free(occupied, start, goals)
+    scenario_name = _parse_name(data.get("name", name))
+    return Scenario(lattice, primitives, start, goals, depth, occupied, scenario_name)
 
 
 def load_scenario(path: str | Path) -> Scenario:
