@@ -83,25 +83,23 @@ def _read_lines(path: Path, what: str) -> list[str]:
     return text.splitlines()
 
 
-def load_movingai_map(path: str | os.PathLike, frame_id: str = "map") -> MapData:
-    """Load a Moving AI ``.map`` file (resolution 1.0, origin (0, 0), rows flipped)."""
-    path = Path(path)
-    where = f"Moving AI map '{path}'"
-    lines = _read_lines(path, "Moving AI map")
+def _read_header(lines: list[str], where: str) -> tuple[dict[str, str], int]:
+    """The header's ``key value`` lines (keys lower case) and the index of the first grid row."""
     header: dict[str, str] = {}
-    row0 = None
     for i, line in enumerate(lines):
         words = line.split()
         if not words:
             continue
         if words[0].lower() == "map" and len(words) == 1:
-            row0 = i + 1
-            break
+            return header, i + 1
         if len(words) != 2:
             raise MapError(f"{where}: line {i + 1}: bad header line {line!r}")
         header[words[0].lower()] = words[1]
-    if row0 is None:
-        raise MapError(f"{where}: no 'map' line ending the header")
+    raise MapError(f"{where}: no 'map' line ending the header")
+
+
+def _grid_size(header: dict[str, str], where: str) -> tuple[int, int]:
+    """(width, height) of an ``octile`` header."""
     if header.get("type", "octile") != "octile":
         raise MapError(f"{where}: 'type' must be octile, got {header['type']!r}")
     size = {}
@@ -114,26 +112,48 @@ def load_movingai_map(path: str | os.PathLike, frame_id: str = "map") -> MapData
             raise MapError(f"{where}: '{key}' must be an integer, got {header[key]!r}") from None
         if size[key] < 1:
             raise MapError(f"{where}: '{key}' must be positive, got {size[key]}")
-    width, height = size["width"], size["height"]
+    return size["width"], size["height"]
+
+
+_BLOCKED_CODES = np.frombuffer("".join(sorted(IMPASSABLE)).encode(), np.uint8)
+_PASSABLE_CODES = np.frombuffer("".join(sorted(PASSABLE)).encode(), np.uint8)
+
+
+def _terrain_row(row: str, width: int, line_no: int, where: str) -> np.ndarray:
+    """One grid row as occupancy (0 passable, 100 blocked); MapError on a bad length or terrain."""
+    if len(row) != width:
+        raise MapError(f"{where}: line {line_no}: {len(row)} characters, width is {width}")
+    chars = np.frombuffer(row.encode("ascii"), dtype=np.uint8)
+    blocked = np.isin(chars, _BLOCKED_CODES)
+    bad = ~(blocked | np.isin(chars, _PASSABLE_CODES))
+    if bad.any():
+        x = int(np.argmax(bad))
+        raise MapError(f"{where}: line {line_no}, column {x}: unknown terrain {row[x]!r}")
+    return np.where(blocked, 100, 0)
+
+
+def _read_grid(lines: list[str], row0: int, width: int, height: int, where: str) -> np.ndarray:
+    """The ``height`` rows from line ``row0`` on, bottom row first; nothing but blanks after."""
     rows = [line.rstrip() for line in lines[row0:row0 + height]]
     if len(rows) < height:
         raise MapError(f"{where}: {len(rows)} grid rows, header says {height}")
     grid = np.empty((height, width), dtype=np.int8)
     for y, row in enumerate(rows):
-        if len(row) != width:
-            raise MapError(f"{where}: line {row0 + y + 1}: {len(row)} characters, "
-                           f"width is {width}")
-        chars = np.frombuffer(row.encode("ascii"), dtype=np.uint8)
-        blocked = np.isin(chars, np.frombuffer("".join(sorted(IMPASSABLE)).encode(), np.uint8))
-        passable = np.isin(chars, np.frombuffer("".join(sorted(PASSABLE)).encode(), np.uint8))
-        bad = ~(blocked | passable)
-        if bad.any():
-            x = int(np.argmax(bad))
-            raise MapError(f"{where}: line {row0 + y + 1}, column {x}: unknown terrain {row[x]!r}")
-        grid[height - 1 - y] = np.where(blocked, 100, 0)
+        grid[height - 1 - y] = _terrain_row(row, width, row0 + y + 1, where)
     for line in lines[row0 + height:]:
         if line.strip():
             raise MapError(f"{where}: more grid rows than the header's height {height}")
+    return grid
+
+
+def load_movingai_map(path: str | os.PathLike, frame_id: str = "map") -> MapData:
+    """Load a Moving AI ``.map`` file (resolution 1.0, origin (0, 0), rows flipped)."""
+    path = Path(path)
+    where = f"Moving AI map '{path}'"
+    lines = _read_lines(path, "Moving AI map")
+    header, row0 = _read_header(lines, where)
+    width, height = _grid_size(header, where)
+    grid = _read_grid(lines, row0, width, height, where)
     return MapData(occupancy=grid, resolution_m=1.0, origin_xy_m=(0.0, 0.0), frame_id=frame_id)
 
 
