@@ -181,7 +181,7 @@ def cmd_sweep(scenario: Scenario, args) -> int:
            "search_space": enum.search_space, "rows": rows, "trajectory_counts": traj_counts,
            "noise": backend.noise}
     if args.plot:
-        from .plots import plot_sweep
+        from .plots.sweep import plot_sweep
         plot_sweep(out, args.plot, title=f"{scenario.name}: {backend.name}")
         check_written(args.plot)
     if args.json:

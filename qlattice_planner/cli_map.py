@@ -144,7 +144,7 @@ def cmd_plan_map(args, planner_config, usage_error) -> int:
     finally:
         bar.close()
     if args.plot is not None:
-        from .plots_map import plot_map_plan
+        from .plots.map_plan import plot_map_plan
         plot_map_plan(map_data, grid, result, args.plot, start=(start.x_m, start.y_m),
                       goal=(goal.x_m, goal.y_m),
                       title=f"{args.map.name}: {result.status.value}, "

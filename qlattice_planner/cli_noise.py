@@ -113,7 +113,7 @@ def cmd_noise_sweep(scenario, args) -> int:
     finally:
         progress.close()
     if args.plot:
-        from .plots import plot_noise_sweep
+        from .plots.noise import plot_noise_sweep
         plot_noise_sweep(out, args.plot, title=f"{scenario.name}: {out['circuit_qubits']} "
                                                 f"qubits, {args.trajectories} trajectories")
         from .cli_args import check_written
