@@ -4,7 +4,8 @@ Publishes the 4x8 reference lattice as an OccupancyGrid (lattice resolution =
 map resolution), the start (cell (0, 0)) and the goal (cell (1, 5)), waits for
 the Path and the status, prints both and writes a picture of the map, the
 lattice points, the obstacles and the trajectory (``--out``, default
-``out/demo.png``). Exit status 0 when a path came back, 1 otherwise.
+``out/demo.png``; drawn by :mod:`qlattice_planner.plots.demo`). Exit status 0
+when a path came back, 1 otherwise.
 """
 
 from __future__ import annotations
@@ -15,6 +16,8 @@ import sys
 from pathlib import Path as FsPath
 
 import numpy as np
+
+from ..plots.demo import DemoScene, plot_demo
 
 CELL = "cell as X,Y (lattice cells)"
 
@@ -71,87 +74,30 @@ def format_path(path, t0_ns: int | None = None) -> str:
     return "\n".join(lines)
 
 
-def draw(out: FsPath, occupied: np.ndarray, resolution: float, origin: tuple[float, float],
-         path, status: dict, markers=None, start_xy=None, goal_xy=None) -> None:
-    """PNG of the map, lattice points, obstacles, goal and trajectory (matplotlib, Agg)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def _marker_points(markers) -> dict[str, np.ndarray | None]:
+    """The points of each marker namespace (the last marker of a namespace wins; None
+    for one without points)."""
+    points: dict[str, np.ndarray | None] = {}
+    for m in (markers.markers if markers is not None else []):
+        points[m.ns] = np.array([[p.x, p.y] for p in m.points]) if m.points else None
+    return points
 
+
+def demo_scene(occupied: np.ndarray, resolution: float, origin: tuple[float, float], path,
+               status: dict, markers=None, start_xy=None, goal_xy=None) -> DemoScene:
+    """The demo picture from the messages received: the Path's poses and arrival times,
+    the markers' cells."""
     from .conversions import time_to_ns
 
-    h, w = occupied.shape
-    ox, oy = origin
-    fig, ax = plt.subplots(figsize=(2.2 + 0.9 * w * resolution * 2, 1.4 + 0.9 * h * resolution * 2),
-                           dpi=110)
-    ax.imshow(np.where(occupied, 0.15, 0.97), cmap="gray", vmin=0, vmax=1, origin="lower",
-              extent=(ox, ox + w * resolution, oy, oy + h * resolution), interpolation="nearest")
-    for i in range(w + 1):
-        ax.axvline(ox + i * resolution, color="0.8", lw=0.6, zorder=1)
-    for j in range(h + 1):
-        ax.axhline(oy + j * resolution, color="0.8", lw=0.6, zorder=1)
-    from matplotlib.patches import Rectangle
-
-    pts = obstacles = goals = None
-    for m in (markers.markers if markers is not None else []):
-        xy = np.array([[p.x, p.y] for p in m.points]) if m.points else None
-        if m.ns == "lattice_points":
-            pts = xy
-        elif m.ns == "obstacles":
-            obstacles = xy
-        elif m.ns == "goals":
-            goals = xy
-    if pts is None:  # node markers missing: the lattice points from the map itself
-        ys, xs = np.mgrid[0:h, 0:w]
-        pts = np.c_[ox + (xs.ravel() + 0.5) * resolution, oy + (ys.ravel() + 0.5) * resolution]
-    ax.scatter(pts[:, 0], pts[:, 1], s=10, c="0.45", zorder=2, label="lattice points")
-    half = 0.5 * resolution
-    if obstacles is not None:
-        for i, (x, y) in enumerate(obstacles):
-            ax.add_patch(Rectangle((x - half, y - half), resolution, resolution, facecolor="0.1",
-                                   edgecolor="none", zorder=2.5, label="C_obs" if i == 0 else None))
-    if goals is None and goal_xy is not None:
-        goals = np.array([goal_xy])
-    if goals is not None:
-        for i, (x, y) in enumerate(goals):
-            ax.add_patch(Rectangle((x - half, y - half), resolution, resolution, facecolor="tab:red",
-                                   alpha=0.25, edgecolor="tab:red", lw=2, zorder=2.6,
-                                   label="goal cell" if i == 0 else None))
-    if start_xy is not None:
-        ax.scatter([start_xy[0]], [start_xy[1]], s=120, c="tab:green", zorder=5, label="start")
-    confs = status.get("configurations") or []
-    if len(confs) > 1:
-        cxy = np.array([[ox + (c[0] + 0.5) * resolution, oy + (c[1] + 0.5) * resolution]
-                        for c in confs])
-        ax.plot(cxy[:, 0], cxy[:, 1], "--", color="tab:orange", lw=1.5, zorder=4,
-                label="primitives")
-    if path is not None and path.poses:
-        t0 = time_to_ns(path.header.stamp)
-        xy = np.array([[p.pose.position.x, p.pose.position.y] for p in path.poses])
-        line = np.vstack([[start_xy], xy]) if start_xy is not None else xy
-        ax.plot(line[:, 0], line[:, 1], "-", color="tab:blue", lw=2.5, zorder=4,
-                label="Path")
-        ax.scatter(xy[:, 0], xy[:, 1], s=36, c="tab:blue", zorder=5)
-        for ps in path.poses:
-            p = ps.pose.position
-            t = (time_to_ns(ps.header.stamp) - t0) * 1e-9
-            ax.annotate(f"{t:.2f} s", (p.x, p.y), textcoords="offset points", xytext=(7, 4),
-                        fontsize=7, color="tab:blue", zorder=6)
-    code = status.get("error_code", "?")
-    title = f"{status.get('backend', '?')}: {code}"
-    if code == "NONE":
-        title += (f"\n{status.get('circuit_qubits')} circuit qubits ({status.get('fidelity')}), "
-                  f"{status.get('segments')} segment(s), "
-                  f"{status.get('planning_time_s', 0) * 1e3:.1f} ms")
-    ax.set_title(title, fontsize=9)
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_aspect("equal")
-    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7, frameon=False)
-    fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out)
-    plt.close(fig)
+    points = _marker_points(markers)
+    poses = path.poses if path is not None else []
+    t0 = time_to_ns(path.header.stamp) if path is not None else 0
+    return DemoScene(
+        occupied=occupied, resolution_m=resolution, origin_xy_m=origin, status=status,
+        path_xy=np.array([[p.pose.position.x, p.pose.position.y] for p in poses]).reshape(-1, 2),
+        arrival_s=tuple((time_to_ns(p.header.stamp) - t0) * 1e-9 for p in poses),
+        lattice_points=points.get("lattice_points"), obstacles=points.get("obstacles"),
+        goals=points.get("goals"), start_xy=start_xy, goal_xy=goal_xy)
 
 
 def run(args) -> int:
@@ -190,7 +136,8 @@ def run(args) -> int:
     print(format_status(status))
     if path is not None:
         print(format_path(path))
-    draw(args.out, occupied, args.resolution, origin, path, status, markers, start_xy, goal_xy)
+    plot_demo(demo_scene(occupied, args.resolution, origin, path, status, markers, start_xy,
+                         goal_xy), args.out)
     print(f"demo: picture written to {args.out}")
     return 0 if status.get("error_code") == "NONE" and path is not None else 1
 
