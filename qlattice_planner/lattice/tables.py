@@ -71,9 +71,10 @@ def build_tables(lattice: Lattice, primitives: PrimitiveSet,
                          f"({lattice.height}, {lattice.width})")
     if not np.isfinite(cost_weight) or cost_weight < 0:
         raise ValueError(f"cost_weight must be finite and >= 0, got {cost_weight!r}")
-    weighted = cell_cost is not None and cost_weight > 0
-    if weighted and np.shape(cell_cost) != occupied.shape:
-        raise ValueError(f"cell_cost shape {np.shape(cell_cost)} != occupancy shape "
+    # the cell costs that count: None when unweighted (no costs, or weight 0)
+    weights = cell_cost if cell_cost is not None and cost_weight > 0 else None
+    if weights is not None and np.shape(weights) != occupied.shape:
+        raise ValueError(f"cell_cost shape {np.shape(weights)} != occupancy shape "
                          f"{occupied.shape}")
     w, h = lattice.width, lattice.height
     cells_per_class = w * h
@@ -91,9 +92,9 @@ def build_tables(lattice: Lattice, primitives: PrimitiveSet,
     inside_pad = np.zeros_like(free_pad)
     inside_pad[pad:pad + h, pad:pad + w] = True
     cost_pad = None
-    if weighted:
+    if weights is not None:
         cost_pad = np.zeros(free_pad.shape)
-        cost_pad[pad:pad + h, pad:pad + w] = cell_cost
+        cost_pad[pad:pad + h, pad:pad + w] = weights
     free_at: dict[tuple[int, int], np.ndarray] = {}
 
     def free_shifted(cx: int, cy: int) -> np.ndarray:
@@ -108,7 +109,7 @@ def build_tables(lattice: Lattice, primitives: PrimitiveSet,
             ok = inside_pad[pad + prim.dy:pad + prim.dy + h, pad + prim.dx:pad + prim.dx + w].flatten()
             for cx, cy in prim.cells:
                 ok &= free_shifted(cx, cy)
-            extra = 0.0
+            extra: float | np.ndarray = 0.0
             if cost_pad is not None:
                 extra = np.zeros(cells_per_class)
                 for cx, cy in prim.cells:

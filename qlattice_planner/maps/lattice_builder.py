@@ -228,7 +228,7 @@ def downsample_any(mask: np.ndarray, ratio: float) -> np.ndarray:
         h, w = mask.shape[0] // k, mask.shape[1] // k
         if k == 1:
             return mask.copy()
-        return mask[:h * k, :w * k].reshape(h, k, w, k).any(axis=(1, 3))
+        return np.any(mask[:h * k, :w * k].reshape(h, k, w, k), axis=(1, 3))
     ylo, yhi = _block_bounds(mask.shape[0], ratio)
     xlo, xhi = _block_bounds(mask.shape[1], ratio)
     # any over column blocks, via row-wise prefix counts, then the same over rows

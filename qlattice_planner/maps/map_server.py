@@ -213,8 +213,9 @@ def load_map_image(image_path: str | os.PathLike, *, resolution_m: float,
     if width < 1 or height < 1:
         raise MapError(f"{where}: image is empty")
     args = (mode, bool(negate), float(occupied_thresh), float(free_thresh))
-    use_alpha = alpha is not None and mode == "trinary"
-    if colour.ndim == 2 and not use_alpha:
+    # trinary mode averages alpha in as a fourth plane
+    alpha_plane = alpha if mode == "trinary" else None
+    if colour.ndim == 2 and alpha_plane is None:
         # Grey: the sum of three equal quantums over three is the quantum itself, so
         # one table entry per quantum value gives exactly the per-pixel rule.
         table_opaque = _classify(np.arange(MAX_QUANTUM + 1) / MAX_QUANTUM, None, *args)
@@ -223,8 +224,8 @@ def load_map_image(image_path: str | os.PathLike, *, resolution_m: float,
             cells[alpha != MAX_QUANTUM] = UNKNOWN
     else:
         planes = [colour] * 3 if colour.ndim == 2 else [colour[:, :, i] for i in range(3)]
-        if use_alpha:
-            planes.append(alpha)
+        if alpha_plane is not None:
+            planes.append(alpha_plane)
         total = np.zeros((height, width), dtype=np.float64)
         for plane in planes:
             total += plane
