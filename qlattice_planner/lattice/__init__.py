@@ -1,4 +1,15 @@
-"""ROS-free state-lattice model: dimensions, primitives and V/P tables."""
+"""ROS-free state-lattice model: dimensions, primitives and V/P tables.
+
+Owns the lattice (cells and heading classes), motion primitives with their swept cells,
+costs and poses, the validity / next / cost tables every planner reads, and trajectories
+(a code sequence followed from the start). It is the bottom of the package.
+
+- :mod:`.model`       lattice, configurations, primitives and primitive sets
+- :mod:`.tables`      C_obs grids and the V/P tables
+- :mod:`.trajectory`  following a code sequence, configuration lists for JSON
+
+May import: nothing
+"""
 
 from .model import (MAX_CONFIGURATIONS, MAX_PRIMITIVE_STEP_CELLS, Cell, Configuration, Lattice,
                     MotionPrimitive, Pose, PrimitiveSet, bits_for, default_swept_cells,

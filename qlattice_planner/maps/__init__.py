@@ -1,4 +1,16 @@
-"""Maps: occupancy grids (map_server, Moving AI, OccupancyGrid) to lattices."""
+"""Maps: occupancy grids (map_server, Moving AI, OccupancyGrid) to lattices.
+
+Owns :class:`MapData` (an occupancy grid with resolution, origin and frame), the readers
+and writer of map_server YAML/image maps and Moving AI ``.map`` / ``.map.scen`` files,
+and the map -> lattice rules (inflation, downsampling, windows). ROS-free.
+
+- :mod:`.model`            MapData
+- :mod:`.map_server`       map_server YAML + image files, MapError
+- :mod:`.movingai`         Moving AI grid benchmarks
+- :mod:`.lattice_builder`  LatticeGrid: C_obs and cell costs at the lattice resolution
+
+May import: nothing
+"""
 
 from .model import MapData
 from .map_server import MapError, load_map_image, load_map_yaml, save_map_yaml

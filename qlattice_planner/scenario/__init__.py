@@ -1,4 +1,18 @@
-"""Scenario files: the planning problem every tool reads."""
+"""Scenario files: the planning problem every tool reads.
+
+Owns the scenario and primitive file formats (YAML, and Nav2 Smac State Lattice JSON),
+their one error type with its one-line messages, the :class:`Scenario` model built from
+them, and where the shipped ``config/`` folder is (:func:`config_dir`).
+
+- :mod:`.loader`        scenario and primitive files
+- :mod:`.nav2_lattice`  Nav2 lattice primitive files (headings as classes)
+- :mod:`.values`        value checks shared by the readers
+- :mod:`.errors`        ScenarioError
+- :mod:`.model`         Scenario and Goal
+- :mod:`.paths`         the config folder and the embedded reference scenario
+
+May import: lattice
+"""
 
 from .errors import ScenarioError
 from .loader import DEFAULT_CLASS, load_primitive_file, load_scenario, parse_scenario
