@@ -37,8 +37,7 @@ from qiskit_aer import AerSimulator  # noqa: E402
 from qlattice_planner.backends.aer import AerStatevectorBackend  # noqa: E402
 from qlattice_planner.backends.aer_settings import aer_options  # noqa: E402
 from qlattice_planner.lattice import Lattice  # noqa: E402
-from qlattice_planner.quantum.grover import (grover_circuit, plain_block,  # noqa: E402
-                                             repeated_circuit)
+from qlattice_planner.quantum.grover import grover_circuit, plain_block, repeated_circuit  # noqa: E402
 from qlattice_planner.quantum.oracle import build_oracle  # noqa: E402
 from qlattice_planner.scenario import default_scenario_path, load_scenario  # noqa: E402
 

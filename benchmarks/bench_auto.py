@@ -31,8 +31,8 @@ sys.path.insert(0, str(ROOT))
 
 from qlattice_planner.backends.aer import AerStatevectorBackend  # noqa: E402
 from qlattice_planner.lattice import Lattice  # noqa: E402
-from qlattice_planner.planning import PlannerConfig, plan  # noqa: E402
 from qlattice_planner.params import default  # noqa: E402
+from qlattice_planner.planning import PlannerConfig, plan  # noqa: E402
 from qlattice_planner.quantum.oracle import build_oracle  # noqa: E402
 from qlattice_planner.scenario import Goal, default_scenario_path, load_scenario  # noqa: E402
 

@@ -33,13 +33,12 @@ sys.path.insert(0, str(ROOT))
 
 from qlattice_planner.classical.lattice_astar import lattice_astar  # noqa: E402
 from qlattice_planner.lattice import Configuration, PrimitiveSet, make_primitive  # noqa: E402
-from qlattice_planner.maps import (load_map_yaml, load_movingai_map, load_scenarios,  # noqa: E402
-                                   map_to_occupied)
 from qlattice_planner.mapplan import MapPlanOptions, Pose2D, plan_on_map  # noqa: E402
 from qlattice_planner.mapplan.costtogo import grid_cost_to_go  # noqa: E402
 from qlattice_planner.mapplan.geometry import path_length_m, path_poses  # noqa: E402
 from qlattice_planner.mapplan.goals import goal_region  # noqa: E402
 from qlattice_planner.mapplan.motions import MoveTable  # noqa: E402
+from qlattice_planner.maps import load_map_yaml, load_movingai_map, load_scenarios, map_to_occupied  # noqa: E402
 from qlattice_planner.planning import PlannerConfig  # noqa: E402
 from qlattice_planner.scenario import config_dir, load_primitive_file  # noqa: E402
 

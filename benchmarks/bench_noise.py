@@ -35,8 +35,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from qlattice_planner.noise.spec import NoiseSpec  # noqa: E402
-from qlattice_planner.studies.noise_sweep import NoiseSweep, log_grid, run_report  # noqa: E402
 from qlattice_planner.scenario import Goal, default_scenario_path, load_scenario  # noqa: E402
+from qlattice_planner.studies.noise_sweep import NoiseSweep, log_grid, run_report  # noqa: E402
 
 CURVE_P2 = (1e-4, 1e-3, 1e-2)
 

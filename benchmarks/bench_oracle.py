@@ -50,8 +50,13 @@ else:
     sys.path.insert(0, str(ROOT))
 
 from qlattice_planner.lattice import Configuration, Lattice  # noqa: E402
-from qlattice_planner.scenario import (Goal, Scenario, default_scenario_path,  # noqa: E402
-                                       load_primitive_file, load_scenario)
+from qlattice_planner.scenario import (  # noqa: E402
+    Goal,
+    Scenario,
+    default_scenario_path,
+    load_primitive_file,
+    load_scenario,
+)
 
 #: The implementation before sparse synthesis (dense tables, permutation search).
 BASELINE_COMMIT = "f5045e7cafad9657c5eb960b3252d5eaf24e0f5f"

@@ -57,7 +57,7 @@ def reference_grid():
 
 
 def start_node(backend: str, ns: str, env: dict, extra: list[str] = ()) -> tuple:
-    log = tempfile.NamedTemporaryFile("w+", suffix=".log", delete=False)
+    log = tempfile.NamedTemporaryFile("w+", suffix=".log", delete=False)  # noqa: SIM115 - the node's log
     proc = subprocess.Popen(node_command(backend, extra_ros_args=["-r", f"__ns:={ns}", *extra]),
                             env=env, stdout=log, stderr=subprocess.STDOUT)
     deadline = time.monotonic() + 120

@@ -8,14 +8,18 @@ import time
 import numpy as np
 import pytest
 
-from qlattice_planner.backends import (AerCompiledBackend, IdealBackend, MemoryBudgetError,
-                                       QubitBudgetError, make_backend)
+from qlattice_planner.backends import (
+    AerCompiledBackend,
+    IdealBackend,
+    MemoryBudgetError,
+    QubitBudgetError,
+    make_backend,
+)
 from qlattice_planner.backends.aer import AerMPSBackend, AerStatevectorBackend, available_devices
 from qlattice_planner.backends.emulated import success_probability
 from qlattice_planner.classical import enumerate_sequences
 from qlattice_planner.planning import PlannerConfig, PlanStatus, plan
-from qlattice_planner.planning.bbht import (BBHT_CAPPED_ROUNDS, bbht_bound,
-                                            bbht_expected_bound, bbht_ranges)
+from qlattice_planner.planning.bbht import BBHT_CAPPED_ROUNDS, bbht_bound, bbht_expected_bound, bbht_ranges
 from qlattice_planner.quantum.counting import counting_distribution, precision_bound
 from qlattice_planner.quantum.oracle import build_oracle, oracle_layout
 from qlattice_planner.scenario import Goal

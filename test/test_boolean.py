@@ -5,9 +5,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from qlattice_planner.quantum.boolean import (ConflictingSamplesError, Cube, esop_cost,
-                                              evaluate_esop, mcx_cost, synthesize,
-                                              synthesize_samples)
+from qlattice_planner.quantum.boolean import (
+    ConflictingSamplesError,
+    Cube,
+    esop_cost,
+    evaluate_esop,
+    mcx_cost,
+    synthesize,
+    synthesize_samples,
+)
 
 
 @st.composite

@@ -9,12 +9,22 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers_lattice import (
+    PrimSpec,
+    Spec,
+    bits_per_step,
+    build_scenario,
+    is_goal,
+    lattice_specs,
+    load_paper_spec,
+    naive_solutions,
+    naive_walk,
+    pack,
+    write_scenario,
+)
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from helpers_lattice import (PrimSpec, Spec, bits_per_step, build_scenario, is_goal,
-                             lattice_specs, load_paper_spec, naive_solutions, naive_walk, pack,
-                             write_scenario)
 from qlattice_planner.classical import astar, enumerate_sequences, pack_codes, unpack_codes
 from qlattice_planner.scenario import load_scenario
 

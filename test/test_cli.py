@@ -16,8 +16,8 @@ from pathlib import Path
 
 import pytest
 import yaml
-
 from helpers_lattice import load_paper_spec, naive_solutions
+
 from qlattice_planner.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -48,3 +48,41 @@ def test_bad_map_requests_are_one_line_exit_2(capsys, args, text):
     rc = main(["plan", "--map", LSE] + args + COMMON)
     err = capsys.readouterr().err
     assert rc == 2 and text in err and err.count("\n") == 1
+
+
+def _shifted_map(tmp_path: Path) -> Path:
+    """lse_arena with its origin at (-2, -1.5) m, as most map_server maps have one."""
+    src = DATA / "maps" / "lse_arena"
+    (tmp_path / "lse_arena.pgm").write_bytes((src / "lse_arena.pgm").read_bytes())
+    text = (src / "lse_arena.yaml").read_text().replace(
+        "origin: [0.000000, 0.000000, 0.000000]", "origin: [-2.0, -1.5, 0.0]")
+    assert "-2.0" in text
+    path = tmp_path / "shifted.yaml"
+    path.write_text(text)
+    return path
+
+
+def test_negative_coordinates_as_users_type_them(capsys, tmp_path):
+    """``--start -1.5,-1.0,0`` (a separate argument starting with a minus sign) is a pose,
+    not an option, and plans the same as ``--start=-1.5,-1.0,0``."""
+    shifted = str(_shifted_map(tmp_path))
+    docs = []
+    for start in (["--start", "-1.5,-1.0,0"], ["--start=-1.5,-1.0,0"]):
+        rc = main(["plan", "--map", shifted, *start, "--goal", "1.4,0.9,1.57", "--json"]
+                  + COMMON)
+        docs.append(json.loads(capsys.readouterr().out))
+        assert rc == 0
+    assert docs[0]["path"][0] == [-1.5, -1.0, 0.0] and docs[0]["reached"]
+    assert docs[0]["path"] == docs[1]["path"]
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--start", "-1.5,x", "--goal", "1,1"], "argument --start: expected X,Y[,YAW]"),
+    (["--start", "-1.5,-1.0", "--goal", "-9,-9"], "GOAL_OUTSIDE_MAP"),
+    (["--start", "-1.5,-1.0", "--goal", "-1,2,3,4"], "argument --goal"),
+    (["--start", "-1.5,-1.0", "--goal"], "argument --goal: expected one argument"),
+])
+def test_negative_coordinate_errors_name_the_flag(capsys, tmp_path, args, needle):
+    rc = main(["plan", "--map", str(_shifted_map(tmp_path))] + args + COMMON)
+    err = capsys.readouterr().err
+    assert rc == 2 and needle in err and err.count("\n") == 1, err

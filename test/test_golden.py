@@ -81,8 +81,8 @@ def test_cli_json_is_pinned(capsys, name):
 
 def _job_result():
     """The worker's answer to one map request, planned in this process."""
-    from qlattice_planner.maps import load_map_yaml, map_to_occupied
     from qlattice_planner.mapplan import MapPlanOptions, Pose2D
+    from qlattice_planner.maps import load_map_yaml, map_to_occupied
     from qlattice_planner.planning import PlannerConfig
     from qlattice_planner.scenario import config_dir, load_primitive_file
     from qlattice_planner.server.job import PlanJob, run_job

@@ -130,7 +130,7 @@ def test_small_scenario_same_sampled_distribution_on_every_backend(paper):
     """Chi-square homogeneity of sampled counts (fixed seeds) across backends."""
     small = paper.with_changes(depth=2, goals=(Goal(1, 2),))
     enum = enumerate_sequences(small)
-    assert 0 < enum.num_solutions
+    assert enum.num_solutions > 0
     o = build_oracle(small)
     backends = [AerStatevectorBackend(small, oracle=o), AerMPSBackend(small, oracle=o),
                 AerCompiledBackend(small, oracle=o), IdealBackend(small),

@@ -6,15 +6,22 @@ import math
 
 import numpy as np
 import pytest
+from helpers_lattice import build_scenario, expected_cells, lattice_specs, naive_step, prim_cells, prim_cost
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from helpers_lattice import (build_scenario, expected_cells, lattice_specs, naive_step,
-                             prim_cells, prim_cost)
-from qlattice_planner.lattice import (Configuration, Lattice, MotionPrimitive, PrimitiveSet,
-                                      bits_for, build_tables, default_swept_cells, follow,
-                                      make_primitive, occupancy_grid)
-
+from qlattice_planner.lattice import (
+    Configuration,
+    Lattice,
+    MotionPrimitive,
+    PrimitiveSet,
+    bits_for,
+    build_tables,
+    default_swept_cells,
+    follow,
+    make_primitive,
+    occupancy_grid,
+)
 
 # ---------------------------------------------------------------- swept cells and cost
 

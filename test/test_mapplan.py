@@ -9,12 +9,18 @@ import pytest
 from helpers_mapplan import blocked_map_cells, path_collisions, yaw_gap
 
 from qlattice_planner.classical.lattice_astar import lattice_astar
-from qlattice_planner.lattice import Configuration, make_primitive, PrimitiveSet
-from qlattice_planner.maps import load_map_yaml, load_movingai_map, map_to_occupied
-from qlattice_planner.mapplan import (MapPlanError, MapPlanOptions, MapPlanStatus, Pose2D,
-                                      plan_on_map, trajectory_poses)
+from qlattice_planner.lattice import Configuration, PrimitiveSet, make_primitive
+from qlattice_planner.mapplan import (
+    MapPlanError,
+    MapPlanOptions,
+    MapPlanStatus,
+    Pose2D,
+    plan_on_map,
+    trajectory_poses,
+)
 from qlattice_planner.mapplan.goals import goal_region
 from qlattice_planner.mapplan.motions import MoveTable
+from qlattice_planner.maps import load_map_yaml, load_movingai_map, map_to_occupied
 from qlattice_planner.planning import PlannerConfig
 from qlattice_planner.scenario import config_dir, load_primitive_file
 

@@ -8,13 +8,19 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from qlattice_planner.classical.lattice_astar import lattice_astar
-from qlattice_planner.lattice import (Configuration, Lattice, PrimitiveSet, build_tables,
-                                      make_primitive, polyline_cells)
-from qlattice_planner.maps import map_to_occupied
-from qlattice_planner.maps.model import MapData
+from qlattice_planner.lattice import (
+    Configuration,
+    Lattice,
+    PrimitiveSet,
+    build_tables,
+    make_primitive,
+    polyline_cells,
+)
 from qlattice_planner.mapplan import MapPlanOptions, MapPlanStatus, Pose2D, plan_on_map
 from qlattice_planner.mapplan.goals import goal_region
 from qlattice_planner.mapplan.motions import MoveTable
+from qlattice_planner.maps import map_to_occupied
+from qlattice_planner.maps.model import MapData
 from qlattice_planner.planning import PlannerConfig
 
 HEADINGS = (0.0, math.pi / 2, math.pi, 3 * math.pi / 2)

@@ -11,11 +11,24 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from qlattice_planner.maps import (LatticeGrid, MapData, MapError, MovingAIProblem,
-                                   cell_to_scenario, downsample_any, inflate_mask,
-                                   load_map_image, load_map_yaml, load_movingai_map,
-                                   load_scenarios, map_to_occupied, occupied_map_cells,
-                                   save_map_yaml, scenario_to_cell, window)
+from qlattice_planner.maps import (
+    LatticeGrid,
+    MapData,
+    MapError,
+    MovingAIProblem,
+    cell_to_scenario,
+    downsample_any,
+    inflate_mask,
+    load_map_image,
+    load_map_yaml,
+    load_movingai_map,
+    load_scenarios,
+    map_to_occupied,
+    occupied_map_cells,
+    save_map_yaml,
+    scenario_to_cell,
+    window,
+)
 
 DATA = Path(__file__).resolve().parent / "data"
 SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "data"

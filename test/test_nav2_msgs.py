@@ -275,10 +275,10 @@ def test_goal_and_result_between_two_processes(tmp_path):
     pytest.importorskip("rclpy")
     import rclpy
     from action_msgs.msg import GoalStatus
+    from nav2_msgs.action import ComputePathToPose
     from rclpy.action import ActionClient
     from rclpy.executors import SingleThreadedExecutor
 
-    from nav2_msgs.action import ComputePathToPose
     from qlattice_planner.ros.client import ros_environment
 
     rng = random.SystemRandom()

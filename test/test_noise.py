@@ -19,9 +19,9 @@ from qlattice_planner.noise import NoiseSpecError, parse_noise
 from qlattice_planner.noise.circuits import cx_u_block, saved_circuit
 from qlattice_planner.noise.model import apply_readout
 from qlattice_planner.noise.stats import Estimate, Verdict
-from qlattice_planner.studies.noise_sweep import NoisyPoint, find_threshold, log_grid
 from qlattice_planner.planning import PlannerConfig
 from qlattice_planner.scenario import Goal
+from qlattice_planner.studies.noise_sweep import NoisyPoint, find_threshold, log_grid
 
 PRIMS = {"low": [{"dx": 0, "dy": 1, "to": "low"}, {"dx": -1, "dy": 1, "to": "low"},
                  {"dx": 1, "dy": 1, "to": "low"}],
@@ -132,7 +132,7 @@ def test_threshold_binary_search_brackets_the_change(true_threshold):
     assert th.last_beating <= true_threshold < th.first_failing
     assert grid.index(th.first_failing) == grid.index(th.last_beating) + 1
     assert len(ran) <= 2 + int(np.ceil(np.log2(len(grid)))) and th.monotone
-    known = {1e-4: _point(1e-4, 1e-4 <= true_threshold), 1e-2: _point(1e-2, 1e-2 <= true_threshold)}
+    known = {1e-4: _point(1e-4, true_threshold >= 1e-4), 1e-2: _point(1e-2, true_threshold >= 1e-2)}
     ran.clear()
     seeded = find_threshold(run, grid, known.get)
     assert (seeded.last_beating, seeded.first_failing) == (th.last_beating, th.first_failing)

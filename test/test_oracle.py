@@ -9,8 +9,16 @@ import itertools
 
 import numpy as np
 import pytest
-from helpers_lattice import (PrimSpec, Spec, bits_per_step, build_scenario, lattice_specs,
-                             naive_solutions, naive_walk, pack)
+from helpers_lattice import (
+    PrimSpec,
+    Spec,
+    bits_per_step,
+    build_scenario,
+    lattice_specs,
+    naive_solutions,
+    naive_walk,
+    pack,
+)
 from hypothesis import given, settings
 from hypothesis import strategies as st
 

@@ -9,8 +9,7 @@ from helpers_lattice import is_goal, load_paper_spec, naive_walk
 from qlattice_planner.backends import AerCompiledBackend, IdealBackend, QubitBudgetError
 from qlattice_planner.backends.aer import AerStatevectorBackend
 from qlattice_planner.classical import enumerate_sequences, unpack_codes
-from qlattice_planner.planning import (PlannerConfig, PlanStatus, bbht_bound, optimal_iterations,
-                                       plan)
+from qlattice_planner.planning import PlannerConfig, PlanStatus, bbht_bound, optimal_iterations, plan
 from qlattice_planner.planning.bbht import BBHT_CAPPED_ROUNDS, bbht_ranges
 from qlattice_planner.scenario import Goal, config_dir
 

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
-from pathlib import Path
 import pytest
 import yaml
 
@@ -17,14 +17,21 @@ from nav_msgs.msg import OccupancyGrid  # noqa: E402
 
 from qlattice_planner.maps.lattice_builder import LatticeGrid, map_to_occupied  # noqa: E402
 from qlattice_planner.maps.model import MapData  # noqa: E402
-from qlattice_planner.ros.conversions import (RequestError, lattice_markers,  # noqa: E402
-                                              map_to_occupancy_grid, normalize_quaternion,
-                                              occupancy_grid_to_map, occupied_to_map,
-                                              pose_to_planar, poses_to_path, quaternion_from_yaw,
-                                              time_to_ns, yaw_from_quaternion)
 from qlattice_planner.results import ErrorCode  # noqa: E402
+from qlattice_planner.ros.conversions import (  # noqa: E402
+    RequestError,
+    lattice_markers,
+    map_to_occupancy_grid,
+    normalize_quaternion,
+    occupancy_grid_to_map,
+    occupied_to_map,
+    pose_to_planar,
+    poses_to_path,
+    quaternion_from_yaw,
+    time_to_ns,
+    yaw_from_quaternion,
+)
 from qlattice_planner.scenario import config_dir  # noqa: E402
-
 
 # ------------------------------------------------------------------ helpers
 

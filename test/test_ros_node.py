@@ -35,10 +35,8 @@ from rclpy.parameter import Parameter  # noqa: E402
 
 from qlattice_planner.demo import NODE_EXE, executable, stop  # noqa: E402
 from qlattice_planner.maps.lattice_builder import LatticeGrid  # noqa: E402
-from qlattice_planner.ros.client import (PlannerClient, cell_center, ros_environment,  # noqa: E402
-                                         yaw_of)
-from qlattice_planner.ros.conversions import (map_to_occupancy_grid, occupied_to_map,  # noqa: E402
-                                              time_to_ns)
+from qlattice_planner.ros.client import PlannerClient, cell_center, ros_environment, yaw_of  # noqa: E402
+from qlattice_planner.ros.conversions import map_to_occupancy_grid, occupied_to_map, time_to_ns  # noqa: E402
 from qlattice_planner.scenario import config_dir  # noqa: E402
 
 RES = 0.5
@@ -108,7 +106,7 @@ class Harness:
         n_paths, n_status = len(c.paths), len(c.statuses)
         status, path = c.request(*xy(goal), **goal_kwargs)
         assert status["error_code"] == code, status
-        assert STATUS_KEYS <= set(status), STATUS_KEYS - set(status)
+        assert set(status) >= STATUS_KEYS, STATUS_KEYS - set(status)
         if needle is not None:
             assert needle in status["error_msg"], status
         c.spin_for(0.3)
@@ -171,7 +169,7 @@ def _goal_pose(x, y, frame="map", q=(0.0, 0.0, 0.0, 1.0)) -> PoseStamped:
 def test_reference_map_start_goal_gives_the_path(node):
     status, path = node.client.request(*xy(GOAL))
     assert status["error_code"] == "NONE", status
-    assert STATUS_KEYS <= set(status)
+    assert set(status) >= STATUS_KEYS
     assert status["backend"] == "aer-statevector" and status["backend_requested"] == "auto"
     assert status["qubits"] == status["circuit_qubits"] == status["simulated_qubits"] == 18
     assert status["fidelity"] == "gate-level" and status["segments"] == 1

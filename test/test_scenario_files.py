@@ -10,16 +10,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from helpers_lattice import PrimSpec, Spec, build_scenario, lattice_specs, naive_solutions, write_scenario
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from helpers_lattice import (PrimSpec, Spec, build_scenario, lattice_specs, naive_solutions,
-                             write_scenario)
 from qlattice_planner.classical import enumerate_sequences
 from qlattice_planner.cli import main
 from qlattice_planner.lattice import Configuration
-from qlattice_planner.scenario import (Goal, ScenarioError, default_scenario_path,
-                                       load_primitive_file, load_scenario)
+from qlattice_planner.scenario import (
+    Goal,
+    ScenarioError,
+    default_scenario_path,
+    load_primitive_file,
+    load_scenario,
+)
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 PAPER = CONFIG / "scenarios" / "paper.yaml"

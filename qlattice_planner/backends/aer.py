@@ -17,20 +17,20 @@ with Aer's own measurement (:meth:`run_shots`), at the cost of one.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from functools import cached_property
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 from qiskit import QuantumCircuit, transpile
 
 from ..quantum.counting import CountingResult, bit_reversed_outcome, counting_circuit, counting_result
-from ..quantum.grover import (IterationBlock, grover_circuit, line_routed_block, plain_block,
-                              repeated_circuit)
+from ..quantum.grover import IterationBlock, grover_circuit, line_routed_block, plain_block, repeated_circuit
 from ..quantum.oracle import Oracle, build_oracle
+from ..results import Fidelity
 from ..scenario import Scenario
 from . import estimates
 from .aer_settings import aer_options, describe
-from ..results import Fidelity
 from .base import Backend, Counts, ResourceEstimate, sample_probabilities
 
 
@@ -125,7 +125,7 @@ class _AerGateLevelBackend(Backend):
                 f"({describe(self.options)}); exact probabilities saved after each iteration, "
                 "shots drawn from them")
 
-    def with_cost_bound(self, cost_below: float) -> "_AerGateLevelBackend":
+    def with_cost_bound(self, cost_below: float) -> _AerGateLevelBackend:
         return type(self)(self.scenario, device=self.device, cost_below=cost_below)
 
     # ------------------------------------------------------------------ simulation
@@ -297,7 +297,7 @@ class QiskitBackend(Backend):
                                 * estimates.STATEVECTOR_S_PER_GATE_AMPLITUDE,
                                 f"Aer statevector of {n} qubits, {runs} runs")
 
-    def with_cost_bound(self, cost_below: float) -> "QiskitBackend":
+    def with_cost_bound(self, cost_below: float) -> QiskitBackend:
         return QiskitBackend(self.scenario, self.target, build_oracle(self.scenario, cost_below),
                              self.optimization_level)
 

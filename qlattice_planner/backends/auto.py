@@ -25,8 +25,7 @@ from typing import TYPE_CHECKING
 from ..noise.spec import NoiseSpec, parse_noise_cached
 from ..params import BackendName
 from ..scenario import Scenario
-from .base import (Backend, BudgetError, MemoryBudgetError, QubitBudgetError, ResourceEstimate,
-                   TimeBudgetError)
+from .base import Backend, BudgetError, MemoryBudgetError, QubitBudgetError, ResourceEstimate, TimeBudgetError
 from .emulated import AerCompiledBackend, IdealBackend
 from .estimates import memory_limit_mb
 

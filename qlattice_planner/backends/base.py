@@ -18,8 +18,9 @@ honestly what it is:
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -53,7 +54,7 @@ class QubitBudgetError(BudgetError):
 class MemoryBudgetError(BudgetError):
     """The simulation's estimated memory exceeds ``max_memory_mb``."""
 
-    def __init__(self, estimate: "ResourceEstimate", limit_mb: float) -> None:
+    def __init__(self, estimate: ResourceEstimate, limit_mb: float) -> None:
         self.estimate = estimate
         self.limit_mb = limit_mb
         super().__init__(f"{estimate.backend} would need about {estimate.memory_mb:,.0f} MB "
@@ -63,7 +64,7 @@ class MemoryBudgetError(BudgetError):
 class TimeBudgetError(BudgetError):
     """The simulation's estimated time exceeds the request's time limit."""
 
-    def __init__(self, estimate: "ResourceEstimate", limit_s: float,
+    def __init__(self, estimate: ResourceEstimate, limit_s: float,
                  limit_name: str = "the time limit") -> None:
         self.estimate = estimate
         self.limit_s = limit_s
@@ -155,7 +156,7 @@ class Backend(ABC):
     def sample(self, iterations: int, shots: int, seed: int | None) -> Counts:
         """Counts of measured sequence indices after ``iterations`` Grover iterations."""
 
-    def with_cost_bound(self, cost_below: float) -> "Backend":
+    def with_cost_bound(self, cost_below: float) -> Backend:
         """The same backend over an oracle that marks only solutions cheaper than
         ``cost_below`` (Grover adaptive search)."""
         raise NotImplementedError(f"{self.name} does not support cost-bounded oracles")

@@ -30,9 +30,9 @@ from ..classical import enumerate_sequences
 from ..quantum.bitsim import run_oracle
 from ..quantum.counting import CountingResult, counting_distribution, counting_result
 from ..quantum.oracle import Oracle, build_oracle, oracle_layout
+from ..results import Fidelity
 from ..scenario import Scenario
 from . import estimates
-from ..results import Fidelity
 from .base import Backend, Counts, ResourceEstimate
 
 
@@ -155,7 +155,7 @@ class IdealBackend(_EmulatedBackend):
                                 estimates.enumeration_s(self.space, self.scenario.depth),
                                 f"enumeration of {self.space} sequences")
 
-    def with_cost_bound(self, cost_below: float) -> "IdealBackend":
+    def with_cost_bound(self, cost_below: float) -> IdealBackend:
         return IdealBackend(self.scenario, cost_below=cost_below)
 
 
@@ -206,7 +206,7 @@ class AerCompiledBackend(_EmulatedBackend):
                                 f"bit-level run of {len(self.oracle.gates)} gates on "
                                 f"{self.space} inputs")
 
-    def with_cost_bound(self, cost_below: float) -> "AerCompiledBackend":
+    def with_cost_bound(self, cost_below: float) -> AerCompiledBackend:
         return AerCompiledBackend(self.scenario, cost_below=cost_below)
 
 

@@ -35,18 +35,23 @@ runs the noiseless backend for it, so the same seed gives the same counts.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from functools import cached_property
-from typing import Sequence
 
 import numpy as np
 from qiskit import QuantumCircuit, transpile
 
-from ..noise.budget import (GateTally, confusion_flip, depolarizing_gate_error,
-                            device_gate_error, tally)
+from ..noise.budget import GateTally, confusion_flip, depolarizing_gate_error, device_gate_error, tally
 from ..noise.circuits import cx_u_block, device_circuit, saved_circuit
 from ..noise.devices import fake_backend, two_qubit_gate_names
-from ..noise.model import (BASIS, apply_readout, depolarizing_noise_model,
-                           device_noise_model, device_readout_matrices, readout_matrix)
+from ..noise.model import (
+    BASIS,
+    apply_readout,
+    depolarizing_noise_model,
+    device_noise_model,
+    device_readout_matrices,
+    readout_matrix,
+)
 from ..noise.spec import NoiseSpec
 from ..quantum.counting import CountingResult, bit_reversed_outcome, counting_circuit, counting_result
 from ..quantum.grover import IterationBlock, line_routed_block
@@ -293,7 +298,7 @@ class NoisyAerBackend(_AerGateLevelBackend):
                                    **options)
         return simulator.run(circuit, shots=1, seed_simulator=seed).result().get_counts()
 
-    def with_cost_bound(self, cost_below: float) -> "NoisyAerBackend":
+    def with_cost_bound(self, cost_below: float) -> NoisyAerBackend:
         return type(self)(self.scenario, self.noise_spec, method=self.method, device=self.device,
                           cost_below=cost_below, trajectories=self.trajectories,
                           simulation=self.requested_simulation)
@@ -463,7 +468,7 @@ class DeviceNoiseBackend(NoisyAerBackend):
                 f"and coupling map, {self.simulated_qubits} physical qubits simulated with its "
                 f"noise model, {self.simulation_text}")
 
-    def with_cost_bound(self, cost_below: float) -> "DeviceNoiseBackend":
+    def with_cost_bound(self, cost_below: float) -> DeviceNoiseBackend:
         return DeviceNoiseBackend(self.scenario, self.noise_spec, device=self.device,
                                   cost_below=cost_below, trajectories=self.trajectories,
                                   simulation=self.requested_simulation)

@@ -10,8 +10,8 @@ circuit registers.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import Iterator, Sequence
 
 #: Most configurations (cells x classes) of one lattice whose tables are built whole:
 #: 7 codes of V/P/cost tables over 2^24 configurations take about 2 GB. Larger
@@ -155,7 +155,7 @@ class MotionPrimitive:
         return math.hypot(self.dx, self.dy)
 
     @staticmethod
-    def null(class_index: int) -> "MotionPrimitive":
+    def null(class_index: int) -> MotionPrimitive:
         """The null primitive of a class: stays put, always valid, cost 0."""
         return MotionPrimitive(0, 0, class_index, class_index, (), 0.0)
 

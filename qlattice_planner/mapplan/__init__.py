@@ -16,8 +16,15 @@ May import: results, params, lattice, maps, scenario, classical, quantum, noise,
 from .geometry import path_length_m, path_poses, trajectory_poses
 from .options import MapPlanError, MapPlanOptions, Pose2D, ProgressInfo, ResolutionPolicy
 from .planner import plan_on_map
-from .report import (Fallback, MapPlanResult, MapPlanStatus, MapPlanTimes, ReachabilityCheck,
-                     RunReport, SegmentReport)
+from .report import (
+                     Fallback,
+                     MapPlanResult,
+                     MapPlanStatus,
+                     MapPlanTimes,
+                     ReachabilityCheck,
+                     RunReport,
+                     SegmentReport,
+)
 
 __all__ = ["Fallback", "MapPlanError", "MapPlanOptions", "MapPlanResult", "MapPlanStatus",
            "MapPlanTimes", "Pose2D", "ProgressInfo", "ReachabilityCheck", "ResolutionPolicy",

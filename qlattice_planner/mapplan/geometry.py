@@ -13,7 +13,7 @@ primitive's own (for straight YAML moves the direction of travel).
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 from ..lattice import Configuration, MotionPrimitive, PrimitiveSet, Trajectory
 

@@ -29,8 +29,8 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -43,12 +43,28 @@ from .geometry import path_length_m, path_poses
 from .goals import GoalRegion, cell_of, goal_region, start_class
 from .motions import MoveTable
 from .options import MapPlanError, MapPlanOptions, Pose2D, ProgressInfo, ResolutionPolicy
-from .report import (Fallback, MapPlanResult, MapPlanStatus, MapPlanTimes, ReachabilityCheck,
-                     RunReport, SegmentReport)
-from .segment import (GoalSet, SearchOutcome, SegmentStopError, Window, cell_goals, config_goals,
-                      make_window, margins, orient_classes, register_formula_qubits,
-                      search_segment)
-
+from .report import (
+    Fallback,
+    MapPlanResult,
+    MapPlanStatus,
+    MapPlanTimes,
+    ReachabilityCheck,
+    RunReport,
+    SegmentReport,
+)
+from .segment import (
+    GoalSet,
+    SearchOutcome,
+    SegmentStopError,
+    Window,
+    cell_goals,
+    config_goals,
+    make_window,
+    margins,
+    orient_classes,
+    register_formula_qubits,
+    search_segment,
+)
 
 #: Weight of the heading misalignment of a segment end (cells per radian).
 ALIGNMENT_CELLS_PER_RAD = 1.0

@@ -12,12 +12,17 @@ and the map -> lattice rules (inflation, downsampling, windows). ROS-free.
 May import: nothing
 """
 
-from .model import MapData
+from .lattice_builder import (
+                       LatticeGrid,
+                       downsample_any,
+                       inflate_mask,
+                       map_to_occupied,
+                       occupied_map_cells,
+                       window,
+)
 from .map_server import MapError, load_map_image, load_map_yaml, save_map_yaml
-from .movingai import (MovingAIProblem, cell_to_scenario, load_movingai_map, load_scenarios,
-                       scenario_to_cell)
-from .lattice_builder import (LatticeGrid, downsample_any, inflate_mask, map_to_occupied,
-                              occupied_map_cells, window)
+from .model import MapData
+from .movingai import MovingAIProblem, cell_to_scenario, load_movingai_map, load_scenarios, scenario_to_cell
 
 __all__ = [
     "MapData",

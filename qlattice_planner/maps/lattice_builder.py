@@ -28,8 +28,8 @@ The rules, in order (all on numpy arrays, no per-cell Python loops):
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Iterable
 
 import numpy as np
 

@@ -23,8 +23,8 @@ flip probabilities of the qubit's confusion matrix.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
-from typing import Callable, Sequence
 
 from qiskit import QuantumCircuit
 

@@ -21,8 +21,8 @@ iterations (labels ``t{t}``), so one run gives a whole t-sweep:
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass
-from typing import Collection
 
 from qiskit import ClassicalRegister, QuantumCircuit, transpile
 from qiskit.circuit import Barrier

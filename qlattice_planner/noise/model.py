@@ -14,8 +14,8 @@ give, exactly (each bit flips independently of the others).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from functools import lru_cache
-from typing import Sequence
 
 import numpy as np
 

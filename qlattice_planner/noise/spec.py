@@ -18,9 +18,9 @@ names it (:class:`NoiseSpecError`, a ValueError).
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import asdict, dataclass, replace
 from functools import lru_cache
-from typing import Iterable
 
 from .devices import canonical_device_name
 from .errors import NoiseSpecError
@@ -66,7 +66,7 @@ class NoiseSpec:
             terms.append(f"readout:{self.readout:.6g}")
         return ";".join(terms)
 
-    def with_p2(self, p2: float, p1_ratio: float) -> "NoiseSpec":
+    def with_p2(self, p2: float, p1_ratio: float) -> NoiseSpec:
         """The same readout with two-qubit error ``p2`` and one-qubit error ``p1_ratio * p2``."""
         return replace(self, p1=p1_ratio * p2, p2=p2, device=None)
 

@@ -28,12 +28,19 @@ where ``auto`` may fall back to the emulator).
 from __future__ import annotations
 
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
-from ..backends import (Backend, BudgetError, Counts, QubitBudgetError, budgeted_backend,
-                        check_budget, make_backend)
+from ..backends import (
+    Backend,
+    BudgetError,
+    Counts,
+    QubitBudgetError,
+    budgeted_backend,
+    check_budget,
+    make_backend,
+)
 from ..classical import enumerate_sequences, unpack_codes
 from ..lattice import Trajectory
 from ..quantum.counting import CountingResult, default_counting_qubits

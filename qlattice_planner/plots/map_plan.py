@@ -15,8 +15,8 @@ from matplotlib.patches import Rectangle
 from .common import save_figure, subplots
 
 if TYPE_CHECKING:
-    from ..maps import LatticeGrid, MapData
     from ..mapplan import MapPlanResult
+    from ..maps import LatticeGrid, MapData
 
 
 def _draw_map(ax: Axes, map_data: MapData) -> None:

@@ -12,7 +12,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from qiskit import QuantumCircuit
-
 from qiskit.circuit import ControlledGate
 from qiskit.circuit.library import XGate
 

@@ -11,8 +11,8 @@ circuits never need transpiling again.
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass
-from typing import Collection
 
 from qiskit import ClassicalRegister, QuantumCircuit, transpile
 from qiskit.circuit.library import MCXGate

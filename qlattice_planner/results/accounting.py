@@ -8,9 +8,9 @@ figure is computed once and no layer copies counters field by field.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Iterable
 
 
 class Fidelity(str, Enum):

@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import array
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Iterable, Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Time

@@ -31,14 +31,12 @@ import time
 from dataclasses import dataclass
 
 import rclpy
-import yaml
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid, Path
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                SetParametersResult)
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.exceptions import InvalidHandle, ParameterException
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.parameter import Parameter
@@ -48,16 +46,23 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from ..backends.estimates import memory_limit_mb
 from ..mapplan import Pose2D
-from ..params import Kind, Param, default
+from ..params import default
 from ..results import ErrorCode
 from ..server.dispatcher import Dispatcher, Outcome, Ticket
 from ..server.mapstore import GridParameters, MapState, MapStore
 from ..server.status import PathSummary, status_document, status_json
 from . import NODE_NAME
-from .conversions import (PlanarPose, RequestError, lattice_markers, occupancy_grid_to_map,
-                          pose_to_planar, poses_to_path, with_trajectory)
-from .parameters import (ALIASES, GRID_PARAMETERS, PARAMETERS, Settings, constraints,
-                         normalize_value)
+from .conversions import (
+    PlanarPose,
+    RequestError,
+    lattice_markers,
+    occupancy_grid_to_map,
+    pose_to_planar,
+    poses_to_path,
+    with_trajectory,
+)
+from .parameters import ALIASES, GRID_PARAMETERS, PARAMETERS, Settings, normalize_value
+from .startup import descriptor, one_line, spin, unreadable_params_file, usage
 
 try:  # Nav2's interface: the real nav2_msgs, or the bundled build (tools/build_interfaces.py)
     from nav2_msgs.action import ComputePathToPose
@@ -491,21 +496,6 @@ class PlannerNode(LifecycleNode):
         super().destroy_node()
 
 
-def descriptor(param: Param, alias: str | None = None) -> ParameterDescriptor:
-    """The ROS descriptor of a parameter declaration (of its Nav2 alias when given)."""
-    description = param.description if alias is None else \
-        f"Nav2 name of {param.name}: {param.description}"
-    d = ParameterDescriptor(name=alias or param.name, description=description,
-                            additional_constraints=constraints(param))
-    if param.low is not None and param.high is not None and param.kind is Kind.INT:
-        d.integer_range = [IntegerRange(from_value=int(param.low), to_value=int(param.high),
-                                        step=0)]
-    elif param.low is not None and param.high is not None and param.kind is Kind.FLOAT:
-        d.floating_point_range = [FloatingPointRange(from_value=float(param.low),
-                                                     to_value=float(param.high), step=0.0)]
-    return d
-
-
 def fill_action_result(result, code: ErrorCode, message: str, planning_time_s: float | None,
                        path: Path | None) -> None:
     """A ComputePathToPose result: Nav2's code, the precise name first in error_msg."""
@@ -522,28 +512,6 @@ def _stamp_s(stamp) -> float:
     return int(stamp.sec) + int(stamp.nanosec) * 1e-9
 
 
-USAGE = """usage: qlattice_planner_node [-h] [--ros-args ...]
-
-The qlattice_planner ROS 2 planning node (Grover search on a state lattice), a lifecycle node.
-
-  action:     compute_path_to_pose (nav2_msgs/action/ComputePathToPose)
-  topics in:  map (map_topic; nav_msgs/OccupancyGrid), initialpose, start_pose, goal_pose
-  topics out: plan (nav_msgs/Path), ~/lattice_markers, ~/plan_status (JSON in std_msgs/String)
-
-parameters (defaults in config/planner.yaml; Nav2 aliases: {aliases}):
-"""
-
-
-def usage() -> str:
-    aliases = ", ".join(f"{a} = {n}" for a, n in ALIASES.items())
-    lines = [USAGE.format(aliases=aliases)]
-    for name, param in PARAMETERS.items():
-        lines.append(f"  {name} = {default(name)!r}: {param.description}")
-    lines.append("\nexample: qlattice_planner_node --ros-args --params-file config/planner.yaml "
-                 "-p backend:=ideal")
-    return "\n".join(lines)
-
-
 def main(args=None) -> int:
     argv = list(sys.argv if args is None else args)
     try:
@@ -557,14 +525,14 @@ def main(args=None) -> int:
     # switch interval lets the woken thread run within a fraction of a millisecond
     # instead of up to 5 ms (measured by benchmarks/bench_ros.py).
     sys.setswitchinterval(SWITCH_INTERVAL_S)
-    bad_file = _unreadable_params_file(argv)
+    bad_file = unreadable_params_file(argv)
     if bad_file is not None:
         print(f"qlattice_planner_node: error: {bad_file}", file=sys.stderr)
         return 2
     try:
         rclpy.init(args=args)
     except Exception as exc:  # e.g. a --params-file that rcl cannot parse
-        print(f"qlattice_planner_node: error: {_one_line(exc)}", file=sys.stderr)
+        print(f"qlattice_planner_node: error: {one_line(exc)}", file=sys.stderr)
         return 2
     node = None
     rc = 0
@@ -584,48 +552,6 @@ def main(args=None) -> int:
         executor.shutdown(timeout_sec=1.0)
         rclpy.try_shutdown()
     return rc
-
-
-def spin(executor: MultiThreadedExecutor, context) -> None:
-    """``executor.spin()`` that survives an entity destroyed mid-wait.
-
-    A lifecycle transition (deactivate, cleanup) destroys subscriptions and the action
-    server on a worker thread while the spin thread may be adding their QoS event
-    handlers to the next wait set; rclpy then raises InvalidHandle out of ``spin``
-    (the handler is not guarded there as subscriptions are). The next wait set no
-    longer holds the destroyed entity, so spinning on is correct.
-    """
-    while context.ok():
-        try:
-            executor.spin_once(timeout_sec=0.5)
-        except InvalidHandle:
-            continue
-
-
-def _unreadable_params_file(argv: list[str]) -> str | None:
-    """Why a ``--params-file`` given after ``--ros-args`` cannot be used (None when every
-    one is a readable YAML file), checked before rcl logs its own multi-line complaint."""
-    if "--ros-args" not in argv:
-        return None
-    ros_args = argv[argv.index("--ros-args") + 1:]
-    for flag, value in zip(ros_args, ros_args[1:] + [None]):
-        if flag != "--params-file":
-            continue
-        if value is None:
-            return "--params-file needs a file name"
-        try:
-            with open(value, encoding="utf-8") as fh:
-                yaml.safe_load(fh)
-        except OSError as exc:
-            return f"--params-file {value}: {exc.strerror or exc}"
-        except yaml.YAMLError as exc:
-            return f"--params-file {value}: not valid YAML: {_one_line(exc)}"
-    return None
-
-
-def _one_line(exc: Exception) -> str:
-    text = " ".join(str(exc).split())
-    return text.split(", at /")[0] if ", at /" in text else text
 
 
 if __name__ == "__main__":

@@ -2,7 +2,8 @@
 
 Owns the scenario and primitive file formats (YAML, and Nav2 Smac State Lattice JSON),
 their one error type with its one-line messages, the :class:`Scenario` model built from
-them, and where the shipped ``config/`` folder is (:func:`config_dir`).
+them, and the embedded reference scenario (:func:`default_scenario_path`; the shipped
+``config/`` folder itself is :func:`qlattice_planner.params.config_dir`).
 
 - :mod:`.loader`        scenario and primitive files
 - :mod:`.nav2_lattice`  Nav2 lattice primitive files (headings as classes)
@@ -11,7 +12,7 @@ them, and where the shipped ``config/`` folder is (:func:`config_dir`).
 - :mod:`.model`         Scenario and Goal
 - :mod:`.paths`         the config folder and the embedded reference scenario
 
-May import: lattice
+May import: params, lattice
 """
 
 from .errors import ScenarioError

@@ -17,5 +17,5 @@ class ScenarioError(ValueError):
         prefix = f"{source}: " if source else ""
         super().__init__(f"{prefix}{key}: {message}")
 
-    def with_source(self, source: str) -> "ScenarioError":
+    def with_source(self, source: str) -> ScenarioError:
         return ScenarioError(self.key, self.message, source if self.source is None else self.source)

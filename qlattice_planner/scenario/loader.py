@@ -26,8 +26,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from ..lattice import (Configuration, Lattice, MotionPrimitive, PrimitiveSet, make_primitive,
-                       occupancy_grid)
+from ..lattice import Configuration, Lattice, MotionPrimitive, PrimitiveSet, make_primitive, occupancy_grid
 from .errors import ScenarioError
 from .model import Goal, Scenario
 from .nav2_lattice import load_nav2_lattice

@@ -7,8 +7,17 @@ from functools import cached_property
 
 import numpy as np
 
-from ..lattice import (Cell, Configuration, Lattice, LatticeTables, PrimitiveSet, Trajectory, follow,
-                       build_tables, occupancy_grid)
+from ..lattice import (
+    Cell,
+    Configuration,
+    Lattice,
+    LatticeTables,
+    PrimitiveSet,
+    Trajectory,
+    build_tables,
+    follow,
+    occupancy_grid,
+)
 from .values import DEFAULT_CLASS
 
 
@@ -70,7 +79,7 @@ class Scenario:
 
     @staticmethod
     def from_obstacles(lattice: Lattice, primitives: PrimitiveSet, start: Configuration,
-                       goals, depth: int, obstacles=(), name: str = "scenario") -> "Scenario":
+                       goals, depth: int, obstacles=(), name: str = "scenario") -> Scenario:
         return Scenario(lattice, primitives, start, tuple(goals), depth,
                         occupancy_grid(lattice, obstacles), name)
 
@@ -78,7 +87,7 @@ class Scenario:
     def tables(self) -> LatticeTables:
         return build_tables(self.lattice, self.primitives, self.occupied)
 
-    def use_tables(self, tables: LatticeTables) -> "Scenario":
+    def use_tables(self, tables: LatticeTables) -> Scenario:
         """Adopt prebuilt tables of the same lattice, primitives and C_obs (e.g. built
         once per map by the node) instead of building them again."""
         expected = (self.primitives.num_codes, self.lattice.num_configurations)
@@ -131,7 +140,7 @@ class Scenario:
         """Number of primitive-code sequences, 2**(m*d)."""
         return 1 << (self.bits_per_step * self.depth)
 
-    def with_changes(self, **changes) -> "Scenario":
+    def with_changes(self, **changes) -> Scenario:
         """Copy with some fields replaced (tables are rebuilt lazily)."""
         values = {k: getattr(self, k) for k in
                   ("lattice", "primitives", "start", "goals", "depth", "occupied", "name",
@@ -139,7 +148,7 @@ class Scenario:
         values.update(changes)
         return Scenario(**values)
 
-    def follow(self, codes) -> "Trajectory | None":
+    def follow(self, codes) -> Trajectory | None:
         """Decode a code sequence (nulls allowed); None if any step is invalid.
 
         The cost is read from the scenario's tables once they exist, so that

@@ -25,8 +25,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..lattice import (MAX_PRIMITIVE_STEP_CELLS, MotionPrimitive, Pose, PrimitiveSet, make_primitive,
-                       polyline_cells)
+from ..lattice import (
+    MAX_PRIMITIVE_STEP_CELLS,
+    MotionPrimitive,
+    Pose,
+    PrimitiveSet,
+    make_primitive,
+    polyline_cells,
+)
 from .errors import ScenarioError
 from .values import read_number as _number
 

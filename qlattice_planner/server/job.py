@@ -10,8 +10,8 @@ version and answers a :class:`JobResult` with a Nav2-style error code.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Callable
 
 from ..backends import BudgetError, TimeBudgetError
 from ..mapplan import MapPlanError, MapPlanOptions, MapPlanResult, Pose2D, plan_on_map

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 from ..maps.lattice_builder import LatticeGrid, map_to_occupied
 from ..maps.map_server import MapError

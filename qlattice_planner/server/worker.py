@@ -25,8 +25,8 @@ import os
 import signal
 import threading
 import time
+from collections.abc import Callable
 from enum import Enum
-from typing import Callable
 
 from ..results import ErrorCode
 from .job import JobResult, PlanJob

@@ -12,19 +12,19 @@ enumeration (to score the runs, never to steer them).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Callable, Sequence
 
 import numpy as np
 
 from ..backends.emulated import success_probability
 from ..classical import enumerate_sequences
-from ..planning.bbht import optimal_iterations
-from ..quantum.oracle import Oracle, build_oracle
-from ..scenario import Scenario
 from ..noise.budget import predicted_p_valid
 from ..noise.spec import NoiseSpec
 from ..noise.stats import Verdict, from_trajectories, verdict, wilson, z_value
+from ..planning.bbht import optimal_iterations
+from ..quantum.oracle import Oracle, build_oracle
+from ..scenario import Scenario
 
 #: Default P2 grid: a log grid from 1e-5 to 1e-1.
 GRID_LOW, GRID_HIGH = 1e-5, 1e-1

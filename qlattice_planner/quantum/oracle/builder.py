@@ -27,7 +27,6 @@ from ..boolean import Cube, esop_cost, synthesize_samples
 from .layout import OracleLayout, OraclePlan, StepUpdate, UpdateKind, allocate, plan_oracle
 from .machine import oracle_machine
 
-
 #: Feasible bit orders whose ESOP cost is compared for an in-place P update.
 _ORDERS_COSTED = 8
 #: ESOP covers kept across builds (a receding-horizon plan builds one oracle per goal

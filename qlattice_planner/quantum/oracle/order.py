@@ -11,10 +11,10 @@ the bit that settles the most pairwise collision constraints still open
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Callable
 
 import numpy as np
-
 
 #: Distinctness tests (one per candidate set of updated bits) the order search
 #: of one in-place update may run before it gives up and goes out of place.
@@ -109,10 +109,8 @@ def _order_search(full: int, bits: list[int], candidates: Callable[[int], list[i
             dead.add(mask)
         return False
 
-    try:
+    with contextlib.suppress(_OutOfChecksError):  # the budget ran out: what was found so far
         search(0, [])
-    except _OutOfChecksError:
-        pass
     return found
 
 

@@ -1,8 +1,8 @@
 """``qlattice-plan plan --map``: whole-map plans from the command line.
 
-Kept apart from :mod:`.cli` (which only wires it in) so the two change
-independently. Start and goal are ``X,Y[,YAW]``: metres and radians in the map
-frame for map_server yaml maps, and Moving AI cells (column, row with row 0 at
+Start and goal are ``X,Y[,YAW]``: metres and radians in the map
+frame for map_server yaml maps (a negative value may follow the flag directly:
+``--start -3.5,2.1``), and Moving AI cells (column, row with row 0 at
 the top, as in ``.scen`` files; a yaw in radians, 0 = +x, counter-clockwise
 with the map's y axis pointing up) for ``.map`` files. Progress goes to stderr
 when it is a terminal (tqdm), never into ``--json`` output.
@@ -11,18 +11,19 @@ when it is a terminal (tqdm), never into ``--json`` output.
 from __future__ import annotations
 
 import argparse
-import json
 import math
+import statistics
 import sys
 from pathlib import Path
 
-from .cli_args import (check_written, non_negative_float, plot_file, positive_float,
-                       positive_int)
-from .maps import MapError, load_map_yaml, load_movingai_map, map_to_occupied
-from .mapplan import MapPlanError, MapPlanOptions, Pose2D, ResolutionPolicy, plan_on_map
-from .params import default
-from .results import ErrorCode
-from .scenario import config_dir, load_primitive_file
+from ..mapplan import MapPlanError, MapPlanOptions, MapPlanResult, Pose2D, ResolutionPolicy, plan_on_map
+from ..maps import MapError, load_map_yaml, load_movingai_map, map_to_occupied
+from ..params import config_dir, default
+from ..results import ErrorCode
+from ..scenario import load_primitive_file
+from .args import check_written, param_option, plot_file, positive_float
+from .config import planner_config
+from .output import UsageError, print_json
 
 
 def _pose(text: str) -> tuple[float, ...]:
@@ -47,16 +48,14 @@ def add_map_plan_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--lattice-resolution", type=positive_float, default=None,
                    help="lattice cell size in metres (default lattice_resolution, at least "
                         "the map resolution)")
-    g.add_argument("--robot-radius", type=non_negative_float, default=default("robot_radius"))
-    g.add_argument("--occupied-threshold", type=int, default=default("occupied_threshold"))
-    g.add_argument("--allow-unknown", action="store_true", default=default("allow_unknown"))
-    g.add_argument("--goal-tolerance", type=non_negative_float, default=default("goal_tolerance"))
-    g.add_argument("--goal-yaw-tolerance", type=non_negative_float,
-                   default=default("goal_yaw_tolerance"))
-    g.add_argument("--depth", type=positive_int, default=default("depth"),
-                   help="primitive steps of each Grover segment")
-    g.add_argument("--max-segments", type=positive_int, default=default("max_segments"))
-    g.add_argument("--cost-weight", type=non_negative_float, default=default("cost_weight"))
+    param_option(g, "--robot-radius", "robot_radius")
+    param_option(g, "--occupied-threshold", "occupied_threshold")
+    param_option(g, "--allow-unknown", "allow_unknown")
+    param_option(g, "--goal-tolerance", "goal_tolerance")
+    param_option(g, "--goal-yaw-tolerance", "goal_yaw_tolerance")
+    param_option(g, "--depth", "depth", help="primitive steps of each Grover segment")
+    param_option(g, "--max-segments", "max_segments")
+    param_option(g, "--cost-weight", "cost_weight")
     g.add_argument("--resolution-policy", choices=[r.value for r in ResolutionPolicy],
                    default=ResolutionPolicy.RESCALE.value,
                    help="a Nav2 file made for another cell size: rescale (warn) or refuse")
@@ -108,12 +107,12 @@ class _Progress:
             self.bar.close()
 
 
-def cmd_plan_map(args, planner_config, usage_error) -> int:
-    """Run ``plan --map``; ``usage_error(msg)`` raises the CLI's one-line error."""
+def _request(args: argparse.Namespace):
+    """The map, its lattice grid, start, goal and plan options of ``plan --map``."""
     if args.start is None or args.goal is None:
-        raise usage_error("plan --map needs --start and --goal")
+        raise UsageError("plan --map needs --start and --goal")
     if args.scenario is not None:
-        raise usage_error("plan --map takes no scenario file")
+        raise UsageError("plan --map takes no scenario file")
     try:
         map_data, movingai = _load(args.map)
         prim_path = args.primitives or (config_dir() / default("primitives_file"))
@@ -134,45 +133,55 @@ def cmd_plan_map(args, planner_config, usage_error) -> int:
                                  lattice_fallback=not args.no_lattice_fallback,
                                  resolution_policy=args.resolution_policy)
     except MapError as exc:
-        raise usage_error(str(exc)) from None
+        raise UsageError(str(exc)) from None
     except MapPlanError as exc:
-        raise usage_error(f"{exc.code}: {exc.message}") from None
+        raise UsageError(f"{exc.code}: {exc.message}") from None
+    return map_data, grid, start, goal, options
+
+
+def cmd_plan_map(args: argparse.Namespace) -> int:
+    """Run ``plan --map``."""
+    map_data, grid, start, goal, options = _request(args)
     bar = _Progress(sys.stderr.isatty() and not args.json)
     try:
         result = plan_on_map(grid, start, goal, options, progress=bar)
     except MapPlanError as exc:
-        raise usage_error(f"{exc.code}: {exc.message}") from None
+        raise UsageError(f"{exc.code}: {exc.message}") from None
     finally:
         bar.close()
     if args.plot is not None:
-        from .plots.map_plan import plot_map_plan
+        from ..plots.map_plan import plot_map_plan
         plot_map_plan(map_data, grid, result, args.plot, start=(start.x_m, start.y_m),
                       goal=(goal.x_m, goal.y_m),
                       title=f"{args.map.name}: {result.status.value}, "
                             f"{len(result.segments)} segments, {result.length_m:.2f} m")
         check_written(args.plot)
-    out = result.to_dict()
     if args.json:
-        print(json.dumps(out, separators=(", ", ": ")))
+        print_json(result.to_dict())
     else:
-        t = out["time"]
-        print(f"{result.status.value}: {result.message}")
-        print(f"  {len(result.segments)} segments, path {result.length_m:.2f} m "
-              f"({len(result.path)} poses), backend {result.backend}, policy {result.policy}, "
-              f"depth {result.depth}, lattice {result.lattice_resolution_m:g} m")
-        print(f"  circuit qubits per segment: max {out['circuit_qubits']['max']}, median "
-              f"{out['circuit_qubits']['median']}; simulated max {out['simulated_qubits']['max']}; "
-              f"fidelity {', '.join(out['fidelity']) or '-'}")
-        print(f"  {result.grover_runs} Grover runs, {result.oracle_calls} oracle calls, "
-              f"{result.shots} shots")
-        print(f"  time {t['total_s']:.3f} s: classical {t['classical_s']:.3f} s (cost-to-go "
-              f"{t['cost_to_go_s']:.3f} s), simulation {t['simulation_s']:.3f} s")
-        if result.final_position_error_m is not None:
-            yaw = ("" if result.final_yaw_error_rad is None else
-                   f", heading {math.degrees(result.final_yaw_error_rad):.1f} deg off")
-            print(f"  final pose {result.final_position_error_m:.3f} m from the goal{yaw}")
-        for w in result.warnings:
-            print(f"  warning: {w}")
+        _print_plan(result)
         if args.plot is not None:
             print(f"plot written to {args.plot}")
     return 0 if result.reached else 1
+
+
+def _print_plan(result: MapPlanResult) -> None:
+    acc, t = result.accounting, result.times
+    widths = [s.circuit_qubits for s in result.segments]
+    print(f"{result.status.value}: {result.message}")
+    print(f"  {len(result.segments)} segments, path {result.length_m:.2f} m "
+          f"({len(result.path)} poses), backend {result.backend}, policy {result.policy}, "
+          f"depth {result.depth}, lattice {result.lattice_resolution_m:g} m")
+    print(f"  circuit qubits per segment: max {max(widths, default=0)}, median "
+          f"{statistics.median(widths) if widths else 0}; simulated max "
+          f"{max((s.simulated_qubits for s in result.segments), default=0)}; "
+          f"fidelity {acc.fidelity or '-'}")
+    print(f"  {acc.attempts} Grover runs, {acc.oracle_calls} oracle calls, {acc.shots} shots")
+    print(f"  time {t.total_s:.3f} s: classical {t.classical_s:.3f} s (cost-to-go "
+          f"{t.cost_to_go_s:.3f} s), simulation {t.simulation_s:.3f} s")
+    if result.final_position_error_m is not None:
+        yaw = ("" if result.final_yaw_error_rad is None else
+               f", heading {math.degrees(result.final_yaw_error_rad):.1f} deg off")
+        print(f"  final pose {result.final_position_error_m:.3f} m from the goal{yaw}")
+    for w in result.warnings:
+        print(f"  warning: {w}")

@@ -11,8 +11,11 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .cli_args import int_range, plot_file, positive_int
-from .studies.noise_sweep import DEFAULT_P1_RATIO, NoiseSweep, log_grid, run_report
+from ..params import Device
+from ..scenario import Scenario
+from ..studies.noise_sweep import DEFAULT_P1_RATIO, NoiseSweep, log_grid, run_report
+from .args import check_written, int_range, plot_file, positive_int
+from .output import print_json
 
 #: Fake devices of the default sweep: a 127-qubit Eagle and a 133-qubit Heron.
 DEFAULT_DEVICES = "fake_sherbrooke,fake_torino"
@@ -45,7 +48,6 @@ def _names(text: str) -> list[str]:
 
 
 def add_noise_sweep_args(p: argparse.ArgumentParser) -> None:
-    from .planning.config import DEVICES
     p.add_argument("--p2", type=_probability_list, default=None,
                    help="two-qubit errors of the curves, e.g. 1e-4,1e-3,1e-2 (default: the "
                         "log grid of --per-decade from 1e-5 to 1e-1)")
@@ -67,7 +69,7 @@ def add_noise_sweep_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--iterations", dest="iterations_range", type=int_range, default=None,
                    help="iteration counts, e.g. 0-6 (default 0..T+2)")
     p.add_argument("--seed", type=int, default=-1, help="-1: random")
-    p.add_argument("--device", choices=DEVICES, default="CPU", help="Aer device")
+    p.add_argument("--device", choices=Device.values(), default="CPU", help="Aer device")
     p.add_argument("--plot", type=plot_file, default=None,
                    help="write the figure to this picture file (.png, .svg, .pdf, ...)")
 
@@ -100,8 +102,8 @@ class _Progress:
             self.bar.close()
 
 
-def cmd_noise_sweep(scenario, args) -> int:
-    from .noise.devices import canonical_device_name
+def cmd_noise_sweep(scenario: Scenario, args: argparse.Namespace) -> int:
+    from ..noise.devices import canonical_device_name
     devices = [canonical_device_name(n) for n in args.devices]
     p2_values = args.p2 or log_grid(per_decade=args.per_decade)
     grid = None if args.no_threshold else log_grid(per_decade=args.threshold_per_decade)
@@ -113,14 +115,12 @@ def cmd_noise_sweep(scenario, args) -> int:
     finally:
         progress.close()
     if args.plot:
-        from .plots.noise import plot_noise_sweep
+        from ..plots.noise import plot_noise_sweep
         plot_noise_sweep(out, args.plot, title=f"{scenario.name}: {out['circuit_qubits']} "
                                                 f"qubits, {args.trajectories} trajectories")
-        from .cli_args import check_written
         check_written(args.plot)
     if args.json:
-        from .cli import _print_json
-        _print_json(out)
+        print_json(out)
         return 0
     _print_report(out)
     if args.plot:

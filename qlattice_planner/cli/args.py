@@ -1,14 +1,19 @@
-"""Argument types shared by the command-line modules (:mod:`.cli`, :mod:`.cli_map`).
+"""Argument types shared by the command families, and options made from the parameter
+declarations (:mod:`qlattice_planner.params.schema`).
 
-Each raises :class:`argparse.ArgumentTypeError`, so a bad value is one line
-from argparse and exit status 2, before anything is computed.
+Each raises :class:`argparse.ArgumentTypeError`, so a bad value is one line from
+argparse and exit status 2, before anything is computed.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
+
+from ..params import PARAMETERS, Kind
 
 #: Picture formats every plot command writes (matplotlib picks the format from the suffix).
 PLOT_SUFFIXES = (".png", ".svg", ".pdf", ".jpg", ".jpeg")
@@ -101,3 +106,60 @@ def int_range(text: str) -> list[int]:
             raise argparse.ArgumentTypeError(f"expected a range like 1-7, got {text!r}") from None
         return list(range(a, b + 1))
     return int_list(text)
+
+
+def param_type(name: str) -> Callable[[str], Any]:
+    """The argparse type of a node parameter: its declaration's parse and check, so the
+    command line refuses exactly what the node refuses, with the same message."""
+    param = PARAMETERS[name]
+
+    def parse(text: str) -> Any:
+        try:
+            return param.parse(text)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+    parse.__name__ = name  # argparse names the type in "invalid <name> value" messages
+    return parse
+
+
+def param_option(parser: argparse.ArgumentParser | argparse._ArgumentGroup, flag: str,
+                 name: str, **kwargs: Any) -> None:
+    """An option for the node parameter ``name``: type, choices, default (from
+    ``config/planner.yaml``) and help from its declaration; ``kwargs`` override."""
+    param = PARAMETERS[name]
+    options: dict[str, Any] = {"default": param.default, "help": param.description}
+    if param.kind is Kind.BOOL:
+        options["action"] = "store_true"
+    elif param.choices:
+        options["choices"] = param.choices
+    else:
+        options["type"] = param_type(name)
+    options.update(kwargs)
+    parser.add_argument(flag, **options)
+
+
+#: Options that take X,Y[,YAW] values, which often start with a minus sign.
+POSE_FLAGS = ("--start", "--goal")
+
+
+def join_negative_values(argv: list[str], flags: tuple[str, ...] = POSE_FLAGS) -> list[str]:
+    """``--start -3.5,2.1`` as ``--start=-3.5,2.1``: argparse takes a value that starts
+    with ``-`` and is not a plain number for an option (most map_server maps have a
+    negative origin)."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        arg = argv[i]
+        if arg in flags and i + 1 < len(argv) and argv[i + 1].startswith("-") \
+                and _looks_numeric(argv[i + 1]):
+            out.append(f"{arg}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(arg)
+        i += 1
+    return out
+
+
+def _looks_numeric(text: str) -> bool:
+    """``-3.5,2.1`` or ``-.5,1``: a minus sign before a number, not an option name."""
+    return len(text) > 1 and (text[1].isdigit() or text[1] == ".")

@@ -1,0 +1,179 @@
+"""The scenario commands: solutions, astar, plan, sweep, resources, verify.
+
+Each takes a scenario file (default: the embedded reference scenario) and prints
+readable text, or one JSON object with ``--json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable
+
+from ..classical import astar, enumerate_sequences
+from ..lattice import configuration_lists
+from ..planning import PlanStatus, plan
+from ..scenario import Scenario
+from .args import check_written, int_range, param_option, plot_file
+from .config import backend_options, planner_config
+from .map_plan import add_map_plan_args
+from .output import print_accounting, print_json
+
+
+def _configs(scenario: Scenario, confs) -> list[list]:
+    """``[x, y, class name]`` per configuration, as in scenario files."""
+    return configuration_lists(confs, scenario.json_class_names)
+
+
+def _print_configurations(scenario: Scenario, confs) -> None:
+    names = scenario.lattice.classes
+    for c in confs:
+        print(f"  ({c.x}, {c.y}, {names[c.c]})")
+
+
+def cmd_solutions(scenario: Scenario, args) -> int:
+    enum = enumerate_sequences(scenario)
+    out = {"depth": scenario.depth, "bits_per_step": scenario.bits_per_step,
+           "search_space": enum.search_space, "num_solutions": enum.num_solutions,
+           "solutions": enum.solutions}
+    if args.json:
+        print_json(out)
+        return 0
+    print(f"scenario {scenario.name}: depth {scenario.depth}, {scenario.bits_per_step} bits per step, "
+          f"search space {enum.search_space}, {enum.num_solutions} valid sequences")
+    for codes in enum.solutions:
+        traj = scenario.follow(codes)
+        print(f"  codes {codes}  ->  {len(traj.codes)} primitives, cost {traj.cost:.3f}, "
+              f"end {_configs(scenario, traj.configurations)[-1]}")
+    return 0
+
+
+def cmd_astar(scenario: Scenario, args) -> int:
+    res = astar(scenario)
+    if args.json:
+        print_json({"found": res.found, "cost": res.cost if res.found else None,
+                     "primitives": res.primitives, "configurations": _configs(scenario, res.configurations),
+                     "expansions": res.expansions})
+        return 0
+    if not res.found:
+        print(f"no trajectory reaches a goal within {scenario.depth} primitives "
+              f"({res.expansions} expansions)")
+        return 0
+    print(f"cheapest trajectory: cost {res.cost:.3f}, primitives {res.primitives}, "
+          f"{res.expansions} expansions")
+    _print_configurations(scenario, res.configurations)
+    return 0
+
+
+def cmd_plan(scenario: Scenario, args: argparse.Namespace) -> int:
+    result = plan(scenario, planner_config(args), timeout_s=args.timeout or None)
+    if args.json:
+        print_json(result.to_dict())
+        return 0 if result.status is PlanStatus.FOUND else 1
+    print_accounting(result.accounting, result.backend_reason, result.noise)
+    if result.counting is not None:
+        cnt = result.counting
+        print(f"  quantum counting: M ~ {cnt.estimate:.3g} (+- {cnt.precision:.2g}), "
+              f"{cnt.counting_qubits} phase bits, {cnt.oracle_calls} oracle calls, "
+              f"{cnt.circuit_qubits}-qubit circuit")
+    print(f"policy {result.policy}, search space {result.search_space}, iterations "
+          f"{result.iterations_used}, {result.attempts} attempt(s), {result.shots} "
+          f"measurement(s), {result.valid_shots} valid in the last, {result.oracle_calls} "
+          f"oracle calls, {result.planning_time_s:.3f} s")
+    if result.trajectory is None:
+        print(f"no trajectory: {result.message}")
+    else:
+        traj = result.trajectory
+        print(f"trajectory: primitives {list(traj.codes)}, cost {traj.cost:.3f}")
+        _print_configurations(scenario, traj.configurations)
+    return 0 if result.status is PlanStatus.FOUND else 1
+
+
+def cmd_sweep(scenario: Scenario, args: argparse.Namespace) -> int:
+    from ..studies.t_sweep import t_sweep
+    sweep = t_sweep(scenario, planner_config(args), args.iterations_range, args.shots)
+    if args.plot:
+        from ..plots.sweep import plot_sweep
+        plot_sweep(sweep, args.plot, title=f"{scenario.name}: {sweep.accounting.backend}")
+        check_written(args.plot)
+    if args.json:
+        print_json(sweep.to_dict())
+        return 0
+    print_accounting(sweep.accounting, sweep.backend_reason, sweep.noise)
+    print(f"M = {sweep.num_solutions} of N = {sweep.accounting.search_space} (classical "
+          f"reference), {args.shots} shots per t")
+    print("   t  valid  expected")
+    for r in sweep.rows:
+        print(f"  {r.iterations:2d}  {r.valid_shots:5d}  {r.expected_valid:8.1f}")
+    print(f"trajectories at t = {sweep.best.iterations}:")
+    for codes, count in sweep.trajectory_counts:
+        print(f"  {list(codes)}: {count}")
+    if args.plot:
+        print(f"plot written to {args.plot}")
+    return 0
+
+
+def cmd_resources(scenario: Scenario, args) -> int:
+    from ..quantum.resources import circuit_resources
+    out = circuit_resources(scenario)
+    if args.json:
+        print_json(out)
+        return 0
+    o, it = out["oracle"], out["iteration"]
+    print(f"qubits {out['qubits']} (registers: {out['registers']})")
+    print(f"oracle:    {o['cx']} CX, {o['u']} U, depth {o['depth']}")
+    print(f"iteration: {it['cx']} CX, depth {it['depth']}  (transpiled to cx+u, "
+          f"optimization_level=1)")
+    return 0
+
+
+def cmd_verify(scenario: Scenario, args) -> int:
+    from ..quantum.resources import verify_oracle
+    report = verify_oracle(scenario)
+    if args.json:
+        print_json(report)
+    else:
+        state = "OK" if report["ok"] else "MISMATCH"
+        print(f"{state}: oracle marks {report['marked']} of {report['search_space']} sequences, "
+              f"classical reference {report['num_solutions']}; "
+              f"{report['missing']} missing, {report['extra']} extra; "
+              f"dirty qubits: {report['dirty_qubits'] or 'none'}")
+    return 0 if report["ok"] else 1
+
+
+def plan_options(p: argparse.ArgumentParser) -> None:
+    backend_options(p)
+    param_option(p, "--policy", "iteration_policy", dest="policy")
+    param_option(p, "--iterations", "iterations", help="Grover iterations for --policy fixed")
+    param_option(p, "--schedule", "schedule",
+                 help="iterations per attempt for --policy schedule, e.g. 1,2,4")
+    param_option(p, "--max-attempts", "max_attempts")
+    param_option(p, "--timeout", "planning_timeout",
+                 help="seconds; runs estimated to take longer are refused, 0: no limit")
+    add_map_plan_args(p)
+
+
+def sweep_options(p: argparse.ArgumentParser) -> None:
+    backend_options(p)
+    p.add_argument("--iterations", dest="iterations_range", type=int_range,
+                   default=list(range(1, 8)), help="iteration counts, e.g. 1-7 or 1,2,4")
+    p.add_argument("--plot", type=plot_file, default=None,
+                   help="write the bar chart to this picture file (.png, .svg, .pdf)")
+    p.set_defaults(policy="fixed", iterations=1, schedule=[1], max_attempts=1)
+
+
+#: The scenario commands: name -> (run, help, options).
+COMMANDS: dict[str, tuple[Callable[[Scenario, argparse.Namespace], int], str,
+                          Callable[[argparse.ArgumentParser], None] | None]] = {
+    "solutions": (cmd_solutions, "enumerate every valid code sequence (classical reference)",
+                  None),
+    "astar": (cmd_astar, "cheapest trajectory by A* within the depth (classical reference)",
+              None),
+    "plan": (cmd_plan, "plan a trajectory by Grover search", plan_options),
+    "sweep": (cmd_sweep, "valid shots per Grover iteration count, against the sin^2 law",
+              sweep_options),
+    "resources": (cmd_resources, "qubits and transpiled gate counts of the oracle", None),
+    "verify": (cmd_verify, "bit-level check of the oracle against the classical reference",
+               None),
+}
+
+__all__ = ["COMMANDS"]

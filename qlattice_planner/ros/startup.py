@@ -1,0 +1,92 @@
+"""What the node executable does before and around its node: ``--help``, the check of
+``--params-file`` before rcl reads it, the ROS descriptors of the parameter
+declarations, and a spin loop that survives entities destroyed mid-wait."""
+
+from __future__ import annotations
+
+import yaml
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import InvalidHandle
+from rclpy.executors import Executor
+
+from ..params import Kind, Param, default
+from .parameters import ALIASES, PARAMETERS, constraints
+
+
+def descriptor(param: Param, alias: str | None = None) -> ParameterDescriptor:
+    """The ROS descriptor of a parameter declaration (of its Nav2 alias when given)."""
+    description = param.description if alias is None else \
+        f"Nav2 name of {param.name}: {param.description}"
+    d = ParameterDescriptor(name=alias or param.name, description=description,
+                            additional_constraints=constraints(param))
+    if param.low is not None and param.high is not None and param.kind is Kind.INT:
+        d.integer_range = [IntegerRange(from_value=int(param.low), to_value=int(param.high),
+                                        step=0)]
+    elif param.low is not None and param.high is not None and param.kind is Kind.FLOAT:
+        d.floating_point_range = [FloatingPointRange(from_value=float(param.low),
+                                                     to_value=float(param.high), step=0.0)]
+    return d
+
+
+USAGE = """usage: qlattice_planner_node [-h] [--ros-args ...]
+
+The qlattice_planner ROS 2 planning node (Grover search on a state lattice), a lifecycle node.
+
+  action:     compute_path_to_pose (nav2_msgs/action/ComputePathToPose)
+  topics in:  map (map_topic; nav_msgs/OccupancyGrid), initialpose, start_pose, goal_pose
+  topics out: plan (nav_msgs/Path), ~/lattice_markers, ~/plan_status (JSON in std_msgs/String)
+
+parameters (defaults in config/planner.yaml; Nav2 aliases: {aliases}):
+"""
+
+
+def usage() -> str:
+    aliases = ", ".join(f"{a} = {n}" for a, n in ALIASES.items())
+    lines = [USAGE.format(aliases=aliases)]
+    for name, param in PARAMETERS.items():
+        lines.append(f"  {name} = {default(name)!r}: {param.description}")
+    lines.append("\nexample: qlattice_planner_node --ros-args --params-file config/planner.yaml "
+                 "-p backend:=ideal")
+    return "\n".join(lines)
+
+
+def spin(executor: Executor, context) -> None:
+    """``executor.spin()`` that survives an entity destroyed mid-wait.
+
+    A lifecycle transition (deactivate, cleanup) destroys subscriptions and the action
+    server on a worker thread while the spin thread may be adding their QoS event
+    handlers to the next wait set; rclpy then raises InvalidHandle out of ``spin``
+    (the handler is not guarded there as subscriptions are). The next wait set no
+    longer holds the destroyed entity, so spinning on is correct.
+    """
+    while context.ok():
+        try:
+            executor.spin_once(timeout_sec=0.5)
+        except InvalidHandle:
+            continue
+
+
+def unreadable_params_file(argv: list[str]) -> str | None:
+    """Why a ``--params-file`` given after ``--ros-args`` cannot be used (None when every
+    one is a readable YAML file), checked before rcl logs its own multi-line complaint."""
+    if "--ros-args" not in argv:
+        return None
+    ros_args = argv[argv.index("--ros-args") + 1:]
+    for flag, value in zip(ros_args, ros_args[1:] + [None]):
+        if flag != "--params-file":
+            continue
+        if value is None:
+            return "--params-file needs a file name"
+        try:
+            with open(value, encoding="utf-8") as fh:
+                yaml.safe_load(fh)
+        except OSError as exc:
+            return f"--params-file {value}: {exc.strerror or exc}"
+        except yaml.YAMLError as exc:
+            return f"--params-file {value}: not valid YAML: {one_line(exc)}"
+    return None
+
+
+def one_line(exc: Exception) -> str:
+    text = " ".join(str(exc).split())
+    return text.split(", at /")[0] if ", at /" in text else text
