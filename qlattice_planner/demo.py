@@ -1,6 +1,6 @@
 """The main job: the reference scenario through the ROS 2 planning node.
 
-    python -m qlattice_planner.demo [--out out/demo.png] [--backend aer-compiled]
+    python -m qlattice_planner.demo [--out out/demo.png] [--backend NAME]
 
 Starts the node (``qlattice_planner_node``, next to the Python executable, or
 ``python -m qlattice_planner.ros.node``) as its own process with
@@ -19,6 +19,8 @@ import signal
 import subprocess
 import sys
 from pathlib import Path
+
+from .params import BackendName, default
 
 NODE_EXE = "qlattice_planner_node"
 DEMO_EXE = "qlattice_planner_demo"
@@ -70,8 +72,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m qlattice_planner.demo",
                                      description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="out/demo.png", help="PNG to write (out/demo.png)")
-    parser.add_argument("--backend", default=None,
-                        help="backend of the node (default: config/planner.yaml's, aer-compiled)")
+    parser.add_argument("--backend", default=None, choices=BackendName.values(),
+                        help=f"backend of the node (default: config/planner.yaml's, "
+                             f"{default('backend')})")
     parser.add_argument("--timeout", type=float, default=60.0, help="seconds to wait (60)")
     args, client_args = parser.parse_known_args(argv)
 

@@ -13,6 +13,7 @@ from qlattice_planner.backends import (
     IdealBackend,
     MemoryBudgetError,
     QubitBudgetError,
+    aer_installed,
     make_backend,
 )
 from qlattice_planner.backends.aer import AerMPSBackend, AerStatevectorBackend, available_devices
@@ -23,6 +24,8 @@ from qlattice_planner.planning.bbht import BBHT_CAPPED_ROUNDS, bbht_bound, bbht_
 from qlattice_planner.quantum.counting import counting_distribution, precision_bound
 from qlattice_planner.quantum.oracle import build_oracle, oracle_layout
 from qlattice_planner.scenario import Goal
+
+pytestmark = pytest.mark.aer
 
 WIDTHS = {"aer-statevector": (18, "gate-level"), "aer-mps": (18, "gate-level"),
           "aer-compiled": (9, "emulated"), "ideal": (9, "emulated")}
@@ -148,7 +151,7 @@ def test_huge_iteration_counts_never_crash():
     assert proc.stderr.count("\n") == 1
 
 
-@pytest.mark.skipif("GPU" in available_devices(), reason="a GPU is present")
+@pytest.mark.skipif(aer_installed() and "GPU" in available_devices(), reason="a GPU is present")
 def test_gpu_requested_without_one_is_one_line():
     proc, _ = _run_cli("plan", "--device", "GPU", "--backend", "aer-statevector")
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1

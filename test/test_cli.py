@@ -269,6 +269,8 @@ _COPY_REQUIRED = ["package.xml", "setup.py", "setup.cfg", "resource", PACKAGE, "
 _COPY_OPTIONAL = ["launch", "README.md", "LICENSE"]
 
 
+@pytest.mark.ros
+@pytest.mark.slow
 def test_colcon_build_installs_runnable_package(tmp_path):
     colcon = _colcon()
     if colcon is None:

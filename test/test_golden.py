@@ -74,7 +74,13 @@ CLI_CASES = {
 }
 
 
-@pytest.mark.parametrize("name", sorted(CLI_CASES))
+#: Cases that run gate-level (aer-statevector, or auto's choice where qiskit-aer is there).
+GATE_LEVEL = {"ref_plan_optimal_statevector", "ref_plan_bbht_auto", "ref_sweep_statevector",
+              "map_plan_lse_auto_depth2"}
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=[pytest.mark.aer] * (n in GATE_LEVEL))
+                                  for n in sorted(CLI_CASES)])
 def test_cli_json_is_pinned(capsys, name):
     check_golden(name, cli_json(capsys, CLI_CASES[name]))
 

@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 from helpers_lattice import build_scenario, lattice_specs
 from hypothesis import given, settings
-from qiskit_aer import AerSimulator
 
 from qlattice_planner.backends import AerCompiledBackend, IdealBackend, success_probability
 from qlattice_planner.backends.aer import AerMPSBackend, AerStatevectorBackend, QiskitBackend
@@ -19,6 +18,9 @@ from qlattice_planner.quantum.bitsim import run_oracle
 from qlattice_planner.quantum.grover import diffuser, native_oracle_circuit
 from qlattice_planner.quantum.oracle import build_oracle
 from qlattice_planner.scenario import Goal
+
+pytestmark = pytest.mark.aer
+AerSimulator = pytest.importorskip("qiskit_aer").AerSimulator
 
 SHOTS = 1000
 THETA = math.asin(math.sqrt(16 / 512))
@@ -87,6 +89,7 @@ def test_reference_t4_with_simulator_shots(paper, oracle, marked):
     assert all(137 <= k <= 237 for k in split.values())
 
 
+@pytest.mark.slow
 def test_mps_t4_with_simulator_shots(paper, oracle, marked):
     counts = AerMPSBackend(paper, oracle=oracle).run_shots(4, SHOTS, seed=5)
     assert _valid(counts, marked) >= 990
@@ -111,6 +114,7 @@ def test_compiled_evolution_equals_explicit_numpy_grover(paper, oracle):
             state = 2 * state.mean() - state
 
 
+@pytest.mark.slow
 def test_exact_distributions_agree_across_backends(paper, oracle, marked):
     """Statevector, MPS and compiled give the same exact probabilities, and
     they equal the amplitude law used by the ideal backend."""

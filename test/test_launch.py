@@ -23,6 +23,26 @@ def test_launch_file_compiles_and_defines_generate_launch_description():
     assert "qlattice_planner_node" in source and "planner.yaml" in source
 
 
+def test_launch_defaults_are_the_parameter_file_s():
+    """No launch argument hard-codes a parameter value: the defaults are read from
+    config/planner.yaml (the one source of defaults)."""
+    import yaml
+
+    from qlattice_planner.params import config_dir, default
+    tree = ast.parse(LAUNCH.read_text())
+    helper = next(n for n in tree.body if isinstance(n, ast.FunctionDef)
+                  and n.name == "planner_default")
+    namespace: dict = {"yaml": yaml}
+    exec(compile(ast.Module([helper], []), str(LAUNCH), "exec"), namespace)
+    assert namespace["planner_default"](str(config_dir() / "planner.yaml"), "backend") == \
+        default("backend")
+    literals = [kw.value.value for call in ast.walk(tree) if isinstance(call, ast.Call)
+                and getattr(call.func, "id", "") == "DeclareLaunchArgument"
+                for kw in call.keywords if kw.arg == "default_value"
+                and isinstance(kw.value, ast.Constant)]
+    assert literals == [], literals
+
+
 def test_launch_file_imports_and_builds_a_description():
     pytest.importorskip("launch")
     pytest.importorskip("launch_ros")

@@ -108,7 +108,8 @@ def test_movingai_arena_plans_in_cells(diff):
     check_plan(result, map_data, s, g, 1.0, 0.0, diff, 0.0)
 
 
-@pytest.mark.parametrize("backend", ["ideal", "aer-compiled", "aer-statevector"])
+@pytest.mark.parametrize("backend", ["ideal", "aer-compiled",
+                                     pytest.param("aer-statevector", marks=pytest.mark.aer)])
 def test_lse_arena_plans_on_every_kind_of_backend(backend):
     """Small circuits (4-connected moves, depth 2: 14 qubits) so that every segment can
     run gate-level; the path is the same kind of object on every backend."""
@@ -192,6 +193,7 @@ def test_max_segments_and_cancel_stop_the_plan(diff):
     assert all(a.distance_left_m > b.distance_left_m for a, b in zip(seen, seen[1:-1]))
 
 
+@pytest.mark.aer
 def test_kinematically_unreachable_goal_answers_before_any_segment():
     """Only +x moves: the goal to the left is connected on the grid but no primitive
     sequence reaches it. The classical reachability check says so before any Grover run,
@@ -214,6 +216,7 @@ def test_kinematically_unreachable_goal_answers_before_any_segment():
     assert slow.oracle_calls > 0
 
 
+@pytest.mark.aer
 def test_auto_segments_over_the_gate_level_time_are_emulated():
     """``auto`` runs a 14-qubit segment gate-level; a gate_level_max_seconds below the
     estimate of BBHT's range makes it emulate instead, and each run says why."""

@@ -114,6 +114,7 @@ def test_start_heading_class_follows_the_start_yaw(tmp_path):
     assert velocity.nearest_heading_class(1.0) is None
 
 
+@pytest.mark.ros
 def test_start_class_from_the_yaw_unless_the_node_parameter_names_one(tmp_path):
     """A heading lattice starts in the class nearest the start yaw; the node's start_class
     parameter, when set, wins and travels to the planning process."""

@@ -150,6 +150,7 @@ def _expected_fields(fields: tuple[tuple[str, str], ...]) -> list[list[str]]:
     return [[name, _PY_TYPE_NAMES.get(kind, kind)] for kind, name in fields]
 
 
+@pytest.mark.ros
 def test_action_imports_in_a_clean_environment(jazzy, tmp_path):
     real = _real_nav2_msgs()
     if real is not None:
@@ -235,6 +236,7 @@ def test_type_hash_is_nav2_jazzys():
     assert len(full) == len("RIHS01_") + 64
 
 
+@pytest.mark.ros
 def test_type_hash_derives_from_the_bundled_definition(tmp_path):
     """Regenerate the type description from interfaces/nav2_msgs with rosidl alone (no CMake)."""
     adapter = pytest.importorskip("rosidl_adapter.action")
@@ -271,6 +273,7 @@ def _wait(predicate, timeout_s: float, step_s: float = 0.05) -> bool:
     return predicate()
 
 
+@pytest.mark.ros
 def test_goal_and_result_between_two_processes(tmp_path):
     pytest.importorskip("rclpy")
     import rclpy
@@ -372,6 +375,7 @@ def _colcon() -> list[str] | None:
     return [found] if found else None
 
 
+@pytest.mark.ros
 def test_colcon_workspace_sees_only_the_planner(tmp_path):
     """colcon stops at the repository root's package.xml: the bundled nav2_msgs stays invisible."""
     colcon = _colcon()

@@ -23,6 +23,8 @@ from qlattice_planner.planning import PlannerConfig
 from qlattice_planner.scenario import Goal
 from qlattice_planner.studies.noise_sweep import NoisyPoint, find_threshold, log_grid
 
+pytestmark = pytest.mark.aer
+
 PRIMS = {"low": [{"dx": 0, "dy": 1, "to": "low"}, {"dx": -1, "dy": 1, "to": "low"},
                  {"dx": 1, "dy": 1, "to": "low"}],
          "high": [{"dx": 0, "dy": 3, "to": "high"}, {"dx": -1, "dy": 3, "to": "high"},
@@ -196,6 +198,7 @@ def test_full_depolarizing_gives_random_guessing(small):
     assert ideal > 0.9   # without noise the same t would almost always be valid
 
 
+@pytest.mark.slow
 def test_fake_device_run_uses_only_its_gates_and_coupling_map(small):
     from qlattice_planner.noise.devices import fake_backend
     device = fake_backend("fake_torino")

@@ -133,6 +133,7 @@ def test_config_rejects_bad_values():
         PlannerConfig(policy="sometimes")
 
 
+@pytest.mark.aer
 def test_bit_order_end_to_end(paper):
     """A goal with exactly one solution: the gate-level circuit's most frequent
     measurement, decoded, is that sequence (step 0 in the lowest bits)."""

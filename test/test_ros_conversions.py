@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
+pytestmark = pytest.mark.ros
 pytest.importorskip("rclpy")
 pytest.importorskip("nav_msgs.msg")
 

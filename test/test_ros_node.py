@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+pytestmark = [pytest.mark.ros, pytest.mark.aer, pytest.mark.slow]
 pytest.importorskip("rclpy")
 pytest.importorskip("nav_msgs.msg")
 pytest.importorskip("nav2_msgs.action")

@@ -11,27 +11,29 @@ May import: results, params, lattice, scenario, classical, quantum, noise
 """
 
 from .auto import (
-                   AUTO_EMULATOR,
-                   BACKEND_NAMES,
-                   BackendLimits,
-                   budgeted_backend,
-                   check_budget,
-                   choose_backend,
-                   make_backend,
+    AUTO_EMULATOR,
+    BACKEND_NAMES,
+    BackendLimits,
+    aer_installed,
+    budgeted_backend,
+    check_budget,
+    choose_backend,
+    make_backend,
 )
 from .base import (
-                   Backend,
-                   BudgetError,
-                   Counts,
-                   MemoryBudgetError,
-                   QubitBudgetError,
-                   ResourceEstimate,
-                   TimeBudgetError,
-                   sample_probabilities,
+    Backend,
+    BudgetError,
+    Counts,
+    MemoryBudgetError,
+    QubitBudgetError,
+    ResourceEstimate,
+    TimeBudgetError,
+    sample_probabilities,
 )
 from .emulated import AerCompiledBackend, IdealBackend, success_probability
 
 __all__ = ["AUTO_EMULATOR", "BACKEND_NAMES", "AerCompiledBackend", "Backend", "BackendLimits",
            "BudgetError", "Counts", "IdealBackend", "MemoryBudgetError", "QubitBudgetError",
-           "ResourceEstimate", "TimeBudgetError", "budgeted_backend", "check_budget",
-           "choose_backend", "make_backend", "sample_probabilities", "success_probability"]
+           "ResourceEstimate", "TimeBudgetError", "aer_installed", "budgeted_backend",
+           "check_budget", "choose_backend", "make_backend", "sample_probabilities",
+           "success_probability"]

@@ -17,6 +17,7 @@ With a noise model ``auto`` always means gate level (noise needs gates).
 
 from __future__ import annotations
 
+import importlib.util
 import math
 from dataclasses import dataclass
 from functools import cached_property
@@ -73,10 +74,20 @@ class BackendLimits:
         return parse_noise_cached(self.noise_model)
 
 
+def aer_installed() -> bool:
+    """Whether qiskit-aer (CPU or GPU build) is importable."""
+    return importlib.util.find_spec("qiskit_aer") is not None
+
+
 def choose_backend(circuit_qubits: int, limits: BackendLimits) -> tuple[str, str]:
     """``auto`` by width: gate-level statevector when the circuit fits
-    ``gate_level_max_qubits``, else the emulator; returns (backend name, reason)."""
+    ``gate_level_max_qubits`` (and qiskit-aer is installed), else the emulator;
+    returns (backend name, reason)."""
     limit = limits.gate_level_max_qubits
+    if circuit_qubits <= limit and not aer_installed():
+        return AUTO_EMULATOR, (f"the {circuit_qubits}-qubit circuit fits gate_level_max_qubits "
+                               f"= {limit}, but qiskit-aer is not installed: emulated "
+                               f"({AUTO_EMULATOR})")
     if circuit_qubits <= limit:
         return "aer-statevector", (f"the {circuit_qubits}-qubit circuit fits "
                                    f"gate_level_max_qubits = {limit}: gate-level statevector")

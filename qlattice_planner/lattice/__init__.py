@@ -12,19 +12,19 @@ May import: nothing
 """
 
 from .model import (
-                    MAX_CONFIGURATIONS,
-                    MAX_PRIMITIVE_STEP_CELLS,
-                    Cell,
-                    Configuration,
-                    Lattice,
-                    MotionPrimitive,
-                    Pose,
-                    PrimitiveSet,
-                    bits_for,
-                    default_swept_cells,
-                    make_primitive,
-                    polyline_cells,
-                    straight_poses,
+    MAX_CONFIGURATIONS,
+    MAX_PRIMITIVE_STEP_CELLS,
+    Cell,
+    Configuration,
+    Lattice,
+    MotionPrimitive,
+    Pose,
+    PrimitiveSet,
+    bits_for,
+    default_swept_cells,
+    make_primitive,
+    polyline_cells,
+    straight_poses,
 )
 from .tables import LatticeTables, build_tables, occupancy_grid
 

@@ -17,13 +17,13 @@ from .geometry import path_length_m, path_poses, trajectory_poses
 from .options import MapPlanError, MapPlanOptions, Pose2D, ProgressInfo, ResolutionPolicy
 from .planner import plan_on_map
 from .report import (
-                     Fallback,
-                     MapPlanResult,
-                     MapPlanStatus,
-                     MapPlanTimes,
-                     ReachabilityCheck,
-                     RunReport,
-                     SegmentReport,
+    Fallback,
+    MapPlanResult,
+    MapPlanStatus,
+    MapPlanTimes,
+    ReachabilityCheck,
+    RunReport,
+    SegmentReport,
 )
 
 __all__ = ["Fallback", "MapPlanError", "MapPlanOptions", "MapPlanResult", "MapPlanStatus",

@@ -13,12 +13,12 @@ May import: nothing
 """
 
 from .lattice_builder import (
-                       LatticeGrid,
-                       downsample_any,
-                       inflate_mask,
-                       map_to_occupied,
-                       occupied_map_cells,
-                       window,
+    LatticeGrid,
+    downsample_any,
+    inflate_mask,
+    map_to_occupied,
+    occupied_map_cells,
+    window,
 )
 from .map_server import MapError, load_map_image, load_map_yaml, save_map_yaml
 from .model import MapData

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..backends.auto import aer_installed
 from ..lattice import PrimitiveSet
 from ..mapplan import MapPlanOptions
 from ..params import ALIASES, GRID_PARAMETERS, PARAMETERS, Param, config_dir
@@ -107,7 +108,7 @@ class Settings:
             gate_level_max_seconds=v["gate_level_max_seconds"], max_memory_mb=v["max_memory_mb"],
             counting_qubits=v["counting_qubits"], device=v["device"],
             noise_model=v["noise_model"])
-        if config.backend in ("auto", "aer-statevector"):
+        if config.backend == "aer-statevector" or (config.backend == "auto" and aer_installed()):
             from ..backends.aer import DeviceError, resolve_device
             try:
                 resolve_device(config.device)
