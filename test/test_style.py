@@ -18,3 +18,13 @@ def test_ruff_is_clean():
                            "benchmarks", "tools", "test"], cwd=ROOT, capture_output=True,
                           text=True, timeout=120)
     assert proc.returncode == 0, proc.stdout[-4000:]
+
+
+#: Longest module of the package (lines): one idea per module.
+MAX_MODULE_LINES = 600
+
+
+def test_no_module_is_over_600_lines():
+    long = {str(p.relative_to(ROOT)): n for p in (ROOT / "qlattice_planner").rglob("*.py")
+            if (n := len(p.read_text().splitlines())) > MAX_MODULE_LINES}
+    assert not long, long
