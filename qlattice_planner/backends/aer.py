@@ -82,6 +82,7 @@ class _AerGateLevelBackend(Backend):
 
     fidelity = Fidelity.GATE_LEVEL
     method = "statevector"
+    oracle: Oracle  # always built (or given) in __init__
 
     def __init__(self, scenario: Scenario, oracle: Oracle | None = None, device: str = "CPU",
                  cost_below: float | None = None) -> None:
@@ -264,6 +265,7 @@ class QiskitBackend(Backend):
     """Run the full gate-level circuit on a Qiskit BackendV2 or through a SamplerV2."""
 
     fidelity = Fidelity.GATE_LEVEL
+    oracle: Oracle  # always built (or given) in __init__
 
     def __init__(self, scenario: Scenario, target: Any, oracle: Oracle | None = None,
                  optimization_level: int = 1, cost_below: float | None = None) -> None:

@@ -125,7 +125,7 @@ def make_backend(name: str, scenario: Scenario, limits: BackendLimits,
     backend.requested = name
     backend.reason = reason
     if spec is not None:
-        backend.noise = {**spec.to_dict(), "simulation": "every error probability is 0: the "
+        backend.zero_noise = {**spec.to_dict(), "simulation": "every error probability is 0: the "
                          "noiseless simulation, exactly (same seed, same counts)"}
     return backend
 

@@ -108,8 +108,9 @@ class Backend(ABC):
     fidelity: Fidelity = Fidelity.GATE_LEVEL
     #: True when the backend simulates a noise model (:mod:`.noisy`).
     noisy: bool = False
-    #: The noise model as run, echoed in results (None: noiseless, no model given).
-    noise: dict | None = None
+    #: A noise model asked for whose every probability is 0 (the noiseless simulation
+    #: runs); :attr:`noise` echoes it.
+    zero_noise: dict | None = None
     #: The gate-level oracle the backend runs or emulates (None: no circuit is built).
     oracle: Oracle | None = None
     #: Grover iterations the simulator itself ran so far (later runs may continue
@@ -136,6 +137,11 @@ class Backend(ABC):
     def qubits(self) -> int:
         """Alias of :attr:`circuit_qubits`."""
         return self.circuit_qubits
+
+    @property
+    def noise(self) -> dict | None:
+        """The noise model as run, echoed in results (None: noiseless, no model given)."""
+        return self.zero_noise
 
     @property
     def classical_inputs(self) -> list[str]:

@@ -163,6 +163,7 @@ class AerCompiledBackend(_EmulatedBackend):
     """``aer-compiled``: the marked set from the bit-level run of the gate-level oracle."""
 
     name = "aer-compiled"
+    oracle: Oracle  # always built (or given) in __init__
 
     def __init__(self, scenario: Scenario, oracle: Oracle | None = None,
                  cost_below: float | None = None) -> None:

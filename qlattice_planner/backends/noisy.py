@@ -424,6 +424,8 @@ class DeviceNoiseBackend(NoisyAerBackend):
         return device_gate_error(self.target_backend)
 
     def _readout(self, label: str, saved_qubits: dict | None) -> list:
+        if saved_qubits is None:  # _circuit below always gives them for device circuits
+            raise ValueError("device circuits record the physical qubit of each save")
         return [self.readout_matrices.get(q) for q in saved_qubits[label]]
 
     def _readout_error(self, saved_qubits: dict | None):

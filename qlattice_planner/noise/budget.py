@@ -23,9 +23,10 @@ flip probabilities of the qubit's confusion matrix.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 
+import numpy as np
 from qiskit import QuantumCircuit
 
 from .spec import NoiseSpec
@@ -118,7 +119,7 @@ def device_gate_error(backend) -> GateError:
     return error
 
 
-def confusion_flip(matrices: dict[int, Sequence[Sequence[float]]]) -> ReadoutError:
+def confusion_flip(matrices: Mapping[int, np.ndarray | Sequence[Sequence[float]]]) -> ReadoutError:
     """Mean flip probability of each qubit's confusion matrix (0 where none)."""
     def error(q: int) -> float:
         m = matrices.get(q)

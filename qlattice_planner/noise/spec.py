@@ -88,7 +88,7 @@ def _probability(term: str, text: str) -> float:
 
 
 def _terms(texts: Iterable[str]) -> list[str]:
-    out = []
+    out: list[str] = []
     for text in texts:
         out.extend(t for t in text.replace(";", " ").split() if t)
     return out

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 
@@ -267,8 +268,7 @@ def _improve(search: _Search) -> None:
             return
         search.circuit_qubits = max(search.circuit_qubits, runner.circuit_qubits)
         search.simulated_qubits = max(search.simulated_qubits, runner.simulated_qubits)
-        if not search.bbht(lambda t, shots, runner=runner, bound=bound:
-                           search.attempt(t, shots, runner, bound)):
+        if not search.bbht(partial(search.attempt, runner=runner, cost_below=bound)):
             search.message = (f"no trajectory cheaper than {bound:.6g} found within the BBHT "
                               f"bound: optimal with high probability")
             return

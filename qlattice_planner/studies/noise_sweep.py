@@ -14,6 +14,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -25,6 +26,9 @@ from ..noise.stats import Verdict, from_trajectories, verdict, wilson, z_value
 from ..planning.bbht import optimal_iterations
 from ..quantum.oracle import Oracle, build_oracle
 from ..scenario import Scenario
+
+if TYPE_CHECKING:
+    from ..quantum.grover import IterationBlock
 
 #: Default P2 grid: a log grid from 1e-5 to 1e-1.
 GRID_LOW, GRID_HIGH = 1e-5, 1e-1
@@ -164,7 +168,7 @@ class NoiseSweep:
         self.device = device
         self.simulation = simulation
         self.baseline = baseline(scenario, self.oracle, self.iterations)
-        self._block = None
+        self._block: IterationBlock | None = None  # the cx+u iteration, built once
         self._points: dict[str, NoisyPoint] = {}
 
     @property
