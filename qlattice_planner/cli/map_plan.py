@@ -15,6 +15,7 @@ import math
 import statistics
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..mapplan import MapPlanError, MapPlanOptions, MapPlanResult, Pose2D, ResolutionPolicy, plan_on_map
 from ..maps import MapError, load_map_yaml, load_movingai_map, map_to_occupied
@@ -24,6 +25,9 @@ from ..scenario import load_primitive_file
 from .args import check_written, param_option, plot_file, positive_float
 from .config import planner_config
 from .output import UsageError, print_json
+
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
 
 def _pose(text: str) -> tuple[float, ...]:
@@ -86,21 +90,22 @@ class _Progress:
     """tqdm bar of the distance left (cost-to-go), on stderr, only on a terminal."""
 
     def __init__(self, enabled: bool) -> None:
-        self.bar = None
+        self.bar: tqdm | None = None
         self.enabled = enabled
 
     def __call__(self, info) -> None:
         if not self.enabled:
             return
-        if self.bar is None:
+        bar = self.bar
+        if bar is None:
             from tqdm import tqdm
-            self.bar = tqdm(total=round(info.cost_to_go_start_m, 2), unit="m", file=sys.stderr,
-                            desc="plan", leave=False, dynamic_ncols=True)
+            bar = self.bar = tqdm(total=round(info.cost_to_go_start_m, 2), unit="m",
+                                  file=sys.stderr, desc="plan", leave=False, dynamic_ncols=True)
         done = round(max(0.0, info.cost_to_go_start_m - info.distance_left_m), 2)
-        self.bar.n = min(done, self.bar.total)
-        self.bar.set_postfix_str(f"segments {info.segments_done}, "
-                                 f"{info.distance_left_m:.2f} m left")
-        self.bar.refresh()
+        bar.n = min(done, bar.total)
+        bar.set_postfix_str(f"segments {info.segments_done}, "
+                            f"{info.distance_left_m:.2f} m left")
+        bar.refresh()
 
     def close(self) -> None:
         if self.bar is not None:

@@ -42,6 +42,7 @@ def cmd_solutions(scenario: Scenario, args) -> int:
           f"search space {enum.search_space}, {enum.num_solutions} valid sequences")
     for codes in enum.solutions:
         traj = scenario.follow(codes)
+        assert traj is not None  # the enumeration lists valid sequences only
         print(f"  codes {codes}  ->  {len(traj.codes)} primitives, cost {traj.cost:.3f}, "
               f"end {_configs(scenario, traj.configurations)[-1]}")
     return 0

@@ -90,6 +90,14 @@ def goal_region(grid: LatticeGrid, primitives: PrimitiveSet, goal: Pose2D,
     return GoalRegion(cells, classes, len(classes) == n, (gx, gy))
 
 
+def _heading_class(primitives: PrimitiveSet, yaw_rad: float) -> int:
+    """The class nearest ``yaw_rad`` on a lattice with headings."""
+    c = primitives.nearest_heading_class(yaw_rad)
+    if c is None:
+        raise ValueError("the primitive set has no class headings")
+    return c
+
+
 def start_class(primitives: PrimitiveSet, start: Pose2D, h: np.ndarray,
                 cell: tuple[int, int], chosen: int | None) -> tuple[int, str]:
     """Class of the start configuration and a note ("" when nothing was assumed).
@@ -103,7 +111,7 @@ def start_class(primitives: PrimitiveSet, start: Pose2D, h: np.ndarray,
     if not primitives.has_headings:
         return 0, ""
     if start.yaw_rad is not None:
-        return primitives.nearest_heading_class(start.yaw_rad), ""
+        return _heading_class(primitives, start.yaw_rad), ""
     x, y = cell
     best, direction = math.inf, 0.0
     height, width = h.shape
@@ -114,6 +122,6 @@ def start_class(primitives: PrimitiveSet, start: Pose2D, h: np.ndarray,
                 slope = (h[ny, nx] - h[y, x]) / math.hypot(dx, dy)
                 if slope < best:
                     best, direction = slope, math.atan2(dy, dx)
-    c = primitives.nearest_heading_class(direction)
+    c = _heading_class(primitives, direction)
     return c, (f"start yaw not given: heading {primitives.classes[c]} "
                f"({math.degrees(primitives.class_headings_rad[c]):.1f} deg) toward the goal assumed")

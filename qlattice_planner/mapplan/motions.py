@@ -58,7 +58,7 @@ class MoveTable:
         free = ~self.occupied
         ok = np.ones((h, w), dtype=bool)
         extra = np.zeros((h, w), dtype=np.float64)
-        weighted = self.cell_cost is not None and self.cost_weight > 0
+        cell_cost = self.cell_cost if self.cost_weight > 0 else None  # weighted costs
         for cx, cy in tuple(prim.cells) + ((prim.dx, prim.dy),):
             shifted = np.zeros((h, w), dtype=bool)
             # shifted[y, x] = free[y + cy, x + cx] where inside
@@ -68,8 +68,8 @@ class MoveTable:
             xs2 = slice(max(0, cx), min(w, w + cx))
             if ys.start < ys.stop and xs.start < xs.stop:
                 shifted[ys, xs] = free[ys2, xs2]
-                if weighted and (cx, cy) in prim.cells:
-                    extra[ys, xs] += self.cell_cost[ys2, xs2]
+                if cell_cost is not None and (cx, cy) in prim.cells:
+                    extra[ys, xs] += cell_cost[ys2, xs2]
             ok &= shifted
         cost = np.where(ok, prim.cost + self.cost_weight * extra, 0.0)
         return Move(code, prim, ok, cost)

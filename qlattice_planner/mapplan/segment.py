@@ -196,6 +196,8 @@ def _best(scen: Scenario, result: PlanResult, value: Callable[[Configuration], f
         if not sample.valid:
             continue
         traj = scen.follow(sample.codes)
+        if traj is None:  # a valid sample always decodes
+            continue
         ends_in_goal = [p for p in _prefixes(scen, traj)
                         if scen.goal_mask[scen.lattice.index(p.configurations[-1])]]
         for cand in ends_in_goal or [traj]:
