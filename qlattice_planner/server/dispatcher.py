@@ -137,6 +137,7 @@ class Dispatcher:
                 if self._stopping:
                     return
                 ticket, self._pending = self._pending, None
+                assert ticket is not None  # the wait above ends with one unless stopping
                 self._running = ticket
             ticket.started = time.monotonic()
             try:
@@ -163,6 +164,7 @@ class Dispatcher:
             if state.error is not None:
                 return Outcome(ticket, ErrorCode.INVALID_MAP, f"the last map was rejected: {state.error}",
                                map_version=state.version)
+            assert state.grid is not None  # ready and no error: the grid is built
             version, settings, memory_mb = self._settings()
             self.worker.set_memory_limit(memory_mb)
             self.worker.set_map(state.version, state.grid)

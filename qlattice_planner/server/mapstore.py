@@ -117,8 +117,11 @@ class MapStore:
                 if self._stopping:
                     return
                 todo, self._todo = self._todo, None
+            assert todo is not None  # the wait above ends with one unless stopping
             t0 = time.perf_counter()
             try:
+                # set_map schedules a build only for a map without an error
+                assert todo.map_data is not None and todo.params is not None
                 grid, error = build_grid(todo.map_data, todo.params), None
             except MapError as exc:
                 grid, error = None, str(exc)

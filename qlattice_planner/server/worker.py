@@ -27,7 +27,11 @@ import threading
 import time
 from collections.abc import Callable
 from enum import Enum
+from functools import partial
+from multiprocessing.connection import Connection
+from multiprocessing.process import BaseProcess
 
+from ..maps.lattice_builder import LatticeGrid
 from ..results import ErrorCode
 from .job import JobResult, PlanJob
 
@@ -123,11 +127,16 @@ def _worker_main(conn, cancel, memory_limit_mb: float) -> None:
             result = JobResult(job.request_id, job.map_version, job.settings_version, ErrorCode.UNKNOWN,
                                f"the worker holds map version {version}, not {job.map_version}")
         else:
-            result = run_job(grid, job, lambda job=job: cancel.value == job.request_id)
+            result = run_job(grid, job, partial(_is_canceled, cancel, job.request_id))
         try:
             conn.send(("result", result))
         except (BrokenPipeError, OSError):
             return
+
+
+def _is_canceled(cancel, request_id: int) -> bool:
+    """True once the parent set the shared cancel flag to this request."""
+    return bool(cancel.value == request_id)
 
 
 def describe_exit(exitcode: int | None) -> str:
@@ -156,9 +165,9 @@ class PlannerWorker:
         self._ctx.set_forkserver_preload(PRELOAD)
         self.memory_limit_mb = float(memory_limit_mb)
         self._cancel = self._ctx.Value("q", -1, lock=False)
-        self._proc = None
-        self._conn = None
-        self._map = None                 # (version, grid) to send to a worker
+        self._proc: BaseProcess | None = None
+        self._conn: Connection | None = None
+        self._map: tuple[int, LatticeGrid] | None = None   # (version, grid) to send to a worker
         self._sent_version: int | None = None
         self.state = WorkerState.STOPPED
         self.info: dict = {}
@@ -166,6 +175,12 @@ class PlannerWorker:
         self._ready_lock = threading.Lock()
 
     # ------------------------------------------------------------------ process
+
+    def _started(self) -> tuple[BaseProcess, Connection]:
+        """The process and pipe of the worker that :meth:`start` started."""
+        if self._proc is None or self._conn is None:
+            raise RuntimeError("no planning process was started")
+        return self._proc, self._conn
 
     def start(self) -> None:
         """Start a worker process (returns at once; :meth:`wait_ready` waits for it)."""
@@ -188,16 +203,17 @@ class PlannerWorker:
             with self._ready_lock:  # one reader of the pipe at a time (any thread may wait)
                 if self.state is not WorkerState.STARTING:
                     return True
-                if self._conn.poll(POLL_S):
+                proc, conn = self._started()
+                if conn.poll(POLL_S):
                     try:
-                        kind, info = self._conn.recv()
+                        kind, info = conn.recv()
                     except (EOFError, OSError):
                         return False
                     if kind == "ready":
                         self.info = info
                         self.state = WorkerState.READY
                         return True
-                if not self._proc.is_alive():
+                if not proc.is_alive():
                     return False
             time.sleep(POLL_S)
         return False
@@ -234,7 +250,7 @@ class PlannerWorker:
 
     # ------------------------------------------------------------------ jobs
 
-    def set_map(self, version: int, grid) -> None:
+    def set_map(self, version: int, grid: LatticeGrid) -> None:
         """The lattice grid of a map version; sent to the worker with the next job."""
         self._map = (version, grid)
 
@@ -267,11 +283,12 @@ class PlannerWorker:
                                   "process was starting")
             raise WorkerError(ErrorCode.UNKNOWN, f"the planning process did not start: {reason}")
         self._cancel.value = -1
+        proc, conn = self._started()
         try:
             if self._sent_version != job.map_version:
-                self._conn.send(("map", self._map[0], self._map[1]))
+                conn.send(("map", self._map[0], self._map[1]))
                 self._sent_version = job.map_version
-            self._conn.send(("job", job))
+            conn.send(("job", job))
         except (BrokenPipeError, OSError):
             reason = self._death_reason()
             self.restart()
@@ -280,15 +297,15 @@ class PlannerWorker:
         canceled_at = None
         while True:
             try:
-                if self._conn.poll(POLL_S):
-                    kind, result = self._conn.recv()
+                if conn.poll(POLL_S):
+                    kind, result = conn.recv()
                     self.state = WorkerState.READY
                     if canceled_at is not None:
                         raise WorkerError(ErrorCode.CANCELED, "canceled")
                     return result
             except (EOFError, OSError):
                 pass
-            if not self._proc.is_alive():
+            if not proc.is_alive():
                 raise self._died(job)
             now = time.monotonic()
             if deadline is not None and now >= deadline:
@@ -311,7 +328,7 @@ class PlannerWorker:
 
     def _died(self, job: PlanJob) -> WorkerError:
         reason = self._death_reason()
-        exitcode = self._proc.exitcode
+        exitcode = self._started()[0].exitcode
         self.restart()
         limit = self.info.get("limit_vm_mb")
         if exitcode in (-signal.SIGABRT, -signal.SIGKILL, -signal.SIGSEGV) and limit:
