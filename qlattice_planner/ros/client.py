@@ -17,6 +17,7 @@ import random
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import rclpy
 from builtin_interfaces.msg import Time as TimeMsg
@@ -58,7 +59,9 @@ def ros_environment(env: dict | None = None, domain_id: int | None = None) -> di
 
 @dataclass
 class Received:
-    msg: object
+    """One message as it arrived (a Path, String or MarkerArray) and its perf_counter time."""
+
+    msg: Any
     t: float
 
 
@@ -89,7 +92,7 @@ class PlannerClient:
         self.node.create_subscription(MarkerArray, f"{node_name}/lattice_markers",
                                       lambda m: self._record(self.markers, m), latched)
         self._params: AsyncParameterClient | None = None
-        self._action = None
+        self._action: ActionClient | None = None
         self._lifecycle: dict = {}
         self.clock_pub = self.node.create_publisher(Clock, "/clock", 10)
 
@@ -327,7 +330,8 @@ def _named(name: str, value):
     return ParameterMsg(name=name, value=value)
 
 
-def cell_center(ix: int, iy: int, resolution: float, origin: tuple[float, float] = (0.0, 0.0)):
+def cell_center(ix: int, iy: int, resolution: float,
+                origin: tuple[float, float] = (0.0, 0.0)) -> tuple[float, float]:
     """World position of a lattice cell centre (lattice resolution = map resolution)."""
     return origin[0] + (ix + 0.5) * resolution, origin[1] + (iy + 0.5) * resolution
 

@@ -112,8 +112,9 @@ def run(args) -> int:
         occupied[y, x] = True
     origin = (0.0, 0.0)
     map_data = occupied_to_map(occupied, args.resolution, origin, args.frame)
-    start_xy = cell_center(*args.start, args.resolution, origin)
-    goal_xy = cell_center(*args.goal, args.resolution, origin)
+    (sx, sy), (gx, gy) = args.start, args.goal
+    start_xy = cell_center(sx, sy, args.resolution, origin)
+    goal_xy = cell_center(gx, gy, args.resolution, origin)
 
     client = PlannerClient(args.namespace, client_name="qlattice_planner_demo")
     try:
@@ -127,8 +128,9 @@ def run(args) -> int:
         if not client.send_map(map_to_occupancy_grid(map_data), timeout_s=args.timeout):
             print("qlattice_planner_demo: the node did not acknowledge the map", file=sys.stderr)
             return 1
-        client.send_start(*start_xy, frame_id=args.frame)
-        status, path = client.request(*goal_xy, frame_id=args.frame, timeout_s=args.timeout)
+        client.send_start(start_xy[0], start_xy[1], frame_id=args.frame)
+        status, path = client.request(goal_xy[0], goal_xy[1], frame_id=args.frame,
+                                      timeout_s=args.timeout)
         client.spin_for(0.2)  # the markers of the plan
         markers = client.markers[-1].msg if client.markers else None
     finally:

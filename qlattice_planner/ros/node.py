@@ -117,7 +117,7 @@ class PlannerNode(LifecycleNode):
         self._grid_markers: tuple[int, MarkerArray, float] | None = None
         self._dispatcher: Dispatcher | None = None
         self._inputs: list = []  # our subscriptions (rclpy keeps its own _subscriptions)
-        self._action_server = None
+        self._action_server: ActionServer | None = None
         self._path_pub = self._status_pub = self._marker_pub = None
         self._group = ReentrantCallbackGroup()
         self._topics = MutuallyExclusiveCallbackGroup()
@@ -292,13 +292,16 @@ class PlannerNode(LifecycleNode):
     # ----------------------------------------------------------------- map and start
 
     def _on_map(self, msg: OccupancyGrid) -> None:
+        maps = self._maps
+        if maps is None:  # a map still in flight while the node is cleaned up
+            return
         params = self._grid_parameters()
         try:
             map_data = occupancy_grid_to_map(msg)
         except RequestError as exc:
-            self._maps.set_map(None, params, error=exc.message)
+            maps.set_map(None, params, error=exc.message)
             return
-        self._maps.set_map(map_data, params)
+        maps.set_map(map_data, params)
 
     def _on_map_built(self, state: MapState) -> None:
         """On the map thread: log, and publish the lattice (or clear it for a bad map)."""
@@ -314,6 +317,7 @@ class PlannerNode(LifecycleNode):
             self._publish(self._marker_pub, MarkerArray(markers=[clear]))
             return
         grid, m = state.grid, state.map_data
+        assert m is not None  # a grid is only ever built from a map
         log.info(f"map {m.width}x{m.height} @ {m.resolution_m:g} m -> lattice {grid.width}x"
                  f"{grid.height} @ {grid.lattice_resolution_m:g} m, {int(grid.occupied.sum())} "
                  f"occupied cells, in {1e3 * state.build_time_s:.1f} ms (version {state.version})")
@@ -322,10 +326,12 @@ class PlannerNode(LifecycleNode):
         self._publish(self._marker_pub, markers)
 
     def _set_start(self, pose, frame_id: str, topic: str) -> None:
+        start: PlanarPose | RequestError
         try:
-            start: PlanarPose | RequestError = pose_to_planar(pose, frame_id, "start")
-            for note in start.notes:
+            planar = pose_to_planar(pose, frame_id, "start")
+            for note in planar.notes:
                 self.get_logger().warning(note)
+            start = planar
         except RequestError as exc:
             start = exc
             self.get_logger().error(f"start from {topic}: {exc.message}")
@@ -368,7 +374,11 @@ class PlannerNode(LifecycleNode):
             return req
         ticket.start = Pose2D(start_pose.x, start_pose.y, start_pose.yaw)
         ticket.goal = Pose2D(goal_pose.x, goal_pose.y, goal_pose.yaw)
-        self._dispatcher.submit(ticket)
+        dispatcher = self._dispatcher
+        if dispatcher is None:  # a goal still in flight while planning stops (shutdown)
+            self._on_outcome(Outcome(ticket, ErrorCode.CANCELED, "the planner is shutting down"))
+            return req
+        dispatcher.submit(ticket)
         return req
 
     def _check(self, req: Request, s: Settings, start, start_frame):
