@@ -428,7 +428,9 @@ class PlannerNode(LifecycleNode):
             with self._lock:
                 start, start_frame = self._start, self._start_frame
         req = self._request("action", goal.goal, start, start_frame, goal_handle, refused)
-        while not req.done.wait(0.02):
+        done = req.done
+        assert done is not None  # _request gives every action request its event
+        while not done.wait(0.02):
             if goal_handle.is_cancel_requested and self._dispatcher is not None:
                 self._dispatcher.cancel(req.request_id, "canceled by the action client")
             if not rclpy.ok(context=self.context):
