@@ -65,7 +65,8 @@ setup(
         "gpu": ["qiskit-aer-gpu>=0.15"],
         # Offline fake IBM devices (coupling maps, noise models) for noisy execution.
         "noise": ["qiskit-ibm-runtime>=0.30"],
-        "test": ["pytest>=8", "hypothesis>=6", "ruff", "colcon-common-extensions", "colcon-ros"],
+        "test": ["pytest>=8", "hypothesis>=6", "ruff", "mypy", "types-PyYAML",
+                 "colcon-common-extensions", "colcon-ros"],
     },
     zip_safe=True,
     maintainer="qlattice_planner developers",

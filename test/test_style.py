@@ -1,5 +1,7 @@
-"""PEP 8 and common bug patterns (ruff, configured in ruff.toml) over the whole tree."""
+"""PEP 8 and common bug patterns (ruff, configured in ruff.toml) over the whole tree, and
+the package's types (mypy, configured in mypy.ini)."""
 
+import importlib.util
 import shutil
 import subprocess
 import sys
@@ -18,3 +20,13 @@ def test_ruff_is_clean():
                            "benchmarks", "tools", "test"], cwd=ROOT, capture_output=True,
                           text=True, timeout=120)
     assert proc.returncode == 0, proc.stdout[-4000:]
+
+
+def test_mypy_is_clean():
+    """mypy from the repository root (it reads mypy.ini) in this interpreter's environment,
+    so that it sees the packages the suite runs with; it caches in .mypy_cache."""
+    if importlib.util.find_spec("mypy") is None:
+        pytest.skip("mypy is not installed (it is in the test extra)")
+    proc = subprocess.run([sys.executable, "-m", "mypy"], cwd=ROOT, capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 0, (proc.stdout + proc.stderr)[-4000:]
