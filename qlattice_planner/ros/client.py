@@ -177,11 +177,6 @@ class PlannerClient:
         self.goal_pub.publish(msg)
         return t
 
-    def wait_statuses(self, count: int, timeout_s: float = 30.0) -> list[dict]:
-        """Wait until ``count`` statuses in total have arrived; all of them, parsed."""
-        self.spin_until(lambda: len(self.statuses) >= count, timeout_s)
-        return [json.loads(r.msg.data) for r in self.statuses]
-
     def request(self, x: float, y: float, timeout_s: float = 30.0, **goal_kwargs) -> tuple[dict, Path | None]:
         """Send one goal, wait for its status (and its Path when the code is NONE)."""
         n_status, n_path = len(self.statuses), len(self.paths)
