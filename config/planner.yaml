@@ -16,6 +16,10 @@
     planner_id: GridBased             # ComputePathToPose planner_id accepted ("" also plans)
     map_topic: map                    # OccupancyGrid: map_server map or global_costmap/costmap
     map_frame: map                    # frame of map, start and goal (no tf2 in this node)
+    goal_topic: goal_pose             # PoseStamped goals planned from the last start ("": off);
+                                      # off by default in Nav2 mode (planner_plugins given)
+    expected_planner_frequency: 1.0   # Nav2's: action requests slower than 1/this are warned
+                                      # about (0.0: no warnings, warned at configure)
     # the lattice
     primitives_file: primitives/nav2/5cm_resolution_0.5m_turning_radius_diff.json
                                       # relative: to the package's config folder

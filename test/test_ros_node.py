@@ -240,7 +240,7 @@ def test_invalid_map(node, kind):
 def test_goal_failures_then_the_node_still_plans(node):
     node.expect_failure("GOAL_OUTSIDE_MAP", goal=(10, 0), needle="outside")
     node.expect_failure("GOAL_OUTSIDE_MAP", pose=_goal_pose(float("nan"), 1.0), needle="not finite")
-    node.expect_failure("GOAL_OUTSIDE_MAP", pose=_goal_pose(0.7, 2.7, q=(0, 0, 0, 0)),
+    node.expect_failure("INVALID_POSE", pose=_goal_pose(0.7, 2.7, q=(0, 0, 0, 0)),
                         needle="zero")
     node.expect_failure("FRAME_MISMATCH", pose=_goal_pose(*xy(GOAL), frame="odom"), needle="odom")
     # an unnormalised quaternion is normalised, with a warning in the status
@@ -355,50 +355,69 @@ def test_action_failure_codes(node, goal_kwargs, code, needle):
     assert len(result.path.poses) == 0
 
 
-#: A request that takes many seconds whatever the seed: the reference primitives at depth 4
-#: (22 circuit qubits) on aer-mps (building and routing the circuit alone takes seconds).
-SLOW = dict(backend="aer-mps", depth=4)
+#: A request that takes seconds whatever the seed: a 4 x 200 corridor whose goal 195 cells
+#: away takes at least 22 segments (no primitive moves more than 3 cells, depth 3), each
+#: at least one gate-level Grover search on aer-statevector (28-33 segments, 4-7 s idle).
+CORRIDOR_H = 200
+CORRIDOR_GOAL = (1, CORRIDOR_H - 5)
+SLOW = dict(backend="aer-statevector", depth=3, goal_tolerance=0.0)
+
+
+def corridor_map(obstacles=()) -> OccupancyGrid:
+    return reference_map(obstacles, height=CORRIDOR_H)
 
 
 def test_action_cancel_and_preemption(node):
-    """A slow gate-level request (aer-mps, depth 4): cancelled by the client -> CANCELED;
-    preempted by a newer goal -> aborted with the reason; the newer one succeeds."""
+    """A slow gate-level request (the corridor): cancelled by the client -> CANCELED within
+    the cancel grace; preempted by a newer goal -> aborted with the reason; the newer one
+    succeeds."""
     c = node.client
     try:
+        assert c.send_map(corridor_map())
         node.set(planning_timeout=60.0, **SLOW)
-        handle = c.send_action_goal(*xy(GOAL))
-        c.spin_for(0.3)
+        handle = c.send_action_goal(*xy(CORRIDOR_GOAL))
+        c.spin_for(0.5)
         t0 = time.perf_counter()
         c.cancel_action(handle)
         status, result = c.action_result(handle)
         assert status == GoalStatus.STATUS_CANCELED, result.error_msg
         assert "CANCELED" in result.error_msg and time.perf_counter() - t0 < 3.0
-        first = c.send_action_goal(*xy(GOAL))
-        c.spin_for(0.3)
-        node.set(backend="auto", depth=3)
-        second = c.send_action_goal(*xy(GOAL))
+        first = c.send_action_goal(*xy(CORRIDOR_GOAL))
+        c.spin_for(0.5)
+        second = c.send_action_goal(*xy((1, 5)))
         status, result = c.action_result(first)
         assert status == GoalStatus.STATUS_ABORTED and "superseded" in result.error_msg
-        status, result = c.action_result(second)
+        status, result = c.action_result(second, timeout_s=60.0)
         assert status == GoalStatus.STATUS_SUCCEEDED, result.error_msg
     finally:
         node.set(backend="auto", depth=3, planning_timeout=5.0)
+        node.restore()
 
 
 # --------------------------------------------------------------------------- the worker
 
 
 def test_timeout_stops_a_long_gate_level_attempt_and_the_node_goes_on(node):
+    """The corridor with planning_timeout 1 s: TIMEOUT answered within the limit + 0.25 s
+    (the planning process's own time; the client's round trip adds DDS), the message
+    names the limit and where the time went; the next request is planned at once by the
+    warm spare."""
     c = node.client
     try:
+        assert c.send_map(corridor_map())
         node.set(planning_timeout=1.0, **SLOW)
         t0 = time.perf_counter()
-        status = node.expect_failure("TIMEOUT")
-        assert status["planning_time_s"] < 1.0 + 1.0, status   # killed at the limit
-        assert time.perf_counter() - t0 < 1.0 + 4.0, status    # and answered at once
-        assert "stopped and restarted" in status["error_msg"]
+        status = node.expect_failure("TIMEOUT", goal=CORRIDOR_GOAL)
+        assert status["planning_time_s"] <= 1.0 + 0.25, status
+        assert time.perf_counter() - t0 < 1.0 + 4.0, status
+        assert "planning_timeout 1 s reached" in status["error_msg"], status
+        assert "planning" in status["error_msg"] and "queued" in status["error_msg"]
+        status, _ = c.request(*xy((1, 5)), timeout_s=30.0)
+        assert status["error_code"] == "NONE", status
+        assert status["planning_time_s"] <= 1.0 + 0.25, status
     finally:
         node.set(backend="auto", depth=3, planning_timeout=5.0)
+        node.restore()
     status, path = c.request(*xy(GOAL), timeout_s=60.0)
     assert status["error_code"] == "NONE", status
 
@@ -450,25 +469,26 @@ def test_burst_of_50_goals_on_a_gate_level_backend(node):
 
 
 def test_map_replaced_mid_plan_is_never_used(node):
-    """A slow plan (aer-statevector at depth 4: 22 circuit qubits, seconds whatever the
-    seed) on the open map; a new map blocking column 0 above the start arrives meanwhile:
-    the result of the old map is dropped, the request is planned again on the new map, and
-    its Path avoids the new obstacles."""
+    """A slow plan on the open corridor (seconds whatever the seed); a new map blocking
+    column 0 above the start arrives meanwhile: the result of the old map is dropped,
+    the request is planned again on the new map, and its Path avoids the new obstacles."""
     c = node.client
-    blocked = [(0, 1), (0, 2), (0, 3), (0, 4)]
+    blocked = [(0, y) for y in range(1, 60)]
     try:
-        node.set(backend="aer-statevector", depth=4, planning_timeout=60.0)
+        assert c.send_map(corridor_map())
+        node.set(planning_timeout=60.0, **SLOW)
         n_status, n_paths = len(c.statuses), len(c.paths)
-        c.send_goal(*xy((0, 6)))
-        c.spin_for(0.4)
-        c.map_pub.publish(reference_map(blocked))
-        assert c.spin_until(lambda: len(c.statuses) > n_status, 90.0)
+        c.send_goal(*xy(CORRIDOR_GOAL))
+        c.spin_for(0.5)
+        assert len(c.statuses) == n_status, "the corridor plan must still be running"
+        c.map_pub.publish(corridor_map(blocked))
+        assert c.spin_until(lambda: len(c.statuses) > n_status, 120.0)
         status = json.loads(c.statuses[n_status].msg.data)
-        assert status["error_code"] in ("NONE", "NO_VALID_PATH", "CANCELED"), status
-        assert status["replans"] >= 1 or status["map_version"] >= 2, status
+        assert status["error_code"] in ("NONE", "CANCELED"), status
+        assert status["replans"] >= 1, status
         if status["error_code"] == "NONE":
             c.spin_until(lambda: len(c.paths) > n_paths, 5.0)
-            occ = np.zeros((H, W), dtype=bool)
+            occ = np.zeros((CORRIDOR_H, W), dtype=bool)
             for x, y in blocked:
                 occ[y, x] = True
             cells = path_cells(c.paths[n_paths].msg, LatticeGrid(occ, RES))

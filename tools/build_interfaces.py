@@ -3,8 +3,8 @@
 
     python3 tools/build_interfaces.py [--venv .venv] [--force]
 
-Nav2's ``nav2_msgs/action/ComputePathToPose`` is not on PyPI. ``interfaces/nav2_msgs`` holds its
-unchanged Nav2 Jazzy definition as an ament_cmake package; this script configures, builds and
+Nav2's planner actions ``nav2_msgs/action/ComputePathToPose`` and ``ComputePathThroughPoses`` are
+not on PyPI. ``interfaces/nav2_msgs`` holds their unchanged Nav2 Jazzy definitions as an ament_cmake package; this script configures, builds and
 installs it with cmake and the system C/C++ compiler into the virtual environment's prefix, where
 the ros-jazzy wheels keep their own files (``lib/`` for the shared libraries, ``site-packages``
 for the Python package, ``share/`` for the ament index and CMake configs). The wheels carry no
@@ -52,7 +52,7 @@ _ISOLATED_VARIABLES = ("PYTHONPATH", "PYTHONHOME", "LD_LIBRARY_PATH", "AMENT_PRE
 _PROBE = """\
 try:
     import nav2_msgs
-    from nav2_msgs.action import ComputePathToPose
+    from nav2_msgs.action import ComputePathThroughPoses, ComputePathToPose
 except Exception:
     print("")
 else:
@@ -189,7 +189,9 @@ def source_digest() -> str:
 def installed_module(venv: Path) -> Path | None:
     """The generated action module in the venv, None when it is not installed."""
     found = sorted(venv.glob(f"lib/python3*/site-packages/{PACKAGE}/action/_compute_path_to_pose.py"))
-    return found[0] if found else None
+    through = sorted(venv.glob(f"lib/python3*/site-packages/{PACKAGE}/action/"
+                               "_compute_path_through_poses.py"))
+    return found[0] if found and through else None
 
 
 def is_up_to_date(venv: Path) -> bool:
@@ -251,7 +253,10 @@ def _step(name: str, cmd: list[str], env: dict, log) -> None:
     log.write(f"\n$ {' '.join(cmd)}\n")
     log.flush()
     start = LOG.stat().st_size
+    began = time.perf_counter()
+    print(f"build_interfaces: {name} ...", end="", flush=True)
     rc = subprocess.run(cmd, env=env, stdout=log, stderr=subprocess.STDOUT, cwd=BUILD_DIR).returncode
+    print(f" {time.perf_counter() - began:.1f} s", flush=True)
     if rc != 0:
         log.flush()
         with LOG.open() as fh:
@@ -324,8 +329,9 @@ def ensure_interfaces(venv: Path, force: bool = False) -> Outcome:
     if real is not None:
         print(f"build_interfaces: using the installed nav2_msgs at {real.parent}", flush=True)
         return Outcome.REAL_NAV2_MSGS
-    print(f"build_interfaces: building the bundled {PACKAGE} (ComputePathToPose) into {venv}",
-          flush=True)
+    print(f"build_interfaces: building the bundled {PACKAGE} (ComputePathToPose, "
+          f"ComputePathThroughPoses) into {venv}: configure, build, install (about a minute "
+          "on 2 cores)", flush=True)
     seconds = build(venv)
     print(f"build_interfaces: {PACKAGE} built and installed in {seconds:.1f} s", flush=True)
     return Outcome.BUILT

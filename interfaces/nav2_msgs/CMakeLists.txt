@@ -1,4 +1,5 @@
-# nav2_msgs holding only Nav2 Jazzy's ComputePathToPose action (see SOURCES.md).
+# nav2_msgs holding only Nav2 Jazzy's planner actions, ComputePathToPose and
+# ComputePathThroughPoses (see SOURCES.md).
 cmake_minimum_required(VERSION 3.22)
 project(nav2_msgs)
 
@@ -12,6 +13,7 @@ find_package(action_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "action/ComputePathToPose.action"
+  "action/ComputePathThroughPoses.action"
   DEPENDENCIES builtin_interfaces geometry_msgs nav_msgs std_msgs action_msgs
 )
 

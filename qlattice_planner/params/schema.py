@@ -175,6 +175,12 @@ PARAMETERS: dict[str, Param] = _params(
           "(e.g. global_costmap/costmap)", non_empty=True, group=_LIFECYCLE),
     Param("map_frame", Kind.STR, "frame of the map; goals and starts must be in it",
           non_empty=True, group=_LIFECYCLE),
+    Param("goal_topic", Kind.STR, "PoseStamped topic whose goals are planned from the last "
+          "start (RViz's goal_pose; empty: no goal topic; off by default in Nav2 mode, where "
+          "bt_navigator consumes goal_pose)", group=_LIFECYCLE),
+    Param("expected_planner_frequency", Kind.FLOAT, "Nav2 planner_server's: an action "
+          "request slower than 1/this is warned about (0: no warning, warned at configure)",
+          low=0.0, high=1000.0, group=_LIFECYCLE),
     Param("primitives_file", Kind.STR, "primitive file (YAML, or a Nav2 lattice JSON); a "
           "relative path is resolved against the package's config folder", non_empty=True,
           alias="lattice_filepath", group=_LATTICE),

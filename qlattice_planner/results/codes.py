@@ -37,6 +37,8 @@ class ErrorCode(str, Enum):
     QUBIT_BUDGET = ("QUBIT_BUDGET", 200)          #: the circuit or its memory over a limit
     CANCELED = ("CANCELED", 200)                  #: canceled, superseded or shut down
     INVALID_PARAMETER = ("INVALID_PARAMETER", 200)
+    INVALID_POSE = ("INVALID_POSE", 200)          #: a pose no lattice can use (zero quaternion)
+    NO_VIAPOINTS_GIVEN = ("NO_VIAPOINTS_GIVEN", 200)  #: ComputePathThroughPoses without goals
 
     def __str__(self) -> str:
         return self.value

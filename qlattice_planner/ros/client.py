@@ -37,6 +37,8 @@ from .conversions import quaternion_from_yaw, time_to_ns
 
 #: Pause after publishing a start pose before a goal (no acknowledgement exists for starts).
 START_SETTLE_S = 0.3
+#: Depth of the client's status subscription and action services: a burst is never dropped here.
+CLIENT_QUEUE_DEPTH = 1000
 
 
 def ros_environment(env: dict | None = None, domain_id: int | None = None) -> dict:
@@ -88,11 +90,14 @@ class PlannerClient:
         self.markers: list[Received] = []
         self.node.create_subscription(Path, "plan", lambda m: self._record(self.paths, m), 10)
         self.node.create_subscription(String, f"{node_name}/plan_status",
-                                      lambda m: self._record(self.statuses, m), 100)
+                                      lambda m: self._record(self.statuses, m),
+                                      QoSProfile(depth=CLIENT_QUEUE_DEPTH,
+                                                 reliability=ReliabilityPolicy.RELIABLE))
         self.node.create_subscription(MarkerArray, f"{node_name}/lattice_markers",
                                       lambda m: self._record(self.markers, m), latched)
         self._params: AsyncParameterClient | None = None
         self._action: ActionClient | None = None
+        self._through: ActionClient | None = None
         self._lifecycle: dict = {}
         self.clock_pub = self.node.create_publisher(Clock, "/clock", 10)
 
@@ -192,23 +197,31 @@ class PlannerClient:
 
     # ------------------------------------------------------------------ action
 
-    def action_client(self) -> ActionClient:
-        if self._action is None:
-            from nav2_msgs.action import ComputePathToPose
-            remote = f"{self.namespace}/compute_path_to_pose" if self.namespace else \
-                "compute_path_to_pose"
-            self._action = ActionClient(self.node, ComputePathToPose, remote)
-        return self._action
+    def action_client(self, through_poses: bool = False) -> ActionClient:
+        """The ComputePathToPose (or ComputePathThroughPoses) client, with deep queues."""
+        from nav2_msgs.action import ComputePathThroughPoses, ComputePathToPose
+        name = "compute_path_through_poses" if through_poses else "compute_path_to_pose"
+        existing = self._through if through_poses else self._action
+        if existing is None:
+            remote = f"{self.namespace}/{name}" if self.namespace else name
+            qos = QoSProfile(depth=CLIENT_QUEUE_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
+            existing = ActionClient(self.node, ComputePathThroughPoses if through_poses
+                                    else ComputePathToPose, remote, goal_service_qos_profile=qos,
+                                    result_service_qos_profile=qos, cancel_service_qos_profile=qos)
+            if through_poses:
+                self._through = existing
+            else:
+                self._action = existing
+        return existing
 
-    def wait_for_action(self, timeout_s: float = 30.0) -> bool:
-        client = self.action_client()
+    def wait_for_action(self, timeout_s: float = 30.0, through_poses: bool = False) -> bool:
+        client = self.action_client(through_poses)
         return self.spin_until(client.server_is_ready, timeout_s)
 
-    def send_action_goal(self, x: float, y: float, yaw: float = 0.0, frame_id: str = "map",
-                         start: tuple[float, float, float] | None = None,
-                         planner_id: str = "", goal_pose: PoseStamped | None = None,
-                         timeout_s: float = 10.0):
-        """Send a ComputePathToPose goal; returns its accepted goal handle."""
+    def action_goal(self, x: float, y: float, yaw: float = 0.0, frame_id: str = "map",
+                    start: tuple[float, float, float] | None = None, planner_id: str = "",
+                    goal_pose: PoseStamped | None = None):
+        """A ComputePathToPose goal message."""
         from nav2_msgs.action import ComputePathToPose
         goal = ComputePathToPose.Goal()
         goal.goal = goal_pose or self._pose(x, y, yaw, frame_id)
@@ -216,7 +229,31 @@ class PlannerClient:
         if start is not None:
             goal.start = self._pose(*start, frame_id)
             goal.use_start = True
+        return goal
+
+    def send_action_goal(self, x: float, y: float, yaw: float = 0.0, frame_id: str = "map",
+                         start: tuple[float, float, float] | None = None,
+                         planner_id: str = "", goal_pose: PoseStamped | None = None,
+                         timeout_s: float = 10.0):
+        """Send a ComputePathToPose goal; returns its goal handle (``accepted`` says whether)."""
+        goal = self.action_goal(x, y, yaw, frame_id, start, planner_id, goal_pose)
         future = self.action_client().send_goal_async(goal)
+        if not self.spin_until(future.done, timeout_s):
+            raise TimeoutError("the action server did not answer the goal")
+        return future.result()
+
+    def send_through_poses(self, goals: list[tuple[float, float, float]], frame_id: str = "map",
+                           start: tuple[float, float, float] | None = None,
+                           planner_id: str = "", timeout_s: float = 10.0):
+        """Send a ComputePathThroughPoses goal; returns its goal handle."""
+        from nav2_msgs.action import ComputePathThroughPoses
+        goal = ComputePathThroughPoses.Goal()
+        goal.goals = [self._pose(*g, frame_id) for g in goals]
+        goal.planner_id = planner_id
+        if start is not None:
+            goal.start = self._pose(*start, frame_id)
+            goal.use_start = True
+        future = self.action_client(True).send_goal_async(goal)
         if not self.spin_until(future.done, timeout_s):
             raise TimeoutError("the action server did not answer the goal")
         return future.result()
@@ -252,9 +289,10 @@ class PlannerClient:
             raise TimeoutError("get_state service not available")
         return self._wait_future(client.call_async(GetState.Request()), timeout_s).current_state.label
 
-    def change_state(self, transition: str, timeout_s: float = 30.0) -> bool:
+    def change_state(self, transition: str | int, timeout_s: float = 30.0) -> bool:
         """Trigger a transition by label (``configure``, ``activate``, ``deactivate``,
-        ``cleanup``, ``shutdown``); True when it succeeded."""
+        ``cleanup``, ``shutdown``) or by raw id, sent as an id like Nav2's lifecycle
+        manager does; True when it succeeded."""
         from lifecycle_msgs.msg import Transition
         from lifecycle_msgs.srv import ChangeState
         shutdown = {"unconfigured": Transition.TRANSITION_UNCONFIGURED_SHUTDOWN,
@@ -270,7 +308,7 @@ class PlannerClient:
         if not client.wait_for_service(timeout_sec=timeout_s):
             raise TimeoutError("change_state service not available")
         request = ChangeState.Request()
-        request.transition.id = ids[transition]
+        request.transition.id = transition if isinstance(transition, int) else ids[transition]
         return bool(self._wait_future(client.call_async(request), timeout_s).success)
 
     # ------------------------------------------------------------------ clock
@@ -312,8 +350,9 @@ class PlannerClient:
 
     def close(self) -> None:
         try:
-            if self._action is not None:
-                self._action.destroy()
+            for action in (self._action, self._through):
+                if action is not None:
+                    action.destroy()
             self.executor.shutdown(timeout_sec=1.0)
             self.node.destroy_node()
         finally:

@@ -36,7 +36,7 @@ QUATERNION_NORM_TOLERANCE = 1e-3
 #: Largest origin yaw (rad) still treated as an unrotated map.
 MAP_YAW_TOLERANCE = 1e-6
 #: Lattice-point and obstacle markers are left out above this many points (RViz gets slow).
-MAX_POINT_MARKERS = 250_000
+MAX_POINT_MARKERS = 50_000
 
 
 class RequestError(Exception):
@@ -77,8 +77,9 @@ def _wire_resolution(value: float) -> float:
 def occupancy_grid_to_map(msg: OccupancyGrid) -> MapData:
     """MapData from an OccupancyGrid; RequestError INVALID_MAP when malformed.
 
-    Checked: width and height >= 1, ``len(data) == width * height``, finite
-    resolution > 0, finite origin, unrotated origin (no tf2 here).
+    Checked: width and height >= 1, ``len(data) == width * height``, values in
+    -1..100 (101..127 and -2..-128 are no occupancy, so rejected rather than read as
+    occupied), finite resolution > 0, finite origin, unrotated origin (no tf2 here).
     """
     info = msg.info
     w, h = int(info.width), int(info.height)
@@ -107,6 +108,12 @@ def occupancy_grid_to_map(msg: OccupancyGrid) -> MapData:
     else:
         data = np.asarray(msg.data, dtype=np.int64).astype(np.int8)
     occupancy = data.reshape(h, w).copy()
+    bad = (occupancy < -1) | (occupancy > 100)
+    if bad.any():
+        ys, xs = np.nonzero(bad)
+        raise RequestError(ErrorCode.INVALID_MAP, f"map data has {len(xs)} values outside "
+                           f"-1..100 (OccupancyGrid: -1 unknown, 0..100 occupancy), first "
+                           f"{int(occupancy[ys[0], xs[0]])} at cell ({int(xs[0])}, {int(ys[0])})")
     return MapData(occupancy=occupancy, resolution_m=res, origin_xy_m=(ox, oy),
                    frame_id=msg.header.frame_id)
 
@@ -178,9 +185,9 @@ class PlanarPose:
 def pose_to_planar(pose: Pose, frame_id: str, what: str = "goal") -> PlanarPose:
     """Validate a pose: finite position, normalisable quaternion.
 
-    ``what`` is ``start`` or ``goal``; a rejected pose raises RequestError
-    ``START_OUTSIDE_MAP`` / ``GOAL_OUTSIDE_MAP`` (a non-finite pose lies in no
-    cell of the map) with the reason.
+    ``what`` is ``start`` or ``goal``; a non-finite position raises RequestError
+    ``START_OUTSIDE_MAP`` / ``GOAL_OUTSIDE_MAP`` (it lies in no cell of the map), a
+    zero or non-finite quaternion ``INVALID_POSE``, with the reason.
     """
     code = ErrorCode.START_OUTSIDE_MAP if what == "start" else ErrorCode.GOAL_OUTSIDE_MAP
     p = pose.position
@@ -189,8 +196,8 @@ def pose_to_planar(pose: Pose, frame_id: str, what: str = "goal") -> PlanarPose:
     q = pose.orientation
     try:
         unit, note = normalize_quaternion(q.x, q.y, q.z, q.w)
-    except ValueError as exc:
-        raise RequestError(code, f"{what} pose rejected: {exc}") from None
+    except ValueError as exc:  # its position may be fine: not an OUTSIDE_MAP
+        raise RequestError(ErrorCode.INVALID_POSE, f"{what} pose rejected: {exc}") from None
     notes = (f"{what} pose: {note}",) if note else ()
     return PlanarPose(float(p.x), float(p.y), yaw_from_quaternion(unit), frame_id, notes)
 

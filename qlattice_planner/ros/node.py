@@ -2,23 +2,27 @@
 
 Interfaces (while active):
 
-- action ``compute_path_to_pose`` (nav2_msgs/action/ComputePathToPose, Jazzy);
+- actions ``compute_path_to_pose`` and ``compute_path_through_poses`` (nav2_msgs,
+  Jazzy; :mod:`.actions`: every goal answered exactly once, at any rate);
 - topics in: ``map`` (parameter ``map_topic``; nav_msgs/OccupancyGrid, a map_server map
-  or a Nav2 costmap), ``initialpose`` and ``start_pose`` (the start), ``goal_pose``
-  (plans from the last start);
+  or a Nav2 costmap), ``initialpose``, ``amcl_pose`` and ``start_pose`` (the start),
+  ``goal_topic`` (``goal_pose``; plans from the last start; off in Nav2 mode);
 - topics out: ``plan`` (nav_msgs/Path), ``~/plan_status`` (one JSON object per goal),
   ``~/lattice_markers``.
 
 Lifecycle (rclpy.lifecycle, driven by the standard services or by ``autostart``):
-configure validates the parameters and starts the planning process, activate
-creates the action server and the subscriptions, deactivate removes them (and
-cancels what is planned), cleanup stops the planning process.
+configure validates the parameters, starts the planning processes and creates the
+action servers; activate opens them and the subscriptions; deactivate answers every
+goal in flight (action result and status) before it closes them; cleanup and
+shutdown stop the planning processes; after shutdown the process exits. A
+transition the current state does not have is answered ``success: false`` and the
+node lives on (:mod:`.lifecycle`).
 
 Nothing heavy runs on the executor: maps become lattice grids on a map thread
-(:class:`~qlattice_planner.server.MapStore`), requests are planned in a separate
-process (:class:`~qlattice_planner.server.PlannerWorker`) fed by a dispatcher
-thread; the latest request wins and every request gets exactly one status (and
-one action result).
+(:class:`~qlattice_planner.server.MapStore`), requests are planned in separate
+processes (:class:`~qlattice_planner.server.PlannerWorker`) fed by a dispatcher
+thread; the latest request (by arrival) wins and every request gets exactly one
+status (and one action result).
 
     ros2 run qlattice_planner qlattice_planner_node --ros-args --params-file config/planner.yaml
 """
@@ -28,46 +32,37 @@ from __future__ import annotations
 import sys
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import rclpy
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid, Path
-from rcl_interfaces.msg import SetParametersResult
-from rclpy.action import ActionServer, CancelResponse, GoalResponse
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.exceptions import ParameterException
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType, SetParametersResult
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.exceptions import ParameterException, ParameterUninitializedException
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
-from visualization_msgs.msg import Marker, MarkerArray
+from visualization_msgs.msg import MarkerArray
 
 from ..backends.estimates import memory_limit_mb
 from ..mapplan import Pose2D
-from ..params import default
 from ..results import ErrorCode
 from ..server.dispatcher import Dispatcher, Outcome, Ticket
-from ..server.mapstore import GridParameters, MapState, MapStore
+from ..server.job import DEFAULT_PLUGIN
+from ..server.mapstore import GridParameters, MapStore
 from ..server.status import PathSummary, status_document, status_json
+from ..server.worker import PlannerWorker
 from . import NODE_NAME
-from .conversions import (
-    PlanarPose,
-    RequestError,
-    lattice_markers,
-    occupancy_grid_to_map,
-    pose_to_planar,
-    poses_to_path,
-    with_trajectory,
-)
-from .parameters import ALIASES, GRID_PARAMETERS, PARAMETERS, Settings, normalize_value
+from .actions import THROUGH_POSES, ActionFront, Answer
+from .conversions import PlanarPose, RequestError, occupancy_grid_to_map, pose_to_planar, poses_to_path
+from .lifecycle import guard_change_state
+from .markers import MapMarkers
+from .parameters import PARAMETERS, Settings
+from .planners import Layout, ParameterState
 from .startup import descriptor, one_line, spin, unreadable_params_file, usage
-
-try:  # Nav2's interface: the real nav2_msgs, or the bundled build (tools/build_interfaces.py)
-    from nav2_msgs.action import ComputePathToPose
-except ImportError:  # pragma: no cover - topics still work without it
-    ComputePathToPose = None
 
 #: GIL switch interval of the node process (Python's default is 5 ms).
 SWITCH_INTERVAL_S = 0.0005
@@ -75,6 +70,10 @@ SWITCH_INTERVAL_S = 0.0005
 GOAL_QUEUE_DEPTH = 1000
 #: Depth of the status publisher (reliable): every status of a burst reaches its readers.
 STATUS_QUEUE_DEPTH = 1000
+#: Seconds a transition waits for the goals in flight to be answered.
+DRAIN_TIMEOUT_S = 5.0
+#: Seconds for the last result responses to go out before the action servers are destroyed.
+RESULT_GRACE_S = 0.2
 
 
 @dataclass
@@ -82,14 +81,13 @@ class Request:
     """What the node knew when a goal arrived (the dispatcher ticket's context)."""
 
     request_id: int
-    interface: str               # "topic" or "action"
+    interface: str               # "topic", "action" or "through_poses"
     goal: PoseStamped
     received_ns: int
-    warnings: list
+    settings: Settings
+    warnings: list = field(default_factory=list)
     goal_handle: object = None
-    done: threading.Event | None = None
     outcome: Outcome | None = None
-    path_msg: Path | None = None
 
 
 class PlannerNode(LifecycleNode):
@@ -98,30 +96,24 @@ class PlannerNode(LifecycleNode):
     def __init__(self, **kwargs) -> None:
         super().__init__(NODE_NAME, **kwargs)
         self._lock = threading.RLock()
-        for name, param in PARAMETERS.items():
-            self.declare_parameter(name, default(name), descriptor(param))
-        for alias, name in ALIASES.items():
-            self.declare_parameter(alias, self.get_parameter(name).value,
-                                   descriptor(PARAMETERS[name], alias))
-        self._values = self._startup_values()
-        self._settings = Settings.from_values(self._values)  # ValueError: bad startup parameters
-        self._settings_version = 1
         self._syncing = False
+        self._params = self._declare_parameters()  # ValueError: bad startup parameters
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
         self._next_id = 0
         self._start: PlanarPose | RequestError | None = None
         self._start_frame: str | None = None
         self._maps: MapStore | None = None
-        #: (map version, its lattice markers, lattice resolution): built once per map
-        self._grid_markers: tuple[int, MarkerArray, float] | None = None
+        self._markers = MapMarkers()
         self._dispatcher: Dispatcher | None = None
         self._inputs: list = []  # our subscriptions (rclpy keeps its own _subscriptions)
-        self._action_server: ActionServer | None = None
         self._path_pub = self._status_pub = self._marker_pub = None
-        self._group = ReentrantCallbackGroup()
         self._topics = MutuallyExclusiveCallbackGroup()
-        if self._settings.autostart:
+        self._front = ActionFront(self, self._on_action_goal, self._on_action_cancel)
+        self._requests: dict[bytes, Request] = {}
+        self.finished = threading.Event()   # set after shutdown: main() returns
+        guard_change_state(self)
+        if self._params.first.settings.autostart:
             self.trigger_configure()
             self.trigger_activate()
         else:
@@ -130,58 +122,79 @@ class PlannerNode(LifecycleNode):
 
     # ----------------------------------------------------------------- parameters
 
-    def _startup_values(self) -> dict:
-        """Every parameter's value; a Nav2 alias given at start wins over our default,
-        and both names given differently is an error."""
-        values = {n: normalize_value(self.get_parameter(n).value) for n in PARAMETERS}
-        for alias, name in ALIASES.items():
-            given = normalize_value(self.get_parameter(alias).value)
-            if given != values[name]:
-                if values[name] != default(name):
-                    raise ValueError(f"{alias} (Nav2's name) and {name} are both given, "
-                                     f"differently: {given!r} and {values[name]!r}")
-                values[name] = given
-                self.set_parameters([Parameter(name, value=given)])
-        return values
+    def _declare_parameters(self) -> ParameterState:
+        """planner_plugins decides the layout (flat or Nav2's); then every parameter."""
+        self.declare_parameter("planner_plugins", Parameter.Type.STRING_ARRAY, ParameterDescriptor(
+            name="planner_plugins", type=ParameterType.PARAMETER_STRING_ARRAY, read_only=True,
+            description="Nav2 mode: the planner ids, each with its parameters under its id "
+                        "(empty: the flat layout of config/planner.yaml)"))
+        try:
+            plugins_value = self.get_parameter("planner_plugins").value
+        except ParameterUninitializedException:  # not given: the flat layout
+            plugins_value = []
+        layout = Layout(tuple(plugins_value or ()))
+        values = {}
+        for d in layout.declarations():  # our names first: an alias defaults to its value
+            canonical = d.name if d.planner_id is None else f"{d.planner_id}.{d.name}"
+            start = values[canonical] if d.alias else layout.default(d.name)
+            value = self.declare_parameter(d.ros_name, start,
+                                           descriptor(PARAMETERS[d.name], d.ros_name
+                                                      if d.alias else None)).value
+            values[d.ros_name] = value
+        plugins = {}
+        for pid in layout.planner_ids:
+            plugins[pid] = self.declare_parameter(f"{pid}.plugin", DEFAULT_PLUGIN, ParameterDescriptor(
+                name=f"{pid}.plugin", read_only=True,
+                description=f"planner kind of {pid}")).value
+        state = ParameterState(layout, values, plugins)
+        self._sync_ros_values(state)
+        if layout.nav2:
+            self.get_logger().info(f"Nav2 mode: planners {', '.join(layout.planner_ids)}")
+        return state
+
+    def _sync_ros_values(self, state: ParameterState) -> None:
+        """Our names and their Nav2 twins hold the resolved values."""
+        updates = []
+        for d in state.layout.declarations():
+            source = state.node if d.planner_id is None else state.own[d.planner_id]
+            if self.get_parameter(d.ros_name).value != source[d.name]:
+                updates.append(Parameter(d.ros_name, value=source[d.name]))
+        if updates:
+            self._syncing = True
+            try:
+                self.set_parameters(updates)
+            finally:
+                self._syncing = False
 
     def _on_set_parameters(self, params) -> SetParametersResult:
         if self._syncing:
             return SetParametersResult(successful=True)
-        with self._lock:
-            values = dict(self._values)
-            changed = []
-            for p in params:
-                name = ALIASES.get(p.name, p.name)
-                if name in PARAMETERS:  # others (use_sim_time) are rclpy's
-                    values[name] = normalize_value(p.value)
-                    changed.append(name)
-            if not changed:
-                return SetParametersResult(successful=True)
+        changes = {p.name: p.value for p in params if self._params.declared(p.name) is not None}
+        if not changes:
+            return SetParametersResult(successful=True)
+        maps = self._maps
+        with self._lock, (maps.gate if maps is not None else threading.RLock()):
             try:
-                settings = Settings.from_values(values)
+                names, grid = self._params.change(changes)
             except Exception as exc:  # ValueError: invalid; anything else: also rejected
                 reason = str(exc) if isinstance(exc, ValueError) else repr(exc)
-                self.get_logger().warning(f"rejected parameter change {changed}: {reason}")
+                self.get_logger().warning(f"rejected parameter change {list(changes)}: {reason}")
                 return SetParametersResult(successful=False, reason=reason)
-            self._values, self._settings = values, settings
-            self._settings_version += 1
-        self.get_logger().info("parameters set: " + ", ".join(f"{n}={values[n]!r}" for n in changed))
-        if any(n in GRID_PARAMETERS for n in changed) and self._maps is not None:
-            self._maps.set_params(self._grid_parameters())
+            if grid and maps is not None:
+                maps.set_params(self._grid_parameters())
+        self.get_logger().info("parameters set: " + ", ".join(f"{n}={changes[n]!r}" for n in names))
         return SetParametersResult(successful=True)
 
     def _after_set_parameters(self, params) -> None:
-        """Keep a Nav2 alias and our name equal (set the twin of what was set)."""
+        """Keep a Nav2 alias and our name equal (set the twins of what was set)."""
         if self._syncing:
             return
         twins = []
         for p in params:
-            name = ALIASES.get(p.name, p.name)
-            for alias, canonical in ALIASES.items():
-                if canonical == name:
-                    twin = canonical if p.name == alias else alias
-                    if self.get_parameter(twin).value != p.value:
-                        twins.append(Parameter(twin, value=p.value))
+            d = self._params.declared(p.name)
+            if d is not None:
+                twins += [Parameter(t, value=p.value) for t in self._params.layout.twins(d)
+                          if self.get_parameter(t).value != p.value]
         if twins:
             self._syncing = True
             try:
@@ -189,13 +202,19 @@ class PlannerNode(LifecycleNode):
             finally:
                 self._syncing = False
 
+    @property
+    def _settings(self) -> Settings:
+        """The node-level settings (the first planner's view of them)."""
+        return self._params.first.settings
+
     def _grid_parameters(self) -> GridParameters:
         return GridParameters(*self._settings.grid_parameters)
 
-    def _job_settings(self):
+    def _job_settings(self, planner_id: str):
         with self._lock:
-            s, version = self._settings, self._settings_version
-        return version, s.job_settings(), memory_limit_mb(s.config.max_memory_mb)
+            planner = self._params.planners.get(planner_id) or self._params.first
+        s = planner.settings
+        return planner.version, s.job_settings(), memory_limit_mb(s.config.max_memory_mb)
 
     # ----------------------------------------------------------------- lifecycle
 
@@ -209,56 +228,63 @@ class PlannerNode(LifecycleNode):
         self._marker_pub = self.create_lifecycle_publisher(MarkerArray, "~/lattice_markers",
                                                            latched)
         self._maps = MapStore(self._on_map_built)
-        self._dispatcher = Dispatcher(self._maps, self._job_settings, self._on_outcome)
+        s = self._settings
+        worker = PlannerWorker(memory_limit_mb(s.config.max_memory_mb),
+                               on_event=lambda line: self.get_logger().info(line))
+        self._dispatcher = Dispatcher(self._maps, self._job_settings, self._on_outcome, worker)
         self._dispatcher.start()
+        self._front.create()
         threading.Thread(target=self._announce_ready, name="qlattice-ready", daemon=True).start()
-        self.get_logger().info(f"configured: backend {self._settings.config.backend}, depth "
-                               f"{self._settings.depth}, primitives {self._settings.primitives_path}")
+        frequency = s.values["expected_planner_frequency"]
+        if frequency <= 0:  # Nav2 planner_server's warning, word for word
+            self.get_logger().warning(
+                f"The expected planner frequency parameter is {frequency:.4f} Hz. The value "
+                "should to be greater than 0.0 to turn on duration overrrun warning messages")
+        self.get_logger().info(f"configured: planners {', '.join(self._params.planners)}, "
+                               f"backend {s.config.backend}, depth {s.depth}, primitives "
+                               f"{s.primitives_path}")
         return TransitionCallbackReturn.SUCCESS
 
     def _announce_ready(self) -> None:
         dispatcher = self._dispatcher
         if dispatcher is not None and dispatcher.worker.wait_ready():
             info = dispatcher.worker.info
-            self.get_logger().info(f"ready: planning process {info.get('pid')} warm "
-                                   f"(memory limit {info.get('limit_vm_mb', 0):.0f} MB of address "
-                                   "space)")
+            self.get_logger().info(
+                f"ready: planning processes {dispatcher.worker.pids} warm (forkserver "
+                f"{dispatcher.worker.forkserver_pid()}; memory limit "
+                f"{info.get('limit_vm_mb', 0):.0f} MB of address space each)")
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         s = self._settings
         map_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        sub = self.create_subscription
         self._inputs = [
-            self.create_subscription(OccupancyGrid, s.map_topic, self._on_map, map_qos,
-                                     callback_group=self._topics),
-            self.create_subscription(PoseWithCovarianceStamped, "initialpose",
-                                     self._on_initialpose, GOAL_QUEUE_DEPTH,
-                                     callback_group=self._topics),
-            self.create_subscription(PoseStamped, "start_pose", self._on_start_pose,
-                                     GOAL_QUEUE_DEPTH, callback_group=self._topics),
-            self.create_subscription(PoseStamped, "goal_pose", self._on_goal, GOAL_QUEUE_DEPTH,
-                                     callback_group=self._topics),
-        ]
-        if ComputePathToPose is not None:
-            self._action_server = ActionServer(
-                self, ComputePathToPose, "compute_path_to_pose", self._execute,
-                goal_callback=lambda goal: GoalResponse.ACCEPT,
-                cancel_callback=lambda handle: CancelResponse.ACCEPT,
-                callback_group=self._group)
-        else:
-            self.get_logger().warning("nav2_msgs is not available: no compute_path_to_pose action")
-        self.get_logger().info(f"active: map on '{s.map_topic}', goals on 'goal_pose' and "
-                               "'compute_path_to_pose'")
+            sub(OccupancyGrid, s.map_topic, self._on_map, map_qos, callback_group=self._topics),
+            sub(PoseWithCovarianceStamped, "initialpose", self._on_initialpose, GOAL_QUEUE_DEPTH,
+                callback_group=self._topics),
+            sub(PoseWithCovarianceStamped, "amcl_pose", self._on_initialpose, map_qos,
+                callback_group=self._topics),
+            sub(PoseStamped, "start_pose", self._on_start_pose, GOAL_QUEUE_DEPTH,
+                callback_group=self._topics)]
+        goal_topic = s.values["goal_topic"]
+        if goal_topic:
+            self._inputs.append(sub(PoseStamped, goal_topic, self._on_goal, GOAL_QUEUE_DEPTH,
+                                    callback_group=self._topics))
+        self._front.active = True
+        self.get_logger().info(f"active: map on '{s.map_topic}', goals on "
+                               + ", ".join(f"'{n}'" for n in
+                                           ([goal_topic] if goal_topic else []) + self._front.available))
         return super().on_activate(state)
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self._drop_interfaces()
-        if self._dispatcher is not None:
-            self._dispatcher.cancel_all("the planner was deactivated")
+        self._front.active = False
+        self._drop_inputs()
+        self._drain("the planner was deactivated")
         return super().on_deactivate(state)
 
     def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self._stop_planning()
+        self._stop_planning("the planner was cleaned up")
         for pub in (self._path_pub, self._status_pub, self._marker_pub):
             if pub is not None:
                 self.destroy_lifecycle_publisher(pub)
@@ -268,26 +294,37 @@ class PlannerNode(LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self._drop_interfaces()
-        self._stop_planning()
+        self._front.active = False
+        self._drop_inputs()
+        self._stop_planning("the planner is shutting down")
+        self.finished.set()
         return TransitionCallbackReturn.SUCCESS
 
-    def _drop_interfaces(self) -> None:
+    def _drop_inputs(self) -> None:
         for sub in self._inputs:
             self.destroy_subscription(sub)
         self._inputs = []
-        if self._action_server is not None:
-            self._action_server.destroy()
-            self._action_server = None
 
-    def _stop_planning(self) -> None:
+    def _drain(self, reason: str) -> None:
+        """Answer every goal in flight (status and action result) and wait for it."""
+        if self._dispatcher is not None and not self._dispatcher.drain(reason, DRAIN_TIMEOUT_S):
+            self.get_logger().error("goals in flight not answered within "
+                                    f"{DRAIN_TIMEOUT_S:g} s")
+        if not self._front.wait_answered(DRAIN_TIMEOUT_S):
+            self.get_logger().error("action results not sent within "
+                                    f"{DRAIN_TIMEOUT_S:g} s")
+
+    def _stop_planning(self, reason: str) -> None:
+        self._drain(reason)
+        time.sleep(RESULT_GRACE_S)  # the last result responses go out from the executor
+        self._front.destroy()
         if self._dispatcher is not None:
             self._dispatcher.stop()
             self._dispatcher = None
         if self._maps is not None:
             self._maps.stop()
             self._maps = None
-        self._grid_markers = None
+        self._markers.clear()
 
     # ----------------------------------------------------------------- map and start
 
@@ -303,27 +340,9 @@ class PlannerNode(LifecycleNode):
             return
         maps.set_map(map_data, params)
 
-    def _on_map_built(self, state: MapState) -> None:
+    def _on_map_built(self, state) -> None:
         """On the map thread: log, and publish the lattice (or clear it for a bad map)."""
-        log, s = self.get_logger(), self._settings
-        stamp = self.get_clock().now()
-        if state.grid is None:
-            log.error(f"invalid map: {state.error}; goals fail with INVALID_MAP until a valid "
-                      "map arrives")
-            clear = Marker(action=Marker.DELETEALL)
-            clear.header.frame_id = s.map_frame
-            clear.header.stamp = stamp.to_msg()
-            self._grid_markers = None
-            self._publish(self._marker_pub, MarkerArray(markers=[clear]))
-            return
-        grid, m = state.grid, state.map_data
-        assert m is not None  # a grid is only ever built from a map
-        log.info(f"map {m.width}x{m.height} @ {m.resolution_m:g} m -> lattice {grid.width}x"
-                 f"{grid.height} @ {grid.lattice_resolution_m:g} m, {int(grid.occupied.sum())} "
-                 f"occupied cells, in {1e3 * state.build_time_s:.1f} ms (version {state.version})")
-        markers = lattice_markers(grid, s.map_frame, stamp.nanoseconds)
-        self._grid_markers = (state.version, markers, grid.lattice_resolution_m)
-        self._publish(self._marker_pub, markers)
+        self._markers.on_map(state, self, self._settings.map_frame, self._marker_pub)
 
     def _set_start(self, pose, frame_id: str, topic: str) -> None:
         start: PlanarPose | RequestError
@@ -339,7 +358,7 @@ class PlannerNode(LifecycleNode):
             self._start, self._start_frame = start, frame_id
 
     def _on_initialpose(self, msg: PoseWithCovarianceStamped) -> None:
-        self._set_start(msg.pose.pose, msg.header.frame_id, "initialpose")
+        self._set_start(msg.pose.pose, msg.header.frame_id, "initialpose / amcl_pose")
 
     def _on_start_pose(self, msg: PoseStamped) -> None:
         self._set_start(msg.pose, msg.header.frame_id, "start_pose")
@@ -349,74 +368,12 @@ class PlannerNode(LifecycleNode):
     def _on_goal(self, msg: PoseStamped) -> None:
         with self._lock:
             start, frame = self._start, self._start_frame
-        self._request("topic", msg, start, frame)
+        self._request("topic", [msg], start, frame)
 
-    def _request(self, interface: str, goal: PoseStamped, start, start_frame,
-                 goal_handle=None, refused: RequestError | None = None) -> Request:
-        """Check a request and hand it to the dispatcher; failures are answered at once."""
-        with self._lock:
-            self._next_id += 1
-            request_id = self._next_id
-            s = self._settings
-        req = Request(request_id, interface, goal, self.get_clock().now().nanoseconds, [],
-                      goal_handle)
-        if interface == "action":
-            req.done = threading.Event()
-        received = time.monotonic()
-        deadline = received + s.planning_timeout if s.planning_timeout > 0 else None
-        ticket = Ticket(request_id, Pose2D(0.0, 0.0), Pose2D(0.0, 0.0), received, deadline, req)
-        try:
-            if refused is not None:
-                raise refused
-            start_pose, goal_pose = self._check(req, s, start, start_frame)
-        except RequestError as exc:
-            self._on_outcome(Outcome(ticket, exc.code, exc.message))
-            return req
-        ticket.start = Pose2D(start_pose.x, start_pose.y, start_pose.yaw)
-        ticket.goal = Pose2D(goal_pose.x, goal_pose.y, goal_pose.yaw)
-        dispatcher = self._dispatcher
-        if dispatcher is None:  # a goal still in flight while planning stops (shutdown)
-            self._on_outcome(Outcome(ticket, ErrorCode.CANCELED, "the planner is shutting down"))
-            return req
-        dispatcher.submit(ticket)
-        return req
-
-    def _check(self, req: Request, s: Settings, start, start_frame):
-        """Frames and poses of a request (the map itself is checked by the planner)."""
-        goal_frame = req.goal.header.frame_id
-        if goal_frame and goal_frame != s.map_frame:
-            raise RequestError(ErrorCode.FRAME_MISMATCH, f"goal frame '{goal_frame}' is not the map frame "
-                               f"'{s.map_frame}' (no tf2 transform in this node)")
-        state = self._maps.current() if self._maps is not None else None
-        map_frame = state.map_data.frame_id if state is not None and state.map_data else ""
-        if map_frame and map_frame != s.map_frame:
-            raise RequestError(ErrorCode.FRAME_MISMATCH, f"map frame '{map_frame}' is not map_frame "
-                               f"'{s.map_frame}'")
-        if start is None:
-            raise RequestError(ErrorCode.START_OUTSIDE_MAP, "no start pose received yet (on 'initialpose' "
-                               "or 'start_pose'; this node has no tf2 for the robot's pose)")
-        if isinstance(start, RequestError):
-            raise start
-        if start_frame and start_frame != s.map_frame:
-            raise RequestError(ErrorCode.FRAME_MISMATCH, f"start frame '{start_frame}' is not the map "
-                               f"frame '{s.map_frame}' (no tf2 transform in this node)")
-        if not goal_frame:
-            req.warnings.append(f"goal has an empty frame_id; taken as '{s.map_frame}'")
-        goal = pose_to_planar(req.goal.pose, goal_frame, "goal")
-        req.warnings.extend(start.notes + goal.notes)
-        return start, goal
-
-    # ----------------------------------------------------------------- the action
-
-    def _execute(self, goal_handle):
-        """ComputePathToPose: plan like a topic goal, answer one result."""
+    def _on_action_goal(self, action: str, goal_handle) -> None:
+        """An accepted action goal (arrival order, on the actions' callback group)."""
         goal = goal_handle.request
-        s = self._settings
-        result = ComputePathToPose.Result()
-        refused = None
-        if goal.planner_id and s.planner_id and goal.planner_id != s.planner_id:
-            refused = RequestError(ErrorCode.INVALID_PLANNER, f"planner_id '{goal.planner_id}' is not "
-                                   f"this planner's '{s.planner_id}' (or empty)")
+        goals = list(goal.goals) if action == THROUGH_POSES else [goal.goal]
         if goal.use_start:
             start: PlanarPose | RequestError | None
             try:
@@ -427,37 +384,90 @@ class PlannerNode(LifecycleNode):
         else:
             with self._lock:
                 start, start_frame = self._start, self._start_frame
-        req = self._request("action", goal.goal, start, start_frame, goal_handle, refused)
-        done = req.done
-        assert done is not None  # _request gives every action request its event
-        while not done.wait(0.02):
-            if goal_handle.is_cancel_requested and self._dispatcher is not None:
-                self._dispatcher.cancel(req.request_id, "canceled by the action client")
-            if not rclpy.ok(context=self.context):
-                break
-        outcome = req.outcome
-        code = outcome.code if outcome is not None else ErrorCode.CANCELED
-        message = outcome.message if outcome is not None else "the node is shutting down"
-        fill_action_result(result, code, message,
-                           None if outcome is None or outcome.result is None
-                           else outcome.result.planning_time_s, req.path_msg)
-        if code is ErrorCode.NONE:
-            goal_handle.succeed()
-        elif code is ErrorCode.CANCELED and goal_handle.is_cancel_requested:
-            goal_handle.canceled()
-        else:
-            goal_handle.abort()
-        return result
+        interface = "through_poses" if action == THROUGH_POSES else "action"
+        req = self._request(interface, goals, start, start_frame, goal_handle, goal.planner_id)
+        self._requests[bytes(goal_handle.goal_id.uuid)] = req
+
+    def _on_action_cancel(self, goal_handle) -> None:
+        req = self._requests.get(bytes(goal_handle.goal_id.uuid))
+        if req is not None and self._dispatcher is not None:
+            self._dispatcher.cancel(req.request_id, "canceled by the action client")
+
+    def _request(self, interface: str, goals: list[PoseStamped], start, start_frame,
+                 goal_handle=None, planner_id: str = "") -> Request:
+        """Check a request and hand it to the dispatcher; failures are answered at once."""
+        with self._lock:
+            self._next_id += 1
+            request_id = self._next_id
+            params = self._params
+        goal = goals[-1] if goals else PoseStamped()
+        req = Request(request_id, interface, goal, self.get_clock().now().nanoseconds,
+                      params.first.settings, goal_handle=goal_handle)
+        received = time.monotonic()
+        ticket = Ticket(request_id, Pose2D(0.0, 0.0), Pose2D(0.0, 0.0), received, None, req)
+        try:
+            try:
+                planner = params.planner_for(planner_id)
+            except ValueError as exc:
+                raise RequestError(ErrorCode.INVALID_PLANNER, str(exc)) from None
+            s = req.settings = planner.settings
+            ticket.planner_id, ticket.kind = planner.planner_id, planner.kind
+            if s.planning_timeout > 0:
+                ticket.deadline, ticket.limit_s = received + s.planning_timeout, s.planning_timeout
+            if not goals:
+                raise RequestError(ErrorCode.NO_VIAPOINTS_GIVEN, "no goals given")
+            start_pose, planar = self._check(req, s, goals, start, start_frame)
+        except RequestError as exc:
+            self._on_outcome(Outcome(ticket, exc.code, exc.message))
+            return req
+        ticket.start = Pose2D(start_pose.x, start_pose.y, start_pose.yaw)
+        poses = [Pose2D(g.x, g.y, g.yaw) for g in planar]
+        ticket.goal, ticket.via = poses[-1], tuple(poses[:-1])
+        dispatcher = self._dispatcher
+        if dispatcher is None:  # a goal still in flight while planning stops (shutdown)
+            self._on_outcome(Outcome(ticket, ErrorCode.CANCELED, "the planner is shutting down"))
+            return req
+        dispatcher.submit(ticket)
+        return req
+
+    def _check(self, req: Request, s: Settings, goals: list[PoseStamped], start, start_frame):
+        """Frames and poses of a request (the map itself is checked by the planner)."""
+        for goal in goals:
+            frame = goal.header.frame_id
+            if frame and frame != s.map_frame:
+                raise RequestError(ErrorCode.FRAME_MISMATCH, f"goal frame '{frame}' is not the "
+                                   f"map frame '{s.map_frame}' (no tf2 transform in this node)")
+        state = self._maps.current() if self._maps is not None else None
+        map_frame = state.map_data.frame_id if state is not None and state.map_data else ""
+        if map_frame and map_frame != s.map_frame:
+            raise RequestError(ErrorCode.FRAME_MISMATCH, f"map frame '{map_frame}' is not "
+                               f"map_frame '{s.map_frame}'")
+        if start is None:
+            raise RequestError(ErrorCode.START_OUTSIDE_MAP, "no start pose received yet (on "
+                               "'initialpose', 'amcl_pose' or 'start_pose'; this node has no tf2 "
+                               "for the robot's pose)")
+        if isinstance(start, RequestError):
+            raise start
+        if start_frame and start_frame != s.map_frame:
+            raise RequestError(ErrorCode.FRAME_MISMATCH, f"start frame '{start_frame}' is not the "
+                               f"map frame '{s.map_frame}' (no tf2 transform in this node)")
+        planar = []
+        for i, goal in enumerate(goals):
+            what = "goal" if len(goals) == 1 else f"goal {i + 1}"
+            if not goal.header.frame_id:
+                req.warnings.append(f"{what} has an empty frame_id; taken as '{s.map_frame}'")
+            planar.append(pose_to_planar(goal.pose, goal.header.frame_id, what))
+        req.warnings.extend(list(start.notes) + [n for g in planar for n in g.notes])
+        return start, planar
 
     # ----------------------------------------------------------------- outcomes
 
     def _on_outcome(self, outcome: Outcome) -> None:
-        """Every request ends here exactly once: status, Path, markers, action result."""
-        req = outcome.ticket.context
-        s = self._settings
-        result = outcome.result
+        """Every request ends here exactly once: action result, status, Path, markers."""
+        req: Request = outcome.ticket.context
+        s = req.settings
+        poses = None if outcome.result is None else outcome.result.path
         path, summary = None, None
-        poses = None if result is None else result.path
         if outcome.code is ErrorCode.NONE and poses:
             speed = sum(s.primitives.speeds_mps) / len(s.primitives.speeds_mps)
             path = poses_to_path(poses, s.map_frame, req.received_ns, speed)
@@ -465,21 +475,28 @@ class PlannerNode(LifecycleNode):
                                   _stamp_s(path.poses[-1].header.stamp) - req.received_ns * 1e-9)
         status = status_document(outcome, req.interface, _stamp_s(req.goal.header.stamp),
                                  s.config.backend, s.config.policy.value, req.warnings, summary)
-        req.path_msg = path
+        status["planner_id"] = outcome.ticket.planner_id
+        status["worker_pid"] = outcome.worker_pid
         req.outcome = outcome
-        if req.done is not None:  # the action result first: its client waits on nothing else
-            req.done.set()
+        if req.goal_handle is not None:  # the action result first: its client waits on nothing else
+            self._requests.pop(bytes(req.goal_handle.goal_id.uuid), None)
+            self._front.answer(req.goal_handle, Answer(
+                outcome.code, outcome.message,
+                outcome.finished - outcome.ticket.received, path))
+            self._warn_rate(outcome, s)
         if path is not None:
             self._publish(self._path_pub, path)
-            cached = self._grid_markers
-            if cached is not None and cached[0] == outcome.map_version:
-                self._publish(self._marker_pub, with_trajectory(cached[1], path, cached[2]))
-            else:  # the map thread has not published this version's markers yet
-                state = self._maps.current() if self._maps is not None else None
-                if state is not None and state.grid is not None:
-                    self._publish(self._marker_pub, lattice_markers(
-                        state.grid, s.map_frame, req.received_ns, path=path))
+            self._markers.on_path(outcome.map_version, path, self._maps, s.map_frame,
+                                  req.received_ns, self._marker_pub, self)
         self._publish_status(outcome, status, path)
+
+    def _warn_rate(self, outcome: Outcome, s: Settings) -> None:
+        frequency = s.values["expected_planner_frequency"]
+        took = outcome.finished - outcome.ticket.received
+        if frequency > 0 and outcome.result is not None and took > 1.0 / frequency:
+            self.get_logger().warning(  # Nav2 planner_server's warning, word for word
+                f"Planner loop missed its desired rate of {frequency:.4f} Hz. Current loop "
+                f"rate is {1.0 / took:.4f} Hz")
 
     def _publish(self, pub, msg) -> None:
         try:
@@ -503,21 +520,10 @@ class PlannerNode(LifecycleNode):
     # ----------------------------------------------------------------- shutdown
 
     def destroy_node(self) -> None:
-        self._drop_interfaces()
-        self._stop_planning()
+        self._front.active = False
+        self._drop_inputs()
+        self._stop_planning("the planner is shutting down")
         super().destroy_node()
-
-
-def fill_action_result(result, code: ErrorCode, message: str, planning_time_s: float | None,
-                       path: Path | None) -> None:
-    """A ComputePathToPose result: Nav2's code, the precise name first in error_msg."""
-    result.error_code = code.nav2_code
-    result.error_msg = "" if code is ErrorCode.NONE else f"{code.value}: {message}"
-    if planning_time_s is not None:
-        result.planning_time.sec = int(planning_time_s)
-        result.planning_time.nanosec = int((planning_time_s % 1.0) * 1e9)
-    if code is ErrorCode.NONE and path is not None:
-        result.path = path
 
 
 def _stamp_s(stamp) -> float:
@@ -552,7 +558,7 @@ def main(args=None) -> int:
     try:
         node = PlannerNode()
         executor.add_node(node)
-        spin(executor, node.context)
+        spin(executor, node.context, node.finished)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ValueError, ParameterException) as exc:  # invalid parameters at startup

@@ -4,6 +4,8 @@ declarations, and a spin loop that survives entities destroyed mid-wait."""
 
 from __future__ import annotations
 
+import threading
+
 import yaml
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import InvalidHandle
@@ -32,9 +34,13 @@ USAGE = """usage: qlattice_planner_node [-h] [--ros-args ...]
 
 The qlattice_planner ROS 2 planning node (Grover search on a state lattice), a lifecycle node.
 
-  action:     compute_path_to_pose (nav2_msgs/action/ComputePathToPose)
-  topics in:  map (map_topic; nav_msgs/OccupancyGrid), initialpose, start_pose, goal_pose
+  actions:    compute_path_to_pose, compute_path_through_poses (nav2_msgs, Jazzy)
+  topics in:  map (map_topic; nav_msgs/OccupancyGrid), initialpose, amcl_pose, start_pose,
+              goal_pose (goal_topic; off in Nav2 mode)
   topics out: plan (nav_msgs/Path), ~/lattice_markers, ~/plan_status (JSON in std_msgs/String)
+
+Nav2 mode: planner_plugins: ["GridBased"] and the planner parameters under GridBased
+(config/nav2_params.yaml); node-level: {node_scope}.
 
 parameters (defaults in config/planner.yaml; Nav2 aliases: {aliases}):
 """
@@ -42,7 +48,8 @@ parameters (defaults in config/planner.yaml; Nav2 aliases: {aliases}):
 
 def usage() -> str:
     aliases = ", ".join(f"{a} = {n}" for a, n in ALIASES.items())
-    lines = [USAGE.format(aliases=aliases)]
+    from .planners import NODE_SCOPE
+    lines = [USAGE.format(aliases=aliases, node_scope=", ".join(NODE_SCOPE))]
     for name, param in PARAMETERS.items():
         lines.append(f"  {name} = {default(name)!r}: {param.description}")
     lines.append("\nexample: qlattice_planner_node --ros-args --params-file config/planner.yaml "
@@ -50,18 +57,19 @@ def usage() -> str:
     return "\n".join(lines)
 
 
-def spin(executor: Executor, context) -> None:
-    """``executor.spin()`` that survives an entity destroyed mid-wait.
+def spin(executor: Executor, context, finished: threading.Event | None = None) -> None:
+    """``executor.spin()`` that survives an entity destroyed mid-wait, and returns once
+    ``finished`` is set (the node reached ``finalized``).
 
-    A lifecycle transition (deactivate, cleanup) destroys subscriptions and the action
-    server on a worker thread while the spin thread may be adding their QoS event
-    handlers to the next wait set; rclpy then raises InvalidHandle out of ``spin``
-    (the handler is not guarded there as subscriptions are). The next wait set no
-    longer holds the destroyed entity, so spinning on is correct.
+    A lifecycle transition (deactivate, cleanup) destroys subscriptions on a worker
+    thread while the spin thread may be adding their QoS event handlers to the next
+    wait set; rclpy then raises InvalidHandle out of ``spin`` (the handler is not
+    guarded there as subscriptions are). The next wait set no longer holds the
+    destroyed entity, so spinning on is correct.
     """
-    while context.ok():
+    while context.ok() and not (finished is not None and finished.is_set()):
         try:
-            executor.spin_once(timeout_sec=0.5)
+            executor.spin_once(timeout_sec=0.2)
         except InvalidHandle:
             continue
 

@@ -2,8 +2,10 @@
 
 - :mod:`.job`         what one request asks (:class:`PlanJob`), what it answers
                       (:class:`JobResult`, typed), and :func:`run_job`, which plans it
-- :mod:`.worker`      :class:`PlannerWorker`: a warm, reusable planning process with a
-                      memory limit, that is cancelled, killed at a deadline and restarted
+- :mod:`.process`     :class:`PlanningProcess`: one warm planning process, its memory
+                      limit, its stderr, and why it died
+- :mod:`.worker`      :class:`PlannerWorker`: the pool (one plans, one waits warm), killed
+                      at a deadline, replaced in the background
 - :mod:`.mapstore`    the current map and its lattice grid, built off the caller's thread
 - :mod:`.dispatcher`  latest wins, exactly one :class:`Outcome` per request
 - :mod:`.status`      the status document of an answered request
@@ -12,7 +14,9 @@ May import: results, params, lattice, maps, scenario, classical, quantum, noise,
     planning, mapplan
 """
 
-from .job import JobResult, PlanJob, run_job
-from .worker import PlannerWorker, WorkerState
+from .job import JobResult, PlanJob, PlannerKind, run_job
+from .process import PlanningProcess, ProcessState
+from .worker import PlannerWorker
 
-__all__ = ["JobResult", "PlanJob", "PlannerWorker", "WorkerState", "run_job"]
+__all__ = ["JobResult", "PlanJob", "PlannerKind", "PlannerWorker", "PlanningProcess",
+           "ProcessState", "run_job"]

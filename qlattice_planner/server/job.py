@@ -1,28 +1,74 @@
-"""One planning request as the worker process sees it, and how it is planned.
+"""One planning request as the planning process sees it, and how it is planned.
 
 Everything here is plain data that pickles: the node sends a :class:`PlanJob`
-(poses in metres in the map frame, the validated settings, a map version) to
-the worker process, which plans it with
-:func:`~qlattice_planner.mapplan.plan_on_map` on the lattice grid of that map
-version and answers a :class:`JobResult` with a Nav2-style error code.
+(poses in metres in the map frame, the validated settings, a map version, the
+planner kind) to a planning process, which plans it with :func:`run_job` on the
+lattice grid of that map version and answers a :class:`JobResult` with a
+Nav2-style error code.
+
+- **Planner kinds** (:class:`PlannerKind`): what a node ``planner_id`` plans with.
+  ``GROVER`` is :func:`~qlattice_planner.mapplan.plan_on_map`; another kind is one
+  enum member, its Nav2 plugin name in :data:`PLUGINS` and a branch in
+  :func:`_plan_leg`.
+- **Via-points** (``ComputePathThroughPoses``): the legs start -> goal 1 -> ... ->
+  goal n are planned in order, each from the configuration the previous one
+  reached, within one time limit; the path joins them (the junction pose once).
+- **Big maps**: on a lattice of more than :data:`WINDOW_MIN_CELLS` cells a leg is
+  planned on a window around its start and goal (:func:`planning_window`), grown
+  4x whenever the goal is not connected to the start inside it, up to the whole
+  grid: the classical cost-to-go then costs the window, not 25 million cells.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from enum import Enum
 
 from ..backends import BudgetError, TimeBudgetError
 from ..mapplan import MapPlanError, MapPlanOptions, MapPlanResult, Pose2D, plan_on_map
-from ..maps.lattice_builder import LatticeGrid
-from ..results import ErrorCode
+from ..mapplan.report import MapPlanStatus
+from ..maps.lattice_builder import LatticeGrid, window
+from ..results import Accounting, ErrorCode
+
+#: Lattices of more cells than this are planned on windows around start and goal.
+WINDOW_MIN_CELLS = 1_000_000
+#: Cells added around the start-goal box of the first window, and at least this fraction
+#: of the start-goal distance.
+WINDOW_MARGIN_CELLS = 64
+WINDOW_MARGIN_FRACTION = 0.5
+#: What a C/C++ or Python allocation failure says (an exception's text, a dying process's output).
+MEMORY_FAILURE_MARKERS = ("std::bad_alloc", "MemoryError", "Cannot allocate memory",
+                          "out of memory", "Insufficient memory")
+#: Side factor by which a window grows when the goal is not connected inside it.
+WINDOW_GROWTH = 4
+
+
+class PlannerKind(str, Enum):
+    """What a planner id plans with (the node maps its ``planner_id`` s to these)."""
+
+    GROVER = "grover"   #: receding-horizon Grover segments (mapplan.plan_on_map)
+
+
+#: Nav2 ``<planner_id>.plugin`` names of the kinds (Nav2's own plugins are not ours).
+PLUGINS: dict[str, PlannerKind] = {
+    "qlattice_planner::GroverLatticePlanner": PlannerKind.GROVER,
+}
+#: The plugin name a planner id gets when its ``plugin`` parameter is not given.
+DEFAULT_PLUGIN = "qlattice_planner::GroverLatticePlanner"
 
 
 @dataclass(frozen=True)
 class PlanJob:
     """One request: start and goal in metres (map frame), what to plan with, and
-    which map version and settings version it was asked on."""
+    which map version and settings version it was asked on.
+
+    ``via`` are the goals before ``goal`` (ComputePathThroughPoses), planned in order.
+    ``timeout_s`` is the time the process may use; ``limit_s`` the request's own
+    limit (``planning_timeout``) that messages name.
+    """
 
     request_id: int
     map_version: int
@@ -31,13 +77,20 @@ class PlanJob:
     goal: Pose2D
     settings: MapPlanOptions  #: without a timeout; ``timeout_s`` is this request's
     timeout_s: float | None
+    via: tuple[Pose2D, ...] = ()
+    planner: PlannerKind = PlannerKind.GROVER
+    limit_s: float | None = None
+
+    @property
+    def goals(self) -> tuple[Pose2D, ...]:
+        return self.via + (self.goal,)
 
 
 @dataclass(frozen=True)
 class JobResult:
-    """What the worker answers: an error code (``NONE`` on success), a message, and
-    the typed plan (None when nothing was planned; without the cost-to-go grid,
-    which stays in the worker)."""
+    """What the process answers: an error code (``NONE`` on success), a message, and
+    the typed plan of every leg planned (without the cost-to-go grids, which stay in
+    the process). ``window`` names the planning window on a big lattice."""
 
     request_id: int
     map_version: int
@@ -46,40 +99,144 @@ class JobResult:
     message: str
     plan: MapPlanResult | None = None
     planning_time_s: float = 0.0
+    legs: tuple[MapPlanResult, ...] = ()
+    windows: tuple[str, ...] = ()
+
+    @property
+    def plans(self) -> tuple[MapPlanResult, ...]:
+        """Every leg's plan (one for ComputePathToPose)."""
+        return self.legs or (() if self.plan is None else (self.plan,))
 
     @property
     def path(self) -> list[list[float]] | None:
-        """``[[x, y, yaw], ...]`` (metres, radians) on success, else None."""
-        if self.code is not ErrorCode.NONE or self.plan is None:
+        """``[[x, y, yaw], ...]`` (metres, radians) on success, else None; legs joined,
+        the pose where one ends and the next starts once."""
+        if self.code is not ErrorCode.NONE or not self.plans:
             return None
-        return [list(map(float, p)) for p in self.plan.path]
+        poses: list[list[float]] = []
+        for i, leg in enumerate(self.plans):
+            part = [list(map(float, p)) for p in leg.path]
+            poses.extend(part if i == 0 else part[1:])
+        return poses
 
     @property
     def warnings(self) -> list[str]:
-        return [] if self.plan is None else list(self.plan.warnings)
+        out = [f"leg {i + 1}: {w}" if len(self.plans) > 1 else w
+               for i, leg in enumerate(self.plans) for w in leg.warnings]
+        return out + [f"planned on {w}" for w in self.windows]
+
+    @property
+    def accounting(self) -> Accounting:
+        return Accounting.combine(p.accounting for p in self.plans)
+
+
+def planning_window(grid: LatticeGrid, start: Pose2D, goal: Pose2D,
+                    margin_cells: int) -> tuple[LatticeGrid, tuple[int, int]] | None:
+    """The sub-grid holding the start and goal cells with ``margin_cells`` around their
+    box (clipped to the grid), or None when it would be the whole grid or a pose lies
+    outside (the planner then answers for the whole grid)."""
+    a = grid.world_to_cell(start.x_m, start.y_m)
+    b = grid.world_to_cell(goal.x_m, goal.y_m)
+    if a is None or b is None:
+        return None
+    w = abs(a[0] - b[0]) + 1 + 2 * margin_cells
+    h = abs(a[1] - b[1]) + 1 + 2 * margin_cells
+    if w >= grid.width and h >= grid.height:
+        return None
+    return window(grid, [a, b], min(w, grid.width), min(h, grid.height))
+
+
+def _first_margin(grid: LatticeGrid, start: Pose2D, goal: Pose2D) -> int:
+    span = math.hypot(goal.x_m - start.x_m, goal.y_m - start.y_m) / grid.lattice_resolution_m
+    return max(WINDOW_MARGIN_CELLS, math.ceil(WINDOW_MARGIN_FRACTION * span))
+
+
+def _plan_leg(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: MapPlanOptions,
+              kind: PlannerKind, should_cancel: Callable[[], bool] | None,
+              windows: list[str]) -> MapPlanResult:
+    """One leg, on windows of a big grid (grown until the goal is connected)."""
+    if kind is not PlannerKind.GROVER:  # pragma: no cover - every kind has a branch
+        raise MapPlanError(ErrorCode.INVALID_PLANNER, f"planner kind {kind.value} is not known")
+    if grid.width * grid.height <= WINDOW_MIN_CELLS:
+        return plan_on_map(grid, start, goal, options, should_cancel=should_cancel)
+    t0 = time.perf_counter()
+    margin = _first_margin(grid, start, goal)
+    while True:
+        found = planning_window(grid, start, goal, margin)
+        if found is None:
+            return plan_on_map(grid, start, goal, options, should_cancel=should_cancel)
+        sub, (ox, oy) = found
+        left = None if options.timeout_s is None else options.timeout_s - (time.perf_counter() - t0)
+        if left is not None and left <= 0:
+            raise TimeoutError
+        result = plan_on_map(sub, start, goal, replace(options, timeout_s=left),
+                             should_cancel=should_cancel)
+        connected = result.cost_to_go_start_m is not None
+        if connected or result.status is not MapPlanStatus.NO_VALID_PATH:
+            windows.append(f"a {sub.width}x{sub.height} window at cell ({ox}, {oy}) of the "
+                           f"{grid.width}x{grid.height} lattice")
+            return result
+        margin = margin * WINDOW_GROWTH + max(sub.width, sub.height)
+
+
+def _timeout_detail(plans: list[MapPlanResult]) -> str:
+    """What the time of a plan that hit its limit went to (from the plan's own report)."""
+    if not plans:
+        return "before the first leg was planned"
+    t = plans[-1].times
+    legs = f"leg {len(plans)}: " if len(plans) > 1 else ""
+    return (f"{legs}{len(plans[-1].segments)} segments done; {t.cost_to_go_s:.2f} s classical "
+            f"cost-to-go, {t.classical_s - t.cost_to_go_s:.2f} s other classical work, "
+            f"{t.simulation_s:.2f} s in the Grover planner")
 
 
 def run_job(grid: LatticeGrid, job: PlanJob,
             should_cancel: Callable[[], bool] | None = None) -> JobResult:
     """Plan one job on a lattice grid; never raises for a request's fault.
 
-    MemoryError (the worker's memory limit, RLIMIT_AS) answers QUBIT_BUDGET;
+    MemoryError (the process's memory limit, RLIMIT_AS) answers QUBIT_BUDGET;
     resource estimates over budget answer QUBIT_BUDGET (TIMEOUT for time);
-    anything unexpected answers UNKNOWN with the exception.
+    anything unexpected answers UNKNOWN with the exception. A TIMEOUT message
+    names the request's limit and what the time went to.
     """
     t0 = time.perf_counter()
+    legs: list[MapPlanResult] = []
+    windows: list[str] = []
 
-    def answer(code: ErrorCode, message: str, plan: MapPlanResult | None = None) -> JobResult:
-        if plan is not None:
-            plan = replace(plan, cost_to_go=None)
+    def answer(code: ErrorCode, message: str) -> JobResult:
+        plans = tuple(replace(p, cost_to_go=None) for p in legs)
+        if code is ErrorCode.TIMEOUT:
+            limit = job.limit_s if job.limit_s is not None else job.timeout_s
+            message = (f"planning_timeout {limit:g} s reached: {_timeout_detail(legs)}"
+                       + (f" ({message})" if message else ""))
         return JobResult(job.request_id, job.map_version, job.settings_version, code, message,
-                         plan, time.perf_counter() - t0)
+                         plans[-1] if plans else None, time.perf_counter() - t0,
+                         plans if len(job.goals) > 1 else (), tuple(windows))
 
+    start = job.start
     try:
-        options = replace(job.settings, timeout_s=job.timeout_s)
-        result = plan_on_map(grid, job.start, job.goal, options, should_cancel=should_cancel)
+        for i, goal in enumerate(job.goals):
+            left = None if job.timeout_s is None else job.timeout_s - (time.perf_counter() - t0)
+            if left is not None and left <= 0:
+                return answer(ErrorCode.TIMEOUT, "")
+            options = replace(job.settings, timeout_s=left)
+            result = _plan_leg(grid, start, goal, options, job.planner, should_cancel, windows)
+            legs.append(result)
+            code = result.error_code
+            if code is not ErrorCode.NONE:
+                where = f"leg {i + 1} of {len(job.goals)}: " if len(job.goals) > 1 else ""
+                message = result.message
+                if code is ErrorCode.TIMEOUT and (message.startswith("planning exceeded")
+                                                  or message == "planning timeout reached"):
+                    message = ""  # names the time that was left, not the limit
+                return answer(code, message if code is ErrorCode.TIMEOUT else where + message)
+            x, y, yaw = result.path[-1]
+            start = Pose2D(float(x), float(y), float(yaw))
+    except TimeoutError:
+        return answer(ErrorCode.TIMEOUT, "")
     except MapPlanError as exc:
-        return answer(exc.code, exc.message)
+        where = f"leg {len(legs) + 1} of {len(job.goals)}: " if len(job.goals) > 1 else ""
+        return answer(exc.code, where + exc.message)
     except TimeBudgetError as exc:
         return answer(ErrorCode.TIMEOUT, str(exc))
     except BudgetError as exc:
@@ -88,6 +245,8 @@ def run_job(grid: LatticeGrid, job: PlanJob,
         return answer(ErrorCode.QUBIT_BUDGET, f"the planning process ran out of its memory "
                                               f"limit (max_memory_mb): {exc or 'MemoryError'}")
     except Exception as exc:  # a bug or an unforeseen input: answered, never fatal
+        if any(m in str(exc) for m in MEMORY_FAILURE_MARKERS):  # e.g. Aer's posix_memalign
+            return answer(ErrorCode.QUBIT_BUDGET, f"the planning process ran out of its memory "
+                                                  f"limit (max_memory_mb): {exc}")
         return answer(ErrorCode.UNKNOWN, f"internal error while planning: {exc!r}")
-    code = result.error_code
-    return answer(code, "" if code is ErrorCode.NONE else result.message, result)
+    return answer(ErrorCode.NONE, "")

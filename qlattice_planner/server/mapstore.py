@@ -3,7 +3,10 @@
 Every map (and every change of the parameters that shape its lattice) gets a
 new version. Building the grid (threshold, inflation, downsampling: 0.1 s on
 a 3000x2248 map) runs on the store's own thread, so a node's executor never
-waits for it; requests ask for the grid of the version they were made on.
+waits for it; requests ask for the grid of the version they were made on. :attr:`MapStore.gate`
+is held while a new version is made; the dispatcher holds it while it checks that
+a result's map version is still current and reports it, so no map slips in
+between.
 """
 
 from __future__ import annotations
@@ -59,6 +62,7 @@ class MapStore:
 
     def __init__(self, on_built: Callable[[MapState], None] | None = None) -> None:
         self._on_built = on_built
+        self.gate = threading.RLock()
         self._cond = threading.Condition()
         self._state = MapState(0, None, None, error="no map received yet")
         self._todo: MapState | None = None
@@ -73,7 +77,7 @@ class MapStore:
     def set_map(self, map_data: MapData | None, params: GridParameters,
                 error: str | None = None) -> int:
         """A new map (or a rejected one, with ``error``); returns its version."""
-        with self._cond:
+        with self.gate, self._cond:
             version = self._state.version + 1
             state = MapState(version, map_data, params, error=error)
             self._state = state

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..mapplan import MapPlanResult
+from ..results import Accounting
 from .dispatcher import Outcome
 
 
@@ -26,39 +27,44 @@ class PathSummary:
     arrival_time_s: float
 
 
-def plan_summary(plan: MapPlanResult | None) -> dict[str, Any]:
+def plan_summary(plan: MapPlanResult | None,
+                 legs: tuple[MapPlanResult, ...] = ()) -> dict[str, Any]:
     """What ran and what it cost: backends, widths, fidelity, oracle calls, shots, the
-    segments and the path (every value None or empty when nothing was planned)."""
+    segments and the path (every value None or empty when nothing was planned). With
+    ``legs`` (ComputePathThroughPoses) the counts cover every leg; ``plan`` is the last."""
     if plan is None:
         return {"backend": None, "policy": None, "circuit_qubits": None, "qubits": None,
                 "simulated_qubits": None, "fidelity": None, "search_space": None,
                 "iterations_used": [], "oracle_calls": 0, "shots": 0, "attempts": 0,
-                "grover_searches": 0, "segments": 0, "cost": None, "length_m": None,
+                "grover_searches": 0, "segments": 0, "legs": 0, "cost": None, "length_m": None,
                 "final_position_error_m": None, "final_yaw_error_rad": None, "time": None,
                 "fallbacks": []}
-    acc = plan.accounting
-    width = max(max((s.circuit_qubits for s in plan.segments), default=0),
-                plan.refused_circuit_qubits or 0)
+    plans = legs or (plan,)
+    acc = Accounting.combine(p.accounting for p in plans)
+    segments = [s for p in plans for s in p.segments]
+    width = max(max((s.circuit_qubits for s in segments), default=0),
+                max((p.refused_circuit_qubits or 0) for p in plans))
     return {
         "backend": acc.backend or plan.backend,
         "policy": plan.policy,
         "circuit_qubits": width or None,
         "qubits": width or None,
-        "simulated_qubits": max((s.simulated_qubits for s in plan.segments), default=0) or None,
+        "simulated_qubits": max((s.simulated_qubits for s in segments), default=0) or None,
         "fidelity": acc.fidelity or None,
         "search_space": acc.search_space or None,
         "iterations_used": list(acc.iterations_used),
         "oracle_calls": acc.oracle_calls,
         "shots": acc.shots,
         "attempts": acc.attempts,
-        "grover_searches": sum(len(s.runs) for s in plan.segments),
-        "segments": len(plan.segments),
-        "cost": plan.cost,
-        "length_m": plan.length_m,
+        "grover_searches": sum(len(s.runs) for s in segments),
+        "segments": len(segments),
+        "legs": len(plans),
+        "cost": sum(p.cost for p in plans),
+        "length_m": sum(p.length_m for p in plans),
         "final_position_error_m": plan.final_position_error_m,
         "final_yaw_error_rad": plan.final_yaw_error_rad,
         "time": plan.times.to_dict(),
-        "fallbacks": [f.to_dict() for f in plan.fallbacks],
+        "fallbacks": [f.to_dict() for p in plans for f in p.fallbacks],
     }
 
 
@@ -76,12 +82,14 @@ def status_document(outcome: Outcome, interface: str, goal_stamp_s: float,
         "planning_time_s": outcome.finished - ticket.received,
         "map_version": outcome.map_version, "replans": outcome.replans,
         "warnings": list(warnings)}
-    status.update(plan_summary(plan))
+    status.update(plan_summary(plan, () if result is None else result.legs))
     status["backend"] = status["backend"] or backend_requested
     status["policy"] = status["policy"] or policy
     if result is not None:
         status["warnings"] += [w for w in result.warnings if w not in status["warnings"]]
         status["search_time_s"] = result.planning_time_s
+        if result.windows:
+            status["planning_window"] = list(result.windows)
     if path is not None:
         status.update(num_poses=path.num_poses, path_start=path.path_start,
                       path_end=path.path_end, arrival_time_s=path.arrival_time_s)
