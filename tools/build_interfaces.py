@@ -4,8 +4,9 @@
     python3 tools/build_interfaces.py [--venv .venv] [--force]
 
 Nav2's planner actions ``nav2_msgs/action/ComputePathToPose`` and ``ComputePathThroughPoses`` are
-not on PyPI. ``interfaces/nav2_msgs`` holds their unchanged Nav2 Jazzy definitions as an ament_cmake package; this script configures, builds and
-installs it with cmake and the system C/C++ compiler into the virtual environment's prefix, where
+not on PyPI. ``interfaces/nav2_msgs`` holds their unchanged Nav2 Jazzy definitions as an
+ament_cmake package; this script configures, builds and installs it with cmake and the system
+C/C++ compiler into the virtual environment's prefix, where
 the ros-jazzy wheels keep their own files (``lib/`` for the shared libraries, ``site-packages``
 for the Python package, ``share/`` for the ament index and CMake configs). The wheels carry no
 RPATH: their ``ros_wheels_bootstrapper.pth`` re-executes the interpreter once with

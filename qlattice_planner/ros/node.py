@@ -33,6 +33,7 @@ import sys
 import threading
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import rclpy
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
@@ -86,7 +87,7 @@ class Request:
     received_ns: int
     settings: Settings
     warnings: list = field(default_factory=list)
-    goal_handle: object = None
+    goal_handle: Any = None
     outcome: Outcome | None = None
 
 
@@ -133,7 +134,7 @@ class PlannerNode(LifecycleNode):
         except ParameterUninitializedException:  # not given: the flat layout
             plugins_value = []
         layout = Layout(tuple(plugins_value or ()))
-        values = {}
+        values: dict[str, object] = {}
         for d in layout.declarations():  # our names first: an alias defaults to its value
             canonical = d.name if d.planner_id is None else f"{d.planner_id}.{d.name}"
             start = values[canonical] if d.alias else layout.default(d.name)

@@ -25,8 +25,8 @@ from dataclasses import dataclass
 from enum import Enum
 from functools import partial
 from multiprocessing.connection import Connection
-from multiprocessing.context import BaseContext
 from multiprocessing.process import BaseProcess
+from typing import Any
 
 from ..results import ErrorCode
 from .job import MEMORY_FAILURE_MARKERS, JobResult, PlanJob
@@ -160,7 +160,7 @@ def death_reason(exitcode: int | None, stderr_tail: list[str], limit_mb: float,
 class PlanningProcess:
     """One child process (see the module docstring); the caller serialises its use."""
 
-    def __init__(self, ctx: BaseContext, cancel, memory_limit_mb: float) -> None:
+    def __init__(self, ctx: Any, cancel, memory_limit_mb: float) -> None:
         parent, child = ctx.Pipe()
         err_read, err_write = ctx.Pipe(duplex=False)
         self.proc: BaseProcess = ctx.Process(target=_worker_main, args=(child, err_write, cancel),
