@@ -119,7 +119,8 @@ class Harness:
 
 
 @contextmanager
-def node_process(tmp_path_factory, *ros_args, params=REFERENCE, ready="ready"):
+def node_process(tmp_path_factory, *ros_args, params=REFERENCE, ready="ready",
+                 node_name="qlattice_planner"):
     log = tmp_path_factory.mktemp("ros") / "node.log"
     domain = random.SystemRandom().randint(1, 100)
     namespace = f"/qlt{os.getpid()}_{random.SystemRandom().randint(0, 1 << 30)}"
@@ -132,7 +133,7 @@ def node_process(tmp_path_factory, *ros_args, params=REFERENCE, ready="ready"):
     client = None
     try:
         assert wait_for_log(log, ready, proc, READY_TIMEOUT), log.read_text()
-        client = PlannerClient(namespace, client_name="qlattice_planner_test")
+        client = PlannerClient(namespace, node_name=node_name, client_name="qlattice_planner_test")
         yield Harness(proc, client, log)
     finally:
         if client is not None:

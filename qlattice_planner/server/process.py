@@ -108,6 +108,10 @@ def _worker_main(conn, err, cancel) -> None:
             version, grid, refused = msg[1], msg[2], None
             continue
         job: PlanJob = msg[1]
+        try:  # the parent retries a job whose process died before this (it was dying idle)
+            conn.send(("started", job.request_id))
+        except (BrokenPipeError, OSError):
+            return
         if refused is not None:
             result = JobResult(job.request_id, job.map_version, job.settings_version,
                                ErrorCode.QUBIT_BUDGET, f"{refused} exceeds the planning "

@@ -57,6 +57,10 @@ class WorkerError(RuntimeError):
         self.message = message
 
 
+class _DiedIdleError(WorkerError):
+    """The process died before it took the job (it was dying while idle): retried."""
+
+
 @dataclass(frozen=True)
 class RunInfo:
     """Where a job's time went before and around the planning process (s)."""
@@ -268,6 +272,15 @@ class PlannerWorker:
             todo = self._map
         if todo is None or todo[0] != job.map_version:
             raise WorkerError(ErrorCode.UNKNOWN, f"map version {job.map_version} was never given")
+        for _ in range(POOL_SIZE + 1):
+            try:
+                return self._run_once(job, deadline, abort, todo)
+            except _DiedIdleError as exc:
+                self._on_event(exc.message)
+        raise WorkerError(ErrorCode.UNKNOWN, "every planning process died before it took the job")
+
+    def _run_once(self, job: PlanJob, deadline: float | None, abort: Callable[[], bool],
+                  todo: tuple[int, LatticeGrid]) -> JobResult:
         t0 = time.monotonic()
         p = self._take(job.map_version, deadline)
         t1 = time.monotonic()
@@ -280,7 +293,10 @@ class PlannerWorker:
                 try:
                     p.conn.send(("job", job))
                 except (BrokenPipeError, OSError):
-                    raise self._died(p, job) from None
+                    death = p.death()
+                    p.reported = True
+                    raise _DiedIdleError(death.code, f"planning process {p.pid} {death.reason} while "
+                                    f"idle; request {job.request_id} goes to another one") from None
                 return self._wait(p, job, deadline, abort, t2)
         finally:
             with self._lock:
@@ -292,10 +308,14 @@ class PlannerWorker:
               abort: Callable[[], bool], t_sent: float) -> JobResult:
         self._cancel.value = -1
         canceled_at = None
+        started = False
         while True:
             try:
                 if p.conn.poll(POLL_S):
-                    _, result = p.conn.recv()
+                    kind, result = p.conn.recv()
+                    if kind == "started":
+                        started = True
+                        continue
                     self._ran(t_sent)
                     if canceled_at is not None:
                         raise WorkerError(ErrorCode.CANCELED, "canceled")
@@ -304,6 +324,11 @@ class PlannerWorker:
                 pass
             if not p.alive():
                 self._ran(t_sent)
+                if not started:
+                    death = p.death()
+                    p.reported = True
+                    raise _DiedIdleError(death.code, f"planning process {p.pid} {death.reason} while "
+                                    f"idle; request {job.request_id} goes to another one")
                 raise self._died(p, job)
             now = time.monotonic()
             if deadline is not None and now >= deadline + KILL_GRACE_S:

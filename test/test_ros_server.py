@@ -1,0 +1,391 @@
+"""The planner server in a real stack: separate-process DDS tests of issue 14.
+
+Bursts of action goals, invalid lifecycle transitions, transitions with goals in flight,
+the planning processes after a timeout and after ``kill -9``, goals right after
+``set_parameters``, and the node in Nav2's planner_server shape. Each node is its own
+process (the installed executable) in a random ROS_DOMAIN_ID and namespace.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytestmark = [pytest.mark.ros, pytest.mark.aer, pytest.mark.slow]
+pytest.importorskip("rclpy")
+pytest.importorskip("nav2_msgs.action")
+
+from action_msgs.msg import GoalStatus  # noqa: E402
+from nav2_msgs.action import ComputePathThroughPoses, ComputePathToPose  # noqa: E402
+from test_ros_node import (  # noqa: E402
+    CORRIDOR_GOAL,
+    GOAL,
+    REFERENCE,
+    RES,
+    SLOW,
+    START,
+    H,
+    W,
+    corridor_map,
+    node_process,
+    path_cells,
+    reference_map,
+    wait_for_log,
+    xy,
+)
+
+from qlattice_planner.maps.lattice_builder import LatticeGrid  # noqa: E402
+
+BURST = 200
+
+
+def _alive(pid: int | None) -> bool:
+    if pid is None:
+        return False
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().split(")")[-1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def _descendants(pid: int) -> set[int]:
+    """Every living process below ``pid`` (by parent pid, from /proc)."""
+    parents = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as fh:
+                    fields = fh.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if fields[0] != "Z":
+                parents[int(entry)] = int(fields[1])
+    found, frontier = set(), {pid}
+    while frontier:
+        frontier = {p for p, parent in parents.items() if parent in frontier} - found
+        found |= frontier
+    return found
+
+
+def _worker_pids(log: Path) -> tuple[list[int], int | None]:
+    """Planning process and forkserver pids from the node's "ready" line."""
+    for line in log.read_text().splitlines():
+        if "ready: planning processes" in line:
+            pids = [int(p) for p in line.split("planning processes [")[1].split("]")[0].split(",")]
+            fork = line.split("forkserver ")[1].split(";")[0]
+            return pids, (int(fork) if fork.isdigit() else None)
+    return [], None
+
+
+@pytest.fixture(scope="module")
+def node(tmp_path_factory):
+    with node_process(tmp_path_factory) as h:
+        assert h.client.wait_for_node(30.0), "node topics not matched"
+        assert h.client.wait_for_action(30.0), "action server not matched"
+        h.restore()
+        yield h
+
+
+# --------------------------------------------------------------------------- bursts
+
+
+@pytest.mark.parametrize("backend", ["aer-statevector", "aer-mps"])
+def test_200_back_to_back_action_goals_are_all_answered_and_the_newest_planned(node, backend):
+    """200 ComputePathToPose goals sent without waiting: 200 accepted goals, 200 results;
+    the goal sent last (arrival order) SUCCEEDED, every other ABORTED 'superseded'."""
+    c = node.client
+    try:
+        node.set(backend=backend, planning_timeout=120.0)
+        futures = [c.action_client().send_goal_async(c.action_goal(*xy(GOAL)))
+                   for _ in range(BURST)]
+        assert c.spin_until(lambda: all(f.done() for f in futures), 60.0), \
+            f"{sum(f.done() for f in futures)} of {BURST} goals answered"
+        handles = [f.result() for f in futures]
+        assert all(h.accepted for h in handles)
+        results = [h.get_result_async() for h in handles]
+        assert c.spin_until(lambda: all(r.done() for r in results), 180.0), \
+            f"{sum(r.done() for r in results)} of {BURST} results"
+        statuses = [r.result().status for r in results]
+        assert statuses[-1] == GoalStatus.STATUS_SUCCEEDED, results[-1].result().result.error_msg
+        assert statuses[:-1] == [GoalStatus.STATUS_ABORTED] * (BURST - 1)
+        assert all("superseded" in r.result().result.error_msg for r in results[:-1])
+        assert results[-1].result().result.error_code == ComputePathToPose.Result.NONE
+    finally:
+        node.set(backend="auto", planning_timeout=5.0)
+    assert node.alive()
+
+
+# --------------------------------------------------------------------------- lifecycle
+
+
+def test_invalid_transitions_are_answered_false_and_the_node_lives(node):
+    from lifecycle_msgs.msg import Transition
+    c = node.client
+    assert c.lifecycle_state() == "active"
+    for transition in (Transition.TRANSITION_ACTIVATE, Transition.TRANSITION_CLEANUP,
+                       Transition.TRANSITION_CONFIGURE, Transition.TRANSITION_INACTIVE_SHUTDOWN,
+                       Transition.TRANSITION_UNCONFIGURED_SHUTDOWN, 99):
+        assert c.change_state(transition) is False, transition
+        assert node.alive() and c.lifecycle_state() == "active"
+    assert "answered success: false" in node.log.read_text()
+    status, _ = c.request(*xy(GOAL))
+    assert status["error_code"] == "NONE", status
+
+
+def _goal_in_flight(c):
+    """A slow action goal and a slow topic goal (the second supersedes the first)."""
+    assert c.send_map(corridor_map())
+    c.set_parameters({"planning_timeout": 60.0, **SLOW})
+    n_status = len(c.statuses)
+    handle = c.send_action_goal(*xy(CORRIDOR_GOAL))
+    assert handle.accepted
+    result = handle.get_result_async()
+    c.spin_for(0.5)
+    assert len(c.statuses) == n_status, "the corridor plan must still be running"
+    return handle, result, n_status
+
+
+@pytest.mark.parametrize("transition", ["deactivate", "shutdown"])
+def test_transitions_answer_the_goal_in_flight(tmp_path_factory, transition):
+    """deactivate / shutdown with a goal in flight: the transition succeeds, the goal gets
+    its action result and its status first; shutdown ends the process and its planning
+    processes; after deactivate, cleanup works and new goals are rejected."""
+    with node_process(tmp_path_factory, "-p", "backend:=aer-statevector") as h:
+        c = h.client
+        assert c.wait_for_node(30.0) and c.wait_for_action(30.0)
+        c.send_start(*xy(START))
+        workers, forkserver = _worker_pids(h.log)
+        assert len(workers) == 2 and all(_alive(p) for p in workers), h.log.read_text()
+        handle, result, n_status = _goal_in_flight(c)
+        below = _descendants(h.proc.pid)
+        assert set(workers) | {forkserver} <= below
+        t0 = time.perf_counter()
+        assert c.change_state(transition)
+        took = time.perf_counter() - t0
+        assert c.spin_until(result.done, 10.0), "no action result"
+        answer = result.result()
+        assert answer.status == GoalStatus.STATUS_ABORTED, answer.result.error_msg
+        assert "CANCELED" in answer.result.error_msg
+        assert c.spin_until(lambda: len(c.statuses) > n_status, 5.0), "no status"
+        status = json.loads(c.statuses[n_status].msg.data)
+        assert status["error_code"] == "CANCELED" and status["interface"] == "action"
+        assert took < 5.0, took
+        if transition == "shutdown":
+            h.proc.wait(timeout=15.0)
+            assert h.proc.returncode == 0, h.log.read_text()
+            time.sleep(0.5)
+            assert not any(_alive(p) for p in below), [p for p in below if _alive(p)]
+            return
+        assert c.lifecycle_state() == "inactive"
+        rejected = c.send_action_goal(*xy(GOAL))
+        assert not rejected.accepted
+        assert c.change_state("cleanup") and c.lifecycle_state() == "unconfigured"
+        c.spin_for(0.5)
+        assert forkserver is not None and not _descendants(forkserver), \
+            "no planning process is left (the idle forkserver stays for the next configure)"
+
+
+# --------------------------------------------------------------------------- the planning processes
+
+
+def test_a_request_after_a_timeout_is_planned_by_the_warm_spare(node):
+    """After a TIMEOUT (the corridor, 1 s), 5 requests sent at once one after the other,
+    each answered within its own limit (1 s + 0.25 s), by a process other than a killed
+    one. The follow-ups plan on the emulator, so that the check is the planning process's
+    availability, not the simulator's speed under load."""
+    c = node.client
+    try:
+        assert c.send_map(corridor_map())
+        node.set(planning_timeout=1.0, **SLOW)
+        for _ in range(3):
+            node.set(backend="aer-statevector")
+            status = node.expect_failure("TIMEOUT", goal=CORRIDOR_GOAL)
+            assert status["planning_time_s"] <= 1.25, status
+            killed = status["worker_pid"] if "stopped mid-computation" in status["error_msg"] \
+                else None
+            node.set(backend="ideal")
+            for _ in range(5):
+                status, _ = c.request(*xy((1, 5)), timeout_s=30.0)
+                assert status["error_code"] == "NONE", status
+                assert status["planning_time_s"] <= 1.25, status
+                assert status["worker_pid"] != killed
+    finally:
+        node.set(backend="auto", depth=3, planning_timeout=5.0)
+        node.restore()
+
+
+def test_kill_9_of_a_busy_and_of_an_idle_planning_process(node):
+    """kill -9 mid-plan: UNKNOWN naming SIGKILL from outside (never QUBIT_BUDGET); kill -9
+    of an idle process: the next request is planned (by another process)."""
+    c = node.client
+    try:
+        status, _ = c.request(*xy(GOAL))
+        busy = status["worker_pid"]
+        assert c.send_map(corridor_map())
+        node.set(planning_timeout=60.0, **SLOW)
+        n_status = len(c.statuses)
+        c.send_goal(*xy(CORRIDOR_GOAL))
+        c.spin_for(0.8)
+        assert len(c.statuses) == n_status
+        os.kill(busy, signal.SIGKILL)
+        assert c.spin_until(lambda: len(c.statuses) > n_status, 10.0)
+        status = json.loads(c.statuses[n_status].msg.data)
+        assert status["error_code"] == "UNKNOWN", status
+        assert "SIGKILL from outside" in status["error_msg"] and str(busy) in status["error_msg"]
+        node.set(backend="auto", planning_timeout=5.0)
+        node.restore()
+        status, _ = c.request(*xy(GOAL))
+        assert status["error_code"] == "NONE", status
+        idle = status["worker_pid"]
+        assert idle != busy
+        os.kill(idle, signal.SIGKILL)
+        status, _ = c.request(*xy(GOAL))       # at once: no time to notice it first
+        assert status["error_code"] == "NONE", status
+        assert status["worker_pid"] != idle
+        c.spin_for(0.5)
+        assert "while idle" in node.log.read_text()
+    finally:
+        node.set(backend="auto", depth=3, planning_timeout=5.0)
+        node.restore()
+
+
+# --------------------------------------------------------------------------- parameters
+
+
+def test_a_goal_right_after_set_parameters_sees_them_and_the_current_map(node):
+    """set_parameters returns, the goal is sent at once: 6 times, alternating depth and
+    backend; then a grid parameter: the very next goal sees the rebuilt grid."""
+    c = node.client
+    try:
+        for depth, backend, space in [(2, "aer-statevector", 64), (3, "ideal", 512)] * 3:
+            node.set(depth=depth, backend=backend)
+            status, _ = c.request(*xy(GOAL))
+            assert status["error_code"] == "NONE", status
+            assert status["search_space"] == space and status["backend"] == backend, status
+        msg = reference_map()
+        data = list(msg.data)
+        data[GOAL[1] * W + GOAL[0]] = 50
+        msg.data = data
+        assert c.send_map(msg)
+        node.set(occupied_threshold=40)
+        node.expect_failure("GOAL_OCCUPIED")
+        node.set(occupied_threshold=65)
+        assert c.request(*xy(GOAL))[0]["error_code"] == "NONE"
+    finally:
+        node.set(depth=3, backend="auto", occupied_threshold=65)
+        node.restore()
+
+
+def test_a_change_that_cannot_change_the_plan_forces_no_replan(node):
+    c = node.client
+    try:
+        assert c.send_map(corridor_map())
+        node.set(planning_timeout=60.0, **SLOW)
+        for values, replans in (({"planning_timeout": 61.0, "max_memory_mb": 0}, 0),
+                                ({"shots": 999}, 1)):
+            n_status = len(c.statuses)
+            c.send_goal(*xy(CORRIDOR_GOAL))
+            c.spin_for(0.5)
+            node.set(**values)
+            assert c.spin_until(lambda n=n_status: len(c.statuses) > n, 120.0)
+            status = json.loads(c.statuses[n_status].msg.data)
+            assert status["error_code"] == "NONE", status
+            assert status["replans"] == replans, (values, status)
+    finally:
+        node.set(backend="auto", planning_timeout=5.0, shots=1000)
+        node.restore()
+
+
+# --------------------------------------------------------------------------- Nav2 drop-in
+
+
+def _nav2_reference(tmp_path: Path) -> Path:
+    """Nav2's shape with the reference scenario's planner parameters."""
+    path = tmp_path / "nav2_reference.yaml"
+    path.write_text("""/**/planner_server:
+  ros__parameters:
+    autostart: true
+    expected_planner_frequency: 1000.0
+    planner_plugins: ["GridBased"]
+    lattice_resolution: 0.0
+    GridBased:
+      plugin: "qlattice_planner::GroverLatticePlanner"
+      lattice_filepath: primitives/paper_velocity.yaml
+      depth: 3
+      tolerance: 0.0
+      backend: ideal
+""")
+    return path
+
+
+def test_nav2_shaped_params_file(tmp_path_factory, tmp_path):
+    """planner_server with planner_plugins: ["GridBased"]: both actions plan (planner_id
+    GridBased or empty), another id is INVALID_PLANNER, goal_pose is not subscribed, the
+    plugin's parameters live under GridBased (Nav2 names too), a request slower than
+    1/expected_planner_frequency is warned about as Nav2 does; the through-poses path
+    visits the goals in order."""
+    from qlattice_planner.scenario import config_dir
+    params = [str(config_dir() / "nav2_params.yaml"), str(_nav2_reference(tmp_path))]
+    with node_process(tmp_path_factory, "-r", "__node:=planner_server", params=params,
+                      node_name="planner_server") as h:
+        c = h.client
+        assert c.wait_for_action(30.0) and c.wait_for_action(30.0, through_poses=True)
+        assert c.spin_until(lambda: c.map_pub.get_subscription_count() >= 1, 30.0)
+        c.spin_for(1.0)
+        assert c.goal_pub.get_subscription_count() == 0, "goal_pose is off in Nav2 mode"
+        assert c.get_parameters(["GridBased.depth", "GridBased.goal_tolerance",
+                                 "GridBased.tolerance"]) == {
+            "GridBased.depth": 3, "GridBased.goal_tolerance": 0.0, "GridBased.tolerance": 0.0}
+        h.restore()
+        for planner_id in ("GridBased", ""):
+            handle = c.send_action_goal(*xy(GOAL), planner_id=planner_id)
+            status, result = c.action_result(handle)
+            assert status == GoalStatus.STATUS_SUCCEEDED, result.error_msg
+        handle = c.send_action_goal(*xy(GOAL), planner_id="SmacLattice")
+        status, result = c.action_result(handle)
+        assert status == GoalStatus.STATUS_ABORTED
+        assert result.error_code == ComputePathToPose.Result.INVALID_PLANNER
+        assert "GridBased" in result.error_msg
+        assert wait_for_log(h.log, "Planner loop missed its desired rate of 1000.0000 Hz",
+                            h.proc, 5.0)
+        # through poses: (0,0) -> (1,3) -> (0,6): the path reaches each goal cell in order
+        vias = [(1, 3), (0, 6)]
+        handle = c.send_through_poses([(*xy(v), 0.0) for v in vias], planner_id="GridBased")
+        status, result = c.action_result(handle)
+        assert status == GoalStatus.STATUS_SUCCEEDED, result.error_msg
+        cells = path_cells(result.path, LatticeGrid(np.zeros((H, W), dtype=bool), RES))
+        assert cells[0] == START and cells[-1] == vias[-1]
+        assert vias[0] in cells and cells.index(vias[0]) < len(cells) - 1
+        handle = c.send_through_poses([])
+        status, result = c.action_result(handle)
+        assert status == GoalStatus.STATUS_ABORTED
+        assert result.error_code == ComputePathThroughPoses.Result.NO_VIAPOINTS_GIVEN
+        handle = c.send_through_poses([(99.0, 0.0, 0.0)])
+        status, result = c.action_result(handle)
+        assert result.error_code == ComputePathThroughPoses.Result.GOAL_OUTSIDE_MAP
+
+
+def test_nav2_mode_refuses_a_plugin_it_does_not_have(tmp_path):
+    import subprocess
+
+    from qlattice_planner.ros.client import ros_environment
+    path = tmp_path / "bad.yaml"
+    path.write_text('/**/planner_server:\n  ros__parameters:\n    planner_plugins: ["GridBased"]\n'
+                    '    GridBased:\n      plugin: "nav2_navfn_planner::NavfnPlanner"\n')
+    from test_ros_node import node_cmd
+    out = subprocess.run(node_cmd("-r", "__node:=planner_server", params=[str(path)]),
+                         capture_output=True, text=True, timeout=60, env=ros_environment())
+    assert out.returncode == 2 and "GridBased.plugin 'nav2_navfn_planner::NavfnPlanner'" in \
+        out.stderr, out.stderr
+
+
+def test_flat_reference_files_still_declare_goal_pose(node):
+    assert node.client.goal_pub.get_subscription_count() >= 1
+    assert REFERENCE
