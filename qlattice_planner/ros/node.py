@@ -54,6 +54,7 @@ from ..results import ErrorCode
 from ..server.dispatcher import Dispatcher, Outcome, Ticket
 from ..server.job import DEFAULT_PLUGIN
 from ..server.mapstore import GridParameters, MapStore
+from ..server.memory import fixed_mmap_threshold
 from ..server.status import PathSummary, status_document, status_json
 from ..server.worker import PlannerWorker
 from . import NODE_NAME
@@ -544,6 +545,7 @@ def main(args=None) -> int:
     # switch interval lets the woken thread run within a fraction of a millisecond
     # instead of up to 5 ms (measured by benchmarks/bench_ros.py).
     sys.setswitchinterval(SWITCH_INTERVAL_S)
+    fixed_mmap_threshold()  # a big map's arrays go back to the system when it is replaced
     bad_file = unreadable_params_file(argv)
     if bad_file is not None:
         print(f"qlattice_planner_node: error: {bad_file}", file=sys.stderr)

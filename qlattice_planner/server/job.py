@@ -34,7 +34,7 @@ from ..maps.lattice_builder import LatticeGrid, window
 from ..results import Accounting, ErrorCode
 
 #: Lattices of more cells than this are planned on windows around start and goal.
-WINDOW_MIN_CELLS = 1_000_000
+WINDOW_MIN_CELLS = 250_000
 #: Cells added around the start-goal box of the first window, and at least this fraction
 #: of the start-goal distance.
 WINDOW_MARGIN_CELLS = 64

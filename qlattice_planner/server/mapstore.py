@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from ..maps.lattice_builder import LatticeGrid, map_to_occupied
 from ..maps.map_server import MapError
 from ..maps.model import MapData
+from .memory import trim
 
 
 @dataclass(frozen=True)
@@ -137,5 +138,8 @@ class MapStore:
                 if self._state.version == todo.version:
                     self._state = built
                 self._cond.notify_all()
-            if self._on_built is not None and self.current().version == todo.version:
+            version = todo.version
+            del todo
+            trim()  # the previous map's arrays are free now
+            if self._on_built is not None and self.current().version == version:
                 self._on_built(built)

@@ -86,6 +86,8 @@ def _worker_main(conn, err, cancel) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the node stops its planning processes itself
     os.dup2(err.fileno(), 2)
     from .job import run_job
+    from .memory import fixed_mmap_threshold, trim
+    fixed_mmap_threshold()
     info: dict = {"pid": os.getpid()}
     try:
         _warm_up()
@@ -105,7 +107,9 @@ def _worker_main(conn, err, cancel) -> None:
         if msg[0] == "stop":
             return
         if msg[0] == "map":
+            grid = None  # the old grid goes before the new one is held
             version, grid, refused = msg[1], msg[2], None
+            trim()
             continue
         job: PlanJob = msg[1]
         try:  # the parent retries a job whose process died before this (it was dying idle)
