@@ -190,7 +190,7 @@ def test_a_nav2_msgs_outside_the_venv_is_used_instead_of_building(tmp_path, monk
     action = tmp_path / "overlay" / "nav2_msgs" / "action"
     action.mkdir(parents=True)
     (action.parent / "__init__.py").write_text("")
-    (action / "__init__.py").write_text("ComputePathToPose = object()\n")
+    (action / "__init__.py").write_text("ComputePathToPose = ComputePathThroughPoses = object()\n")
     stamp = VENV / build_interfaces.STAMP_NAME
     before = stamp.read_text() if stamp.is_file() else None
     monkeypatch.setenv("PYTHONPATH", str(tmp_path / "overlay"))
@@ -397,3 +397,74 @@ def test_colcon_workspace_sees_only_the_planner(tmp_path):
     assert names(src) == ["qlattice_planner"]
     # the crawler does find the package where it is pointed at it: the check above is not vacuous
     assert names(src / "qlattice_planner" / "interfaces") == ["nav2_msgs"]
+
+
+# ------------------------------------------------------------------ ComputePathThroughPoses
+
+THROUGH_FILE = PACKAGE_DIR / "action" / "ComputePathThroughPoses.action"
+SHARED_THROUGH = SHARED_ACTION.parent / "ComputePathThroughPoses.action"
+#: sha256 of Nav2 Jazzy's ComputePathThroughPoses.action (../shared/data/SOURCES.md).
+THROUGH_SHA256 = "f314ad51607adde73808d1578076128579ffdc3a4d6174d9e632f130326ad426"
+#: Its error codes (Nav2 Jazzy: ComputePathToPose's + 100, and NO_VIAPOINTS_GIVEN).
+THROUGH_ERROR_CODES = {"NONE": 0, "UNKNOWN": 300, "INVALID_PLANNER": 301, "TF_ERROR": 302,
+                       "START_OUTSIDE_MAP": 303, "GOAL_OUTSIDE_MAP": 304, "START_OCCUPIED": 305,
+                       "GOAL_OCCUPIED": 306, "TIMEOUT": 307, "NO_VALID_PATH": 308,
+                       "NO_VIAPOINTS_GIVEN": 309}
+
+
+def test_through_poses_definition_is_nav2_jazzys_unchanged():
+    data = THROUGH_FILE.read_bytes()
+    assert hashlib.sha256(data).hexdigest() == THROUGH_SHA256
+    if SHARED_THROUGH.is_file():
+        assert data == SHARED_THROUGH.read_bytes()
+    parsed = parse_action(data.decode())
+    assert parsed.result_constants == THROUGH_ERROR_CODES
+    assert [name for _, name in parsed.goal] == ["goals", "start", "planner_id", "use_start"]
+    assert THROUGH_SHA256 in (PACKAGE_DIR / "SOURCES.md").read_text()
+
+
+@pytest.mark.ros
+def test_through_poses_codes_of_the_node_are_nav2_s():
+    """The node's ErrorCode -> ComputePathThroughPoses code, checked against the
+    definition's constants by name."""
+    pytest.importorskip("rclpy")
+    from qlattice_planner.results import ErrorCode
+    from qlattice_planner.ros.actions import through_poses_code
+    for code in ErrorCode:
+        nav2 = code.value if code.value in THROUGH_ERROR_CODES else None
+        if nav2 is not None:
+            assert through_poses_code(code) == THROUGH_ERROR_CODES[nav2], code
+
+
+def test_through_poses_type_hash_is_recomputed_from_its_description():
+    share = share_directory("nav2_msgs")
+    description = json.loads((share / "action" / "ComputePathThroughPoses.json").read_text())
+    assert hashlib.sha256((share / "action" / "ComputePathThroughPoses.action").read_bytes()) \
+        .hexdigest() == THROUGH_SHA256
+    msg = description["type_description_msg"]
+    name = "nav2_msgs/action/ComputePathThroughPoses"
+    assert msg["type_description"]["type_name"] == name
+    assert rihs01(msg) == _hash_of(description, name)
+
+
+@pytest.mark.ros
+def test_through_poses_type_hash_derives_from_the_bundled_definition(tmp_path):
+    adapter = pytest.importorskip("rosidl_adapter.action")
+    generator = pytest.importorskip("rosidl_generator_type_description")
+    idl_dir = tmp_path / "idl" / "action"
+    idl_dir.mkdir(parents=True)
+    adapter.convert_action_to_idl(PACKAGE_DIR, "nav2_msgs",
+                                  Path("action/ComputePathThroughPoses.action"), idl_dir)
+    deps = ["action_msgs", "builtin_interfaces", "geometry_msgs", "nav_msgs", "service_msgs",
+            "std_msgs", "unique_identifier_msgs"]
+    arguments = {"package_name": "nav2_msgs", "output_dir": str(tmp_path / "out"),
+                 "idl_tuples": [f"{tmp_path / 'idl'}:action/ComputePathThroughPoses.idl"],
+                 "include_paths": [f"{d}:{share_directory(d)}" for d in deps]}
+    args_file = tmp_path / "args.json"
+    args_file.write_text(json.dumps(arguments))
+    generator.generate_type_hash(str(args_file))
+    regenerated = json.loads((tmp_path / "out" / "action" / "ComputePathThroughPoses.json")
+                             .read_text())
+    share = share_directory("nav2_msgs")
+    installed = json.loads((share / "action" / "ComputePathThroughPoses.json").read_text())
+    assert regenerated == installed

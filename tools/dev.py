@@ -8,7 +8,8 @@
 The environment lives in ``.venv`` and is reused while ``setup.py`` is unchanged.
 ``QLATTICE_AER=gpu`` installs qiskit-aer-gpu (CUDA 12) instead of the CPU qiskit-aer. Setup also
 builds the bundled ``nav2_msgs`` interface package into it (``tools/build_interfaces.py``; once,
-about 10 s) unless a real Nav2 ``nav2_msgs`` is importable.
+about 30-40 s on 2 cores) unless a real Nav2 ``nav2_msgs`` is importable. Both print their
+progress as they go.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import hashlib
 import os
 import subprocess
 import sys
+import time
 import venv
 from pathlib import Path
 
@@ -49,6 +51,36 @@ def extras() -> str:
     return chosen if build_interfaces.system_cmake() is not None else chosen + ",cmake"
 
 
+#: pip output lines worth showing while it installs (one line per package, then the summary).
+_PIP_PROGRESS = ("Collecting ", "Building ", "Installing collected packages", "Successfully installed")
+
+
+def pip_install(py: Path, args: list[str]) -> None:
+    """pip install, printing one line per package it collects and the elapsed time, so a
+    first setup is never minutes of silence; the full output goes to .venv/pip.log."""
+    started = time.monotonic()
+    log_path = VENV / "pip.log"
+    cmd = [str(py), "-m", "pip", "install", "--disable-pip-version-check", "--progress-bar",
+           "off", *args]
+    count = 0
+    with open(log_path, "w") as log, subprocess.Popen(cmd, stdout=subprocess.PIPE,
+                                                      stderr=subprocess.STDOUT, text=True) as proc:
+        assert proc.stdout is not None
+        for line in proc.stdout:
+            log.write(line)
+            if line.startswith(_PIP_PROGRESS):
+                count += line.startswith("Collecting ")
+                text = line.strip()
+                if text.startswith("Successfully installed"):
+                    text = f"installed {len(text.split()) - 2} packages"
+                print(f"dev.py: [{time.monotonic() - started:5.0f} s] {text[:100]}", flush=True)
+        rc = proc.wait()
+    if rc != 0:
+        raise subprocess.CalledProcessError(rc, cmd, output=f"see {log_path}")
+    print(f"dev.py: pip done in {time.monotonic() - started:.0f} s ({count} packages collected)",
+          flush=True)
+
+
 def setup_env() -> Path:
     """Create .venv, install the package with its extras, build the bundled interfaces (idempotent).
 
@@ -67,9 +99,9 @@ def setup_env() -> Path:
         other = AER_BUILDS[aer_build()][1]  # the other Aer build must go: same module
         subprocess.run([str(py), "-m", "pip", "uninstall", "-q", "-y", other],
                        check=False, capture_output=True)
-        print("dev.py: installing qlattice_planner with its dependencies", flush=True)
-        subprocess.run([str(py), "-m", "pip", "install", "-q", "--disable-pip-version-check",
-                        "-e", f"{ROOT}[{chosen}]"], check=True)
+        print("dev.py: installing qlattice_planner with its dependencies (about 2 minutes the "
+              "first time)", flush=True)
+        pip_install(py, ["-e", f"{ROOT}[{chosen}]"])
     build_interfaces.ensure_interfaces(VENV)
     if not fresh:
         STAMP.write_text(digest)
