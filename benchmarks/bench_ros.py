@@ -18,8 +18,12 @@ Three measurements, each printed as a markdown table:
    the round trip of ``get_parameters`` calls from a client process are recorded.
 3. **Burst.** 50 goals published back to back on ``goal_pose`` to the separate
    node on aer-statevector: statuses answered / goals sent, and their codes.
+4. **The server in a real stack** (``ros_stack.py``, beside this tree's node the node of
+   ``--baseline-src``, e.g. a checkout of main): a 200-goal action burst, transitions with
+   a plan in flight, requests after a timeout, map ingestion of 1, 4 and 25 M cells.
 
     python benchmarks/bench_ros.py [--goals 20] [--backends ideal aer-compiled aer-statevector]
+        [--baseline-src ../main] [--no-stack] [--quick-stack]
 """
 
 from __future__ import annotations
@@ -38,6 +42,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
 
@@ -226,7 +231,22 @@ def main(argv=None) -> int:
     ap.add_argument("--goals", type=int, default=20)
     ap.add_argument("--backends", nargs="+", default=["ideal", "aer-compiled", "aer-statevector"])
     ap.add_argument("--json", action="store_true", help="also print the rows as JSON")
+    ap.add_argument("--baseline-src", type=Path, default=None,
+                    help="source tree of the baseline node for the stack tables (e.g. ../main)")
+    ap.add_argument("--no-stack", action="store_true", help="skip the stack tables")
+    ap.add_argument("--stack-only", action="store_true", help="only the stack tables")
+    ap.add_argument("--quick-stack", action="store_true",
+                    help="stack tables without aer-mps and the 25 M-cell map")
     args = ap.parse_args(argv)
+    if args.stack_only:
+        import ros_stack
+        env = ros_environment()
+        os.environ.update(env)
+        stack = ros_stack.run(env, args.baseline_src, args.quick_stack)
+        ros_stack.print_tables(stack)
+        if args.json:
+            print(ros_stack.main_json(stack))
+        return 0
 
     env = ros_environment()
     os.environ.update(env)
@@ -271,8 +291,14 @@ def main(argv=None) -> int:
     print("|---|---:|---:|---|---:|")
     print(f"| {burst['backend']} | {burst['sent']} | {burst['answered']} "
           f"| {', '.join(f'{k}: {v}' for k, v in burst['codes'].items())} | {burst['seconds']:.2f} |")
+    stack = None
+    if not args.no_stack:
+        import ros_stack
+        stack = ros_stack.run(env, args.baseline_src, args.quick_stack)
+        ros_stack.print_tables(stack)
     if args.json:
-        print(json.dumps({"latency": rows, "responsiveness": resp, "burst": burst}))
+        print(json.dumps({"latency": rows, "responsiveness": resp, "burst": burst,
+                          "stack": stack}))
     return 0
 
 

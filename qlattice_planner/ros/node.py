@@ -175,7 +175,8 @@ class PlannerNode(LifecycleNode):
         if not changes:
             return SetParametersResult(successful=True)
         maps = self._maps
-        with self._lock, (maps.gate if maps is not None else threading.RLock()):
+        # the gate before our lock: the dispatcher takes them in that order
+        with (maps.gate if maps is not None else threading.RLock()), self._lock:
             try:
                 names, grid = self._params.change(changes)
             except Exception as exc:  # ValueError: invalid; anything else: also rejected
@@ -312,13 +313,16 @@ class PlannerNode(LifecycleNode):
         if self._dispatcher is not None and not self._dispatcher.drain(reason, DRAIN_TIMEOUT_S):
             self.get_logger().error("goals in flight not answered within "
                                     f"{DRAIN_TIMEOUT_S:g} s")
+        if not rclpy.ok(context=self.context):
+            return   # the executor no longer runs: no result can go out (SIGINT)
         if not self._front.wait_answered(DRAIN_TIMEOUT_S):
             self.get_logger().error("action results not sent within "
                                     f"{DRAIN_TIMEOUT_S:g} s")
 
     def _stop_planning(self, reason: str) -> None:
         self._drain(reason)
-        time.sleep(RESULT_GRACE_S)  # the last result responses go out from the executor
+        if rclpy.ok(context=self.context) and self._dispatcher is not None:
+            time.sleep(RESULT_GRACE_S)  # the last result responses go out from the executor
         self._front.destroy()
         if self._dispatcher is not None:
             self._dispatcher.stop()
@@ -388,7 +392,9 @@ class PlannerNode(LifecycleNode):
                 start, start_frame = self._start, self._start_frame
         interface = "through_poses" if action == THROUGH_POSES else "action"
         req = self._request(interface, goals, start, start_frame, goal_handle, goal.planner_id)
-        self._requests[bytes(goal_handle.goal_id.uuid)] = req
+        with self._lock:  # for a cancel request; an answered goal needs none
+            if req.outcome is None:
+                self._requests[bytes(goal_handle.goal_id.uuid)] = req
 
     def _on_action_cancel(self, goal_handle) -> None:
         req = self._requests.get(bytes(goal_handle.goal_id.uuid))
@@ -481,7 +487,8 @@ class PlannerNode(LifecycleNode):
         status["worker_pid"] = outcome.worker_pid
         req.outcome = outcome
         if req.goal_handle is not None:  # the action result first: its client waits on nothing else
-            self._requests.pop(bytes(req.goal_handle.goal_id.uuid), None)
+            with self._lock:
+                self._requests.pop(bytes(req.goal_handle.goal_id.uuid), None)
             self._front.answer(req.goal_handle, Answer(
                 outcome.code, outcome.message,
                 outcome.finished - outcome.ticket.received, path))
