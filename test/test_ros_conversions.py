@@ -118,6 +118,25 @@ def test_invalid_maps_are_rejected(mutate, needle):
     assert needle in err.value.message
 
 
+@pytest.mark.parametrize("value", [101, 127, -2, -128])
+def test_values_that_are_no_occupancy_are_rejected_not_read_as_occupied(value):
+    msg = grid_msg(4, 2)
+    data = [0] * 8
+    data[5] = value
+    msg.data = data
+    with pytest.raises(RequestError) as err:
+        occupancy_grid_to_map(msg)
+    assert err.value.code == "INVALID_MAP"
+    assert "1 values outside -1..100" in err.value.message
+    assert f"first {value} at cell (1, 1)" in err.value.message
+
+
+def test_occupancy_values_minus_1_to_100_are_accepted():
+    msg = grid_msg(4, 2)
+    msg.data = [-1, 0, 1, 50, 64, 65, 99, 100]
+    assert occupancy_grid_to_map(msg).occupancy.tolist() == [[-1, 0, 1, 50], [64, 65, 99, 100]]
+
+
 def test_zero_quaternion_origin_is_identity():
     msg = grid_msg(4, 2)
     msg.info.origin.orientation = Quaternion(x=0.0, y=0.0, z=0.0, w=0.0)
@@ -162,9 +181,10 @@ def test_pose_validation_codes_and_messages():
         with pytest.raises(RequestError) as err:
             pose_to_planar(pose(0.0, 0.0, (0, 0, 0, 0)), "map", what)
         assert "zero" in err.value.message and "rejected" in err.value.message
+        assert err.value.code == "INVALID_POSE"   # its position may well be on the map
         with pytest.raises(RequestError) as err:
             pose_to_planar(pose(0.0, 0.0, (0, 0, float("nan"), 1)), "map", what)
-        assert "non-finite" in err.value.message
+        assert "non-finite" in err.value.message and err.value.code == "INVALID_POSE"
 
 
 # ------------------------------------------------------------------ planned poses -> Path
