@@ -389,3 +389,25 @@ def test_nav2_mode_refuses_a_plugin_it_does_not_have(tmp_path):
 def test_flat_reference_files_still_declare_goal_pose(node):
     assert node.client.goal_pub.get_subscription_count() >= 1
     assert REFERENCE
+
+
+def test_a_queued_goal_cancelled_answers_canceled(node):
+    """A goal queued behind a running one (superseding it) and cancelled at once: it is
+    answered CANCELED (rclpy has moved it to CANCELING before its answer executes), the
+    superseded one ABORTED, and the node plans the next goal."""
+    c = node.client
+    try:
+        assert c.send_map(corridor_map())
+        node.set(planning_timeout=60.0, **SLOW)
+        first = c.send_action_goal(*xy(CORRIDOR_GOAL))
+        c.spin_for(0.5)
+        second = c.send_action_goal(*xy(CORRIDOR_GOAL))
+        c.cancel_action(second)
+        status, result = c.action_result(second)
+        assert status == GoalStatus.STATUS_CANCELED, result.error_msg
+        status, result = c.action_result(first)
+        assert status == GoalStatus.STATUS_ABORTED and "superseded" in result.error_msg
+    finally:
+        node.set(backend="auto", depth=3, planning_timeout=5.0)
+        node.restore()
+    assert c.request(*xy(GOAL))[0]["error_code"] == "NONE"

@@ -10,10 +10,12 @@ block one executor thread per running goal; here
 - the action servers are in one mutually exclusive callback group, so goals are
   accepted one after the other **in arrival order**, and the node gives each its
   request id right there (``handle_accepted``): "latest wins" is by arrival;
-- a goal is *not* executed until its outcome exists: the outcome (from any thread)
-  is queued and a guard condition in the same group starts the goal's execution,
-  whose callback only fills the result and sets the terminal state. No executor
-  thread waits for a plan, however many goals are in flight;
+- a goal is *not* executed until its outcome exists (rclpy's deferred execution):
+  the thread that has the outcome starts the goal's execution, whose callback only
+  fills the result and sets the terminal state. No executor thread waits for a plan,
+  however many goals are in flight. An outcome made inside a cancel callback (a
+  queued goal cancelled) is executed once rclpy has moved the goal to CANCELING, so
+  it answers CANCELED;
 - goals arriving while the node is not active are rejected (as Nav2's servers do);
   the servers live from configure to cleanup, so goals answered during deactivate
   still deliver their results.
@@ -23,7 +25,6 @@ from __future__ import annotations
 
 import threading
 import time
-from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -87,9 +88,8 @@ class ActionFront:
         self._servers: list[ActionServer] = []
         self._lock = threading.Lock()
         self._answers: dict[bytes, Answer] = {}
-        self._ready: deque = deque()
         self._open: set[bytes] = set()     # accepted, result not yet set
-        self._guard = None
+        self._in_cancel = threading.local()   # the goal whose cancel callback runs here
 
     @property
     def available(self) -> list[str]:
@@ -98,8 +98,6 @@ class ActionFront:
 
     def create(self) -> None:
         qos = QoSProfile(depth=ACTION_QUEUE_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
-        self._guard = self._node.create_guard_condition(self._start_answers,
-                                                        callback_group=self.group)
         for name, action_type in ((TO_POSE, ComputePathToPose),
                                   (THROUGH_POSES, ComputePathThroughPoses)):
             if action_type is None:
@@ -115,9 +113,6 @@ class ActionFront:
         for server in self._servers:
             server.destroy()
         self._servers = []
-        if self._guard is not None:
-            self._node.destroy_guard_condition(self._guard)
-            self._guard = None
 
     # ------------------------------------------------------------------ goals
 
@@ -137,26 +132,32 @@ class ActionFront:
         with self._lock:
             if key in self._answers or key not in self._open:
                 return CancelResponse.REJECT   # answered already
-        self._on_cancel(goal_handle)
+        self._in_cancel.key = key
+        try:
+            self._on_cancel(goal_handle)
+        finally:
+            self._in_cancel.key = None
         return CancelResponse.ACCEPT
 
     def answer(self, goal_handle, answer: Answer) -> None:
-        """The goal's answer (any thread); its result is sent from the executor."""
+        """The goal's answer (any thread): its execution starts now, its result follows."""
+        key = bytes(goal_handle.goal_id.uuid)
         with self._lock:
-            self._answers[bytes(goal_handle.goal_id.uuid)] = answer
-            self._ready.append(goal_handle)
-        guard = self._guard
-        if guard is not None:
-            guard.trigger()
-
-    def _start_answers(self) -> None:
-        """Guard condition callback (the actions' group): execute every answered goal."""
-        while True:
-            with self._lock:
-                if not self._ready:
-                    return
-                goal_handle = self._ready.popleft()
+            self._answers[key] = answer
+        if getattr(self._in_cancel, "key", None) == key:
+            self._node.executor.create_task(self._execute_once_canceling, goal_handle)
+        else:
             goal_handle.execute()
+
+    @staticmethod
+    async def _execute_once_canceling(goal_handle) -> None:
+        """Executed after rclpy has moved the goal to CANCELING (it does so right after the
+        cancel callback returns), so that its answer can be CANCELED."""
+        for _ in range(10000):
+            if goal_handle.is_cancel_requested or not goal_handle.is_active:
+                break
+            await _Yield()
+        goal_handle.execute()
 
     def _finish(self, goal_handle):
         """The execute callback: the result of the answer, and the terminal state."""
@@ -186,6 +187,13 @@ class ActionFront:
                     return True
             time.sleep(0.01)
         return False
+
+
+class _Yield:
+    """An awaitable that gives the executor one turn (rclpy resumes the task next loop)."""
+
+    def __await__(self):
+        yield
 
 
 def fill_result(result, answer: Answer, through: bool = False) -> None:

@@ -19,7 +19,6 @@ from dataclasses import dataclass
 from ..maps.lattice_builder import LatticeGrid, map_to_occupied
 from ..maps.map_server import MapError
 from ..maps.model import MapData
-from .memory import trim
 
 
 @dataclass(frozen=True)
@@ -139,7 +138,7 @@ class MapStore:
                     self._state = built
                 self._cond.notify_all()
             version = todo.version
-            del todo
-            trim()  # the previous map's arrays are free now
+            del todo  # no malloc_trim here: it stalls every thread's malloc (100 ms timer
+            #           lateness measured); the node's pinned mmap threshold returns big arrays
             if self._on_built is not None and self.current().version == version:
                 self._on_built(built)

@@ -6,7 +6,12 @@ the first such free it raises its mmap threshold to that size (up to 32 MB), so 
 5000 x 5000 map left the node 150 MB larger after a 4 x 8 map replaced it).
 :func:`fixed_mmap_threshold` pins the threshold at glibc's default 128 KiB (what
 ``MALLOC_MMAP_THRESHOLD_`` does), :func:`trim` returns free heap pages. Both are
-no-ops where glibc is absent.
+no-ops where glibc is absent. Only the node pins the threshold: in a planning process
+every simulation temporary above 128 KiB would become an mmap/munmap pair with fresh
+page faults, which is the wrong trade for simulation work; the planning processes only
+trim after a new map. The node does not trim: ``malloc_trim`` holds the allocator's lock
+while it walks the heap, and a 5 ms timer on the executor was then up to 100 ms late
+(with the pinned threshold the big arrays go back without it).
 """
 
 from __future__ import annotations

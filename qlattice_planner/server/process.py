@@ -86,8 +86,7 @@ def _worker_main(conn, err, cancel) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the node stops its planning processes itself
     os.dup2(err.fileno(), 2)
     from .job import run_job
-    from .memory import fixed_mmap_threshold, trim
-    fixed_mmap_threshold()
+    from .memory import trim  # no pinned mmap threshold here: it slows Aer's allocations
     info: dict = {"pid": os.getpid()}
     try:
         _warm_up()
