@@ -157,9 +157,11 @@ def test_transitions_answer_the_goal_in_flight(tmp_path_factory, transition):
     """deactivate / shutdown with a goal in flight: the transition succeeds, the goal gets
     its action result and its status first; shutdown ends the process and its planning
     processes; after deactivate, cleanup works and new goals are rejected."""
-    with node_process(tmp_path_factory, "-p", "backend:=aer-statevector") as h:
+    with node_process(tmp_path_factory, "-p", "backend:=aer-statevector",
+                      "-p", "expected_planner_frequency:=0.0") as h:
         c = h.client
         assert c.wait_for_node(30.0) and c.wait_for_action(30.0)
+        assert "The expected planner frequency parameter is 0.0000 Hz" in h.log.read_text()
         c.send_start(*xy(START))
         workers, forkserver = _worker_pids(h.log)
         assert len(workers) == 2 and all(_alive(p) for p in workers), h.log.read_text()
