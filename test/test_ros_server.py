@@ -156,7 +156,9 @@ def _goal_in_flight(c):
 def test_transitions_answer_the_goal_in_flight(tmp_path_factory, transition):
     """deactivate / shutdown with a goal in flight: the transition succeeds, the goal gets
     its action result and its status first; shutdown ends the process and its planning
-    processes; after deactivate, cleanup works and new goals are rejected."""
+    processes; after deactivate new goals are rejected and cleanup leaves no planning
+    process; configured and activated again, a topic goal in flight at deactivate gets its
+    status. (cleanup itself starts from inactive, where no goal can be in flight.)"""
     with node_process(tmp_path_factory, "-p", "backend:=aer-statevector",
                       "-p", "expected_planner_frequency:=0.0") as h:
         c = h.client
@@ -192,6 +194,21 @@ def test_transitions_answer_the_goal_in_flight(tmp_path_factory, transition):
         c.spin_for(0.5)
         assert forkserver is not None and not _descendants(forkserver), \
             "no planning process is left (the idle forkserver stays for the next configure)"
+        # a topic goal in flight at deactivate gets its status too
+        assert c.change_state("configure") and c.change_state("activate")
+        assert c.wait_for_node(30.0)
+        assert c.send_map(corridor_map())
+        c.send_start(*xy(START))
+        c.set_parameters({"planning_timeout": 60.0, **SLOW})
+        n_status = len(c.statuses)
+        c.send_goal(*xy(CORRIDOR_GOAL))
+        c.spin_for(0.8)
+        assert len(c.statuses) == n_status, "the corridor plan must still be running"
+        assert c.change_state("deactivate")
+        assert c.spin_until(lambda: len(c.statuses) > n_status, 5.0), "no status for the topic goal"
+        status = json.loads(c.statuses[n_status].msg.data)
+        assert status["error_code"] == "CANCELED" and status["interface"] == "topic"
+        assert "deactivated" in status["error_msg"]
 
 
 # --------------------------------------------------------------------------- the planning processes
