@@ -203,6 +203,28 @@ def after_timeout(src: Path, env: dict, requests: int = 10) -> dict:
         node.close()
 
 
+def timeout_answers(src: Path, env: dict, requests: int = 8, limit_s: float = 1.0) -> dict:
+    """Corridor requests on aer-statevector at planning_timeout ``limit_s``, one after the
+    other: the distribution of their answer times (node side and round trip here)."""
+    node = Node(src, env)
+    c = node.client
+    try:
+        setup(c, corridor=True)
+        c.set_parameters({"backend": "aer-statevector", "planning_timeout": limit_s})
+        node_s, trip_s, codes = [], [], []
+        for _ in range(requests):
+            t0 = time.perf_counter()
+            status, _ = c.request(*cell(1, 195), timeout_s=30.0)
+            trip_s.append(time.perf_counter() - t0)
+            node_s.append(status["planning_time_s"])
+            codes.append(status["error_code"])
+        return dict(limit_s=limit_s, requests=requests, codes=sorted(set(codes)),
+                    node_s=sorted(node_s), trip_s=sorted(trip_s),
+                    within=sum(t <= limit_s + 0.25 for t in node_s))
+    finally:
+        node.close()
+
+
 # --------------------------------------------------------------------------- 4. ingestion
 
 
@@ -241,7 +263,8 @@ def ingestion(src: Path, env: dict, sides=(1000, 2000, 5000)) -> list[dict]:
 
 def run(env: dict, baseline: Path | None, quick: bool = False) -> dict:
     trees = [("branch", ROOT)] + ([("main", baseline)] if baseline else [])
-    out: dict = {"burst": [], "transitions": [], "after_timeout": [], "ingestion": []}
+    out: dict = {"burst": [], "transitions": [], "after_timeout": [], "timeouts": [],
+                 "ingestion": []}
     for name, src in trees:
         for backend in (("aer-statevector",) if name == "main" or quick else
                         ("aer-statevector", "aer-mps")):
@@ -250,6 +273,7 @@ def run(env: dict, baseline: Path | None, quick: bool = False) -> dict:
         for which in ("deactivate", "cleanup", "shutdown"):
             out["transitions"].append(dict(tree=name, which=which, **transition(src, env, which)))
         out["after_timeout"].append(dict(tree=name, **after_timeout(src, env)))
+        out["timeouts"].append(dict(tree=name, **timeout_answers(src, env)))
         out["ingestion"] += [dict(tree=name, **r) for r in
                              ingestion(src, env, (1000, 2000) if quick else (1000, 2000, 5000))]
     return out
@@ -280,6 +304,7 @@ def print_tables(out: dict) -> None:
     for r in out["after_timeout"]:
         print(f"| {r['tree']} | {r['first']} in {r['first_s']:.2f} s | {r['within']} / "
               f"{r['requests']} | {r['max_s']:.2f} | {', '.join(r['codes'])} |")
+    print_timeouts(out["timeouts"])
     print("\n### Map ingestion (0.05 m maps, default parameters: 0.1 m lattice)\n")
     print("| tree | cells | published -> markers (ms) | ms per M cells | node MB per M cells "
           "| node RSS before / loaded / after a 4x8 map (MB) | planning process RSS (MB) "
@@ -290,6 +315,19 @@ def print_tables(out: dict) -> None:
               f"{'' if r['acked'] else ' (no ack)'} | {r['ms_per_mcell']:.0f} | "
               f"{r['mb_per_mcell']:.1f} | {r['node_before']:.0f} / {r['node_loaded']:.0f} / "
               f"{r['node_after']:.0f} | {r['worker_mb']:.0f} | {r['plan']} in {r['plan_s']:.2f} s |")
+
+
+def print_timeouts(rows: list[dict]) -> None:
+    print("\n### TIMEOUT answer times (corridor on aer-statevector, planning_timeout 1 s, "
+          "requests one after the other)\n")
+    print("| tree | requests | codes | node: min / median / max (s) | within limit + 0.25 s "
+          "| round trip here: median / max (s) |")
+    print("|---|---:|---|---|---:|---|")
+    for r in rows:
+        n, t = r["node_s"], r["trip_s"]
+        print(f"| {r['tree']} | {r['requests']} | {', '.join(r['codes'])} | {n[0]:.3f} / "
+              f"{n[len(n) // 2]:.3f} / {n[-1]:.3f} | {r['within']} / {r['requests']} | "
+              f"{t[len(t) // 2]:.3f} / {t[-1]:.3f} |")
 
 
 def main_json(out: dict) -> str:
