@@ -35,6 +35,10 @@ from ..scenario import Scenario
 from . import estimates
 from .base import Backend, Counts, ResourceEstimate
 
+#: What ``ideal`` says on a scenario with moving obstacles (issue 17 phase 1).
+_NO_MOVING_ORACLE = ("moving obstacles: no gate-level oracle with step-indexed V exists yet "
+                     "(issue 17 phase 2), so circuit_qubits is 0 and nothing quantum ran")
+
 
 class OracleVerificationError(RuntimeError):
     """The gate-level oracle does not leave its work qubits clean."""
@@ -114,6 +118,7 @@ class IdealBackend(_EmulatedBackend):
     """``ideal``: the marked set from classical enumeration, no circuit."""
 
     name = "ideal"
+    runs_oracle = False
 
     def __init__(self, scenario: Scenario, marked_indices: np.ndarray | None = None,
                  cost_below: float | None = None, circuit_qubits: int | None = None) -> None:
@@ -124,9 +129,11 @@ class IdealBackend(_EmulatedBackend):
     @property
     def circuit_qubits(self) -> int:
         """Width of the gate-level circuit this emulates, from its register layout
-        (no gates are synthesised)."""
+        (no gates are synthesised); 0 with moving obstacles, whose gate-level oracle
+        (step-indexed V) does not exist yet."""
         if self._circuit_qubits is None:
-            self._circuit_qubits = oracle_layout(self.scenario, self.cost_below).num_qubits
+            self._circuit_qubits = (0 if self.scenario.moving_obstacles else
+                                    oracle_layout(self.scenario, self.cost_below).num_qubits)
         return self._circuit_qubits
 
     @property
@@ -141,13 +148,20 @@ class IdealBackend(_EmulatedBackend):
 
     @property
     def classical_inputs(self) -> list[str]:
-        return [f"marked set from classical enumeration of all {self.space} sequences "
-                "(emulation; no circuit runs)"]
+        inputs = [f"marked set from classical enumeration of all {self.space} sequences "
+                  "(emulation; no circuit runs)"]
+        if self.scenario.moving_obstacles:
+            inputs.append(_NO_MOVING_ORACLE)
+        return inputs
 
     @property
     def description(self) -> str:
-        return ("ideal: exact Grover statistics of the classically enumerated marked set; "
+        text = ("ideal: exact Grover statistics of the classically enumerated marked set; "
                 "no circuit is simulated")
+        if self.scenario.moving_obstacles:
+            text += (f"; spatiotemporal marked set ({len(self.scenario.moving_obstacles)} moving "
+                     "obstacles, V per step)")
+        return text
 
     def estimate(self, iterations: int, runs: int = 1) -> ResourceEstimate:
         return ResourceEstimate(self.name, self.simulated_qubits,

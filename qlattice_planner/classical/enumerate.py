@@ -4,6 +4,11 @@ A sequence of d codes is packed into one integer with step k's code in bits
 ``[m*k, m*k + m)`` (step 0 in the lowest bits). This is also the integer
 that measuring the primitive registers gives, so this order is the bit
 order of the whole project.
+
+Step k reads the tables of step k (``Scenario.step_tables``): with moving
+obstacles V_k checks what is occupied during step k, so sequences that differ
+only in the position of a null primitive are told apart (a wait changes when
+the vehicle is where); without them every step reads the same static tables.
 """
 
 from __future__ import annotations
@@ -81,13 +86,13 @@ def enumerate_sequences(scenario: Scenario, max_space: int = 1 << 26) -> Enumera
     space = scenario.search_space
     if space > max_space:
         raise ValueError(f"search space 2^{m * d} is too large to enumerate (limit {max_space})")
-    tables = scenario.tables
     seqs = np.arange(space, dtype=np.int64)
     config = np.full(space, scenario.start_index, dtype=np.int64)
     ok = np.ones(space, dtype=bool)
     cost = np.zeros(space, dtype=np.float64)
     mask = (1 << m) - 1
     for k in range(d):
+        tables = scenario.step_tables(k)
         codes = (seqs >> (m * k)) & mask
         ok &= tables.valid[codes, config]
         cost += tables.cost[codes, config]

@@ -30,38 +30,65 @@ def _print_configurations(scenario: Scenario, confs) -> None:
         print(f"  ({c.x}, {c.y}, {names[c.c]})")
 
 
+def _moving_fields(scenario: Scenario) -> dict:
+    """What a scenario with moving obstacles adds to the JSON of solutions and astar."""
+    return {"moving_obstacles": [o.name for o in scenario.moving_obstacles],
+            "step_duration_s": scenario.step_duration_s}
+
+
 def cmd_solutions(scenario: Scenario, args) -> int:
     enum = enumerate_sequences(scenario)
+    solutions = enum.solutions
     out = {"depth": scenario.depth, "bits_per_step": scenario.bits_per_step,
            "search_space": enum.search_space, "num_solutions": enum.num_solutions,
-           "solutions": enum.solutions}
+           "solutions": solutions}
+    moving = bool(scenario.moving_obstacles)
+    # without moving obstacles a null's position changes nothing: one path in space
+    paths = len({tuple(c for c in codes if c != 0) for codes in solutions})
+    if moving:
+        out.update(_moving_fields(scenario), paths_in_space=paths)
     if args.json:
         print_json(out)
         return 0
     print(f"scenario {scenario.name}: depth {scenario.depth}, {scenario.bits_per_step} bits per step, "
           f"search space {enum.search_space}, {enum.num_solutions} valid sequences")
-    for codes in enum.solutions:
+    if moving:
+        print(f"  {len(scenario.moving_obstacles)} moving obstacle(s), steps of "
+              f"{scenario.step_duration_s:g} s: {enum.num_solutions} timed trajectories "
+              f"(code 0 = wait one step) over {paths} path(s) in space")
+    for codes in solutions:
         traj = scenario.follow(codes)
         assert traj is not None  # the enumeration lists valid sequences only
+        arrival = (f", arrives at step {traj.arrival_steps[-1]}" if moving else "")
         print(f"  codes {codes}  ->  {len(traj.codes)} primitives, cost {traj.cost:.3f}, "
-              f"end {_configs(scenario, traj.configurations)[-1]}")
+              f"end {_configs(scenario, traj.configurations)[-1]}{arrival}")
     return 0
 
 
 def cmd_astar(scenario: Scenario, args) -> int:
     res = astar(scenario)
+    moving = bool(scenario.moving_obstacles)
     if args.json:
-        print_json({"found": res.found, "cost": res.cost if res.found else None,
-                     "primitives": res.primitives, "configurations": _configs(scenario, res.configurations),
-                     "expansions": res.expansions})
+        out = {"found": res.found, "cost": res.cost if res.found else None,
+               "primitives": res.primitives,
+               "configurations": _configs(scenario, res.configurations),
+               "expansions": res.expansions}
+        if moving:
+            out.update(_moving_fields(scenario), codes=res.codes,
+                       arrival_steps=res.arrival_steps)
+        print_json(out)
         return 0
     if not res.found:
-        print(f"no trajectory reaches a goal within {scenario.depth} primitives "
-              f"({res.expansions} expansions)")
+        within = f"{scenario.depth} {'time steps' if moving else 'primitives'}"
+        print(f"no trajectory reaches a goal within {within} ({res.expansions} expansions)")
         return 0
     print(f"cheapest trajectory: cost {res.cost:.3f}, primitives {res.primitives}, "
           f"{res.expansions} expansions")
-    _print_configurations(scenario, res.configurations)
+    if not moving:
+        _print_configurations(scenario, res.configurations)
+        return 0
+    print("  spatiotemporal A* over (configuration, step)")
+    _print_timed(scenario, res.codes, res.configurations, res.arrival_steps)
     return 0
 
 
@@ -85,8 +112,20 @@ def cmd_plan(scenario: Scenario, args: argparse.Namespace) -> int:
     else:
         traj = result.trajectory
         print(f"trajectory: primitives {list(traj.codes)}, cost {traj.cost:.3f}")
-        _print_configurations(scenario, traj.configurations)
+        if traj.step_codes:
+            _print_timed(scenario, traj.step_codes, traj.configurations, traj.arrival_steps)
+        else:
+            _print_configurations(scenario, traj.configurations)
     return 0 if result.status is PlanStatus.FOUND else 1
+
+
+def _print_timed(scenario: Scenario, codes, confs, steps) -> None:
+    """A spatiotemporal trajectory: its codes per step, each configuration with its time."""
+    dt = scenario.step_duration_s
+    print(f"  codes per step {list(codes)} (0 = wait one step of {dt:g} s)")
+    names = scenario.lattice.classes
+    for c, k in zip(confs, steps):
+        print(f"  ({c.x}, {c.y}, {names[c.c]}) at step {k} ({k * dt:g} s)")
 
 
 def cmd_sweep(scenario: Scenario, args: argparse.Namespace) -> int:
@@ -115,6 +154,7 @@ def cmd_sweep(scenario: Scenario, args: argparse.Namespace) -> int:
 
 def cmd_resources(scenario: Scenario, args) -> int:
     from ..quantum.resources import circuit_resources
+    scenario.require_static("resources (the counts of the gate-level oracle)")
     out = circuit_resources(scenario)
     if args.json:
         print_json(out)
@@ -129,6 +169,7 @@ def cmd_resources(scenario: Scenario, args) -> int:
 
 def cmd_verify(scenario: Scenario, args) -> int:
     from ..quantum.resources import verify_oracle
+    scenario.require_static("verify (the bit-level check of the gate-level oracle)")
     report = verify_oracle(scenario)
     if args.json:
         print_json(report)

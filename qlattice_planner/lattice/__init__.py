@@ -1,11 +1,14 @@
 """ROS-free state-lattice model: dimensions, primitives and V/P tables.
 
 Owns the lattice (cells and heading classes), motion primitives with their swept cells,
-costs and poses, the validity / next / cost tables every planner reads, and trajectories
-(a code sequence followed from the start). It is the bottom of the package.
+costs and poses, the validity / next / cost tables every planner reads (per time step
+where obstacles move), and trajectories (a code sequence followed from the start). It is
+the bottom of the package.
 
 - :mod:`.model`       lattice, configurations, primitives and primitive sets
 - :mod:`.tables`      C_obs grids and the V/P tables
+- :mod:`.moving`      moving obstacles (velocity or schedule form), occupancy per step
+- :mod:`.spacetime`   the V table of each time step (the spatiotemporal lattice)
 - :mod:`.trajectory`  following a code sequence, configuration lists for JSON
 
 May import: nothing
@@ -35,6 +38,10 @@ __all__ = [
     "make_primitive", "occupancy_grid", "Pose", "polyline_cells", "straight_poses",
 ]
 
+from .moving import MAX_VELOCITY_CELLS, MovingObstacle, occupancy_during  # noqa: E402
+from .spacetime import MAX_STEP_TABLE_ENTRIES, StepTables, build_step_tables  # noqa: E402
 from .trajectory import Trajectory, configuration_lists, follow  # noqa: E402
 
-__all__ += ["Trajectory", "configuration_lists", "follow"]
+__all__ += ["MAX_STEP_TABLE_ENTRIES", "MAX_VELOCITY_CELLS", "MovingObstacle", "StepTables",
+            "Trajectory", "build_step_tables", "configuration_lists", "follow",
+            "occupancy_during"]

@@ -25,16 +25,38 @@ class Trajectory:
     configurations : tuple of Configuration
         Start, then the configuration after each non-null primitive.
     cost : float
+    step_codes : tuple of int
+        The code of every time step, nulls (waits) included, where the timing
+        matters (a scenario with moving obstacles: a null's position changes
+        when the vehicle is where); empty otherwise, since without moving
+        obstacles sequences that differ only in a null's position are one
+        trajectory.
     """
 
     codes: tuple[int, ...]
     primitives: tuple[MotionPrimitive, ...]
     configurations: tuple[Configuration, ...]
     cost: float
+    step_codes: tuple[int, ...] = ()
 
     @property
     def num_primitives(self) -> int:
         return len(self.codes)
+
+    @property
+    def identity(self) -> tuple[int, ...]:
+        """What tells two trajectories apart: the timed codes where timing matters
+        (``step_codes``), else the non-null codes."""
+        return self.step_codes or self.codes
+
+    @property
+    def arrival_steps(self) -> tuple[int, ...]:
+        """The step boundary at which each configuration is reached: 0 for the start,
+        then the boundary after each non-null primitive (consecutive without
+        ``step_codes``). Times are these times the scenario's ``step_duration_s``."""
+        if not self.step_codes:
+            return tuple(range(len(self.configurations)))
+        return (0,) + tuple(k + 1 for k, code in enumerate(self.step_codes) if code != 0)
 
     def as_lists(self, class_names=None) -> list[list]:
         """Configurations as ``[x, y, class]`` lists (for JSON); the class as its

@@ -115,6 +115,8 @@ class PlanResult:
             traj = {"primitives": list(self.trajectory.codes),
                     "configurations": self.trajectory.as_lists(self.class_names or None),
                     "cost": self.trajectory.cost}
+            if self.trajectory.step_codes:  # moving obstacles: the timing, waits included
+                traj["codes"] = list(self.trajectory.step_codes)
         acc = self.accounting
         return {
             "status": self.status.value, "backend": acc.backend,

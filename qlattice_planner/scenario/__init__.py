@@ -8,17 +8,19 @@ them, and the embedded reference scenario (:func:`default_scenario_path`; the sh
 - :mod:`.loader`        scenario and primitive files
 - :mod:`.nav2_lattice`  Nav2 lattice primitive files (headings as classes)
 - :mod:`.values`        value checks shared by the readers
+- :mod:`.moving`        the ``moving_obstacles`` and ``step_duration_s`` keys
 - :mod:`.errors`        ScenarioError
 - :mod:`.model`         Scenario and Goal
 - :mod:`.paths`         the config folder and the embedded reference scenario
 
-May import: params, lattice
+May import: results, params, lattice
 """
 
-from .errors import ScenarioError
+from .errors import ScenarioError, StartOccupiedError
 from .loader import DEFAULT_CLASS, load_primitive_file, load_scenario, parse_scenario
 from .model import Goal, Scenario
 from .paths import config_dir, default_scenario_path
 
-__all__ = ["DEFAULT_CLASS", "Goal", "Scenario", "ScenarioError", "config_dir",
-           "default_scenario_path", "load_primitive_file", "load_scenario", "parse_scenario"]
+__all__ = ["DEFAULT_CLASS", "Goal", "Scenario", "ScenarioError", "StartOccupiedError",
+           "config_dir", "default_scenario_path", "load_primitive_file", "load_scenario",
+           "parse_scenario"]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from ..results import ErrorCode
+
 
 class ScenarioError(ValueError):
     """A scenario or primitive file is malformed; names the offending key.
@@ -19,3 +21,16 @@ class ScenarioError(ValueError):
 
     def with_source(self, source: str) -> ScenarioError:
         return ScenarioError(self.key, self.message, source if self.source is None else self.source)
+
+
+class StartOccupiedError(ScenarioError):
+    """The start cell is occupied at step boundary 0 (by C_obs or a moving obstacle):
+    the request's answer is ``ErrorCode.START_OCCUPIED``."""
+
+    @property
+    def code(self) -> ErrorCode:
+        return ErrorCode.START_OCCUPIED
+
+    def with_source(self, source: str) -> StartOccupiedError:
+        return StartOccupiedError(self.key, self.message,
+                                  source if self.source is None else self.source)

@@ -12,6 +12,9 @@ The file format is a contract shared with tests and outside tools::
     goals: [[1, 5]]              # a missing or null class means any class
     depth: 3
     obstacles: [[2, 3], [0, 4]]  # C_obs, optional
+    step_duration_s: 1.0         # optional: every primitive, null included, takes one step
+    moving_obstacles:            # optional (:mod:`.moving`)
+      - {name: car, cells: [[-1, 3]], velocity: [1, 0]}
 
 ``primitives`` may also be a path (relative to the scenario file) of a
 primitive file holding ``primitives`` (and optionally ``classes`` and
@@ -27,8 +30,9 @@ import numpy as np
 import yaml
 
 from ..lattice import Configuration, Lattice, MotionPrimitive, PrimitiveSet, make_primitive, occupancy_grid
-from .errors import ScenarioError
+from .errors import ScenarioError, StartOccupiedError
 from .model import Goal, Scenario
+from .moving import parse_moving_obstacles, parse_step_duration
 from .nav2_lattice import load_nav2_lattice
 from .values import DEFAULT_CLASS
 from .values import read_int as _int
@@ -222,7 +226,7 @@ def _cell(value: Any, key: str, lattice: Lattice, with_class: bool,
 
 #: Top-level keys of a scenario file, and those of them that are required.
 SCENARIO_KEYS = frozenset({"lattice", "primitives", "start", "goals", "depth", "obstacles", "name",
-                           "speeds_mps"})
+                           "speeds_mps", "moving_obstacles", "step_duration_s"})
 REQUIRED_KEYS = ("lattice", "primitives", "start", "goals", "depth")
 
 
@@ -304,9 +308,9 @@ def _parse_obstacles(value: Any, lattice: Lattice) -> np.ndarray:
 
 
 def _check_free(occupied: np.ndarray, start: Configuration, goals: tuple[Goal, ...]) -> None:
-    """The start and every goal lie on free cells."""
+    """The start and every goal lie on free cells of C_obs."""
     if occupied[start.y, start.x]:
-        raise ScenarioError("start", f"cell ({start.x}, {start.y}) is an obstacle")
+        raise StartOccupiedError("start", f"cell ({start.x}, {start.y}) is an obstacle")
     for i, g in enumerate(goals):
         if occupied[g.y, g.x]:
             raise ScenarioError(f"goals[{i}]", f"cell ({g.x}, {g.y}) is an obstacle")
@@ -322,7 +326,9 @@ def parse_scenario(data: Any, base_dir: Path = Path("."), name: str = "scenario"
     """Scenario from already-parsed YAML data.
 
     The sections are read in a fixed order (keys, lattice, primitives, depth, start,
-    goals, obstacles, name), so a file with several errors always reports the same one.
+    goals, obstacles, name, step_duration_s, moving_obstacles), so a file with several
+    errors always reports the same one. A start on an obstacle, static or moving at step
+    boundary 0, raises :class:`StartOccupiedError` (``START_OCCUPIED``).
     """
     data = _mapping(data, "scenario")
     _check_keys(data)
@@ -335,7 +341,15 @@ def parse_scenario(data: Any, base_dir: Path = Path("."), name: str = "scenario"
     occupied = _parse_obstacles(data.get("obstacles"), lattice)
     _check_free(occupied, start, goals)
     scenario_name = _parse_name(data.get("name", name))
-    return Scenario(lattice, primitives, start, goals, depth, occupied, scenario_name)
+    step_duration_s = parse_step_duration(data.get("step_duration_s"))
+    moving = parse_moving_obstacles(data.get("moving_obstacles"))
+    scenario = Scenario(lattice, primitives, start, goals, depth, occupied, scenario_name,
+                        moving_obstacles=moving, step_duration_s=step_duration_s)
+    blocking = scenario.start_occupied_by()
+    if blocking:
+        raise StartOccupiedError("start", f"cell ({start.x}, {start.y}) is occupied by moving "
+                                 f"obstacle {blocking[0]!r} at step boundary 0 (START_OCCUPIED)")
+    return scenario
 
 
 def load_scenario(path: str | Path) -> Scenario:

@@ -1,7 +1,9 @@
-"""A planning problem on a state lattice: lattice, primitives, C_obs, start, goals, depth."""
+"""A planning problem on a state lattice: lattice, primitives, C_obs, moving obstacles,
+start, goals, depth."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 
@@ -12,13 +14,20 @@ from ..lattice import (
     Configuration,
     Lattice,
     LatticeTables,
+    MovingObstacle,
     PrimitiveSet,
+    StepTables,
     Trajectory,
+    build_step_tables,
     build_tables,
     follow,
+    occupancy_during,
     occupancy_grid,
 )
 from .values import DEFAULT_CLASS
+
+#: Duration of one time step when a scenario gives none (seconds).
+DEFAULT_STEP_DURATION_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -53,6 +62,12 @@ class Scenario:
         is below the bound, and the cheapest measured sequence is the one with
         the least such total (:meth:`total_cost`); +inf: never cheap enough.
         None: zero everywhere.
+    moving_obstacles : tuple of MovingObstacle
+        Obstacles that move, known at every step boundary (:mod:`qlattice_planner.lattice.moving`).
+        With any, the validity of a move depends on the time step: read
+        :meth:`step_tables` (V_k) instead of :attr:`tables`.
+    step_duration_s : float
+        Duration of one time step: every primitive, the null one included, takes one step.
     """
 
     lattice: Lattice
@@ -63,8 +78,15 @@ class Scenario:
     occupied: np.ndarray = field(compare=False, repr=False)
     name: str = "scenario"
     terminal_cost: np.ndarray | None = field(default=None, compare=False, repr=False)
+    moving_obstacles: tuple[MovingObstacle, ...] = ()
+    step_duration_s: float = DEFAULT_STEP_DURATION_S
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "moving_obstacles", tuple(self.moving_obstacles))
+        if not (isinstance(self.step_duration_s, (int, float))
+                and math.isfinite(self.step_duration_s) and self.step_duration_s > 0):
+            raise ValueError(f"step_duration_s must be a finite number > 0, got "
+                             f"{self.step_duration_s!r}")
         if self.terminal_cost is None:
             return
         cost = np.array(self.terminal_cost, dtype=np.float64, copy=True)
@@ -79,22 +101,77 @@ class Scenario:
 
     @staticmethod
     def from_obstacles(lattice: Lattice, primitives: PrimitiveSet, start: Configuration,
-                       goals, depth: int, obstacles=(), name: str = "scenario") -> Scenario:
+                       goals, depth: int, obstacles=(), name: str = "scenario",
+                       moving_obstacles=(),
+                       step_duration_s: float = DEFAULT_STEP_DURATION_S) -> Scenario:
         return Scenario(lattice, primitives, start, tuple(goals), depth,
-                        occupancy_grid(lattice, obstacles), name)
+                        occupancy_grid(lattice, obstacles), name,
+                        moving_obstacles=tuple(moving_obstacles), step_duration_s=step_duration_s)
 
     @cached_property
-    def tables(self) -> LatticeTables:
+    def static_tables(self) -> LatticeTables:
+        """V on the static C_obs, P and cost (built once, or adopted by :meth:`use_tables`)."""
         return build_tables(self.lattice, self.primitives, self.occupied)
 
+    @property
+    def tables(self) -> LatticeTables:
+        """The V/P/cost tables of a scenario without moving obstacles (V the same in every
+        step). With moving obstacles V depends on the step, so this refuses (ValueError):
+        read :meth:`step_tables` instead."""
+        self.require_static("Scenario.tables (one V for every step, which the gate-level "
+                            "oracle reads)")
+        return self.static_tables
+
+    def require_static(self, what: str) -> None:
+        """ValueError (one line) when the scenario has moving obstacles: ``what`` reads one
+        V table for every step, and the gate-level oracle has no step-indexed V yet."""
+        if not self.moving_obstacles:
+            return
+        raise ValueError(f"{what} does not support moving obstacles yet: scenario "
+                         f"{self.name!r} has {len(self.moving_obstacles)}, whose validity "
+                         "depends on the step (Scenario.step_tables); the gate-level oracle "
+                         "gets step-indexed V in issue 17 phase 2 - until then use solutions, "
+                         "astar or --backend ideal")
+
     def use_tables(self, tables: LatticeTables) -> Scenario:
-        """Adopt prebuilt tables of the same lattice, primitives and C_obs (e.g. built
-        once per map by the node) instead of building them again."""
+        """Adopt prebuilt static tables of the same lattice, primitives and C_obs (e.g. built
+        once per map by the node) instead of building them again; the step tables of
+        moving obstacles build on them."""
         expected = (self.primitives.num_codes, self.lattice.num_configurations)
         if tables.valid.shape != expected:
             raise ValueError(f"tables of shape {tables.valid.shape} do not fit {expected}")
-        self.__dict__["tables"] = tables
+        self.__dict__["static_tables"] = tables
+        self.__dict__.pop("time_tables", None)
         return self
+
+    def moving_occupancy(self, num_steps: int) -> np.ndarray:
+        """``occupied[k, y, x]``: a moving obstacle occupies (x, y) during step k < num_steps."""
+        return occupancy_during(self.lattice, self.moving_obstacles, num_steps)
+
+    @cached_property
+    def time_tables(self) -> StepTables:
+        """V_k for the steps 0..d-1 of the trajectory (:mod:`qlattice_planner.lattice.spacetime`)."""
+        return self.time_tables_over(self.depth)
+
+    def time_tables_over(self, num_steps: int) -> StepTables:
+        """V_k for steps 0..num_steps-1 (a horizon other than the depth, e.g. for A*)."""
+        if num_steps == self.depth and "time_tables" in self.__dict__:
+            return self.__dict__["time_tables"]
+        return build_step_tables(self.lattice, self.primitives, self.static_tables,
+                                 self.moving_occupancy(num_steps))
+
+    def step_tables(self, step: int) -> LatticeTables:
+        """The tables of time step ``step`` (0..d-1): V_k (validity during step k, moving
+        obstacles included) with the static P and cost. Without moving obstacles every step
+        gets the static tables themselves. The one source of validity with time for
+        follow, the enumeration, A* and the oracle."""
+        return self.time_tables.at(step)
+
+    def start_occupied_by(self) -> list[str]:
+        """Names of the moving obstacles on the start cell at step boundary 0 (the request
+        is then START_OCCUPIED)."""
+        here = (self.start.x, self.start.y)
+        return [o.name for o in self.moving_obstacles if here in o.cells_at(0)]
 
     @property
     def obstacles(self) -> list[Cell]:
@@ -144,24 +221,43 @@ class Scenario:
         """Copy with some fields replaced (tables are rebuilt lazily)."""
         values = {k: getattr(self, k) for k in
                   ("lattice", "primitives", "start", "goals", "depth", "occupied", "name",
-                   "terminal_cost")}
+                   "terminal_cost", "moving_obstacles", "step_duration_s")}
         values.update(changes)
         return Scenario(**values)
 
     def follow(self, codes) -> Trajectory | None:
         """Decode a code sequence (nulls allowed); None if any step is invalid.
 
-        The cost is read from the scenario's tables once they exist, so that
-        traversal costs of adopted tables (a costmap, ``cost_weight``) count
-        in every cost comparison, as they do in the cost-bounded oracle.
+        The primitives are walked on the static C_obs; with moving obstacles every
+        step k (nulls included) must also be valid in V_k of :meth:`step_tables`,
+        and the trajectory keeps its timing (``step_codes``). The cost is read from
+        the scenario's tables once they exist, so that traversal costs of adopted
+        tables (a costmap, ``cost_weight``) count in every cost comparison, as they
+        do in the cost-bounded oracle.
         """
+        codes = [int(c) for c in codes]
         traj = follow(self.lattice, self.primitives, self.occupied, self.start, codes)
-        tables = self.__dict__.get("tables")
+        if traj is not None and self.moving_obstacles:
+            if not self._valid_in_time(codes):
+                return None
+            traj = replace(traj, step_codes=tuple(codes))
+        tables = self.__dict__.get("static_tables")
         if traj is None or tables is None:
             return traj
         cost = sum(float(tables.cost[code, self.lattice.index(conf)])
                    for code, conf in zip(traj.codes, traj.configurations[:-1]))
         return replace(traj, cost=cost)
+
+    def _valid_in_time(self, codes: list[int]) -> bool:
+        """Every step k valid in V_k (the walk on the static C_obs succeeded already)."""
+        tables = (self.time_tables if len(codes) <= self.depth
+                  else self.time_tables_over(len(codes)))
+        state = self.start_index
+        for k, code in enumerate(codes):
+            if not tables.valid[k, code, state]:
+                return False
+            state = int(tables.static.next[code, state])
+        return True
 
     def terminal(self, config: Configuration) -> float:
         """The terminal cost of ending in ``config`` (0 without ``terminal_cost``)."""

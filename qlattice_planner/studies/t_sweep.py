@@ -32,7 +32,8 @@ class SweepRow:
 class TSweep:
     """A whole t-sweep: what ran, the rows, and the valid trajectories at the best t.
 
-    ``trajectory_counts`` pairs each valid trajectory (its non-null codes) with its
+    ``trajectory_counts`` pairs each valid trajectory (its non-null codes; with moving
+    obstacles its codes of every step, since a wait's position then matters) with its
     shots at the best t, most frequent first.
     """
 
@@ -84,7 +85,7 @@ def t_sweep(scenario: Scenario, config: PlannerConfig, iterations: Sequence[int]
         if enum.marked[idx]:
             traj = scenario.follow(unpack_codes(idx, scenario.bits_per_step, scenario.depth))
             assert traj is not None
-            split[traj.codes] = split.get(traj.codes, 0) + k
+            split[traj.identity] = split.get(traj.identity, 0) + k
     accounting = Accounting(
         backends=(backend.name,), fidelities=(backend.fidelity,),
         circuit_qubits=backend.circuit_qubits, simulated_qubits=backend.simulated_qubits,
