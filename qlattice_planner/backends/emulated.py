@@ -22,6 +22,7 @@ exact phase-estimation distribution of the Grover operator.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from functools import cached_property
 
 import numpy as np
@@ -171,6 +172,14 @@ class IdealBackend(_EmulatedBackend):
 
     def with_cost_bound(self, cost_below: float) -> IdealBackend:
         return IdealBackend(self.scenario, cost_below=cost_below)
+
+    def count(self, counting_qubits: int, seed: int | None) -> CountingResult:
+        """Quantum counting, emulated; with moving obstacles no circuit exists to be
+        widened by the counting register, so its widths read 0 too."""
+        run = super().count(counting_qubits, seed)
+        if self.scenario.moving_obstacles:
+            run = replace(run, circuit_qubits=0, textbook_qubits=0)
+        return run
 
 
 class AerCompiledBackend(_EmulatedBackend):
