@@ -31,6 +31,7 @@ SCRIPTS = {
     "bench_aer_settings": ["--repeats", "3"],
     "bench_oracle_calls": ["--runs", "200"],
     "bench_auto": ["--seeds", "5"],
+    "bench_step_tables": ["--repeats", "5"],
     "bench_noise": [],  # about 40 min on the 2-core development machine
 }
 
@@ -50,7 +51,9 @@ def main(argv: list[str] | None = None) -> int:
                      "bench_aer_settings": ["--repeats", "1", "--max-qubits", "20"],
                      "bench_oracle_calls": ["--runs", "40", "--gate-level-runs", "5",
                                             "--scenarios", "5"],
-                     "bench_auto": ["--seeds", "2"], "bench_noise": ["--quick"]}[name]
+                     "bench_auto": ["--seeds", "2"],
+                     "bench_step_tables": ["--repeats", "1", "--quick"],
+                     "bench_noise": ["--quick"]}[name]
         print(f"== {name} {' '.join(extra)}", flush=True)
         proc = subprocess.run([sys.executable, str(HERE / f"{name}.py"), *extra],
                               capture_output=True, text=True)
