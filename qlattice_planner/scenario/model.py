@@ -127,11 +127,12 @@ class Scenario:
         V table for every step, and the gate-level oracle has no step-indexed V yet."""
         if not self.moving_obstacles:
             return
+        count = len(self.moving_obstacles)
         raise ValueError(f"{what} does not support moving obstacles yet: scenario "
-                         f"{self.name!r} has {len(self.moving_obstacles)}, whose validity "
-                         "depends on the step (Scenario.step_tables); the gate-level oracle "
-                         "gets step-indexed V in issue 17 phase 2 - until then use solutions, "
-                         "astar or --backend ideal")
+                         f"{self.name!r} has {count} moving obstacle{'s' * (count > 1)}, so "
+                         "validity depends on the time step (Scenario.step_tables); the "
+                         "gate-level oracle gets step-indexed V in issue 17 phase 2 - until "
+                         "then use solutions, astar or --backend ideal")
 
     def use_tables(self, tables: LatticeTables) -> Scenario:
         """Adopt prebuilt static tables of the same lattice, primitives and C_obs (e.g. built
@@ -151,12 +152,14 @@ class Scenario:
     @cached_property
     def time_tables(self) -> StepTables:
         """V_k for the steps 0..d-1 of the trajectory (:mod:`qlattice_planner.lattice.spacetime`)."""
-        return self.time_tables_over(self.depth)
+        return build_step_tables(self.lattice, self.primitives, self.static_tables,
+                                 self.moving_occupancy(self.depth))
 
     def time_tables_over(self, num_steps: int) -> StepTables:
-        """V_k for steps 0..num_steps-1 (a horizon other than the depth, e.g. for A*)."""
-        if num_steps == self.depth and "time_tables" in self.__dict__:
-            return self.__dict__["time_tables"]
+        """V_k for steps 0..num_steps-1 (:attr:`time_tables` for the depth; another horizon,
+        e.g. for A*, is built each time)."""
+        if num_steps == self.depth:
+            return self.time_tables
         return build_step_tables(self.lattice, self.primitives, self.static_tables,
                                  self.moving_occupancy(num_steps))
 
