@@ -22,6 +22,7 @@ exact phase-estimation distribution of the Grover operator.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from functools import cached_property
 
 import numpy as np
@@ -34,6 +35,10 @@ from ..results import Fidelity
 from ..scenario import Scenario
 from . import estimates
 from .base import Backend, Counts, ResourceEstimate
+
+#: What ``ideal`` says on a scenario with moving obstacles (issue 17 phase 1).
+_NO_MOVING_ORACLE = ("moving obstacles: no gate-level oracle with step-indexed V exists yet "
+                     "(issue 17 phase 2), so circuit_qubits is 0 and nothing quantum ran")
 
 
 class OracleVerificationError(RuntimeError):
@@ -114,6 +119,7 @@ class IdealBackend(_EmulatedBackend):
     """``ideal``: the marked set from classical enumeration, no circuit."""
 
     name = "ideal"
+    runs_oracle = False
 
     def __init__(self, scenario: Scenario, marked_indices: np.ndarray | None = None,
                  cost_below: float | None = None, circuit_qubits: int | None = None) -> None:
@@ -124,9 +130,11 @@ class IdealBackend(_EmulatedBackend):
     @property
     def circuit_qubits(self) -> int:
         """Width of the gate-level circuit this emulates, from its register layout
-        (no gates are synthesised)."""
+        (no gates are synthesised); 0 with moving obstacles, whose gate-level oracle
+        (step-indexed V) does not exist yet."""
         if self._circuit_qubits is None:
-            self._circuit_qubits = oracle_layout(self.scenario, self.cost_below).num_qubits
+            self._circuit_qubits = (0 if self.scenario.moving_obstacles else
+                                    oracle_layout(self.scenario, self.cost_below).num_qubits)
         return self._circuit_qubits
 
     @property
@@ -141,13 +149,20 @@ class IdealBackend(_EmulatedBackend):
 
     @property
     def classical_inputs(self) -> list[str]:
-        return [f"marked set from classical enumeration of all {self.space} sequences "
-                "(emulation; no circuit runs)"]
+        inputs = [f"marked set from classical enumeration of all {self.space} sequences "
+                  "(emulation; no circuit runs)"]
+        if self.scenario.moving_obstacles:
+            inputs.append(_NO_MOVING_ORACLE)
+        return inputs
 
     @property
     def description(self) -> str:
-        return ("ideal: exact Grover statistics of the classically enumerated marked set; "
+        text = ("ideal: exact Grover statistics of the classically enumerated marked set; "
                 "no circuit is simulated")
+        if self.scenario.moving_obstacles:
+            text += (f"; spatiotemporal marked set ({len(self.scenario.moving_obstacles)} moving "
+                     "obstacles, V per step)")
+        return text
 
     def estimate(self, iterations: int, runs: int = 1) -> ResourceEstimate:
         return ResourceEstimate(self.name, self.simulated_qubits,
@@ -157,6 +172,14 @@ class IdealBackend(_EmulatedBackend):
 
     def with_cost_bound(self, cost_below: float) -> IdealBackend:
         return IdealBackend(self.scenario, cost_below=cost_below)
+
+    def count(self, counting_qubits: int, seed: int | None) -> CountingResult:
+        """Quantum counting, emulated; with moving obstacles no circuit exists to be
+        widened by the counting register, so its widths read 0 too."""
+        run = super().count(counting_qubits, seed)
+        if self.scenario.moving_obstacles:
+            run = replace(run, circuit_qubits=0, textbook_qubits=0)
+        return run
 
 
 class AerCompiledBackend(_EmulatedBackend):
