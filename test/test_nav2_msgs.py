@@ -195,7 +195,8 @@ def test_a_nav2_msgs_outside_the_venv_is_used_instead_of_building(tmp_path, monk
     before = stamp.read_text() if stamp.is_file() else None
     monkeypatch.setenv("PYTHONPATH", str(tmp_path / "overlay"))
     assert build_interfaces.real_nav2_msgs(VENV) == (action.parent / "__init__.py").resolve()
-    assert build_interfaces.ensure_interfaces(VENV, force=True) is build_interfaces.Outcome.REAL_NAV2_MSGS
+    assert build_interfaces.ensure_bundle(VENV, build_interfaces.NAV2_MSGS, force=True) \
+        is build_interfaces.Outcome.REAL_PACKAGE
     assert (stamp.read_text() if stamp.is_file() else None) == before, "nothing was built or unstamped"
     (action / "__init__.py").write_text("")  # a nav2_msgs without the action does not count
     assert build_interfaces.real_nav2_msgs(VENV) is None
@@ -396,7 +397,7 @@ def test_colcon_workspace_sees_only_the_planner(tmp_path):
 
     assert names(src) == ["qlattice_planner"]
     # the crawler does find the package where it is pointed at it: the check above is not vacuous
-    assert names(src / "qlattice_planner" / "interfaces") == ["nav2_msgs"]
+    assert names(src / "qlattice_planner" / "interfaces") == ["autoware_perception_msgs", "nav2_msgs"]
 
 
 # ------------------------------------------------------------------ ComputePathThroughPoses

@@ -1,20 +1,21 @@
 #!/usr/bin/env python3
-"""Build the bundled ``nav2_msgs`` interface package into the project's virtual environment.
+"""Build the bundled interface packages into the project's virtual environment.
 
     python3 tools/build_interfaces.py [--venv .venv] [--force]
 
-Nav2's planner actions ``nav2_msgs/action/ComputePathToPose`` and ``ComputePathThroughPoses`` are
-not on PyPI. ``interfaces/nav2_msgs`` holds their unchanged Nav2 Jazzy definitions as an
-ament_cmake package; this script configures, builds and installs it with cmake and the system
-C/C++ compiler into the virtual environment's prefix, where
+Nav2's planner actions ``nav2_msgs/action/ComputePathToPose`` and ``ComputePathThroughPoses`` and
+Autoware's ``autoware_perception_msgs/msg/PredictedObjects`` are not on PyPI.
+``interfaces/nav2_msgs`` and ``interfaces/autoware_perception_msgs`` hold their unchanged
+definitions as ament_cmake packages; this script configures, builds and installs each with cmake
+and the system C/C++ compiler into the virtual environment's prefix, where
 the ros-jazzy wheels keep their own files (``lib/`` for the shared libraries, ``site-packages``
 for the Python package, ``share/`` for the ament index and CMake configs). The wheels carry no
 RPATH: their ``ros_wheels_bootstrapper.pth`` re-executes the interpreter once with
 ``<prefix>/lib`` on ``LD_LIBRARY_PATH``, and the libraries built here, installed the same way,
 are found the same way, without sourcing anything.
 
-The build is skipped when a real ``nav2_msgs`` with ComputePathToPose is importable (a sourced
-ROS 2 Jazzy install with Nav2) and when the stamp in the prefix matches the current sources.
+A package's build is skipped when a real one is importable (a sourced ROS 2 Jazzy install with
+Nav2 or Autoware) and when its stamp in the prefix matches the current sources.
 ``tools/dev.py setup`` calls :func:`ensure_interfaces` after its pip install. Only the standard
 library is used, so any Python 3.10+ can run this file; it asks the environment's own
 interpreter for its paths.
@@ -36,12 +37,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGE = "nav2_msgs"
-SOURCE = ROOT / "interfaces" / PACKAGE
-BUILD_DIR = ROOT / "build" / "interfaces" / PACKAGE
-LOG = ROOT / "build" / "interfaces" / f"{PACKAGE}.log"
 FIXUP = ROOT / "tools" / "cmake" / "wheel_python_includes.cmake"
-STAMP_NAME = f".qlattice-{PACKAGE}"
 CMAKE_MIN_VERSION = (3, 22)
 
 #: Environment variables that would let a sourced ROS install or an outer process leak into the
@@ -49,16 +45,62 @@ CMAKE_MIN_VERSION = (3, 22)
 _ISOLATED_VARIABLES = ("PYTHONPATH", "PYTHONHOME", "LD_LIBRARY_PATH", "AMENT_PREFIX_PATH",
                        "CMAKE_PREFIX_PATH", "COLCON_PREFIX_PATH", "_ROS_WHEELS_BOOTSTRAP_COMPLETE")
 
-#: Run by the environment's interpreter: where a ``nav2_msgs`` with ComputePathToPose imports from.
-_PROBE = """\
-try:
-    import nav2_msgs
-    from nav2_msgs.action import ComputePathThroughPoses, ComputePathToPose
-except Exception:
-    print("")
-else:
-    print(nav2_msgs.__file__)
-"""
+
+@dataclass(frozen=True)
+class Bundle:
+    """One bundled interface package: where it lives and how to tell it is importable."""
+
+    name: str
+    #: Folder of the definitions inside the package (``action`` or ``msg``).
+    kind: str
+    #: ``from <name>.<kind> import <types>``: what must import for the package to count.
+    types: tuple[str, ...]
+    #: Generated Python modules (relative to ``<name>/<kind>/``) that prove an installed build.
+    modules: tuple[str, ...]
+    #: What the build prints it is building.
+    summary: str
+
+    @property
+    def source(self) -> Path:
+        return ROOT / "interfaces" / self.name
+
+    @property
+    def build_dir(self) -> Path:
+        return ROOT / "build" / "interfaces" / self.name
+
+    @property
+    def log(self) -> Path:
+        return ROOT / "build" / "interfaces" / f"{self.name}.log"
+
+    @property
+    def stamp_name(self) -> str:
+        return f".qlattice-{self.name}"
+
+    @property
+    def probe(self) -> str:
+        """Run by the environment's interpreter: where the package imports from (or "")."""
+        return (f"try:\n    import {self.name}\n    from {self.name}.{self.kind} import "
+                f"{', '.join(self.types)}\nexcept Exception:\n    print('')\n"
+                f"else:\n    print({self.name}.__file__)\n")
+
+
+NAV2_MSGS = Bundle("nav2_msgs", "action", ("ComputePathThroughPoses", "ComputePathToPose"),
+                   ("_compute_path_to_pose.py", "_compute_path_through_poses.py"),
+                   "ComputePathToPose, ComputePathThroughPoses")
+AUTOWARE_PERCEPTION_MSGS = Bundle(
+    "autoware_perception_msgs", "msg", ("PredictedObjects", "PredictedObject", "Shape"),
+    ("_predicted_objects.py", "_predicted_object.py", "_predicted_path.py", "_shape.py"),
+    "PredictedObjects and its messages")
+#: Every bundled package, in build order.
+BUNDLES = (NAV2_MSGS, AUTOWARE_PERCEPTION_MSGS)
+
+# nav2_msgs' names, as before there were several bundles.
+PACKAGE = NAV2_MSGS.name
+SOURCE = NAV2_MSGS.source
+BUILD_DIR = NAV2_MSGS.build_dir
+LOG = NAV2_MSGS.log
+STAMP_NAME = NAV2_MSGS.stamp_name
+_PROBE = NAV2_MSGS.probe
 
 _PATHS = """\
 import json, sys, sysconfig
@@ -78,7 +120,7 @@ class Outcome(enum.Enum):
 
     BUILT = "built"
     UP_TO_DATE = "up to date"
-    REAL_NAV2_MSGS = "real nav2_msgs found"
+    REAL_PACKAGE = "real package found"
 
 
 @dataclass(frozen=True)
@@ -174,12 +216,12 @@ def find_toolchain(venv: Path) -> Toolchain:
     return Toolchain(cmake, c_compiler, cxx_compiler, make)
 
 
-def source_digest() -> str:
+def source_digest(bundle: Bundle = NAV2_MSGS) -> str:
     """sha256 over what the build reads: the package's build files and interface definitions,
     the CMake fix-up and this script (not the package's documentation)."""
     sha = hashlib.sha256()
-    definitions = sorted(p for p in (SOURCE / "action").rglob("*") if p.is_file())
-    files = [SOURCE / "package.xml", SOURCE / "CMakeLists.txt", *definitions, FIXUP,
+    definitions = sorted(p for p in (bundle.source / bundle.kind).rglob("*") if p.is_file())
+    files = [bundle.source / "package.xml", bundle.source / "CMakeLists.txt", *definitions, FIXUP,
              Path(__file__).resolve()]
     for path in files:
         sha.update(path.relative_to(ROOT).as_posix().encode() + b"\0")
@@ -187,18 +229,17 @@ def source_digest() -> str:
     return sha.hexdigest()
 
 
-def installed_module(venv: Path) -> Path | None:
-    """The generated action module in the venv, None when it is not installed."""
-    found = sorted(venv.glob(f"lib/python3*/site-packages/{PACKAGE}/action/_compute_path_to_pose.py"))
-    through = sorted(venv.glob(f"lib/python3*/site-packages/{PACKAGE}/action/"
-                               "_compute_path_through_poses.py"))
-    return found[0] if found and through else None
+def installed_module(venv: Path, bundle: Bundle = NAV2_MSGS) -> Path | None:
+    """The first generated module of ``bundle`` in the venv, None unless all are installed."""
+    found = [sorted(venv.glob(f"lib/python3*/site-packages/{bundle.name}/{bundle.kind}/{module}"))
+             for module in bundle.modules]
+    return found[0][0] if all(found) else None
 
 
-def is_up_to_date(venv: Path) -> bool:
-    stamp = venv / STAMP_NAME
-    return (stamp.is_file() and stamp.read_text() == source_digest()
-            and installed_module(venv) is not None)
+def is_up_to_date(venv: Path, bundle: Bundle = NAV2_MSGS) -> bool:
+    stamp = venv / bundle.stamp_name
+    return (stamp.is_file() and stamp.read_text() == source_digest(bundle)
+            and installed_module(venv, bundle) is not None)
 
 
 def _build_environment(venv: Path, toolchain: Toolchain | None = None) -> dict:
@@ -211,19 +252,25 @@ def _build_environment(venv: Path, toolchain: Toolchain | None = None) -> dict:
     return env
 
 
-def real_nav2_msgs(venv: Path) -> Path | None:
-    """Where a nav2_msgs with ComputePathToPose imports from outside the venv, else None.
+def real_package(venv: Path, bundle: Bundle) -> Path | None:
+    """Where ``bundle``'s package imports from outside the venv, else None.
 
     The venv's interpreter is run in the caller's environment, so a sourced ROS 2 install with
-    Nav2 (its PYTHONPATH) counts; a copy installed into the venv by this script does not.
+    Nav2 or Autoware (its PYTHONPATH) counts; a copy installed into the venv by this script does
+    not.
     """
-    proc = subprocess.run([str(venv_python(venv)), "-c", _PROBE], capture_output=True, text=True,
-                          timeout=120, cwd=venv)
+    proc = subprocess.run([str(venv_python(venv)), "-c", bundle.probe], capture_output=True,
+                          text=True, timeout=120, cwd=venv)
     found = proc.stdout.strip().splitlines()
     if proc.returncode != 0 or not found or not found[-1]:
         return None
     where = Path(found[-1]).resolve()
     return None if where.is_relative_to(venv.resolve()) else where
+
+
+def real_nav2_msgs(venv: Path) -> Path | None:
+    """Where a nav2_msgs with ComputePathToPose imports from outside the venv, else None."""
+    return real_package(venv, NAV2_MSGS)
 
 
 def query_prefix(venv: Path) -> Prefix:
@@ -250,51 +297,53 @@ def _first_error(log_text: str) -> str:
     return ""
 
 
-def _step(name: str, cmd: list[str], env: dict, log) -> None:
+def _step(bundle: Bundle, name: str, cmd: list[str], env: dict, log) -> None:
     log.write(f"\n$ {' '.join(cmd)}\n")
     log.flush()
-    start = LOG.stat().st_size
+    start = bundle.log.stat().st_size
     began = time.perf_counter()
-    print(f"build_interfaces: {name} ...", end="", flush=True)
-    rc = subprocess.run(cmd, env=env, stdout=log, stderr=subprocess.STDOUT, cwd=BUILD_DIR).returncode
+    print(f"build_interfaces: {bundle.name} {name} ...", end="", flush=True)
+    rc = subprocess.run(cmd, env=env, stdout=log, stderr=subprocess.STDOUT,
+                        cwd=bundle.build_dir).returncode
     print(f" {time.perf_counter() - began:.1f} s", flush=True)
     if rc != 0:
         log.flush()
-        with LOG.open() as fh:
+        with bundle.log.open() as fh:
             fh.seek(start)
             detail = _first_error(fh.read())
-        raise InterfaceBuildError(f"{name} of the bundled {PACKAGE} failed (exit {rc}); see {LOG}"
-                                  + (f": {detail}" if detail else ""))
+        raise InterfaceBuildError(f"{name} of the bundled {bundle.name} failed (exit {rc}); see "
+                                  f"{bundle.log}" + (f": {detail}" if detail else ""))
 
 
-def _check_import(prefix: Prefix) -> None:
-    """Import the action in an empty environment (like ``env -i``) and check where it came from."""
-    proc = subprocess.run([str(prefix.python), "-c", _PROBE], capture_output=True, text=True,
+def _check_import(prefix: Prefix, bundle: Bundle) -> None:
+    """Import the package in an empty environment (like ``env -i``) and check where it came from."""
+    proc = subprocess.run([str(prefix.python), "-c", bundle.probe], capture_output=True, text=True,
                           env={}, timeout=120, cwd=prefix.root)
     found = proc.stdout.strip().splitlines()
     where = Path(found[-1]).resolve() if proc.returncode == 0 and found and found[-1] else None
     if where is None or not where.is_relative_to(prefix.purelib):
         last = (proc.stderr.strip().splitlines() or [f"imported from {where}"])[-1]
-        raise InterfaceBuildError(f"the installed {PACKAGE} does not import in a clean environment: {last}")
+        raise InterfaceBuildError(
+            f"the installed {bundle.name} does not import in a clean environment: {last}")
 
 
-def build(venv: Path) -> float:
-    """Configure, build and install the package into ``venv``; return the seconds taken.
+def build(venv: Path, bundle: Bundle = NAV2_MSGS) -> float:
+    """Configure, build and install ``bundle`` into ``venv``; return the seconds taken.
 
     The stamp is removed first and written last, so a failure at any step leaves no stamp and the
     next call builds again from a clean build folder.
     """
     started = time.perf_counter()
     venv = venv.resolve()
-    (venv / STAMP_NAME).unlink(missing_ok=True)
+    (venv / bundle.stamp_name).unlink(missing_ok=True)
     toolchain = find_toolchain(venv)
     prefix = query_prefix(venv)
-    shutil.rmtree(BUILD_DIR, ignore_errors=True)
-    BUILD_DIR.mkdir(parents=True)
+    shutil.rmtree(bundle.build_dir, ignore_errors=True)
+    bundle.build_dir.mkdir(parents=True)
     env = _build_environment(prefix.root, toolchain)
     configure = [
-        str(toolchain.cmake), "-S", str(SOURCE), "-B", str(BUILD_DIR), "-G", "Unix Makefiles",
-        f"-DCMAKE_MAKE_PROGRAM={toolchain.make}",
+        str(toolchain.cmake), "-S", str(bundle.source), "-B", str(bundle.build_dir),
+        "-G", "Unix Makefiles", f"-DCMAKE_MAKE_PROGRAM={toolchain.make}",
         f"-DCMAKE_C_COMPILER={toolchain.c_compiler}", f"-DCMAKE_CXX_COMPILER={toolchain.cxx_compiler}",
         "-DCMAKE_BUILD_TYPE=Release", "-DBUILD_TESTING=OFF",
         f"-DCMAKE_INSTALL_PREFIX={prefix.root}", f"-DCMAKE_PREFIX_PATH={prefix.root}",
@@ -304,38 +353,44 @@ def build(venv: Path) -> float:
         f"-DQLATTICE_NUMPY_INCLUDE_DIR={prefix.numpy_include}",
     ]
     jobs = str(max(1, os.cpu_count() or 1))
-    with LOG.open("w") as log:
-        _step("configure", configure, env, log)
-        _step("build", [str(toolchain.cmake), "--build", str(BUILD_DIR), "-j", jobs], env, log)
-        _step("install", [str(toolchain.cmake), "--install", str(BUILD_DIR)], env, log)
-    _check_import(prefix)
-    tmp = prefix.stamp.with_suffix(".tmp")
-    tmp.write_text(source_digest())
-    os.replace(tmp, prefix.stamp)
+    with bundle.log.open("w") as log:
+        _step(bundle, "configure", configure, env, log)
+        _step(bundle, "build", [str(toolchain.cmake), "--build", str(bundle.build_dir), "-j", jobs],
+              env, log)
+        _step(bundle, "install", [str(toolchain.cmake), "--install", str(bundle.build_dir)], env, log)
+    _check_import(prefix, bundle)
+    stamp = prefix.root / bundle.stamp_name
+    tmp = stamp.with_suffix(".tmp")
+    tmp.write_text(source_digest(bundle))
+    os.replace(tmp, stamp)
     return time.perf_counter() - started
 
 
-def ensure_interfaces(venv: Path, force: bool = False) -> Outcome:
-    """Make ``from nav2_msgs.action import ComputePathToPose`` work in ``venv`` (idempotent).
+def ensure_bundle(venv: Path, bundle: Bundle, force: bool = False) -> Outcome:
+    """Make ``bundle`` importable in ``venv`` (idempotent).
 
-    Returns UP_TO_DATE when the stamp matches the sources, REAL_NAV2_MSGS when a nav2_msgs from
-    outside the venv (a sourced Nav2 install) already provides the action, else builds.
+    Returns UP_TO_DATE when its stamp matches the sources, REAL_PACKAGE when the package from
+    outside the venv (a sourced Nav2 or Autoware install) already provides its types, else builds.
     Raises InterfaceBuildError with a one-line message when the build is impossible or fails.
     """
     if not venv_python(venv).exists():
         raise InterfaceBuildError(f"{venv} is not a virtual environment (no {venv_python(venv)})")
-    if not force and is_up_to_date(venv):
+    if not force and is_up_to_date(venv, bundle):
         return Outcome.UP_TO_DATE
-    real = real_nav2_msgs(venv)
+    real = real_package(venv, bundle)
     if real is not None:
-        print(f"build_interfaces: using the installed nav2_msgs at {real.parent}", flush=True)
-        return Outcome.REAL_NAV2_MSGS
-    print(f"build_interfaces: building the bundled {PACKAGE} (ComputePathToPose, "
-          f"ComputePathThroughPoses) into {venv}: configure, build, install (about a minute "
-          "on 2 cores)", flush=True)
-    seconds = build(venv)
-    print(f"build_interfaces: {PACKAGE} built and installed in {seconds:.1f} s", flush=True)
+        print(f"build_interfaces: using the installed {bundle.name} at {real.parent}", flush=True)
+        return Outcome.REAL_PACKAGE
+    print(f"build_interfaces: building the bundled {bundle.name} ({bundle.summary}) into {venv}: "
+          "configure, build, install (about a minute on 2 cores)", flush=True)
+    seconds = build(venv, bundle)
+    print(f"build_interfaces: {bundle.name} built and installed in {seconds:.1f} s", flush=True)
     return Outcome.BUILT
+
+
+def ensure_interfaces(venv: Path, force: bool = False) -> dict[str, Outcome]:
+    """:func:`ensure_bundle` for every bundled package, in order; what each did by name."""
+    return {bundle.name: ensure_bundle(venv, bundle, force) for bundle in BUNDLES}
 
 
 def main(argv: list[str]) -> int:

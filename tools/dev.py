@@ -7,8 +7,9 @@
 
 The environment lives in ``.venv`` and is reused while ``setup.py`` is unchanged.
 ``QLATTICE_AER=gpu`` installs qiskit-aer-gpu (CUDA 12) instead of the CPU qiskit-aer. Setup also
-builds the bundled ``nav2_msgs`` interface package into it (``tools/build_interfaces.py``; once,
-about 30-40 s on 2 cores) unless a real Nav2 ``nav2_msgs`` is importable. Both print their
+builds the bundled ``nav2_msgs`` and ``autoware_perception_msgs`` interface packages into it
+(``tools/build_interfaces.py``; once, about 30-40 s each on 2 cores) unless real ones are
+importable. Both print their
 progress as they go.
 """
 

@@ -1,0 +1,26 @@
+# autoware_perception_msgs holding only the messages of PredictedObjects (see SOURCES.md),
+# written with plain ament_cmake: Autoware's own CMakeLists.txt uses ament_cmake_auto, which is
+# not on PyPI. Same package name, interface names and definitions, so the same type names and
+# RIHS01 type hashes as Autoware's package.
+cmake_minimum_required(VERSION 3.22)
+project(autoware_perception_msgs)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(builtin_interfaces REQUIRED)
+find_package(geometry_msgs REQUIRED)
+find_package(std_msgs REQUIRED)
+find_package(unique_identifier_msgs REQUIRED)
+
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/ObjectClassification.msg"
+  "msg/PredictedObject.msg"
+  "msg/PredictedObjectKinematics.msg"
+  "msg/PredictedObjects.msg"
+  "msg/PredictedPath.msg"
+  "msg/Shape.msg"
+  DEPENDENCIES std_msgs geometry_msgs builtin_interfaces unique_identifier_msgs
+)
+
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()
