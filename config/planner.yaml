@@ -18,6 +18,9 @@
     map_frame: map                    # frame of map, start and goal (no tf2 in this node)
     goal_topic: goal_pose             # PoseStamped goals planned from the last start ("": off);
                                       # off by default in Nav2 mode (planner_plugins given)
+    predicted_objects_topic: perception/object_recognition/objects
+                                      # Autoware PredictedObjects (moving obstacles; "": off)
+    predicted_objects_max_age: 1.0    # predictions older than this (s) are dropped
     expected_planner_frequency: 1.0   # Nav2's: action requests slower than 1/this are warned
                                       # about (0.0: no warnings, warned at configure)
     # the lattice
@@ -28,6 +31,8 @@
     occupied_threshold: 65            # map values >= this are occupied (0..100)
     allow_unknown: false              # unknown map cells (-1) free instead of occupied
     robot_radius: 0.0                 # obstacle inflation radius (m)
+    step_duration: 1.0                # seconds per primitive step (waits too): Path stamps,
+                                      # moving obstacles per step
     cost_weight: 0.0                  # weight of map costs (values 1..occupied_threshold-1)
                                       # in primitive and path costs; 0.0: ignored
     start_class: ""                   # class of the start, "": nearest heading to the start yaw

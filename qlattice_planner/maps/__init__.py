@@ -8,6 +8,7 @@ and the map -> lattice rules (inflation, downsampling, windows). ROS-free.
 - :mod:`.map_server`       map_server YAML + image files, MapError
 - :mod:`.movingai`         Moving AI grid benchmarks
 - :mod:`.lattice_builder`  LatticeGrid: C_obs and cell costs at the lattice resolution
+- :mod:`.moving`           moving obstacles in metres, rasterised per time step
 
 May import: nothing
 """
@@ -22,10 +23,12 @@ from .lattice_builder import (
 )
 from .map_server import MapError, load_map_image, load_map_yaml, save_map_yaml
 from .model import MapData
+from .moving import MetricObstacle, MovingObstacleError, parse_moving_obstacles, rasterise
 from .movingai import MovingAIProblem, cell_to_scenario, load_movingai_map, load_scenarios, scenario_to_cell
 
 __all__ = [
     "MapData",
+    "MetricObstacle", "MovingObstacleError", "parse_moving_obstacles", "rasterise",
     "MapError", "load_map_image", "load_map_yaml", "save_map_yaml",
     "MovingAIProblem", "cell_to_scenario", "load_movingai_map", "load_scenarios",
     "scenario_to_cell",

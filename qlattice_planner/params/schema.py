@@ -178,6 +178,12 @@ PARAMETERS: dict[str, Param] = _params(
     Param("goal_topic", Kind.STR, "PoseStamped topic whose goals are planned from the last "
           "start (RViz's goal_pose; empty: no goal topic; off by default in Nav2 mode, where "
           "bt_navigator consumes goal_pose)", group=_LIFECYCLE),
+    Param("predicted_objects_topic", Kind.STR, "Autoware autoware_perception_msgs/msg/"
+          "PredictedObjects topic of moving obstacles (each object's most confident predicted "
+          "path and its shape; empty: none)", group=_LIFECYCLE),
+    Param("predicted_objects_max_age", Kind.FLOAT, "predicted objects older than this "
+          "(seconds, their header stamp against the request's time) are dropped, never "
+          "planned with", low=0.0, high=3600.0, group=_LIFECYCLE),
     Param("expected_planner_frequency", Kind.FLOAT, "Nav2 planner_server's: an action "
           "request slower than 1/this is warned about (0: no warning, warned at configure)",
           low=0.0, high=1000.0, group=_LIFECYCLE),
@@ -193,6 +199,9 @@ PARAMETERS: dict[str, Param] = _params(
     Param("allow_unknown", Kind.BOOL, "treat unknown map cells (-1) as free", group=_LATTICE),
     Param("robot_radius", Kind.FLOAT, "inflate obstacles by this radius, metres", low=0.0,
           high=100.0, group=_LATTICE),
+    Param("step_duration", Kind.FLOAT, "seconds of every primitive step, the null one "
+          "(a wait) included: Path poses are stamped plan start + step x this, moving "
+          "obstacles are rasterised per step", low=1e-3, high=3600.0, group=_LATTICE),
     Param("cost_weight", Kind.FLOAT, "weight of map costs (1..occupied_threshold-1) in "
           "primitive and path costs (0: ignored)", low=0.0, high=1000.0, group=_LATTICE),
     Param("start_class", Kind.STR, "class of the start configuration (empty: the heading class "

@@ -64,6 +64,7 @@ from .lifecycle import guard_change_state
 from .markers import MapMarkers
 from .parameters import PARAMETERS, Settings
 from .planners import Layout, ParameterState
+from .predicted import PredictionStore
 from .startup import descriptor, one_line, spin, unreadable_params_file, usage
 
 #: GIL switch interval of the node process (Python's default is 5 ms).
@@ -107,6 +108,7 @@ class PlannerNode(LifecycleNode):
         self._start_frame: str | None = None
         self._maps: MapStore | None = None
         self._markers = MapMarkers()
+        self._predictions = PredictionStore()
         self._dispatcher: Dispatcher | None = None
         self._inputs: list = []  # our subscriptions (rclpy keeps its own _subscriptions)
         self._path_pub = self._status_pub = self._marker_pub = None
@@ -270,6 +272,8 @@ class PlannerNode(LifecycleNode):
                 callback_group=self._topics),
             sub(PoseStamped, "start_pose", self._on_start_pose, GOAL_QUEUE_DEPTH,
                 callback_group=self._topics)]
+        self._inputs += self._predictions.subscribe(self, s.values["predicted_objects_topic"],
+                                                    self._topics)
         goal_topic = s.values["goal_topic"]
         if goal_topic:
             self._inputs.append(sub(PoseStamped, goal_topic, self._on_goal, GOAL_QUEUE_DEPTH,
@@ -431,6 +435,9 @@ class PlannerNode(LifecycleNode):
         ticket.start = Pose2D(start_pose.x, start_pose.y, start_pose.yaw)
         poses = [Pose2D(g.x, g.y, g.yaw) for g in planar]
         ticket.goal, ticket.via = poses[-1], tuple(poses[:-1])
+        ticket.moving = self._predictions.snapshot(req.received_ns, s.values[
+            "predicted_objects_max_age"], s.map_frame)
+        req.warnings.extend(ticket.moving.notes)
         dispatcher = self._dispatcher
         if dispatcher is None:  # a goal still in flight while planning stops (shutdown)
             self._on_outcome(Outcome(ticket, ErrorCode.CANCELED, "the planner is shutting down"))
@@ -485,6 +492,7 @@ class PlannerNode(LifecycleNode):
                                  s.config.backend, s.config.policy.value, req.warnings, summary)
         status["planner_id"] = outcome.ticket.planner_id
         status["worker_pid"] = outcome.worker_pid
+        status["moving_obstacles"] = outcome.ticket.moving.summary()
         req.outcome = outcome
         if req.goal_handle is not None:  # the action result first: its client waits on nothing else
             with self._lock:

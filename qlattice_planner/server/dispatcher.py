@@ -27,7 +27,7 @@ from typing import Any
 
 from ..mapplan import MapPlanOptions, Pose2D
 from ..results import ErrorCode
-from .job import JobResult, PlanJob, PlannerKind
+from .job import JobResult, MovingInputs, PlanJob, PlannerKind
 from .mapstore import MapStore
 from .worker import PlannerWorker, RunInfo, WorkerError
 
@@ -62,6 +62,7 @@ class Ticket:
     via: tuple[Pose2D, ...] = ()
     limit_s: float | None = None
     answered: bool = False
+    moving: MovingInputs = field(default_factory=MovingInputs)
 
 
 @dataclass
@@ -240,7 +241,7 @@ class Dispatcher:
                                             map_version=state.version, replans=replans))
             job = PlanJob(ticket.request_id, state.version, version, ticket.start, ticket.goal,
                           settings, None if left is None else left - PLAN_MARGIN_S, ticket.via,
-                          ticket.kind, ticket.limit_s)
+                          ticket.kind, ticket.limit_s, ticket.moving)
             try:
                 result = self.worker.run(job, ticket.deadline,
                                          abort=lambda: ticket.canceled is not None)

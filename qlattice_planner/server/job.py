@@ -31,6 +31,7 @@ from ..backends import BudgetError, TimeBudgetError
 from ..mapplan import MapPlanError, MapPlanOptions, MapPlanResult, Pose2D, plan_on_map
 from ..mapplan.report import MapPlanStatus
 from ..maps.lattice_builder import LatticeGrid, window
+from ..maps.moving import MetricObstacle
 from ..results import Accounting, ErrorCode
 
 #: Lattices of more cells than this are planned on windows around start and goal.
@@ -44,6 +45,25 @@ MEMORY_FAILURE_MARKERS = ("std::bad_alloc", "MemoryError", "Cannot allocate memo
                           "out of memory", "Insufficient memory")
 #: Side factor by which a window grows when the goal is not connected inside it.
 WINDOW_GROWTH = 4
+
+
+@dataclass(frozen=True)
+class MovingInputs:
+    """The moving obstacles a request plans with (times in seconds from its plan start) and
+    what became of the predictions received (for the status)."""
+
+    obstacles: tuple[MetricObstacle, ...] = ()
+    topic: str = ""
+    received: int = 0       #: objects in the latest message
+    dropped: int = 0        #: of them not planned with (stale, wrong frame)
+    age_s: float | None = None
+    horizon_s: float = 0.0  #: how far ahead (s from the plan start) the predictions reach
+    notes: tuple[str, ...] = ()
+
+    def summary(self) -> dict:
+        return {"topic": self.topic, "received": self.received, "used": len(self.obstacles),
+                "dropped": self.dropped, "age_s": self.age_s,
+                "horizon_s": None if math.isinf(self.horizon_s) else self.horizon_s}
 
 
 class PlannerKind(str, Enum):
@@ -80,6 +100,7 @@ class PlanJob:
     via: tuple[Pose2D, ...] = ()
     planner: PlannerKind = PlannerKind.GROVER
     limit_s: float | None = None
+    moving: MovingInputs = MovingInputs()
 
     @property
     def goals(self) -> tuple[Pose2D, ...]:
