@@ -188,8 +188,11 @@ def test_crossing_plans_with_ideal_and_says_so(capsys):
     out = _json(capsys, ["plan", str(CROSSING), "--backend", "ideal", "--policy", "optimal",
                          "--shots", "1000", "--seed", "1"])
     assert out["status"] == "FOUND" and out["num_solutions"] == 4
-    assert out["fidelity"] == "emulated" and out["circuit_qubits"] == 0
-    assert any("no gate-level oracle with step-indexed V" in c for c in out["classical_inputs"])
+    # the width of the gate-level oracle with step-indexed V it emulates
+    from qlattice_planner.quantum.oracle import oracle_layout
+    assert out["fidelity"] == "emulated"
+    assert out["circuit_qubits"] == oracle_layout(load_scenario(CROSSING)).num_qubits > 9
+    assert any("classical enumeration" in c for c in out["classical_inputs"])
     traj = out["trajectory"]
     assert tuple(traj["codes"]) in {(6, 0, 1), (0, 6, 1), (4, 0, 3), (0, 4, 3)}
     assert traj["primitives"] == [c for c in traj["codes"] if c]

@@ -112,8 +112,6 @@ def make_backend(name: str, scenario: Scenario, limits: BackendLimits,
     from ..quantum.oracle import build_oracle, oracle_layout
     if name not in BACKEND_NAMES:
         raise ValueError(f"backend {name!r} is not one of {', '.join(BACKEND_NAMES)}")
-    if scenario.moving_obstacles:
-        return _moving_obstacles_backend(name, scenario, limits)
     width = oracle.num_qubits if oracle is not None else oracle_layout(scenario).num_qubits
     if width > limits.max_qubits:  # refused from the register layout, before any synthesis
         raise QubitBudgetError(width, limits.max_qubits)
@@ -140,26 +138,6 @@ def make_backend(name: str, scenario: Scenario, limits: BackendLimits,
     if spec is not None:
         backend.zero_noise = {**spec.to_dict(), "simulation": "every error probability is 0: the "
                          "noiseless simulation, exactly (same seed, same counts)"}
-    return backend
-
-
-def _moving_obstacles_backend(name: str, scenario: Scenario, limits: BackendLimits) -> Backend:
-    """Moving obstacles, issue 17 phase 1: the gate-level oracle has no step-indexed V yet,
-    so every backend that runs it (and every noise model) refuses with one line; ``ideal``
-    runs on the spatiotemporal marked set, and ``auto`` picks it and says why."""
-    spec = limits.noise
-    noisy = spec is not None and not spec.is_zero
-    if name not in ("ideal", "auto") or noisy:
-        what = f"backend {name}" + (f" with noise {spec.text}" if noisy and spec else "")
-        scenario.require_static(f"{what} (it runs the gate-level oracle)")
-    backend = IdealBackend(scenario)
-    backend.requested = name
-    backend.reason = "requested" if name == "ideal" else (
-        "moving obstacles: the gate-level oracle has no step-indexed V yet (issue 17 phase 2), "
-        "so auto emulates on the classically enumerated spatiotemporal marked set (ideal)")
-    if spec is not None:
-        backend.zero_noise = {**spec.to_dict(), "simulation": "every error probability is 0: the "
-                              "noiseless simulation, exactly (same seed, same counts)"}
     return backend
 
 

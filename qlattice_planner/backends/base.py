@@ -117,13 +117,7 @@ class Backend(ABC):
     #: from a saved state, so this can be less than the oracle calls a device makes).
     simulated_iterations: int = 0
 
-    #: False for a backend that needs no gate-level oracle (``ideal``).
-    runs_oracle: bool = True
-
     def __init__(self, scenario: Scenario) -> None:
-        if self.runs_oracle:  # the oracle has no step-indexed V yet (issue 17 phase 2)
-            scenario.require_static(f"backend {self.name or type(self).__name__} (it runs "
-                                    "the gate-level oracle)")
         self.scenario = scenario
         #: The name the caller asked for (``auto`` or this one) and why this backend runs.
         self.requested = self.name

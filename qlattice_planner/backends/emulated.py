@@ -22,7 +22,6 @@ exact phase-estimation distribution of the Grover operator.
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 from functools import cached_property
 
 import numpy as np
@@ -35,10 +34,6 @@ from ..results import Fidelity
 from ..scenario import Scenario
 from . import estimates
 from .base import Backend, Counts, ResourceEstimate
-
-#: What ``ideal`` says on a scenario with moving obstacles (issue 17 phase 1).
-_NO_MOVING_ORACLE = ("moving obstacles: no gate-level oracle with step-indexed V exists yet "
-                     "(issue 17 phase 2), so circuit_qubits is 0 and nothing quantum ran")
 
 
 class OracleVerificationError(RuntimeError):
@@ -119,7 +114,6 @@ class IdealBackend(_EmulatedBackend):
     """``ideal``: the marked set from classical enumeration, no circuit."""
 
     name = "ideal"
-    runs_oracle = False
 
     def __init__(self, scenario: Scenario, marked_indices: np.ndarray | None = None,
                  cost_below: float | None = None, circuit_qubits: int | None = None) -> None:
@@ -130,11 +124,9 @@ class IdealBackend(_EmulatedBackend):
     @property
     def circuit_qubits(self) -> int:
         """Width of the gate-level circuit this emulates, from its register layout
-        (no gates are synthesised); 0 with moving obstacles, whose gate-level oracle
-        (step-indexed V) does not exist yet."""
+        (no gates are synthesised; with moving obstacles the oracle of step-indexed V)."""
         if self._circuit_qubits is None:
-            self._circuit_qubits = (0 if self.scenario.moving_obstacles else
-                                    oracle_layout(self.scenario, self.cost_below).num_qubits)
+            self._circuit_qubits = oracle_layout(self.scenario, self.cost_below).num_qubits
         return self._circuit_qubits
 
     @property
@@ -149,11 +141,8 @@ class IdealBackend(_EmulatedBackend):
 
     @property
     def classical_inputs(self) -> list[str]:
-        inputs = [f"marked set from classical enumeration of all {self.space} sequences "
-                  "(emulation; no circuit runs)"]
-        if self.scenario.moving_obstacles:
-            inputs.append(_NO_MOVING_ORACLE)
-        return inputs
+        return [f"marked set from classical enumeration of all {self.space} sequences "
+                "(emulation; no circuit runs)"]
 
     @property
     def description(self) -> str:
@@ -172,15 +161,6 @@ class IdealBackend(_EmulatedBackend):
 
     def with_cost_bound(self, cost_below: float) -> IdealBackend:
         return IdealBackend(self.scenario, cost_below=cost_below)
-
-    def count(self, counting_qubits: int, seed: int | None) -> CountingResult:
-        """Quantum counting, emulated; with moving obstacles no circuit exists to be
-        widened by the counting register, so its widths read 0 too."""
-        run = super().count(counting_qubits, seed)
-        if self.scenario.moving_obstacles:
-            run = replace(run, circuit_qubits=0, textbook_qubits=0)
-        return run
-
 
 class AerCompiledBackend(_EmulatedBackend):
     """``aer-compiled``: the marked set from the bit-level run of the gate-level oracle."""

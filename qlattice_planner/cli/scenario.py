@@ -116,7 +116,40 @@ def cmd_plan(scenario: Scenario, args: argparse.Namespace) -> int:
             _print_timed(scenario, traj.step_codes, traj.configurations, traj.arrival_steps)
         else:
             _print_configurations(scenario, traj.configurations)
+        if getattr(args, "plot", None) is not None:
+            codes = traj.step_codes or traj.codes
+            write_spacetime(scenario, codes, args.plot,
+                            f"{scenario.name}: {result.accounting.backend}, codes per step "
+                            f"{list(codes)}")
+            print(f"space-time figure written to {args.plot}")
     return 0 if result.status is PlanStatus.FOUND else 1
+
+
+def write_spacetime(scenario: Scenario, step_codes, path, title: str = "") -> None:
+    """The space-time figure (plots.spacetime) of a trajectory given by its code per step."""
+    import numpy as np
+
+    from ..plots.spacetime import SpaceTime, plot_spacetime
+    lat, prims = scenario.lattice, scenario.primitives
+    conf = scenario.start
+    positions, cells = [(conf.x + 0.5, conf.y + 0.5)], []
+    for code in step_codes:
+        prim = prims.primitive(conf.c, code) if code else None
+        here = [(conf.x, conf.y)]
+        if prim is not None and not prim.is_null:
+            here += [(conf.x + cx, conf.y + cy) for cx, cy in prim.cells]
+            conf = type(conf)(conf.x + prim.dx, conf.y + prim.dy, prim.end_class)
+        cells.append(here)
+        positions.append((conf.x + 0.5, conf.y + 0.5))
+    static = np.zeros((lat.height, lat.width), dtype=bool)
+    for x, y in scenario.obstacles:
+        static[y, x] = True
+    goal = np.nonzero(scenario.goal_mask.reshape(lat.num_classes, lat.height, lat.width).any(0))
+    plot_spacetime(SpaceTime(static, scenario.moving_occupancy(len(step_codes)), positions, cells,
+                             scenario.step_duration_s,
+                             goal_cells=list(zip(goal[1].tolist(), goal[0].tolist()))),
+                   path, title or f"{scenario.name}: codes per step {list(step_codes)}")
+    check_written(path)
 
 
 def _print_timed(scenario: Scenario, codes, confs, steps) -> None:
@@ -154,7 +187,6 @@ def cmd_sweep(scenario: Scenario, args: argparse.Namespace) -> int:
 
 def cmd_resources(scenario: Scenario, args) -> int:
     from ..quantum.resources import circuit_resources
-    scenario.require_static("resources (the counts of the gate-level oracle)")
     out = circuit_resources(scenario)
     if args.json:
         print_json(out)
@@ -169,7 +201,6 @@ def cmd_resources(scenario: Scenario, args) -> int:
 
 def cmd_verify(scenario: Scenario, args) -> int:
     from ..quantum.resources import verify_oracle
-    scenario.require_static("verify (the bit-level check of the gate-level oracle)")
     report = verify_oracle(scenario)
     if args.json:
         print_json(report)

@@ -115,24 +115,13 @@ class Scenario:
 
     @property
     def tables(self) -> LatticeTables:
-        """The V/P/cost tables of a scenario without moving obstacles (V the same in every
-        step). With moving obstacles V depends on the step, so this refuses (ValueError):
-        read :meth:`step_tables` instead."""
-        self.require_static("Scenario.tables (one V for every step, which the gate-level "
-                            "oracle reads)")
+        """The V/P/cost tables when V is the same in every step (no moving obstacle touches
+        the lattice). When V depends on the step there is no one V: ValueError naming
+        :meth:`step_tables`, so that no caller silently plans on the static V."""
+        if self.time_tables.time_dependent:
+            raise ValueError(f"scenario {self.name!r}: V depends on the time step (moving "
+                             "obstacles); read Scenario.step_tables(k)")
         return self.static_tables
-
-    def require_static(self, what: str) -> None:
-        """ValueError (one line) when the scenario has moving obstacles: ``what`` reads one
-        V table for every step, and the gate-level oracle has no step-indexed V yet."""
-        if not self.moving_obstacles:
-            return
-        count = len(self.moving_obstacles)
-        raise ValueError(f"{what} does not support moving obstacles yet: scenario "
-                         f"{self.name!r} has {count} moving obstacle{'s' * (count > 1)}, so "
-                         "validity depends on the time step (Scenario.step_tables); the "
-                         "gate-level oracle gets step-indexed V in issue 17 phase 2 - until "
-                         "then use solutions, astar or --backend ideal")
 
     def use_tables(self, tables: LatticeTables) -> Scenario:
         """Adopt prebuilt static tables of the same lattice, primitives and C_obs (e.g. built

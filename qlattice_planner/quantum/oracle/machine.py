@@ -59,11 +59,55 @@ class StateMachine:
 
 
 def plain_machine(scenario: Scenario) -> StateMachine:
-    """States are configurations; accept = valid and the next configuration is a goal."""
-    tab = scenario.tables
+    """States are configurations; accept = valid and the next configuration is a goal.
+
+    With moving obstacles V depends on the step (:meth:`Scenario.step_tables`), so the
+    states are (step, configuration) instead (:func:`timed_machine`)."""
+    if scenario.time_tables.time_dependent:
+        return timed_machine(scenario)
+    tab = scenario.static_tables
     ids = np.arange(scenario.lattice.num_configurations)
     return StateMachine(tab.valid, tab.next, tab.valid & scenario.goal_mask[tab.next],
                         encode(scenario, ids), scenario.lattice.config_bits, scenario.start_index)
+
+
+def timed_machine(scenario: Scenario) -> StateMachine:
+    """States are (step k, configuration) reachable from the start by valid prefixes; a
+    state of step k has V_k (validity during step k, :meth:`Scenario.step_tables`) and the
+    static P, and accept (the last step only) = V_{d-1} and the next configuration is a goal.
+
+    The register value of a state is its configuration's bit-field code, so time costs no
+    qubits: which V applies is known from the step the register is read at, as the
+    cost-bounded machine's step is (two states of different steps may share a code).
+    """
+    steps = scenario.time_tables
+    nxt_conf = scenario.static_tables.next
+    d = scenario.depth
+    levels = [np.array([scenario.start_index], dtype=np.int64)]
+    for k in range(d - 1):
+        s = levels[-1]
+        levels.append(np.unique(nxt_conf[:, s][steps.valid[k][:, s]]))
+    offsets = np.cumsum([0] + [len(s) for s in levels])
+    valid_cols, next_cols, accept_cols = [], [], []
+    for k, s in enumerate(levels):
+        ok = steps.valid[k][:, s]
+        ids = np.broadcast_to(offsets[k] + np.arange(len(s)), ok.shape)
+        if k < d - 1:
+            # valid entries go to their next configuration's state at step k + 1
+            pos = np.searchsorted(levels[k + 1], nxt_conf[:, s]).clip(0, len(levels[k + 1]) - 1)
+            target = np.where(ok, offsets[k + 1] + pos, ids)
+            accept = np.zeros_like(ok)
+        else:
+            target = ids.copy()
+            accept = ok & scenario.goal_mask[nxt_conf[:, s]]
+        valid_cols.append(ok)
+        next_cols.append(target)
+        accept_cols.append(accept)
+    confs = np.concatenate(levels)
+    return StateMachine(np.concatenate(valid_cols, axis=1),
+                        np.concatenate(next_cols, axis=1).astype(np.int64),
+                        np.concatenate(accept_cols, axis=1),
+                        encode(scenario, confs), scenario.lattice.config_bits, 0)
 
 
 def _completion_costs(scenario: Scenario, terminal: np.ndarray) -> list[dict[int, np.ndarray]]:
@@ -71,12 +115,13 @@ def _completion_costs(scenario: Scenario, terminal: np.ndarray) -> list[dict[int
     step k: the costs of the remaining d-k steps plus the terminal cost of the goal
     configuration they end in (rounded to 1e-9). Only configurations reachable from
     the start by valid prefixes are listed; a missing or empty entry: no completion."""
-    tab = scenario.tables
+    tab = scenario.static_tables
+    steps = scenario.time_tables  # V_k of level k (the static V at every level when nothing moves)
     d = scenario.depth
     reach = [np.array([scenario.start_index])]
-    for _ in range(d):
+    for k in range(d):
         s = reach[-1]
-        reach.append(np.unique(tab.next[:, s][tab.valid[:, s]]))
+        reach.append(np.unique(tab.next[:, s][steps.valid[k][:, s]]))
     completions: list[dict[int, np.ndarray]] = [dict() for _ in range(d + 1)]
     for conf in reach[d].tolist():
         if scenario.goal_mask[conf] and np.isfinite(terminal[conf]):
@@ -86,7 +131,7 @@ def _completion_costs(scenario: Scenario, terminal: np.ndarray) -> list[dict[int
         after = completions[k + 1]
         for conf in reach[k].tolist():
             parts = [np.round(tab.cost[j, conf] + after.get(int(tab.next[j, conf]), empty), 9)
-                     for j in np.flatnonzero(tab.valid[:, conf])]
+                     for j in np.flatnonzero(steps.valid[k][:, conf])]
             totals = np.unique(np.concatenate(parts)) if parts else empty
             if totals.size:
                 completions[k][conf] = totals
@@ -110,7 +155,8 @@ def cost_bounded_machine(scenario: Scenario, cost_below: float) -> StateMachine:
     occur with the same configuration at the same step, which is all the
     register must tell apart there. Only states reachable from the start exist.
     """
-    tab = scenario.tables
+    tab = scenario.static_tables
+    steps = scenario.time_tables  # V_k: the state carries its step k
     d = scenario.depth
     eps = 1e-9
     terminal = (np.zeros(scenario.lattice.num_configurations) if scenario.terminal_cost is None
@@ -134,7 +180,7 @@ def cost_bounded_machine(scenario: Scenario, cost_below: float) -> StateMachine:
     i = 0
     while i < len(states):
         k, conf, q = states[i]
-        valid = tab.valid[:, conf].copy()
+        valid = steps.valid[k][:, conf].copy()
         nxt = np.full(n_codes, i, dtype=np.int64)
         accept = np.zeros(n_codes, dtype=bool)
         limit = completions[k][conf][q - 1] + eps if q >= 1 else -np.inf
