@@ -90,11 +90,10 @@ def nav2_segment(depth: int, data: Path, start_xy_m: tuple[float, float] = START
 def segment_on(grid, depth: int, start: tuple[int, int], heading: int,
                far: tuple[int, int]) -> Scenario:
     """The segment of ``depth`` steps from lattice cell ``start`` towards cell ``far``."""
-    from qlattice_planner.maps.lattice_builder import window
-    from qlattice_planner.ros.windowing import max_step, reach_box
+    from qlattice_planner.maps.lattice_builder import reach_box, window
 
     prims = load_primitive_file(NAV2_DIFF)
-    step = max_step(prims)
+    step = prims.max_step_cells
     x0, y0, x1, y1 = reach_box(grid, start, depth, step)
     sub, (ox, oy) = window(grid, [(x0, y0), (x1, y1)], x1 - x0 + 1, y1 - y0 + 1)
     limit = math.dist(start, far) - GOAL_MARGIN * depth * step

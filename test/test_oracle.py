@@ -1,8 +1,9 @@
 """The gate-level oracle marks exactly the classical solution set and is clean.
 
-The oracle is a classical reversible circuit between the Hadamards, so it is
-run bit by bit on every basis state of the primitive registers and compared
-with an independent itertools enumeration (``helpers_lattice``).
+The oracle is a classical reversible circuit between the Hadamards (its
+relative-phase Toffolis a permutation times a diagonal), so it is run bit by
+bit on every basis state of the primitive registers, with its phase, and
+compared with an independent itertools enumeration (``helpers_lattice``).
 """
 
 import itertools
@@ -25,7 +26,13 @@ from hypothesis import strategies as st
 from qlattice_planner.classical import enumerate_sequences
 from qlattice_planner.lattice import Configuration, Lattice
 from qlattice_planner.quantum.bitsim import run_oracle, simulate
-from qlattice_planner.quantum.oracle import UpdateKind, build_oracle, oracle_layout
+from qlattice_planner.quantum.oracle import (
+    MarkKind,
+    StateEncoding,
+    UpdateKind,
+    build_oracle,
+    oracle_layout,
+)
 from qlattice_planner.quantum.oracle.order import feasible_orders as _feasible_orders
 from qlattice_planner.quantum.resources import circuit_resources, verify_oracle
 from qlattice_planner.scenario import Goal, Scenario, config_dir, load_primitive_file, load_scenario
@@ -35,12 +42,13 @@ NAV2_DIFF = config_dir() / "primitives" / "nav2" / "5cm_resolution_0.5m_turning_
 
 def _check(scenario, expected_indices):
     oracle = build_oracle(scenario)
-    qc = oracle.circuit()
-    ops = {inst.operation.name.split("_")[0] for inst in qc.data}
-    assert ops <= {"x", "cx", "ccx", "mcx"}
-    check = run_oracle(qc, oracle.layout.prim_qubits, oracle.layout.phase)
-    assert check.dirty_qubits == []
-    assert sorted(np.flatnonzero(check.marked).tolist()) == sorted(expected_indices)
+    for relative in (True, False):  # the counted circuit and its exact-MCX twin
+        qc = oracle.circuit(relative_phase=relative)
+        ops = {inst.operation.name.split("_")[0] for inst in qc.data}
+        assert ops <= {"x", "cx", "ccx", "mcx"} | ({"rccx", "rcccx"} if relative else set())
+        check = run_oracle(qc, oracle.layout.prim_qubits, oracle.layout.phase)
+        assert check.dirty_qubits == [] and check.phase_errors == 0
+        assert sorted(np.flatnonzero(check.marked).tolist()) == sorted(expected_indices)
     return oracle
 
 
@@ -51,11 +59,15 @@ def test_reference_oracle_marks_the_16_solutions(paper):
 
 
 def test_reference_oracle_within_budget(paper):
-    res = circuit_resources(paper)
-    assert res["qubits"] <= 21
-    assert res["oracle"]["cx"] <= 2000
-    names = set(res["registers"])
-    assert {"p0", "p1", "p2", "conf", "phase"} <= names
+    """Issue 16: at most 15 qubits and 450 CX (cx+u, level 1); the cost-bounded one too."""
+    for bound in (None, 5.3):
+        res = circuit_resources(paper, build_oracle(paper, bound))
+        assert res["qubits"] <= 15
+        assert res["oracle"]["cx"] <= 450
+        names = list(res["registers"])
+        assert names[:3] == ["p0", "p1", "p2"] and names[-1].startswith("phase")
+    layout = oracle_layout(paper)
+    assert layout.mark is MarkKind.MATCH and layout.folded and layout.acc is not None
 
 
 @settings(max_examples=80, deadline=None)
@@ -67,8 +79,8 @@ def test_random_scenarios_oracle_matches_naive_enumeration(spec):
     _check(scenario, expected)
 
 
-@settings(max_examples=25, deadline=None)
-@given(lattice_specs(max_depth=4, max_prims=3, max_side=5))
+@settings(max_examples=40, deadline=None)
+@given(lattice_specs(max_depth=5, max_prims=3, max_side=5))
 def test_random_deeper_scenarios(spec):
     scenario = build_scenario(spec)
     if scenario.search_space > 1 << 12:
@@ -159,11 +171,38 @@ def test_deeper_cost_bounded_oracle_matches_naive_enumeration(spec, bound):
     assert sorted(np.flatnonzero(check.marked).tolist()) == sorted(expected)
 
 
-def _naive_flag_steps(spec) -> set[int]:
-    """Steps 0..d-2 where some code is invalid after some valid prefix (naive walk)."""
+def _naive_reach(spec, k: int) -> set:
+    """Configurations reached by the valid prefixes of k codes (naive walk)."""
+    m = bits_per_step(spec)
+    return {naive_walk(spec, codes)[0][-1] for codes in itertools.product(range(1 << m), repeat=k)
+            if naive_walk(spec, codes) is not None}
+
+
+def _naive_prefix(spec, k: int, conf) -> tuple[int, ...]:
+    m = bits_per_step(spec)
+    return next(codes for codes in itertools.product(range(1 << m), repeat=k)
+                if naive_walk(spec, codes) is not None and naive_walk(spec, codes)[0][-1] == conf)
+
+
+def _naive_mark(spec) -> MarkKind:
+    """MATCH when from every configuration reached before the last step at most one code
+    ends the trajectory in a goal."""
+    if spec.depth == 1:
+        return MarkKind.DIRECT
+    m, d = bits_per_step(spec), spec.depth
+    solutions = naive_solutions(spec)
+    for conf in _naive_reach(spec, d - 1):
+        prefix = _naive_prefix(spec, d - 1, conf)
+        if sum(prefix + (c,) in solutions for c in range(1 << m)) > 1:
+            return MarkKind.LOOKAHEAD
+    return MarkKind.MATCH
+
+
+def _naive_flag_steps(spec, last: int) -> set[int]:
+    """Steps 0..last where some code is invalid after some valid prefix (naive walk)."""
     m = bits_per_step(spec)
     steps = set()
-    for k in range(spec.depth - 1):
+    for k in range(last + 1):
         for prefix in itertools.product(range(1 << m), repeat=k):
             if naive_walk(spec, prefix) is not None and any(
                     naive_walk(spec, prefix + (code,)) is None for code in range(1 << m)):
@@ -176,55 +215,71 @@ def _config_bits(spec) -> int:
     return sum(max(0, (n - 1).bit_length()) for n in (spec.width, spec.height, spec.num_classes))
 
 
-def _naive_state_bits(spec) -> int:
-    """Configuration bits that vary over the configurations reached after 1..d-1 valid
-    steps (what the conf register holds); all bits when nothing is reached."""
+def _naive_conf_bits(spec, steps) -> tuple[int, int]:
+    """(varying bit-field bits, ceil(log2) of the most configurations) over the
+    configurations reached before the given steps (what conf holds)."""
     bx, by = ((n - 1).bit_length() for n in (spec.width, spec.height))
-    m = bits_per_step(spec)
-    held = set()
-    for k in range(1, spec.depth):
-        for codes in itertools.product(range(1 << m), repeat=k):
-            walk = naive_walk(spec, codes)
-            if walk is not None:
-                x, y, c = walk[0][-1]
-                held.add(x | (y << bx) | (c << (bx + by)))
-    return sum(1 for b in range(_config_bits(spec)) if len({(v >> b) & 1 for v in held}) == 2)
+    held, most = set(), 0
+    for k in steps:
+        reach = _naive_reach(spec, k)
+        most = max(most, len(reach))
+        held |= {x | (y << bx) | (c << (bx + by)) for x, y, c in reach}
+    varying = sum(1 for b in range(_config_bits(spec)) if len({(v >> b) & 1 for v in held}) == 2)
+    return varying, (most - 1).bit_length()
 
 
 @settings(max_examples=60, deadline=None)
-@given(lattice_specs(max_depth=4, max_prims=3, max_side=5), st.none() | st.floats(0.0, 8.0))
+@given(lattice_specs(max_depth=5, max_prims=3, max_side=5), st.none() | st.floats(0.0, 8.0))
 def test_layout_without_synthesis_is_the_built_oracles(spec, bound):
     scenario = build_scenario(spec)
+    if scenario.search_space > 1 << 12:
+        return
     layout = oracle_layout(scenario, cost_below=bound)
     oracle = build_oracle(scenario, cost_below=bound)
     assert layout == oracle.layout
     assert layout.num_qubits == oracle.num_qubits == oracle.circuit().num_qubits
     # The register formula of oracle_layout's docstring.
     d, m = spec.depth, bits_per_step(spec)
-    state_bits = len(layout.state_qubits[1]) if d >= 2 else 0
+    conf_bits = len(layout.conf_registers[0]) if layout.conf_registers else 0
     out_of_place = sum(u is UpdateKind.OUT_OF_PLACE for u in layout.updates)
-    assert layout.num_qubits == d * m + state_bits * (1 + out_of_place) + len(layout.flags) + 1
-    assert len(layout.updates) == max(0, d - 2)
+    assert layout.num_qubits == (d * m + conf_bits * (1 + out_of_place) + len(layout.flags)
+                                 + (layout.mark is MarkKind.MATCH) + 1)
+    if d <= 3:
+        assert layout.folded == (d == 3)
+    if d >= 4 and not layout.folded:
+        assert layout.updates[-1] is not UpdateKind.OUT_OF_PLACE
+    read = d - 2 if layout.folded else d - 1   # the state the mark reads
+    assert len(layout.updates) == max(0, read - 2)
+    assert (layout.encoding is None) == (read < 2)
     if bound is None:
-        assert state_bits == (_naive_state_bits(spec) if d >= 2 else 0)
-        assert set(layout.flag_steps) == _naive_flag_steps(spec)
-    # no idle qubit: every state qubit is read or written by some gate
+        assert layout.mark is _naive_mark(spec)
+        last_flag = d - 3 if layout.folded and layout.mark is MarkKind.LOOKAHEAD else d - 2
+        assert set(layout.flag_steps) == _naive_flag_steps(spec, last_flag)
+        if read >= 2:
+            varying, numbered = _naive_conf_bits(spec, range(2, read + 1))
+            expected = numbered if layout.encoding is StateEncoding.NUMBERED else varying
+            assert conf_bits == expected and (layout.encoding is StateEncoding.NUMBERED) == (
+                numbered < varying)
+    # no idle qubit: every conf qubit is read or written by some gate
     used = {q for g in oracle.gates for q in (*g.controls, g.target)}
-    if d >= 2:
-        assert set(layout.state_qubits[1]) <= used
+    for reg in layout.conf_registers:
+        assert set(reg) <= used
 
 
 def test_three_prefixes_into_one_state_need_an_out_of_place_register():
-    """1 cell, classes low/high/mid; mid -> low and low -> low: after step 0 the states mid
+    """1 cell, classes low/high/mid; mid -> low and low -> low: after step 1 the states mid
     and low both lead to low, with codes 0 and 1 (m = 1): three valid samples share a next
-    state, more than the 2 code values can tell apart."""
+    state, more than the 2 code values can tell apart. At depth 5 the update of step 2
+    goes out of place into conf3, and the one of step 3 would too, so the mark folds the
+    last two steps instead of a third register."""
     spec = Spec(1, 1, ["low", "high", "mid"],
                 [[PrimSpec(0, 0, 0, None, 1.0)], [], [PrimSpec(0, 0, 0, None, None)]],
-                (0, 0, 2), [(0, 0, None)], 3)
+                (0, 0, 2), [(0, 0, None)], 5)
     scenario = build_scenario(spec)
     layout = oracle_layout(scenario)
-    assert layout.updates == (UpdateKind.OUT_OF_PLACE,)
-    assert [name for name, _ in layout.registers] == ["p0", "p1", "p2", "conf", "phase", "conf2"]
+    assert layout.updates == (UpdateKind.OUT_OF_PLACE,) and layout.folded
+    assert [name for name, _ in layout.registers] == ["p0", "p1", "p2", "p3", "p4", "conf",
+                                                      "phase", "conf3"]
     oracle = _check(scenario, [pack(c, 1) for c in naive_solutions(spec)])
     assert oracle.layout == layout
 
@@ -260,25 +315,27 @@ def _nav2_window(depth: int, size: int, start_class: int, goal_offset: tuple[int
                     goals, depth, occupied, f"nav2-diff-window-d{depth}")
 
 
-@pytest.mark.parametrize("depth,size,start_class,goal_offset,updates", [
-    (2, 31, 0, (8, 3), ()),
-    (3, 31, 0, (8, 3), (UpdateKind.IN_PLACE,)),
-    (3, 31, 6, (-6, 6), (UpdateKind.IN_PLACE,)),
-    (3, 31, 9, (-8, -5), (UpdateKind.IN_PLACE_CODE,)),
-    (4, 21, 0, (6, 2), (UpdateKind.IN_PLACE, UpdateKind.IN_PLACE_CODE)),
+@pytest.mark.parametrize("depth,size,start_class,goal_offset,qubits", [
+    (2, 31, 0, (8, 3), 7),
+    (3, 31, 0, (8, 3), 10),
+    (3, 31, 6, (-6, 6), 11),
+    (3, 31, 9, (-8, -5), 11),
+    (4, 21, 0, (6, 2), 19),
 ])
 def test_nav2_heading_window_oracle_matches_classical_enumeration(depth, size, start_class,
-                                                                  goal_offset, updates):
+                                                                  goal_offset, qubits):
+    """Windows of Nav2's 16-heading lattice: many goal codes per state (LOOKAHEAD), at
+    depth 4 the states before step 2 numbered in conf (fewer bits than the bit-field)."""
     scenario = _nav2_window(depth, size, start_class, goal_offset)
     enum = enumerate_sequences(scenario)
     assert enum.num_solutions > 0
     layout = oracle_layout(scenario)
-    assert layout.updates == updates  # in-place+code: prefixes merge, codes are relabelled
     oracle = _check(scenario, enum.solution_indices.tolist())
     assert oracle.layout == layout
-    cb = len(layout.state_qubits[1])  # the configuration bits that vary in the window
-    assert cb <= scenario.lattice.config_bits
-    assert layout.num_qubits == 3 * depth + cb + len(layout.flags) + 1
+    assert layout.num_qubits == qubits
+    if depth == 4:
+        assert layout.encoding is StateEncoding.NUMBERED
+        assert len(layout.conf_registers[0]) < scenario.lattice.config_bits
 
 
 def test_nav2_heading_window_cost_bounded_oracle():

@@ -39,8 +39,9 @@ def circuit_resources(scenario: Scenario, oracle: Oracle | None = None) -> dict:
 
 
 def verify_oracle(scenario: Scenario, oracle: Oracle | None = None) -> dict:
-    """Run the oracle on every basis state of the primitive registers and compare
-    its marked set with the classical enumeration; check every qubit is restored."""
+    """Run the oracle on every basis state of the primitive registers (the phase qubit
+    0 and 1) and compare its marked set with the classical enumeration; check every
+    qubit is restored and no relative phase is left."""
     oracle = oracle or build_oracle(scenario)
     layout = oracle.layout
     check = run_oracle(oracle.circuit(), layout.prim_qubits, layout.phase)
@@ -50,4 +51,5 @@ def verify_oracle(scenario: Scenario, oracle: Oracle | None = None) -> dict:
     return {"ok": check.clean and missing == 0 and extra == 0,
             "search_space": enum.search_space, "num_solutions": enum.num_solutions,
             "marked": int(np.count_nonzero(check.marked)), "missing": missing, "extra": extra,
-            "dirty_qubits": check.dirty_qubits, "qubits": oracle.num_qubits}
+            "dirty_qubits": check.dirty_qubits, "phase_errors": check.phase_errors,
+            "qubits": oracle.num_qubits}

@@ -2,47 +2,60 @@
 
 Registers (named in the circuit), allocated in this order:
 
-- ``p{k}``   m qubits per step k: the primitive code of step k
-- ``conf``   the configuration, bit-field encoded (x | y << bx | c << bx+by);
-             updated in place step after step (``conf{k}`` extra registers
-             appear only where an in-place update is impossible)
-- ``flag``   one qubit per step 0..d-2 whose primitive can be invalid: set
-             when that step's primitive is invalid (V)
+- ``p{k}``   m qubits per step k: the primitive code of step k. ``p0`` is also
+             the register of the state before step 1 (the start is classical, so
+             that state is a function of p0 alone)
+- ``conf``   depth >= 4: the state before steps 2..d-1, written out of place from
+             (p0, p1), then updated in place (``conf{k+1}`` extra registers appear
+             only where an in-place update is impossible); bit-field coded, or
+             numbered per step where that is narrower
+- ``flag``   one qubit per step before the last whose primitive can be invalid at
+             a reachable state: set when that step's primitive is invalid (V)
+- ``acc``    with ``MATCH``: "the state before the last step has a goal code"
 - ``phase``  the qubit in |-> that takes the phase kickback
 
-Per step: V (flag ^= primitive invalid here), then P (configuration ->
-next configuration). The last step needs no P: C marks "last primitive
-valid and lands in a goal, and no flag set" directly onto ``phase``. Then
-everything is uncomputed in reverse.
+Per step: V (flag ^= primitive invalid here), then P (state -> next state).
+The mark reads the register of the state before the last step (or, folded,
+the one before step d-2 and its code) and the last code: with ``MATCH`` (at
+most one goal code per state) ``acc`` and that goal code, XORed into
+``p_{d-1}``, are computed, and one multi-controlled X flips the phase when
+acc = 1, every flag is 0 and ``p_{d-1}`` = 0; with ``LOOKAHEAD`` an ESOP of
+"valid and in a goal" guarded by the flags does. Then everything is uncomputed
+in reverse (:mod:`.layout` has the rules).
 
 Every operation is an ESOP of multi-controlled X gates synthesised from the
-validity/transition tables. Only inputs that occur matter: configurations
-reachable from the start by valid prefixes. Any other input is a don't-care,
-because a sequence that reaches it has a flag set already (so it is never
-marked) and the uncompute restores every qubit whatever the gates computed.
-This keeps the oracle small; a new C_obs means new tables and new gates,
-never a new design.
+validity/transition tables. Only inputs that occur matter: states reachable
+from the start by valid prefixes. Any other input is a don't-care, because a
+sequence that reaches it has a flag set already (so it is never marked) and
+the uncompute restores every qubit whatever the gates computed. This keeps
+the oracle small; a new C_obs means new tables and new gates, never a new
+design. In the circuit (:meth:`Oracle.circuit`) the compute gates with two or
+three controls are relative-phase Toffolis: exact, since everything between
+compute and uncompute is diagonal.
 
 The modules, in the order a build runs them:
 
 - :mod:`.machine`  the states the oracle walks (configurations, or with
                    ``cost_below`` configurations with a budget class) and
-                   their register codes
+                   their bit-field codes
 - :mod:`.order`    the bit-order search of an in-place P update
-- :mod:`.layout`   the plan (reachable states, flags, each middle step's
-                   update: in place or into a fresh ``conf{k+1}``) and the
-                   register allocation, :func:`oracle_layout`
+- :mod:`.layout`   the plan (reachable states, flags, the codes of every state
+                   register, each middle step's update: in place or into a fresh
+                   ``conf{k+1}``, the mark) and the register allocation,
+                   :func:`oracle_layout`
 - :mod:`.builder`  the ESOPs and gates, :class:`Oracle`, :func:`build_oracle`
 """
 
 from .builder import Gate, Oracle, build_oracle
-from .layout import OracleLayout, UpdateKind, oracle_layout
+from .layout import MarkKind, OracleLayout, StateEncoding, UpdateKind, oracle_layout
 from .machine import StateMachine, cost_bounded_machine, encode, plain_machine
 
 __all__ = [
     "Gate",
+    "MarkKind",
     "Oracle",
     "OracleLayout",
+    "StateEncoding",
     "StateMachine",
     "UpdateKind",
     "build_oracle",

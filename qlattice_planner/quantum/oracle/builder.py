@@ -2,9 +2,12 @@
 
 The ESOPs are synthesised from the state machine's tables on the samples that
 occur (:mod:`..boolean`), in the registers the layout allocated. Step 0 reads
-p0 alone (the start is classical); a middle step reads (state, p_k); the last
-step writes C onto ``phase``, guarded by every flag being 0. The oracle is the
-compute gates, the mark, then the compute gates reversed.
+p0 alone (the start is classical), step 1 reads (p0, p1), a later step
+(state, p_k); the mark reads the state before the last step (or before step
+d-2, folded) and the last code, guarded by every flag being 0 (:mod:`.layout`).
+The oracle is the compute gates, the mark, then the compute gates reversed;
+its circuit uses relative-phase Toffolis in compute and uncompute
+(:meth:`Oracle.circuit`).
 
 Of an in-place P update the first :data:`_ORDERS_COSTED` feasible orders are
 synthesised and the cheapest is kept. Covers are remembered across builds
@@ -20,11 +23,20 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 from qiskit import QuantumCircuit, QuantumRegister
-from qiskit.circuit.library import MCXGate
+from qiskit.circuit.library import MCXGate, RC3XGate, RCCXGate
 
 from ...scenario import Scenario
 from ..boolean import Cube, esop_cost, synthesize_samples
-from .layout import OracleLayout, OraclePlan, StepUpdate, UpdateKind, allocate, plan_oracle
+from .layout import (
+    MarkKind,
+    OracleLayout,
+    OraclePlan,
+    StepUpdate,
+    UpdateKind,
+    allocate,
+    code_table,
+    plan_oracle,
+)
 from .machine import oracle_machine
 
 #: Feasible bit orders whose ESOP cost is compared for an in-place P update.
@@ -72,25 +84,62 @@ class Oracle:
     def num_qubits(self) -> int:
         return self.layout.num_qubits
 
-    def circuit(self) -> QuantumCircuit:
-        """The oracle on named registers, with X/CX/CCX/MCX gates only."""
+    def circuit(self, relative_phase: bool = True) -> QuantumCircuit:
+        """The oracle on named registers: compute, mark, then the inverse of compute.
+
+        With ``relative_phase`` (the default: the circuit every count, export and noisy
+        run uses) the compute gates with two or three controls are the relative-phase
+        Toffolis ``rccx`` / ``rcccx`` (3 and 6 CX instead of 6 and 14), with X on the
+        controls that must be 0, and the uncompute is their exact inverse. That is
+        exact: compute' = D compute for a diagonal D on the qubits compute writes, the
+        mark (X on the phase qubit controlled by those qubits) commutes with D, so
+        compute'^-1 mark compute' = compute^-1 mark compute. Without it every gate is
+        an X, CX, CCX or MCX.
+        """
         regs = [QuantumRegister(len(qubits), name) for name, qubits in self.layout.registers]
         qc = QuantumCircuit(*regs, name="oracle")
         order = [q for _, qubits in self.layout.registers for q in qubits]
         position = {q: i for i, q in enumerate(order)}
-        bits = qc.qubits
-        gates: dict[tuple[int, int], MCXGate] = {}  # one shared (immutable) gate per kind
-        for g in self.gates:
-            target = bits[position[g.target]]
-            if not g.controls:
-                qc.x(target)
-                continue
-            kind = (len(g.controls), g.ctrl_state)
-            if kind not in gates:
-                gates[kind] = MCXGate(kind[0], ctrl_state=kind[1])
-            controls = [bits[position[c]] for c in g.controls]
-            qc.append(gates[kind], controls + [target], copy=False)
+        compute = qc.copy_empty_like(name="compute")
+        for g in self.compute:
+            append_gate(compute, [position[c] for c in g.controls], g.ctrl_state,
+                        position[g.target], relative_phase)
+        qc.compose(compute, inplace=True)
+        for g in self.mark:
+            append_gate(qc, [position[c] for c in g.controls], g.ctrl_state,
+                        position[g.target], False)
+        qc.compose(compute.inverse(), inplace=True)
         return qc
+
+
+#: One shared (immutable) gate per kind: Qiskit copies nothing on append.
+_MCX_GATES: dict[tuple[int, int], MCXGate] = {}
+_RELATIVE = {2: RCCXGate(), 3: RC3XGate()}
+
+
+def append_gate(qc: QuantumCircuit, controls: Sequence[int], ctrl_state: int, target: int,
+                relative_phase: bool) -> None:
+    """X on ``target`` when each control equals its bit of ``ctrl_state``; with
+    ``relative_phase`` two or three controls give ``rccx`` / ``rcccx`` between X
+    gates on the controls that must be 0 (exact only where the phase cancels, see
+    :meth:`Oracle.circuit`)."""
+    bits = qc.qubits
+    if not controls:
+        qc.x(bits[target])
+        return
+    k = len(controls)
+    if relative_phase and k in _RELATIVE:
+        zeros = [bits[c] for i, c in enumerate(controls) if not (ctrl_state >> i) & 1]
+        if zeros:
+            qc.x(zeros)
+        qc.append(_RELATIVE[k], [bits[c] for c in controls] + [bits[target]], copy=False)
+        if zeros:
+            qc.x(zeros)
+        return
+    if (k, ctrl_state) not in _MCX_GATES:
+        _MCX_GATES[(k, ctrl_state)] = MCXGate(k, ctrl_state=ctrl_state)
+    qc.append(_MCX_GATES[(k, ctrl_state)], [bits[c] for c in controls] + [bits[target]],
+              copy=False)
 
 
 class _Builder:
@@ -102,28 +151,21 @@ class _Builder:
         self.mc = plan.machine
         self.m = scenario.bits_per_step
         self.d = scenario.depth
-        self.cb = plan.machine.bits
         self.n_codes = scenario.primitives.num_codes
         self.layout = allocate(plan, self.d, self.m)
         self.compute: list[Gate] = []
         self.mark: list[Gate] = []
 
-    def synth(self, inputs: np.ndarray, values: np.ndarray, state_bits: int,
-              removed: int | None = None) -> list[Cube]:
-        """ESOP over (state, code) register bits, remembered across builds (LRU).
+    def synth(self, inputs: np.ndarray, values: np.ndarray, order: tuple[int, ...]) -> list[Cube]:
+        """ESOP of a partial function given by samples, remembered across builds (LRU).
 
-        The variables are the ``state_bits`` state bits then the m code bits,
-        less register bit ``removed``. They are tried code bits first (most
-        significant first), then state bits from the least significant up: the
-        code picks the primitive, and a bit of x or y changes with the carries
-        from the bits below it.
+        ``order`` lists the variables in the order the synthesis tries them: the
+        callers put code bits first (most significant first), then state bits from
+        the least significant up: the code picks the primitive, and a bit of x or y
+        changes with the carries from the bits below it.
         """
         inputs = np.ascontiguousarray(inputs, dtype=np.int64)
         values = np.ascontiguousarray(values, dtype=bool)
-        m = self.m
-        register = list(range(state_bits + m - 1, state_bits - 1, -1)) + list(range(state_bits))
-        order = tuple(r if removed is None or r < removed else r - 1
-                      for r in register if r != removed)
         key = (order, inputs.tobytes(), values.tobytes())
         hit = _COVER_CACHE.get(key)
         if hit is None:
@@ -144,52 +186,130 @@ class _Builder:
             state = sum(val << i for i, (_, val) in enumerate(lits))
             out.append(Gate(controls, state, target))
 
-    def build(self) -> Oracle:
-        """V, P and C of every step (the package doc's order); no build times yet."""
-        tab, d, cb, lay = self.mc, self.d, self.cb, self.layout
-        prim = lay.prim
-        codes = np.arange(self.n_codes, dtype=np.int64)
-        start = tab.start
-        flag_of = dict(zip(lay.flag_steps, lay.flags))
-        reach = self.plan.reach
+    def samples(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        """Every (state, code) pair before step k: the (state register, p_k) value, the
+        state and the code of each, and the width of the state register."""
+        codes = self.plan.codes[k]
+        nb = len(self.layout.state_qubits[k])
+        n = self.n_codes
+        values = np.repeat(codes.values, n)
+        states = np.repeat(codes.states, n)
+        code = np.tile(np.arange(n, dtype=np.int64), len(codes.values))
+        return values | (code << nb), states, code, nb
 
-        if d == 1:
-            self.emit(self.synth(codes, tab.accept[:, start], 0), prim[0], lay.phase,
-                      into=self.mark)
+    @staticmethod
+    def order(*widths: int) -> tuple[int, ...]:
+        """Variable order over registers of the given widths (state register first):
+        the later registers' bits first, most significant first, then the state bits
+        from the least significant up."""
+        total = sum(widths)
+        return tuple(range(total - 1, widths[0] - 1, -1)) + tuple(range(widths[0]))
+
+
+    def build(self) -> Oracle:
+        """V and P step by step up to the state the mark reads, then the mark
+        (the layout module's rules); no build times yet."""
+        lay, m, mc = self.layout, self.m, self.mc
+        if self.d == 1:
+            cubes = self.synth(np.arange(self.n_codes), mc.accept[:, mc.start], self.order(0, m))
+            self.emit(cubes, lay.prim[0], lay.phase, into=self.mark)
             return Oracle(self.sc, lay, self.compute, self.mark)
-        conf = lay.state_qubits[1]
-        # Step 0: the start is classical, so V and P depend on p0 alone.
-        valid0 = tab.valid[:, start]
-        if 0 in flag_of:
-            self.emit(self.synth(codes, ~valid0, 0), prim[0], flag_of[0])
-        nxt0 = tab.encoding[tab.next[:, start]]
-        for b in range(cb):
-            self.emit(self.synth(codes[valid0], ((nxt0[valid0] >> b) & 1).astype(bool), 0),
-                      prim[0], conf[b])
-        # Middle steps 1..d-2: V then P.
-        for k in range(1, d - 1):
-            enc = tab.encoding[reach[k]]
-            inputs = (enc[None, :] | (codes[:, None] << cb)).ravel()
+        flag_of = dict(zip(lay.flag_steps, lay.flags))
+        read = len(self.plan.codes) - 1   # the step whose state the mark reads
+        for k in range(read + 1):
             if k in flag_of:
-                invalid = (~tab.valid[:, reach[k]]).ravel()
-                self.emit(self.synth(inputs, invalid, cb), conf + prim[k], flag_of[k])
-            update = self.plan.updates[k - 1]
-            if update.kind is UpdateKind.OUT_OF_PLACE:
-                new = lay.state_qubits[k + 1]
-                for b in range(cb):
-                    self.emit(self.synth(update.word, ((update.target >> b) & 1).astype(bool),
-                                         cb), conf + prim[k], new[b])
-                conf = new
-            else:
-                self._in_place(update, conf + prim[k])
-        # Last step: C onto the phase qubit, guarded by every flag being 0.
-        enc = tab.encoding[reach[d - 1]]
-        inputs = (enc[None, :] | (codes[:, None] << cb)).ravel()
-        good = tab.accept[:, reach[d - 1]].ravel()
-        guard = tuple((flag_of[k], 0) for k in sorted(flag_of))
-        self.emit(self.synth(inputs, good, cb), conf + prim[d - 1], lay.phase,
-                  extra=guard, into=self.mark)
+                self._flag(k, flag_of[k])
+            if k == 1 and read >= 2:
+                self._first_update()
+            elif 2 <= k < read:
+                self._update(k)
+        if lay.mark is MarkKind.MATCH:
+            self._match(read, folded=lay.folded)
+        else:
+            self._lookahead(read, folded=lay.folded)
         return Oracle(self.sc, lay, self.compute, self.mark)
+
+    def _flag(self, k: int, flag: int) -> None:
+        """V of step k: the flag gets "this step's primitive is invalid here"."""
+        inputs, states, code, nb = self.samples(k)
+        invalid = ~self.mc.valid[code, states]
+        self.emit(self.synth(inputs, invalid, self.order(nb, self.m)),
+                  self.layout.state_qubits[k] + self.layout.prim[k], flag)
+
+    def _first_update(self) -> None:
+        """P of step 1, out of place: conf gets the code of the state before step 2."""
+        inputs, states, code, nb = self.samples(1)
+        ok = self.mc.valid[code, states]
+        after = code_table(self.plan.codes[2], self.mc.valid.shape[1])
+        target = after[self.mc.next[code[ok], states[ok]]]
+        variables = self.layout.state_qubits[1] + self.layout.prim[1]
+        conf = self.layout.state_qubits[2]
+        for b in range(self.plan.bits):
+            self.emit(self.synth(inputs[ok], (target >> b) & 1, self.order(nb, self.m)),
+                      variables, conf[b])
+
+    def _update(self, k: int) -> None:
+        """P of middle step k >= 2: in place, or into a fresh conf{k+1}."""
+        update = self.plan.updates[k - 2]
+        register = self.layout.state_qubits[k] + self.layout.prim[k]
+        bits = self.plan.bits
+        if update.kind is UpdateKind.OUT_OF_PLACE:
+            new = self.layout.state_qubits[k + 1]
+            for b in range(bits):
+                self.emit(self.synth(update.word, (update.target >> b) & 1,
+                                     self.order(bits, self.m)), register, new[b])
+        else:
+            self._in_place(update, register)
+
+    def _match(self, j: int, folded: bool) -> None:
+        """acc gets "the state before the last step has a goal code" and that code is
+        XORed into p_{d-1}; the mark is X on the phase qubit when acc = 1, every flag
+        is 0 and p_{d-1} = 0 (only the goal code gives 0). Read from the state before
+        step j = d-1, or folded from the state before step j = d-2 and p_j (step j
+        valid: its flag vetoes the rest)."""
+        lay, mc, m = self.layout, self.mc, self.m
+        codes = self.plan.codes[j]
+        if folded:
+            inputs, states, code, nb = self.samples(j)
+            ok = mc.valid[code, states]
+            inputs, after = inputs[ok], mc.next[code[ok], states[ok]]
+            variables = lay.state_qubits[j] + lay.prim[j]
+            order = self.order(nb, m)
+        else:
+            inputs, after = codes.values, codes.states
+            variables = lay.state_qubits[j]
+            order = self.order(len(variables))
+        goal = mc.accept[:, after]
+        has_goal = np.asarray(goal.any(axis=0), dtype=bool)
+        goal_code = np.argmax(goal, axis=0)
+        assert lay.acc is not None
+        self.emit(self.synth(inputs, has_goal, order), variables, lay.acc)
+        last = lay.prim[self.d - 1]
+        for b in range(m):
+            self.emit(self.synth(inputs[has_goal], (goal_code[has_goal] >> b) & 1, order),
+                      variables, last[b])
+        self.mark.append(Gate((lay.acc, *lay.flags, *last), 1, lay.phase))
+
+    def _lookahead(self, j: int, folded: bool) -> None:
+        """The mark: an ESOP of "valid and in a goal" guarded by every flag being 0,
+        over (state before d-1, p_{d-1}), or folded over (state before d-2, p_{d-2},
+        p_{d-1})."""
+        lay, mc, m, n = self.layout, self.mc, self.m, self.n_codes
+        inputs, states, code, nb = self.samples(j)
+        last = lay.prim[self.d - 1]
+        guard = tuple((f, 0) for f in lay.flags)
+        if not folded:
+            good = mc.accept[code, states]
+            self.emit(self.synth(inputs, good, self.order(nb, m)), lay.state_qubits[j] + last,
+                      lay.phase, extra=guard, into=self.mark)
+            return
+        ok = mc.valid[code, states]
+        after = np.where(ok, mc.next[code, states], states)
+        good = mc.accept[:, after] & ok[None, :]           # [last code, sample]
+        words = (inputs[None, :] | (np.arange(n, dtype=np.int64)[:, None] << (nb + m))).ravel()
+        self.emit(self.synth(words, good.ravel(), self.order(nb, m, m)),
+                  lay.state_qubits[j] + lay.prim[j] + last, lay.phase, extra=guard,
+                  into=self.mark)
 
     def _in_place(self, update: StepUpdate, register: tuple[int, ...]) -> None:
         """Emit the cheapest of the update's feasible bit orders (the first of equal cost).
@@ -209,12 +329,15 @@ class _Builder:
         order is feasible (:func:`.order.feasible_orders`), so the samples never conflict.
         """
         cur = word.copy()
+        bits = self.plan.bits
         plan: list[tuple[int, list[Cube]]] = []
         for b in order:
             flip = ((cur ^ target) >> b) & 1
             low = cur & ((1 << b) - 1)
             high = cur >> (b + 1)
-            plan.append((b, self.synth(low | (high << b), flip.astype(bool), self.cb, removed=b)))
+            variables = self.order(bits, self.m)
+            order_without = tuple(r if r < b else r - 1 for r in variables if r != b)
+            plan.append((b, self.synth(low | (high << b), flip.astype(bool), order_without)))
             cur = cur ^ (flip << b)
         return plan
 

@@ -1,22 +1,41 @@
 """The oracle's plan and register layout, known before any gate is synthesised.
 
-The plan walks the states reachable from the start by valid prefixes, gives a
-flag to every step 0..d-2 whose primitive can be invalid there, and decides
-how P updates the state register at each middle step.
+The plan walks the states reachable from the start by valid prefixes
+(R_0 = {start}, R_1, ..., R_{d-1}), gives a flag to the steps whose primitive
+can be invalid there, and decides where each state lives and how the last
+step is marked:
 
-**In-place P (middle steps 1..d-2).** The register ``(conf, p_k)`` is turned
-into ``(next, g)`` one changing bit at a time, each bit flipped by an ESOP of
-all the other bits of the register; that is reversible when every
-intermediate value is still distinct over the valid (state, code) samples.
-g is the code itself unless two valid prefixes merge (same code, same next
-state from different states): then the merged samples get other code values,
-distinct per next state, so the update stays injective
-(:func:`_relabelled_codes`). ``p_k`` is not read after P_k and the uncompute
-restores it. The bit order is searched by :mod:`.order`. When no order turns
-up within its budgets, or more than 2^m samples land on one next state, the
-next state is computed into a fresh register ``conf{k+1}`` (out of place).
-:func:`oracle_layout` applies the same rule without synthesising anything, so
-it gives the layout that :func:`.builder.build_oracle` builds on.
+- **Before step 1** the state is a function of ``p0`` alone (the start is
+  classical), so ``p0`` itself is its register: code c stands for
+  next(start, c). No qubit holds it.
+- **Before steps 2..d-1** (depth >= 4) the state lives in ``conf``: written
+  out of place from (p0, p1), then updated in place step after step. Its code
+  is the bit-field of the configuration (only the bits that vary) or, when
+  that is narrower, the state's rank among the states reachable before that
+  step (:class:`StateEncoding`).
+- **The mark** reads the register of the state before the last step and
+  ``p_{d-1}``. Where that state would need a register of its own (depth 3, or
+  an update that cannot be made in place), the last two steps are *folded*:
+  the mark reads the state before step d-2, ``p_{d-2}`` and ``p_{d-1}``.
+  When from every state before the last step at most one code reaches the
+  goal (:attr:`MarkKind.MATCH`), a qubit ``acc`` gets "this state has a goal
+  code" and that code is XORed into ``p_{d-1}``, so the mark is one
+  multi-controlled X on (acc, flags, p_{d-1} = 0); otherwise
+  (:attr:`MarkKind.LOOKAHEAD`) the mark is an ESOP of "valid and in a goal"
+  over those registers.
+
+**In-place P (steps 2..d-2).** The register ``(conf, p_k)`` is turned into
+``(next, g)`` one changing bit at a time, each bit flipped by an ESOP of all
+the other bits of the register; that is reversible when every intermediate
+value is still distinct over the valid (state, code) samples. g is the code
+itself unless two valid prefixes merge (same code, same next state from
+different states): then the merged samples get other code values, distinct
+per next state (:func:`_relabelled_codes`). ``p_k`` is not read after P_k and
+the uncompute restores it. The bit order is searched by :mod:`.order`. When no
+order turns up within its budgets, or more than 2^m samples land on one next
+state, the next state is computed into a fresh register ``conf{k+1}`` (out of
+place). :func:`oracle_layout` applies the same rules without synthesising
+anything, so it gives the layout that :func:`.builder.build_oracle` builds on.
 """
 
 from __future__ import annotations
@@ -42,6 +61,27 @@ class UpdateKind(Enum):
     OUT_OF_PLACE = "out-of-place"
 
 
+class MarkKind(Enum):
+    """How the last steps are turned into the phase flip."""
+
+    #: depth 1: an ESOP over p0 onto the phase qubit.
+    DIRECT = "direct"
+    #: at most one goal code per state before the last step: acc, the code XORed into
+    #: p_{d-1}, one multi-controlled X.
+    MATCH = "match"
+    #: an ESOP of "valid and in a goal" over the state register and the last codes.
+    LOOKAHEAD = "lookahead"
+
+
+class StateEncoding(Enum):
+    """The code of a state in ``conf`` (depth >= 4)."""
+
+    #: x | y << bx | class << (bx + by) (and the budget class), the bits that vary.
+    BIT_FIELD = "bit-field"
+    #: the state's rank among the states reachable before that step.
+    NUMBERED = "numbered"
+
+
 @dataclass(frozen=True)
 class OracleLayout:
     """Qubit indices of the oracle's registers, known before any gate is synthesised.
@@ -51,22 +91,31 @@ class OracleLayout:
     prim : tuple of tuple of int
         ``prim[k]``: the m qubits of step k's code (bit i = qubit ``prim[k][i]``).
     conf_registers : tuple of tuple of int
-        ``conf``, then one ``conf{k+1}`` per out-of-place middle step k (none
-        on a lattice of a single configuration).
+        ``conf``, then one ``conf{k+1}`` per out-of-place middle step k (none below
+        depth 4).
     state_qubits : tuple of tuple of int
-        ``state_qubits[k]``: the register that holds the state before step k
-        (empty for step 0, whose state, the start, is classical).
+        ``state_qubits[k]``: the register that holds the state before step k, for
+        the steps up to the one the mark reads: empty for step 0 (the start is
+        classical), ``p0`` for step 1, ``conf`` (or ``conf{k}``) after.
     flags : tuple of int
         Flag qubits, one per entry of ``flag_steps``.
     flag_steps : tuple of int
-        Steps (0..d-2) whose primitive can be invalid at a reachable state.
+        Steps before the last one whose primitive can be invalid at a reachable
+        state (a folded ``LOOKAHEAD`` checks step d-2 itself: no flag there).
     phase : int
         The phase-kickback qubit.
     updates : tuple of UpdateKind
-        The P update of each middle step 1..d-2.
+        The P update of each middle step 2..d-2 (2..d-3 when folded).
     registers : tuple of (str, tuple of int)
         Named registers in allocation order (empty ones left out).
     num_qubits : int
+    mark : MarkKind
+    folded : bool
+        The mark reads the state before step d-2 (see the module doc).
+    encoding : StateEncoding or None
+        How ``conf`` codes a state (None: no ``conf``).
+    acc : int or None
+        The ``acc`` qubit of ``MATCH`` (None otherwise).
     """
 
     prim: tuple[tuple[int, ...], ...]
@@ -78,10 +127,26 @@ class OracleLayout:
     updates: tuple[UpdateKind, ...]
     registers: tuple[tuple[str, tuple[int, ...]], ...]
     num_qubits: int
+    mark: MarkKind = MarkKind.DIRECT
+    folded: bool = False
+    encoding: StateEncoding | None = None
+    acc: int | None = None
 
     @property
     def prim_qubits(self) -> list[int]:
         return [q for reg in self.prim for q in reg]
+
+
+@dataclass(frozen=True, eq=False)
+class StepCodes:
+    """The register values that stand for the states before one step.
+
+    ``values[i]`` stands for state ``states[i]``; a state may have several values
+    (before step 1 every code that leads to it), a value never two states.
+    """
+
+    states: np.ndarray
+    values: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -100,11 +165,21 @@ class StepUpdate:
 
 @dataclass(frozen=True, eq=False)
 class OraclePlan:
-    """Everything the layout depends on: reachable states, flags, updates."""
+    """Everything the layout depends on: reachable states, flags, codes, updates, mark.
+
+    ``codes[k]`` are the register values of the states before step k for k = 0 up
+    to the step the mark reads (step 0: the start, no register); ``bits`` is the
+    width of ``conf`` (0 below depth 4).
+    """
 
     machine: StateMachine
     reach: tuple[np.ndarray, ...]
     flag_steps: tuple[int, ...]
+    mark: MarkKind
+    folded: bool
+    encoding: StateEncoding | None
+    bits: int
+    codes: tuple[StepCodes, ...]
     updates: tuple[StepUpdate, ...]
 
 
@@ -134,43 +209,122 @@ def _relabelled_codes(next_enc: np.ndarray, codes: np.ndarray, m: int) -> np.nda
     return g
 
 
-def _plan_update(machine: StateMachine, states: np.ndarray, m: int,
+def code_table(codes: StepCodes, num_states: int) -> np.ndarray:
+    """Register value per state id (-1 where the state does not occur); for steps >= 2,
+    where every state has one value."""
+    out = np.full(num_states, -1, dtype=np.int64)
+    out[codes.states] = codes.values
+    return out
+
+
+def _plan_update(machine: StateMachine, here: StepCodes, after: StepCodes, bits: int, m: int,
                  max_orders: int) -> StepUpdate:
     """Decide how P updates the register at a middle step (the rule of the module doc)."""
-    cb = machine.bits
     n_codes = machine.valid.shape[0]
+    states = here.states
     valid = machine.valid[:, states]
-    enc = machine.encoding[states]
     codes = np.broadcast_to(np.arange(n_codes, dtype=np.int64)[:, None], valid.shape)[valid]
-    cur = np.broadcast_to(enc[None, :], valid.shape)[valid]
-    nxt = machine.encoding[machine.next[:, states][valid]]
-    word = cur | (codes << cb)
+    cur = np.broadcast_to(here.values[None, :], valid.shape)[valid]
+    nxt = code_table(after, machine.valid.shape[1])[machine.next[:, states][valid]]
+    word = cur | (codes << bits)
     g = _relabelled_codes(nxt, codes, m)
     if g is not None:
-        target = nxt | (g << cb)
+        target = nxt | (g << bits)
         orders = feasible_orders(word, target, max_orders)
         if orders:
             kind = UpdateKind.IN_PLACE if np.array_equal(g, codes) else UpdateKind.IN_PLACE_CODE
             return StepUpdate(kind, word, target, tuple(orders))
-    return StepUpdate(UpdateKind.OUT_OF_PLACE, word, nxt | (codes << cb), ())
+    return StepUpdate(UpdateKind.OUT_OF_PLACE, word, nxt | (codes << bits), ())
+
+
+def goal_codes(machine: StateMachine, states: np.ndarray) -> list[np.ndarray]:
+    """Per state before the last step: the codes whose step is valid and accepted."""
+    acc = machine.accept[:, states]
+    return [np.flatnonzero(acc[:, i]) for i in range(len(states))]
+
+
+def _mark_kind(machine: StateMachine, reach: tuple[np.ndarray, ...], depth: int) -> MarkKind:
+    if depth == 1:
+        return MarkKind.DIRECT
+    single = all(len(a) <= 1 for a in goal_codes(machine, reach[depth - 1]))
+    return MarkKind.MATCH if single else MarkKind.LOOKAHEAD
+
+
+def _pack_varying(values: np.ndarray, held: np.ndarray, bits: int) -> tuple[np.ndarray, int]:
+    """``values`` with only the bits that vary over ``held`` kept, packed; and their count."""
+    varying = [b for b in range(bits)
+               if held.size and ((held >> b) & 1).min() != ((held >> b) & 1).max()]
+    packed = np.zeros_like(values)
+    for i, b in enumerate(varying):
+        packed |= ((values >> b) & 1) << i
+    return packed, len(varying)
+
+
+_NUMBER = True
+
+
+def _conf_codes(machine: StateMachine, reach: tuple[np.ndarray, ...],
+                last: int) -> tuple[StateEncoding | None, int, list[StepCodes]]:
+    """The codes of the states before steps 2..last in ``conf``: bit-field unless the
+    numbering is narrower."""
+    steps = range(2, last + 1)
+    if last < 2:
+        return None, 0, []
+    held = np.unique(np.concatenate([machine.encoding[reach[k]] for k in steps]))
+    bit_field = []
+    width = 0
+    for k in steps:
+        packed, width = _pack_varying(machine.encoding[reach[k]], held, machine.bits)
+        bit_field.append(StepCodes(reach[k], packed))
+    numbered_width = max(int(np.ceil(np.log2(len(reach[k])))) if len(reach[k]) > 1 else 0
+                         for k in steps)
+    if numbered_width < width and _NUMBER:
+        return (StateEncoding.NUMBERED, numbered_width,
+                [StepCodes(reach[k], np.arange(len(reach[k]), dtype=np.int64)) for k in steps])
+    return StateEncoding.BIT_FIELD, width, bit_field
+
+
+def _conf_plan(machine: StateMachine, reach: tuple[np.ndarray, ...], last: int, m: int,
+               max_orders: int) -> tuple[StateEncoding | None, int, list[StepCodes],
+                                         tuple[StepUpdate, ...]]:
+    """The codes of the states before steps 2..last in ``conf`` and the in-place
+    updates of steps 2..last-1."""
+    encoding, bits, conf = _conf_codes(machine, reach, last)
+    updates = tuple(_plan_update(machine, conf[i], conf[i + 1], bits, m, max_orders)
+                    for i in range(len(conf) - 1))
+    return encoding, bits, conf, updates
 
 
 def plan_oracle(scenario: Scenario, machine: StateMachine, max_orders: int) -> OraclePlan:
-    """Reachable states, flag steps and the P update of every middle step.
+    """Reachable states, flag steps, the codes of every state register, the P update
+    of every middle step and the mark (the module doc's rules).
 
     An in-place update keeps up to ``max_orders`` feasible bit orders: the
     builder costs several, :func:`oracle_layout` needs only to know one exists.
     """
     d, m = scenario.depth, scenario.bits_per_step
     reach = reachable(machine, d)
-    flag_steps = tuple(k for k in range(d - 1) if (~machine.valid[:, reach[k]]).any())
-    updates = tuple(_plan_update(machine, reach[k], m, max_orders) for k in range(1, d - 1))
-    return OraclePlan(machine, reach, flag_steps, updates)
+    mark = _mark_kind(machine, reach, d)
+    folded = d == 3
+    read = d - 2 if folded else max(0, d - 1)   # the step whose state the mark reads
+    encoding, bits, conf, updates = _conf_plan(machine, reach, read, m, max_orders)
+    if d >= 4 and updates[-1].kind is UpdateKind.OUT_OF_PLACE:
+        folded, read = True, d - 2
+        encoding, bits, conf, updates = _conf_plan(machine, reach, read, m, max_orders)
+    last_flag = d - 3 if folded and mark is MarkKind.LOOKAHEAD else d - 2
+    flag_steps = tuple(k for k in range(last_flag + 1) if (~machine.valid[:, reach[k]]).any())
+    codes = [StepCodes(np.array([machine.start]), np.zeros(1, dtype=np.int64))]
+    if read >= 1:
+        first = np.flatnonzero(machine.valid[:, machine.start])
+        codes.append(StepCodes(machine.next[first, machine.start], first.astype(np.int64)))
+    codes += conf
+    return OraclePlan(machine, reach, flag_steps, mark, folded, encoding, bits, tuple(codes),
+                      updates)
 
 
 def allocate(plan: OraclePlan, depth: int, m: int) -> OracleLayout:
-    """Qubits in the order p0..p{d-1}, conf, flag, phase, then conf{k+1} per out-of-place step."""
-    cb = plan.machine.bits
+    """Qubits in the order p0..p{d-1}, conf, flag, acc, phase, then conf{k+1} per
+    out-of-place step."""
     registers: list[tuple[str, tuple[int, ...]]] = []
     top = 0
 
@@ -183,39 +337,49 @@ def allocate(plan: OraclePlan, depth: int, m: int) -> OracleLayout:
         return qubits
 
     prim = tuple(alloc(f"p{k}", m) for k in range(depth))
-    conf = alloc("conf", cb) if depth >= 2 else ()
+    conf = alloc("conf", plan.bits) if len(plan.codes) >= 3 else ()
     flags = alloc("flag", len(plan.flag_steps))
+    acc = alloc("acc", 1)[0] if plan.mark is MarkKind.MATCH else None
     phase = alloc("phase", 1)[0]
-    state: list[tuple[int, ...]] = [(), conf] if depth >= 2 else [()]
-    for k, update in enumerate(plan.updates, start=1):
+    state: list[tuple[int, ...]] = [()]
+    if len(plan.codes) >= 2:
+        state.append(prim[0])
+    if len(plan.codes) >= 3:
+        state.append(conf)
+    for k, update in enumerate(plan.updates, start=2):
         out_of_place = update.kind is UpdateKind.OUT_OF_PLACE
-        state.append(alloc(f"conf{k + 1}", cb) if out_of_place else state[-1])
-    conf_regs = tuple(dict.fromkeys(r for r in state if r))
-    return OracleLayout(prim=prim, conf_registers=conf_regs, state_qubits=tuple(state), flags=flags,
-                        flag_steps=plan.flag_steps, phase=phase,
+        state.append(alloc(f"conf{k + 1}", plan.bits) if out_of_place else state[-1])
+    conf_regs = tuple(dict.fromkeys(r for r in state[2:] if r))
+    return OracleLayout(prim=prim, conf_registers=conf_regs, state_qubits=tuple(state),
+                        flags=flags, flag_steps=plan.flag_steps, phase=phase,
                         updates=tuple(u.kind for u in plan.updates),
-                        registers=tuple(registers), num_qubits=top)
+                        registers=tuple(registers), num_qubits=top, mark=plan.mark,
+                        folded=plan.folded, encoding=plan.encoding, acc=acc)
 
 
 def oracle_layout(scenario: Scenario, cost_below: float | None = None) -> OracleLayout:
     """The register layout of :func:`.builder.build_oracle`'s oracle, without synthesising gates.
 
-    It walks the reachable states, applies the flag rule and decides every
-    middle step's update (the module doc's in-place rule, checked on the
-    samples), so it costs a small part of a build; backends use it to report
-    the gate-level width and to refuse over-wide problems early. The width is
+    It walks the reachable states, applies the flag rule, chooses the mark and
+    the code of ``conf`` and decides every middle step's update (the module
+    doc's rules, checked on the samples), so it costs a small part of a build;
+    backends use it to report the gate-level width and to refuse over-wide
+    problems early. The width is
 
         num_qubits = d*m                      (primitive registers p0..p{d-1})
-                   + B * [d >= 2]             (conf: B = the configuration bits, plus
-                                               budget class bits with ``cost_below``,
-                                               that vary over the states it holds)
-                   + B * #out-of-place steps  (conf{k+1} of middle steps 1..d-2)
-                   + #flag steps              (steps 0..d-2 with an invalid code at
-                                               a state reachable before them)
+                   + B * [d >= 4]             (conf: B = the varying bit-field bits of
+                                               the states it holds, or ceil(log2) of
+                                               the most states before one step when
+                                               that is fewer; with ``cost_below`` the
+                                               budget class too)
+                   + B * #out-of-place steps  (conf{k+1} of middle steps)
+                   + #flag steps              (steps before the last with an invalid
+                                               code at a state reachable before them;
+                                               not step d-2 of a folded LOOKAHEAD)
+                   + [MATCH]                  (acc)
                    + 1                        (phase)
 
     and equals ``build_oracle(scenario, cost_below).num_qubits``.
     """
     plan = plan_oracle(scenario, oracle_machine(scenario, cost_below), max_orders=1)
     return allocate(plan, scenario.depth, scenario.bits_per_step)
-

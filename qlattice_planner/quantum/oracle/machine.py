@@ -5,13 +5,13 @@ Grover adaptive search (``cost_below``) the same builder walks states that
 pair a configuration with a budget class of the cost spent so far
 (:func:`cost_bounded_machine`); ``conf`` then holds both.
 
-The register holds only the state bits that vary over the states it ever
-holds (:func:`_without_constant_bits`), so no qubit of ``conf`` is idle.
+Which register holds a state, and in which code, is the layout's decision
+(:mod:`.layout`); the machine gives every state its bit-field code.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -182,30 +182,6 @@ def reachable(machine: StateMachine, depth: int) -> tuple[np.ndarray, ...]:
 
 
 def oracle_machine(scenario: Scenario, cost_below: float | None) -> StateMachine:
-    """The machine an oracle walks: plain, or cost-bounded below ``cost_below``, packed."""
-    machine = (plain_machine(scenario) if cost_below is None
-               else cost_bounded_machine(scenario, cost_below))
-    return _without_constant_bits(machine, scenario.depth)
-
-
-def _without_constant_bits(machine: StateMachine, depth: int) -> StateMachine:
-    """Keep only the state bits that vary over the states the register ever holds.
-
-    The register holds the states reachable before steps 1..d-1. A bit that is
-    the same in all of them is never written (no P changes it) nor read (an
-    ESOP drops a variable that is constant on its care set), so it would be an
-    idle qubit: it is left out and the encoding packs the varying bits.
-    """
-    if depth < 2:
-        return machine
-    reach = reachable(machine, depth)
-    held = machine.encoding[np.unique(np.concatenate(reach[1:]))]
-    varying = [b for b in range(machine.bits)
-               if held.size and ((held >> b) & 1).min() != ((held >> b) & 1).max()]
-    if len(varying) == machine.bits:
-        return machine
-    packed = np.zeros_like(machine.encoding)
-    for i, b in enumerate(varying):
-        packed |= ((machine.encoding >> b) & 1) << i
-    return replace(machine, encoding=packed, bits=len(varying))
-
+    """The machine an oracle walks: plain, or cost-bounded below ``cost_below``."""
+    return (plain_machine(scenario) if cost_below is None
+            else cost_bounded_machine(scenario, cost_below))
