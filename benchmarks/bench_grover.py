@@ -30,8 +30,8 @@ from qlattice_planner.planning import PlannerConfig  # noqa: E402
 from qlattice_planner.quantum.oracle import build_oracle  # noqa: E402
 from qlattice_planner.scenario import default_scenario_path, load_scenario  # noqa: E402
 
-BACKENDS = ["aer-statevector", "aer-mps", "aer-compiled", "ideal"]
-TARGETS_S = {"aer-statevector": 30.0, "aer-mps": 120.0, "aer-compiled": 1.0, "ideal": 0.05}
+BACKENDS = ["aer-statevector", "aer-mps", "emulated-oracle", "ideal"]
+TARGETS_S = {"aer-statevector": 30.0, "aer-mps": 120.0, "emulated-oracle": 1.0, "ideal": 0.05}
 TS = list(range(1, 8))
 SHOTS = 1000
 #: Statevector needs 16 B per amplitude: refuse wider circuits on a 24 GiB machine.

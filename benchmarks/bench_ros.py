@@ -19,7 +19,7 @@ Three measurements, each printed as a markdown table:
 3. **Burst.** 50 goals published back to back on ``goal_pose`` to the separate
    node on aer-statevector: statuses answered / goals sent, and their codes.
 
-    python benchmarks/bench_ros.py [--goals 20] [--backends ideal aer-compiled aer-statevector]
+    python benchmarks/bench_ros.py [--goals 20] [--backends ideal emulated-oracle aer-statevector]
 """
 
 from __future__ import annotations
@@ -224,7 +224,7 @@ def responsiveness_row() -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--goals", type=int, default=20)
-    ap.add_argument("--backends", nargs="+", default=["ideal", "aer-compiled", "aer-statevector"])
+    ap.add_argument("--backends", nargs="+", default=["ideal", "emulated-oracle", "aer-statevector"])
     ap.add_argument("--json", action="store_true", help="also print the rows as JSON")
     args = ap.parse_args(argv)
 

@@ -35,7 +35,7 @@
     max_segments: 400                 # segments before a plan gives up
     planning_timeout: 5.0             # seconds per request, end to end, 0.0: no limit
     # the quantum search
-    backend: auto                     # auto | aer-statevector | aer-mps | aer-compiled | ideal
+    backend: auto                     # auto | aer-statevector | aer-mps | emulated-oracle | ideal
     device: auto                      # CPU | GPU | auto (GPU when the installed Aer has one)
     iteration_policy: bbht            # bbht | counting | adaptive | fixed | optimal | schedule
     iterations: 1                     # Grover iterations of the 'fixed' policy

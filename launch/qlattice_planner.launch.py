@@ -31,7 +31,7 @@ def generate_launch_description():
         DeclareLaunchArgument("params_file", default_value=default_params,
                               description="parameter file of the node"),
         DeclareLaunchArgument("backend", default_value=planner_default(default_params, "backend"),
-                              description="auto | aer-statevector | aer-mps | aer-compiled | ideal"),
+                              description="auto | aer-statevector | aer-mps | emulated-oracle | ideal"),
         Node(
             package="qlattice_planner",
             executable="qlattice_planner_node",

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from qlattice_planner.backends import (
-    AerCompiledBackend,
+    EmulatedOracleBackend,
     IdealBackend,
     MemoryBudgetError,
     QubitBudgetError,
@@ -27,8 +27,8 @@ from qlattice_planner.scenario import Goal
 
 pytestmark = pytest.mark.aer
 
-WIDTHS = {"aer-statevector": (18, "gate-level"), "aer-mps": (18, "gate-level"),
-          "aer-compiled": (9, "emulated"), "ideal": (9, "emulated")}
+WIDTHS = {"aer-statevector": (13, "gate-level"), "aer-mps": (13, "gate-level"),
+          "emulated-oracle": (9, "emulated"), "ideal": (9, "emulated")}
 
 
 @pytest.mark.parametrize("name", list(WIDTHS))
@@ -36,7 +36,7 @@ def test_reference_fields_on_every_backend(paper, name):
     simulated, fidelity = WIDTHS[name]
     res = plan(paper, PlannerConfig(backend=name, policy="optimal", shots=50, seed=2))
     out = res.to_dict()
-    assert out["circuit_qubits"] == out["qubits"] == 18
+    assert out["circuit_qubits"] == out["qubits"] == 13
     assert out["simulated_qubits"] == simulated and out["fidelity"] == fidelity
     assert out["backend"] == name and out["backend_reason"] == "requested"
     assert any("M = 16 from classical enumeration" in s for s in out["classical_inputs"])
@@ -44,7 +44,7 @@ def test_reference_fields_on_every_backend(paper, name):
     assert out["estimate"]["simulated_qubits"] == simulated
 
 
-@pytest.mark.parametrize("name", ["aer-statevector", "aer-compiled", "ideal"])
+@pytest.mark.parametrize("name", ["aer-statevector", "emulated-oracle", "ideal"])
 def test_bbht_takes_nothing_classical_and_adaptive_reports_its_width(paper, name):
     res = plan(paper, PlannerConfig(backend=name, policy="bbht", seed=1))
     assert res.status is PlanStatus.FOUND
@@ -52,26 +52,26 @@ def test_bbht_takes_nothing_classical_and_adaptive_reports_its_width(paper, name
     assert (res.classical_inputs == []) == gate_level
     if name != "aer-statevector":  # the gate-level adaptive run takes half a minute
         res = plan(paper, PlannerConfig(backend=name, policy="adaptive", seed=1))
-        # the widest circuit run: the plain oracle's 18 qubits; the cost-bounded ones rank
+        # the widest circuit run: the plain oracle's 13 qubits; the cost-bounded ones rank
         # their budget class per configuration and are not wider here
         widths = [oracle_layout(paper).num_qubits] + [
             oracle_layout(paper, cost_below=c).num_qubits for c in res.cost_history]
-        assert res.circuit_qubits == max(widths) == 18 and res.simulated_qubits == 9
+        assert res.circuit_qubits == max(widths) == 13 and res.simulated_qubits == 9
 
 
 def test_auto_chooses_by_circuit_width_and_says_why(paper):
     res = plan(paper, PlannerConfig(backend="auto", policy="bbht", seed=3))
     assert res.backend == "aer-statevector" and res.backend_requested == "auto"
     assert "fits gate_level_max_qubits" in res.backend_reason and res.fidelity == "gate-level"
-    res = plan(paper, PlannerConfig(backend="auto", gate_level_max_qubits=17, seed=3))
-    assert res.backend == "aer-compiled" and "exceeds gate_level_max_qubits = 17" in \
+    res = plan(paper, PlannerConfig(backend="auto", gate_level_max_qubits=12, seed=3))
+    assert res.backend == "emulated-oracle" and "exceeds gate_level_max_qubits = 12" in \
         res.backend_reason and res.fidelity == "emulated"
 
 
 def test_auto_falls_back_to_the_emulator_when_gate_level_would_be_too_slow(paper):
     cfg = PlannerConfig(backend="auto", policy="fixed", iterations=5000, shots=10, seed=1)
     res = plan(paper, cfg, timeout_s=5.0)
-    assert res.backend == "aer-compiled" and "more than the time limit" in res.backend_reason
+    assert res.backend == "emulated-oracle" and "more than the time limit" in res.backend_reason
 
 
 def test_auto_keeps_gate_level_within_gate_level_max_seconds(paper):
@@ -85,17 +85,17 @@ def test_auto_keeps_gate_level_within_gate_level_max_seconds(paper):
     assert res.backend == "aer-statevector"
     res = plan(paper, PlannerConfig(backend="auto", policy="bbht", seed=3,
                                     gate_level_max_seconds=0.5 * worst))
-    assert res.backend == "aer-compiled" and res.fidelity == "emulated"
+    assert res.backend == "emulated-oracle" and res.fidelity == "emulated"
     assert "more than gate_level_max_seconds" in res.backend_reason, res.backend_reason
     res = plan(paper, PlannerConfig(backend="auto", policy="bbht", seed=3,
                                     gate_level_max_seconds=0.0))
     assert res.backend == "aer-statevector"
 
 
-@pytest.mark.parametrize("name", ["aer-statevector", "aer-mps", "aer-compiled", "ideal", "auto"])
+@pytest.mark.parametrize("name", ["aer-statevector", "aer-mps", "emulated-oracle", "ideal", "auto"])
 def test_max_qubits_applies_to_the_circuit_width_on_every_backend(paper, name):
-    with pytest.raises(QubitBudgetError, match="circuit needs 18 qubits, more than max_qubits = 17"):
-        make_backend(name, paper, PlannerConfig(backend=name, max_qubits=17).limits)
+    with pytest.raises(QubitBudgetError, match="circuit needs 13 qubits, more than max_qubits = 12"):
+        make_backend(name, paper, PlannerConfig(backend=name, max_qubits=12).limits)
 
 
 def test_memory_budget_is_checked_before_running(paper):
@@ -108,9 +108,9 @@ def test_estimates_follow_the_state_size(paper):
     oracle = build_oracle(paper)
     sv = AerStatevectorBackend(paper, oracle).estimate(10)
     mps = AerMPSBackend(paper, oracle).estimate(10)
-    comp = AerCompiledBackend(paper, oracle).estimate(10)
+    comp = EmulatedOracleBackend(paper, oracle).estimate(10)
     ideal = IdealBackend(paper).estimate(10)
-    assert sv.memory_mb > 16 * 2 ** 18 / 2 ** 20     # the 18-qubit state, 4 MB
+    assert sv.memory_mb > 16 * 2 ** 13 / 2 ** 20     # the 13-qubit state, 128 kB
     assert mps.memory_mb >= sv.memory_mb and mps.time_s > sv.time_s
     assert comp.simulated_qubits == ideal.simulated_qubits == 9
     # 10x the iterations, about 10x the time on a gate-level backend
@@ -132,7 +132,7 @@ def test_depth_8_is_refused_within_2_s(tmp_path):
     path = tmp_path / "deep.yaml"
     path.write_text(text)
     for extra in ([], ["--policy", "fixed", "--iterations", "100000"]):
-        proc, wall = _run_cli("plan", str(path), "--backend", "aer-compiled", *extra)
+        proc, wall = _run_cli("plan", str(path), "--backend", "emulated-oracle", *extra)
         assert proc.returncode == 2, proc.stderr
         assert wall < 2.0 + 1.5   # the budget check itself is instant; the rest is imports
         line = proc.stderr.strip()
@@ -142,7 +142,7 @@ def test_depth_8_is_refused_within_2_s(tmp_path):
 def test_huge_iteration_counts_never_crash():
     """100000 iterations: instant on the emulator (no per-iteration state copies),
     refused before running on a gate-level backend (estimated hours)."""
-    proc, wall = _run_cli("plan", "--backend", "aer-compiled", "--policy", "fixed",
+    proc, wall = _run_cli("plan", "--backend", "emulated-oracle", "--policy", "fixed",
                           "--iterations", "100000", "--seed", "1", "--json")
     assert proc.returncode in (0, 1) and wall < 10, proc.stderr
     proc, _ = _run_cli("plan", "--backend", "aer-statevector", "--policy", "fixed",
@@ -224,7 +224,7 @@ def test_bbht_bound_is_reached_only_without_solutions():
 def test_counting_estimates_m16_within_its_precision(paper):
     """Emulated counting on the reference: the BHMT bound holds with probability
     >= 8/pi^2, and the outcomes follow the exact phase-estimation law."""
-    backend = AerCompiledBackend(paper)
+    backend = EmulatedOracleBackend(paper)
     c = 7
     runs = [backend.count(c, seed) for seed in range(400)]
     bound = precision_bound(16, 512, c)
@@ -235,7 +235,7 @@ def test_counting_estimates_m16_within_its_precision(paper):
     top = np.argsort(probs)[-4:]
     for k in top:
         assert abs(hist[k] - 400 * probs[k]) <= 4 * math.sqrt(400 * probs[k]) + 2
-    assert all(r.oracle_calls == 127 and r.circuit_qubits == 19 for r in runs)
+    assert all(r.oracle_calls == 127 and r.circuit_qubits == 14 for r in runs)
 
 
 def test_gate_level_counting_circuit_has_the_exact_distribution(paper):
@@ -264,7 +264,7 @@ def test_gate_level_counting_circuit_has_the_exact_distribution(paper):
 def test_counting_policy_reports_its_circuit_and_estimate(paper):
     res = plan(paper, PlannerConfig(backend="ideal", policy="counting", counting_qubits=7, seed=4))
     assert res.status is PlanStatus.FOUND
-    assert res.counting.oracle_calls == 127 and res.counting.circuit_qubits == 19
-    assert res.circuit_qubits == 19 and res.estimated_solutions == res.counting.estimate
+    assert res.counting.oracle_calls == 127 and res.counting.circuit_qubits == 14
+    assert res.circuit_qubits == 14 and res.estimated_solutions == res.counting.estimate
     assert res.oracle_calls == 127 + sum(res.iterations_used)
     assert success_probability(res.iterations_used[0], 16, 512) > 0.5

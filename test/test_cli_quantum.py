@@ -17,15 +17,15 @@ def run_json(capsys, *argv):
 
 
 def test_plan_json_contract(capsys):
-    code, out = run_json(capsys, "plan", "--backend", "aer-compiled", "--policy", "optimal",
+    code, out = run_json(capsys, "plan", "--backend", "emulated-oracle", "--policy", "optimal",
                          "--shots", "1000", "--seed", "4", "--json")
     assert code == 0
     for key in ("backend", "qubits", "search_space", "num_solutions", "policy",
                 "iterations_used", "oracle_calls", "attempts", "shots", "valid_shots",
                 "samples", "trajectory"):
         assert key in out
-    assert out["backend"] == "aer-compiled" and out["search_space"] == 512
-    assert out["circuit_qubits"] == out["qubits"] == 18 and out["simulated_qubits"] == 9
+    assert out["backend"] == "emulated-oracle" and out["search_space"] == 512
+    assert out["circuit_qubits"] == out["qubits"] == 13 and out["simulated_qubits"] == 9
     assert out["fidelity"] == "emulated" and len(out["classical_inputs"]) == 2
     assert out["num_solutions"] == 16 and out["iterations_used"] == [4]
     assert out["shots"] == 1000 and out["valid_shots"] >= 990
@@ -66,7 +66,7 @@ def test_plan_without_trajectory_exits_1(tmp_path, capsys):
 def test_sweep_json_and_plot(tmp_path, capsys):
     png = tmp_path / "sweep.png"
     code, out = run_json(capsys, "sweep", "--iterations", "1-7", "--shots", "1000",
-                         "--backend", "aer-compiled", "--seed", "2", "--json", "--plot", str(png))
+                         "--backend", "emulated-oracle", "--seed", "2", "--json", "--plot", str(png))
     assert code == 0 and png.stat().st_size > 10_000
     assert [r["iterations"] for r in out["rows"]] == list(range(1, 8))
     theta = math.asin(math.sqrt(16 / 512))

@@ -60,7 +60,7 @@ CLI_CASES = {
     "ref_plan_bbht_auto": ["plan", "--seed", "3"],
     "ref_plan_adaptive_ideal": ["plan", "--backend", "ideal", "--policy", "adaptive",
                                 "--seed", "5"],
-    "ref_plan_counting_compiled": ["plan", "--backend", "aer-compiled", "--policy",
+    "ref_plan_counting_compiled": ["plan", "--backend", "emulated-oracle", "--policy",
                                    "counting", "--seed", "2"],
     "ref_sweep_statevector": ["sweep", "--backend", "aer-statevector", "--seed", "1"],
     "ref_astar": ["astar"],

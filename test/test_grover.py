@@ -11,7 +11,7 @@ import pytest
 from helpers_lattice import build_scenario, lattice_specs
 from hypothesis import given, settings
 
-from qlattice_planner.backends import AerCompiledBackend, IdealBackend, success_probability
+from qlattice_planner.backends import EmulatedOracleBackend, IdealBackend, success_probability
 from qlattice_planner.backends.aer import AerMPSBackend, AerStatevectorBackend, QiskitBackend
 from qlattice_planner.classical import enumerate_sequences
 from qlattice_planner.quantum.bitsim import run_oracle
@@ -61,7 +61,7 @@ def marked(paper):
 BACKENDS = {
     "aer-statevector": lambda s, o: AerStatevectorBackend(s, oracle=o),
     "aer-mps": lambda s, o: AerMPSBackend(s, oracle=o),
-    "aer-compiled": lambda s, o: AerCompiledBackend(s, oracle=o),
+    "emulated-oracle": lambda s, o: EmulatedOracleBackend(s, oracle=o),
 }
 
 
@@ -99,7 +99,7 @@ def test_compiled_evolution_equals_explicit_numpy_grover(paper, oracle):
     """The emulator's two-dimensional evolution against the full 2**n-amplitude
     Grover iteration in numpy with the oracle's verified phase (an independent
     computation), on the reference and on a random marked set."""
-    comp = AerCompiledBackend(paper, oracle=oracle)
+    comp = EmulatedOracleBackend(paper, oracle=oracle)
     rng = np.random.default_rng(4)
     for marked in (comp.marked, rng.random(512) < 0.1):
         state = np.full(marked.size, 1 / math.sqrt(marked.size))
@@ -121,7 +121,7 @@ def test_exact_distributions_agree_across_backends(paper, oracle, marked):
     ts = [0, 1, 3]
     sv = AerStatevectorBackend(paper, oracle=oracle).probabilities(ts)
     mps = AerMPSBackend(paper, oracle=oracle).probabilities(ts)
-    comp = AerCompiledBackend(paper, oracle=oracle).probabilities(ts)
+    comp = EmulatedOracleBackend(paper, oracle=oracle).probabilities(ts)
     n, mk = marked.size, int(marked.sum())
     for t in ts:
         p = success_probability(t, mk, n)
@@ -137,7 +137,7 @@ def test_small_scenario_same_sampled_distribution_on_every_backend(paper):
     assert enum.num_solutions > 0
     o = build_oracle(small)
     backends = [AerStatevectorBackend(small, oracle=o), AerMPSBackend(small, oracle=o),
-                AerCompiledBackend(small, oracle=o), IdealBackend(small),
+                EmulatedOracleBackend(small, oracle=o), IdealBackend(small),
                 QiskitBackend(small, AerSimulator(), oracle=o)]
     shots = 4000
     results = [b.sample(1, shots, seed=100 + i) for i, b in enumerate(backends)]
@@ -209,7 +209,7 @@ def test_distribution_cache_continues_runs_exactly(paper, oracle):
     """Any order of requested t gives the exact law; the statevector continues
     from its saved state (t_max iterations in all), MPS re-runs."""
     sv = AerStatevectorBackend(paper, oracle=oracle)
-    comp = AerCompiledBackend(paper, oracle=oracle)
+    comp = EmulatedOracleBackend(paper, oracle=oracle)
     ts = [0, 2, 1, 5, 3, 9, 4, 9, 6]
     for t in ts:
         assert np.allclose(sv.distribution(t), comp.distribution(t), atol=1e-9), t

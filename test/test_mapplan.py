@@ -108,7 +108,7 @@ def test_movingai_arena_plans_in_cells(diff):
     check_plan(result, map_data, s, g, 1.0, 0.0, diff, 0.0)
 
 
-@pytest.mark.parametrize("backend", ["ideal", "aer-compiled",
+@pytest.mark.parametrize("backend", ["ideal", "emulated-oracle",
                                      pytest.param("aer-statevector", marks=pytest.mark.aer)])
 def test_lse_arena_plans_on_every_kind_of_backend(backend):
     """Small circuits (4-connected moves, depth 2: 14 qubits) so that every segment can
@@ -224,7 +224,7 @@ def test_auto_segments_over_the_gate_level_time_are_emulated():
     map_data = load_map_yaml(DATA / "maps" / "lse_arena" / "lse_arena.yaml")
     grid = map_to_occupied(map_data, 0.25, robot_radius_m=RADIUS)
     s, g = Pose2D(0.4, 0.4), Pose2D(1.1, 0.9)
-    for seconds, expected in ((60.0, "aer-statevector"), (1e-9, "aer-compiled")):
+    for seconds, expected in ((60.0, "aer-statevector"), (1e-9, "emulated-oracle")):
         config = PlannerConfig(backend="auto", policy="bbht", shots=4, seed=2,
                                gate_level_max_seconds=seconds)
         result = plan_on_map(grid, s, g, MapPlanOptions(prims, depth=2, config=config))

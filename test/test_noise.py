@@ -226,7 +226,9 @@ def test_fake_device_run_uses_only_its_gates_and_coupling_map(small):
         np.testing.assert_allclose(np.asarray(data[f"t{t}"]).ravel(), ideal[t], atol=1e-9)
     backend.ensure([0, 1], 4, 1)
     rows = backend.rows(1)
-    assert rows.shape == (4, 16) and np.allclose(rows.sum(axis=1), 1.0)
+    # K trajectories, or one exact row where the density matrix is cheaper
+    assert rows.shape == ((1, 16) if backend.exact else (4, 16))
+    assert np.allclose(rows.sum(axis=1), 1.0)
     assert backend.noise["device"] == "fake_torino" and backend.noise["two_qubit_gates"] == ["cz"]
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from helpers_lattice import is_goal, load_paper_spec, naive_walk
 
-from qlattice_planner.backends import AerCompiledBackend, IdealBackend, QubitBudgetError
+from qlattice_planner.backends import EmulatedOracleBackend, IdealBackend, QubitBudgetError
 from qlattice_planner.backends.aer import AerStatevectorBackend
 from qlattice_planner.classical import enumerate_sequences, unpack_codes
 from qlattice_planner.planning import PlannerConfig, PlanStatus, bbht_bound, optimal_iterations, plan
@@ -37,7 +37,7 @@ def test_optimal_iterations_reference_and_edges():
 
 @pytest.mark.parametrize("policy", ["optimal", "fixed", "bbht", "schedule"])
 def test_every_policy_returns_a_valid_goal_trajectory(paper, paper_spec, policy):
-    cfg = PlannerConfig(backend="aer-compiled", policy=policy, iterations=4, schedule=(1, 2, 4),
+    cfg = PlannerConfig(backend="emulated-oracle", policy=policy, iterations=4, schedule=(1, 2, 4),
                         shots=64, seed=7)
     res = plan(paper, cfg)
     assert res.status is PlanStatus.FOUND
@@ -86,7 +86,7 @@ def test_schedule_stops_at_first_success(paper):
 def test_bbht_reports_no_valid_trajectory_within_bound(paper):
     far = paper.with_changes(goals=(Goal(3, 7),), depth=2)
     assert enumerate_sequences(far).num_solutions == 0
-    res = plan(far, PlannerConfig(backend="aer-compiled", policy="bbht", seed=1))
+    res = plan(far, PlannerConfig(backend="emulated-oracle", policy="bbht", seed=1))
     assert res.status is PlanStatus.NO_VALID_PATH
     assert "no valid trajectory within depth 2" in res.message
     assert res.oracle_calls == sum(res.iterations_used) <= bbht_bound(far.search_space)
@@ -119,8 +119,8 @@ def test_timeout_and_cancel(paper):
 
 
 def test_qubit_budget(paper):
-    with pytest.raises(QubitBudgetError, match="needs 18 qubits"):
-        plan(paper, PlannerConfig(backend="aer-statevector", max_qubits=17))
+    with pytest.raises(QubitBudgetError, match="needs 13 qubits"):
+        plan(paper, PlannerConfig(backend="aer-statevector", max_qubits=12))
 
 
 def test_config_rejects_bad_values():
@@ -149,7 +149,7 @@ def test_bit_order_end_to_end(paper):
     cand, enum = unique[0]
     codes = enum.solutions[0]
     t = optimal_iterations(1, cand.search_space)
-    for backend in (AerStatevectorBackend(cand), AerCompiledBackend(cand)):
+    for backend in (AerStatevectorBackend(cand), EmulatedOracleBackend(cand)):
         counts = backend.sample(t, 200, seed=2)
         top = max(counts, key=counts.get)
         assert unpack_codes(top, 3, 3) == codes
@@ -168,7 +168,7 @@ def test_cost_bounded_oracle_marks_only_cheaper_solutions(paper):
         assert np.array_equal(check.marked, enum.marked & (enum.cost < bound - 1e-9))
 
 
-@pytest.mark.parametrize("backend", ["ideal", "aer-compiled"])
+@pytest.mark.parametrize("backend", ["ideal", "emulated-oracle"])
 def test_adaptive_search_reaches_the_astar_optimum(paper, backend):
     from qlattice_planner.classical import astar
     best = astar(paper)

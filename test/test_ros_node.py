@@ -172,7 +172,7 @@ def test_reference_map_start_goal_gives_the_path(node):
     assert status["error_code"] == "NONE", status
     assert set(status) >= STATUS_KEYS
     assert status["backend"] == "aer-statevector" and status["backend_requested"] == "auto"
-    assert status["qubits"] == status["circuit_qubits"] == status["simulated_qubits"] == 18
+    assert status["qubits"] == status["circuit_qubits"] == status["simulated_qubits"] == 13
     assert status["fidelity"] == "gate-level" and status["segments"] == 1
     assert status["search_space"] == 512 and status["policy"] == "bbht"
     assert status["shots"] == status["attempts"]
@@ -265,7 +265,8 @@ def test_unreachable_goal_is_no_valid_path(node):
 
 
 def test_oversized_requests_are_refused_fast_and_the_node_goes_on(node):
-    """Issue 7: depth 8 (a 38-qubit circuit, over max_qubits) on aer-compiled answers
+    """Issue 7: depth 8 (a 39-qubit circuit, over max_qubits) on aer-compiled (the old name of
+    emulated-oracle, still accepted) answers
     QUBIT_BUDGET; 100000 iterations are exact and instant on aer-compiled and refused from
     the estimate on aer-statevector (TIMEOUT, "refused before running"); each within 2 s,
     and the node plans the next goal."""

@@ -2,7 +2,7 @@
 
 - :mod:`.base`       the interface, resource estimates, budget errors
 - :mod:`.auto`       :func:`make_backend`, ``auto`` and the budget check before a run
-- :mod:`.emulated`   ``ideal`` and ``aer-compiled``: exact Grover statistics, no gates
+- :mod:`.emulated`   ``ideal`` and ``emulated-oracle``: exact Grover statistics, no gates
 - :mod:`.aer`        ``aer-statevector``, ``aer-mps`` and any Qiskit BackendV2
 - :mod:`.noisy`      the gate-level backends under a noise model or a fake device
 - :mod:`.estimates`, :mod:`.aer_settings`: cost models and Aer options
@@ -30,9 +30,10 @@ from .base import (
     TimeBudgetError,
     sample_probabilities,
 )
-from .emulated import AerCompiledBackend, IdealBackend, success_probability
+from .emulated import AerCompiledBackend, EmulatedOracleBackend, IdealBackend, success_probability
 
 __all__ = ["AUTO_EMULATOR", "BACKEND_NAMES", "AerCompiledBackend", "Backend", "BackendLimits",
+           "EmulatedOracleBackend",
            "BudgetError", "Counts", "IdealBackend", "MemoryBudgetError", "QubitBudgetError",
            "ResourceEstimate", "TimeBudgetError", "aer_installed", "budgeted_backend",
            "check_budget", "choose_backend", "make_backend", "sample_probabilities",

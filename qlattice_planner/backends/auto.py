@@ -24,10 +24,10 @@ from functools import cached_property
 from typing import TYPE_CHECKING
 
 from ..noise.spec import NoiseSpec, parse_noise_cached
-from ..params import BackendName
+from ..params import BackendName, canonical_backend
 from ..scenario import Scenario
 from .base import Backend, BudgetError, MemoryBudgetError, QubitBudgetError, ResourceEstimate, TimeBudgetError
-from .emulated import AerCompiledBackend, IdealBackend
+from .emulated import EmulatedOracleBackend, IdealBackend
 from .estimates import memory_limit_mb
 
 if TYPE_CHECKING:
@@ -36,7 +36,7 @@ if TYPE_CHECKING:
 #: Registry names; ``auto`` picks one of the others per problem.
 BACKEND_NAMES = BackendName.values()
 #: What ``auto`` runs when the gate-level circuit is too wide (or too slow) for gate level.
-AUTO_EMULATOR = BackendName.COMPILED.value
+AUTO_EMULATOR = BackendName.EMULATED_ORACLE.value
 
 
 @dataclass(frozen=True)
@@ -110,6 +110,7 @@ def make_backend(name: str, scenario: Scenario, limits: BackendLimits,
     seed gives the same counts; its ``noise`` field still echoes the model.
     """
     from ..quantum.oracle import build_oracle, oracle_layout
+    name = canonical_backend(name)
     if name not in BACKEND_NAMES:
         raise ValueError(f"backend {name!r} is not one of {', '.join(BACKEND_NAMES)}")
     if scenario.moving_obstacles:
@@ -127,8 +128,8 @@ def make_backend(name: str, scenario: Scenario, limits: BackendLimits,
     backend: Backend
     if chosen == "ideal":
         backend = IdealBackend(scenario, circuit_qubits=width)
-    elif chosen == "aer-compiled":
-        backend = AerCompiledBackend(scenario, oracle or build_oracle(scenario))
+    elif chosen == AUTO_EMULATOR:
+        backend = EmulatedOracleBackend(scenario, oracle or build_oracle(scenario))
     else:
         from .aer import make_aer_backend, resolve_device
         device = resolve_device(limits.device) if chosen == "aer-statevector" else "CPU"

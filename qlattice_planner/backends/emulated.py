@@ -9,10 +9,11 @@ the evolution is exact in that two-dimensional subspace and sampling costs
 O(shots), whatever the width. What differs is where the marked set comes from:
 
 - ``ideal``: from classical enumeration of every sequence (no circuit at all);
-- ``aer-compiled``: from the gate-level oracle itself, run bit by bit on every
-  basis state of the primitive registers (and checked to leave every work
-  qubit clean), so it shows exactly what the circuit computes. The name is
-  historical: since the Grover part became exact it no longer runs on Aer.
+- ``emulated-oracle``: from the gate-level oracle itself, run bit by bit on
+  every basis state of the primitive registers (and checked to leave every
+  work qubit clean and no phase), so it shows exactly what the circuit
+  computes. Its old name ``aer-compiled`` is still accepted, with a warning:
+  it runs no Aer.
 
 Neither is a gate-level simulation, and both say so (``fidelity``,
 ``classical_inputs``). Quantum counting is emulated the same way, from the
@@ -182,10 +183,10 @@ class IdealBackend(_EmulatedBackend):
         return run
 
 
-class AerCompiledBackend(_EmulatedBackend):
-    """``aer-compiled``: the marked set from the bit-level run of the gate-level oracle."""
+class EmulatedOracleBackend(_EmulatedBackend):
+    """``emulated-oracle``: the marked set from the bit-level run of the gate-level oracle."""
 
-    name = "aer-compiled"
+    name = "emulated-oracle"
     oracle: Oracle  # always built (or given) in __init__
 
     def __init__(self, scenario: Scenario, oracle: Oracle | None = None,
@@ -203,7 +204,8 @@ class AerCompiledBackend(_EmulatedBackend):
         layout = self.oracle.layout
         check = run_oracle(self.oracle.circuit(), layout.prim_qubits, layout.phase)
         if not check.clean:
-            raise OracleVerificationError(f"oracle leaves qubits {check.dirty_qubits} dirty")
+            raise OracleVerificationError(f"oracle leaves qubits {check.dirty_qubits} dirty "
+                                          f"and {check.phase_errors} inputs with a phase")
         return check.marked
 
     @cached_property
@@ -217,7 +219,7 @@ class AerCompiledBackend(_EmulatedBackend):
 
     @property
     def description(self) -> str:
-        return (f"aer-compiled: the {self.circuit_qubits}-qubit oracle circuit run bit by bit "
+        return (f"{self.name}: the {self.circuit_qubits}-qubit oracle circuit run bit by bit "
                 f"on all {self.space} inputs, then Grover exact on the {self.simulated_qubits} "
                 "primitive qubits; not a gate-level simulation")
 
@@ -230,8 +232,12 @@ class AerCompiledBackend(_EmulatedBackend):
                                 f"bit-level run of {len(self.oracle.gates)} gates on "
                                 f"{self.space} inputs")
 
-    def with_cost_bound(self, cost_below: float) -> AerCompiledBackend:
-        return AerCompiledBackend(self.scenario, cost_below=cost_below)
+    def with_cost_bound(self, cost_below: float) -> EmulatedOracleBackend:
+        return EmulatedOracleBackend(self.scenario, cost_below=cost_below)
+
+
+#: The old name of :class:`EmulatedOracleBackend` (registry name ``aer-compiled``).
+AerCompiledBackend = EmulatedOracleBackend
 
 
 def _sample_unmarked(rng: np.random.Generator, marked: np.ndarray, space: int, n: int) -> np.ndarray:

@@ -132,6 +132,8 @@ def param_option(parser: argparse.ArgumentParser | argparse._ArgumentGroup, flag
         options["action"] = "store_true"
     elif param.choices:
         options["choices"] = param.choices
+        if param.rename is not None:  # a deprecated value is taken as its new one
+            options["type"] = param.rename
     else:
         options["type"] = param_type(name)
     options.update(kwargs)

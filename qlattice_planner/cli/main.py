@@ -10,11 +10,13 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import NoReturn
 
 from ..backends import BudgetError
+from ..params import DeprecatedNameWarning
 from ..scenario import Scenario, ScenarioError, default_scenario_path, load_scenario
 from .args import join_negative_values
 from .noise_sweep import add_noise_sweep_args, cmd_noise_sweep
@@ -51,8 +53,25 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """Warnings meant for users (a deprecated name) as one line on stderr."""
+    if issubclass(category, DeprecatedNameWarning):
+        print(f"qlattice-plan: warning: {message}", file=sys.stderr)
+    else:
+        _default_showwarning(message, category, filename, lineno, file, line)
+
+
+_default_showwarning = warnings.showwarning
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = join_negative_values(list(sys.argv[1:] if argv is None else argv))
+    with warnings.catch_warnings():
+        warnings.showwarning = _show_warning
+        return _main(argv)
+
+
+def _main(argv: list[str]) -> int:
     try:
         args = build_parser().parse_args(argv)
         if args.command == "plan" and args.map is not None:

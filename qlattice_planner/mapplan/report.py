@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..results import Accounting, ErrorCode
+from ..results import Accounting, ErrorCode, Fidelity
 
 
 class MapPlanStatus(str, Enum):
@@ -94,6 +94,7 @@ class RunReport:
                 "circuit_qubits": acc.circuit_qubits, "simulated_qubits": acc.simulated_qubits,
                 "fidelity": acc.fidelity, "search_space": acc.search_space,
                 "iterations_used": list(acc.iterations_used), "oracle_calls": acc.oracle_calls,
+                "simulated_iterations": acc.simulated_iterations,
                 "attempts": acc.attempts, "shots": acc.shots, "time_s": self.time_s,
                 "message": self.message, "cost_history": list(self.cost_history),
                 "backend_reason": self.backend_reason}
@@ -144,6 +145,7 @@ class SegmentReport:
                 "circuit_qubits": acc.circuit_qubits, "simulated_qubits": acc.simulated_qubits,
                 "fidelity": [f.value for f in acc.fidelities],
                 "grover_runs": acc.attempts, "oracle_calls": acc.oracle_calls,
+                "simulated_iterations": acc.simulated_iterations,
                 "shots": acc.shots, "classical_time_s": self.classical_time_s,
                 "simulation_time_s": self.simulation_time_s,
                 "runs": [r.to_dict() for r in self.runs]}
@@ -249,6 +251,7 @@ class MapPlanResult:
     #: The grid cost-to-go h[y, x] in cells (for pictures and markers; not in ``to_dict``).
     cost_to_go: np.ndarray | None = field(default=None, repr=False)
     depth: int = 0
+    #: The backend asked for (``auto`` or a name); ``backends_run`` says what ran.
     backend: str = ""
     policy: str = ""
     message: str = ""
@@ -277,6 +280,29 @@ class MapPlanResult:
     @property
     def oracle_calls(self) -> int:
         return self.accounting.oracle_calls
+
+    @property
+    def oracle_calls_by_fidelity(self) -> dict[str, int]:
+        """Oracle calls per fidelity (``gate-level``, ``emulated``): they sum to
+        ``oracle_calls``."""
+        return self.accounting.calls_by_fidelity
+
+    @property
+    def segments_by_fidelity(self) -> dict[str, int]:
+        """Executed segments per fidelity of their Grover runs: ``gate-level``,
+        ``emulated``, or ``mixed`` (runs of both, e.g. ``auto`` falling back)."""
+        out = {f.value: 0 for f in Fidelity}
+        for s in self.segments:
+            kinds = s.accounting.fidelities
+            key = kinds[0].value if len(kinds) == 1 else "mixed" if kinds else None
+            if key is not None:
+                out[key] = out.get(key, 0) + 1
+        return out
+
+    @property
+    def backends_run(self) -> list[str]:
+        """Every backend that ran a Grover search of the plan, sorted."""
+        return list(self.accounting.backends)
 
     @property
     def grover_runs(self) -> int:
@@ -309,7 +335,8 @@ class MapPlanResult:
         return {
             "status": self.status.value, "reached": self.reached, "path": self.path,
             "length_m": self.length_m, "message": self.message, "warnings": list(self.warnings),
-            "backend": self.backend, "policy": self.policy, "depth": self.depth,
+            "backend": acc.backend or self.backend, "backend_requested": self.backend,
+            "policy": self.policy, "depth": self.depth,
             "lattice_resolution_m": self.lattice_resolution_m,
             "start_configuration": self.start_configuration, "goal_cell": self.goal_cell,
             "goal_classes": self.goal_classes, "cost_to_go_start_m": self.cost_to_go_start_m,
@@ -324,7 +351,11 @@ class MapPlanResult:
             "circuit_qubits": _max_median([s.circuit_qubits for s in self.segments]),
             "simulated_qubits": _max_median([s.simulated_qubits for s in self.segments]),
             "fidelity": [f.value for f in acc.fidelities],
+            "backends_run": self.backends_run,
+            "oracle_calls_by_fidelity": self.oracle_calls_by_fidelity,
+            "segments_by_fidelity": self.segments_by_fidelity,
             "grover_runs": acc.attempts, "oracle_calls": acc.oracle_calls,
+            "simulated_iterations": acc.simulated_iterations,
             "shots": acc.shots, "heuristic": self.heuristic,
             "fallbacks": [f.to_dict() for f in self.fallbacks],
             "time": self.times.to_dict(),

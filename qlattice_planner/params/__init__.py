@@ -1,7 +1,7 @@
 """The planner's parameters: each declared once, with its default from config/planner.yaml.
 
 - :mod:`.choices`  the closed sets: :class:`BackendName`, :class:`IterationPolicy`,
-                   :class:`Device`
+                   :class:`Device`; deprecated backend names and their new ones
 - :mod:`.files`    the shipped config folder and the defaults of ``config/planner.yaml``
 - :mod:`.schema`   :data:`PARAMETERS`: name, type, range or choices, description, Nav2
                    alias; the one validation that the node, the command line,
@@ -10,10 +10,18 @@
 May import: nothing
 """
 
-from .choices import BackendName, Device, IterationPolicy
+from .choices import (
+    DEPRECATED_BACKENDS,
+    BackendName,
+    DeprecatedNameWarning,
+    Device,
+    IterationPolicy,
+    canonical_backend,
+)
 from .files import NODE_KEY, NODE_PATTERN, config_dir, default, planner_defaults
 from .schema import ALIASES, GRID_PARAMETERS, PARAMETERS, Kind, Param, check
 
-__all__ = ["ALIASES", "GRID_PARAMETERS", "NODE_KEY", "NODE_PATTERN", "PARAMETERS", "BackendName",
-           "Device", "IterationPolicy", "Kind", "Param", "check", "config_dir", "default",
+__all__ = ["ALIASES", "DEPRECATED_BACKENDS", "GRID_PARAMETERS", "NODE_KEY", "NODE_PATTERN",
+           "PARAMETERS", "BackendName", "DeprecatedNameWarning", "Device", "IterationPolicy",
+           "Kind", "Param", "canonical_backend", "check", "config_dir", "default",
            "planner_defaults"]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from enum import Enum
 
 
@@ -20,8 +21,31 @@ class BackendName(_Choice):
     AUTO = "auto"
     STATEVECTOR = "aer-statevector"   #: every gate on Aer's statevector (CPU or GPU)
     MPS = "aer-mps"                   #: every gate on Aer's matrix product state
-    COMPILED = "aer-compiled"         #: the oracle circuit run bit by bit, Grover exact
+    EMULATED_ORACLE = "emulated-oracle"  #: the oracle circuit run bit by bit, Grover exact
     IDEAL = "ideal"                   #: exact Grover statistics of the enumerated marked set
+
+
+#: Old backend names, still accepted (with :class:`DeprecatedNameWarning`): old -> new.
+DEPRECATED_BACKENDS = {"aer-compiled": BackendName.EMULATED_ORACLE.value}
+
+
+class DeprecatedNameWarning(FutureWarning):
+    """A deprecated name was given and its new name used.
+
+    A :class:`FutureWarning`, so that it is shown to the users of the command line and
+    of the node (Python hides DeprecationWarning outside ``__main__``).
+    """
+
+
+def canonical_backend(name: str) -> str:
+    """The backend name to use for ``name``: itself, or the new name of a deprecated one
+    (with a :class:`DeprecatedNameWarning`)."""
+    new = DEPRECATED_BACKENDS.get(name)
+    if new is None:
+        return name
+    warnings.warn(f"backend {name!r} is deprecated (it runs no Aer: the oracle circuit is "
+                  f"emulated); use {new!r}", DeprecatedNameWarning, stacklevel=3)
+    return new
 
 
 class IterationPolicy(_Choice):
@@ -43,4 +67,5 @@ class Device(_Choice):
     AUTO = "auto"   #: the GPU when the installed Aer has one
 
 
-__all__ = ["BackendName", "Device", "IterationPolicy"]
+__all__ = ["DEPRECATED_BACKENDS", "BackendName", "DeprecatedNameWarning", "Device",
+           "IterationPolicy", "canonical_backend"]

@@ -12,11 +12,12 @@ from __future__ import annotations
 
 import array
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import Enum
 from typing import Any
 
-from .choices import BackendName, Device, IterationPolicy
+from .choices import BackendName, Device, IterationPolicy, canonical_backend
 from .files import default
 
 
@@ -49,6 +50,9 @@ class Param:
         Nav2's name of the same parameter (Smac planner), accepted too.
     group : str
         Section of ``config/planner.yaml`` (for listings).
+    rename : callable or None
+        Maps a deprecated value to its new one (with a warning), e.g. an old backend
+        name; other values pass unchanged.
     """
 
     name: str
@@ -60,6 +64,7 @@ class Param:
     non_empty: bool = False
     alias: str | None = None
     group: str = ""
+    rename: Callable[[str], str] | None = None
 
     @property
     def default(self) -> Any:
@@ -88,7 +93,10 @@ class Param:
 
     def check(self, value: Any) -> Any:
         """The value as a plain Python value of this parameter's type; ValueError (one
-        line naming the parameter) when it is not valid."""
+        line naming the parameter) when it is not valid. A deprecated value is
+        accepted as its new one, with a warning (:attr:`rename`)."""
+        if self.rename is not None and isinstance(value, str):
+            value = self.rename(value)
         ok, out = _CHECKS[self.kind](self, value)
         if ok:
             return out
@@ -200,8 +208,9 @@ PARAMETERS: dict[str, Param] = _params(
     Param("planning_timeout", Kind.FLOAT, "seconds per request, end to end (0: no limit)",
           low=0.0, high=3600.0, alias="max_planning_time", group=_GOAL),
     Param("backend", Kind.STR, "simulation backend (auto: gate-level statevector up to "
-          "gate_level_max_qubits, else the aer-compiled emulator)",
-          choices=BackendName.values(), group=_QUANTUM),
+          "gate_level_max_qubits, else the emulated-oracle emulator; the old name "
+          "aer-compiled is accepted, with a warning)",
+          choices=BackendName.values(), group=_QUANTUM, rename=canonical_backend),
     Param("device", Kind.STR, "Aer device of the statevector backend (auto: GPU when the "
           "installed Aer has one)", choices=Device.values(), group=_QUANTUM),
     Param("iteration_policy", Kind.STR, "Grover iterations per attempt",

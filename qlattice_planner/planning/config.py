@@ -29,7 +29,8 @@ class PlannerConfig:
     ----------
     backend : str
         One of :data:`BACKENDS`; ``auto`` runs the gate-level statevector when the
-        circuit fits ``gate_level_max_qubits``, else the ``aer-compiled`` emulator.
+        circuit fits ``gate_level_max_qubits``, else the ``emulated-oracle`` emulator
+        (the old name ``aer-compiled`` is taken as that, with a warning).
     policy : IterationPolicy
     iterations : int
         Grover iterations for the ``fixed`` policy.
@@ -110,9 +111,12 @@ class PlannerConfig:
             if name == "max_memory_mb" and isinstance(value, float) and value.is_integer():
                 value = int(value)
             try:
-                check(self.PARAMETER_OF.get(name, name), value)
+                checked = check(self.PARAMETER_OF.get(name, name), value)
             except ValueError as exc:
                 problems.append(str(exc))
+                continue
+            if name == "backend":  # a deprecated name becomes its new one (with a warning)
+                object.__setattr__(self, "backend", checked)
         problems += self._own_problems()
         if problems:
             raise ValueError("; ".join(problems))

@@ -121,6 +121,19 @@ class _Search:
         self.cost_history: list[float] = []
         self.counting: CountingResult | None = None
         self.no_path = f"no valid trajectory within depth {scenario.depth}"
+        #: Every backend that ran (the cost-bounded ones of adaptive too), with its
+        #: simulated iterations before this request.
+        self.runners: list[tuple[Backend, int]] = [(backend, backend.simulated_iterations)]
+
+    def runner(self, backend: Backend) -> Backend:
+        """Remember a backend this request runs besides its own (cost-bounded oracles)."""
+        self.runners.append((backend, backend.simulated_iterations))
+        return backend
+
+    @property
+    def simulated_iterations(self) -> int:
+        """Grover iterations the simulators ran for this request."""
+        return sum(b.simulated_iterations - before for b, before in self.runners)
 
     def check_stop(self) -> None:
         if self.should_cancel is not None and self.should_cancel():
@@ -172,10 +185,11 @@ class _Search:
     def result(self, num_solutions: int | None, classical: list[str], estimate,
                t0: float) -> PlanResult:
         b = self.backend
-        accounting = Accounting(
-            backends=(b.name,), fidelities=(b.fidelity,), circuit_qubits=self.circuit_qubits,
-            simulated_qubits=self.simulated_qubits, search_space=self.space,
-            oracle_calls=self.oracle_calls, attempts=len(self.iterations), shots=self.shots,
+        accounting = Accounting.of_run(
+            b.fidelity, self.oracle_calls, backends=(b.name,),
+            circuit_qubits=self.circuit_qubits, simulated_qubits=self.simulated_qubits,
+            search_space=self.space, simulated_iterations=self.simulated_iterations,
+            attempts=len(self.iterations), shots=self.shots,
             iterations_used=tuple(self.iterations),
             classical_inputs=tuple(classical + b.classical_inputs),
             simulation_time_s=time.perf_counter() - t0)
@@ -258,7 +272,7 @@ def _improve(search: _Search) -> None:
     while True:
         bound = search.cost_history[-1]
         try:
-            runner = search.backend.with_cost_bound(bound)
+            runner = search.runner(search.backend.with_cost_bound(bound))
             if runner.circuit_qubits > config.max_qubits:
                 raise QubitBudgetError(runner.circuit_qubits, config.max_qubits,
                                        "cost-bounded oracle")

@@ -97,6 +97,10 @@ class PlanResult:
         return self.accounting.oracle_calls
 
     @property
+    def simulated_iterations(self) -> int:
+        return self.accounting.simulated_iterations
+
+    @property
     def attempts(self) -> int:
         return self.accounting.attempts
 
@@ -129,7 +133,8 @@ class PlanResult:
             "estimated_solutions": self.estimated_solutions,
             "counting": None if self.counting is None else self.counting.to_dict(),
             "policy": self.policy, "iterations_used": list(acc.iterations_used),
-            "oracle_calls": acc.oracle_calls, "attempts": acc.attempts, "shots": acc.shots,
+            "oracle_calls": acc.oracle_calls, "simulated_iterations": acc.simulated_iterations,
+            "attempts": acc.attempts, "shots": acc.shots,
             "valid_shots": self.valid_shots,
             "samples": [{"primitives": list(s.codes), "count": s.count, "valid": s.valid}
                         for s in self.samples],

@@ -42,6 +42,13 @@ class Accounting:
         Largest search space N searched.
     oracle_calls : int
         Oracle applications a device would make (iterations x shots per run).
+    simulated_iterations : int
+        Grover iterations the simulator itself ran. Less than ``oracle_calls`` where a
+        run continues from a saved state or draws many shots from one saved
+        distribution; 0 on the emulated backends, which apply no iteration at all.
+    oracle_calls_by_fidelity : tuple of (Fidelity, int)
+        ``oracle_calls`` split by the fidelity of the runs that made them (sorted by
+        fidelity, each once); the parts sum to ``oracle_calls``.
     attempts : int
         Circuit executions (Grover runs).
     shots : int
@@ -63,6 +70,8 @@ class Accounting:
     simulated_qubits: int = 0
     search_space: int = 0
     oracle_calls: int = 0
+    simulated_iterations: int = 0
+    oracle_calls_by_fidelity: tuple[tuple[Fidelity, int], ...] = ()
     attempts: int = 0
     shots: int = 0
     iterations_used: tuple[int, ...] = field(default=())
@@ -84,14 +93,31 @@ class Accounting:
     def time_s(self) -> float:
         return self.simulation_time_s + self.classical_time_s
 
+    @property
+    def calls_by_fidelity(self) -> dict[str, int]:
+        """``oracle_calls_by_fidelity`` for JSON: every fidelity a key, 0 where none ran."""
+        out = {f.value: 0 for f in Fidelity}
+        for f, n in self.oracle_calls_by_fidelity:
+            out[f.value] += n
+        return out
+
+    @staticmethod
+    def of_run(fidelity: Fidelity, oracle_calls: int, **fields) -> Accounting:
+        """One run's record: its oracle calls are all of the run's fidelity."""
+        return Accounting(fidelities=(fidelity,), oracle_calls=oracle_calls,
+                          oracle_calls_by_fidelity=((fidelity, oracle_calls),), **fields)
+
     @staticmethod
     def combine(parts: Iterable[Accounting]) -> Accounting:
         """The accounting of several runs (segments, a plan): widths and the search
         space are maxima, counts and times sums, lists concatenated in order."""
         parts = list(parts)
         inputs: dict[str, None] = {}
+        by_fidelity: dict[Fidelity, int] = {}
         for p in parts:
             inputs.update(dict.fromkeys(p.classical_inputs))
+            for f, n in p.oracle_calls_by_fidelity:
+                by_fidelity[f] = by_fidelity.get(f, 0) + n
         return Accounting(
             backends=tuple(sorted({b for p in parts for b in p.backends})),
             fidelities=tuple(sorted({f for p in parts for f in p.fidelities},
@@ -100,6 +126,8 @@ class Accounting:
             simulated_qubits=max((p.simulated_qubits for p in parts), default=0),
             search_space=max((p.search_space for p in parts), default=0),
             oracle_calls=sum(p.oracle_calls for p in parts),
+            simulated_iterations=sum(p.simulated_iterations for p in parts),
+            oracle_calls_by_fidelity=tuple(sorted(by_fidelity.items(), key=lambda i: i[0].value)),
             attempts=sum(p.attempts for p in parts),
             shots=sum(p.shots for p in parts),
             iterations_used=tuple(t for p in parts for t in p.iterations_used),

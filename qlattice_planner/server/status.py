@@ -32,7 +32,10 @@ def plan_summary(plan: MapPlanResult | None) -> dict[str, Any]:
     if plan is None:
         return {"backend": None, "policy": None, "circuit_qubits": None, "qubits": None,
                 "simulated_qubits": None, "fidelity": None, "search_space": None,
-                "iterations_used": [], "oracle_calls": 0, "shots": 0, "attempts": 0,
+                "iterations_used": [], "oracle_calls": 0, "simulated_iterations": 0,
+                "oracle_calls_by_fidelity": {"gate-level": 0, "emulated": 0},
+                "segments_by_fidelity": {"gate-level": 0, "emulated": 0}, "backends_run": [],
+                "shots": 0, "attempts": 0,
                 "grover_searches": 0, "segments": 0, "cost": None, "length_m": None,
                 "final_position_error_m": None, "final_yaw_error_rad": None, "time": None,
                 "fallbacks": []}
@@ -49,6 +52,10 @@ def plan_summary(plan: MapPlanResult | None) -> dict[str, Any]:
         "search_space": acc.search_space or None,
         "iterations_used": list(acc.iterations_used),
         "oracle_calls": acc.oracle_calls,
+        "simulated_iterations": acc.simulated_iterations,
+        "oracle_calls_by_fidelity": plan.oracle_calls_by_fidelity,
+        "segments_by_fidelity": plan.segments_by_fidelity,
+        "backends_run": plan.backends_run,
         "shots": acc.shots,
         "attempts": acc.attempts,
         "grover_searches": sum(len(s.runs) for s in plan.segments),

@@ -60,6 +60,8 @@ class TSweep:
                 "fidelity": acc.fidelity, "classical_inputs": list(acc.classical_inputs),
                 "simulation": self.simulation, "estimate": self.estimate.to_dict(),
                 "num_solutions": self.num_solutions, "search_space": acc.search_space,
+                "oracle_calls": acc.oracle_calls,
+                "simulated_iterations": acc.simulated_iterations,
                 "rows": [{"iterations": r.iterations, "shots": r.shots,
                           "valid_shots": r.valid_shots, "expected_valid": r.expected_valid}
                          for r in self.rows],
@@ -86,10 +88,10 @@ def t_sweep(scenario: Scenario, config: PlannerConfig, iterations: Sequence[int]
             traj = scenario.follow(unpack_codes(idx, scenario.bits_per_step, scenario.depth))
             assert traj is not None
             split[traj.identity] = split.get(traj.identity, 0) + k
-    accounting = Accounting(
-        backends=(backend.name,), fidelities=(backend.fidelity,),
+    accounting = Accounting.of_run(
+        backend.fidelity, sum(t * shots for t in ts), backends=(backend.name,),
         circuit_qubits=backend.circuit_qubits, simulated_qubits=backend.simulated_qubits,
-        search_space=enum.search_space, oracle_calls=sum(t * shots for t in ts),
+        search_space=enum.search_space, simulated_iterations=backend.simulated_iterations,
         attempts=len(ts), shots=shots * len(ts), iterations_used=tuple(ts),
         classical_inputs=tuple(backend.classical_inputs))
     return TSweep(accounting, backend.requested, backend.reason, backend.description, estimate,
