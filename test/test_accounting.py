@@ -223,19 +223,38 @@ def test_bbht_bound_is_reached_only_without_solutions():
 
 def test_counting_estimates_m16_within_its_precision(paper):
     """Emulated counting on the reference: the BHMT bound holds with probability
-    >= 8/pi^2, and the outcomes follow the exact phase-estimation law."""
+    >= 8/pi^2, the stated interval covers M = 16 at least as often as its stated
+    confidence over 400 seeds, and the outcomes follow the exact phase-estimation law."""
     backend = EmulatedOracleBackend(paper)
     c = 7
     runs = [backend.count(c, seed) for seed in range(400)]
     bound = precision_bound(16, 512, c)
     within = np.mean([abs(r.estimate - 16) <= bound for r in runs])
     assert within >= 8 / math.pi ** 2 - 3 * math.sqrt(0.19 * 0.81 / 400)
+    confidence = runs[0].confidence
+    covered = np.mean([r.interval_low <= 16 <= r.interval_high for r in runs])
+    assert confidence == 0.95
+    assert covered >= confidence - 3 * math.sqrt(confidence * (1 - confidence) / 400)
+    assert all(r.interval_low <= r.estimate <= r.interval_high and r.precision == max(
+        r.estimate - r.interval_low, r.interval_high - r.estimate) for r in runs)
     probs = counting_distribution(16, 512, c)
     hist = np.bincount([r.outcome for r in runs], minlength=1 << c)
     top = np.argsort(probs)[-4:]
     for k in top:
         assert abs(hist[k] - 400 * probs[k]) <= 4 * math.sqrt(400 * probs[k]) + 2
     assert all(r.oracle_calls == 127 and r.circuit_qubits == 14 for r in runs)
+
+
+@pytest.mark.parametrize("space,c", [(512, 7), (64, 4), (1 << 14, 9)])
+def test_counting_interval_covers_every_m_with_its_confidence(space, c):
+    """Exact coverage from the phase-estimation law: for each M the probability of the
+    outcomes whose interval holds M is at least the stated confidence."""
+    from qlattice_planner.quantum.counting import COUNTING_CONFIDENCE, confidence_interval
+    intervals = [confidence_interval(k, c, space) for k in range(1 << c)]
+    for m in sorted({0, 1, 2, 16, space // 7, space // 2, space - 1, space}):
+        p = counting_distribution(m, space, c)
+        coverage = sum(p[k] for k, (lo, hi) in enumerate(intervals) if lo <= m <= hi)
+        assert coverage >= COUNTING_CONFIDENCE - 1e-9, (m, coverage)
 
 
 def test_gate_level_counting_circuit_has_the_exact_distribution(paper):

@@ -284,3 +284,25 @@ def test_node_parameter_noise_model_passes_through():
     with pytest.raises(ValueError, match="noise_model: noise term 'readout:7'") as err:
         Settings.from_values({**values, "noise_model": "readout:7"})
     assert "\n" not in str(err.value)
+
+
+def test_verdict_states_its_confidence_trajectories_and_p_value():
+    """Issue 16: a verdict names its confidence level, K and a p-value, the exact binomial
+    tail of random guessing (computed here with math.comb), Bonferroni-corrected."""
+    import math
+
+    from qlattice_planner.noise.stats import CONFIDENCE, verdict
+    k, guess = 32, 1 / 32
+    per_t = {0: np.full(k, guess), 1: np.full(k, 0.13), 2: np.full(k, 0.05)}
+    v = verdict(per_t, guess, k, trajectories=k)
+    successes = math.ceil(0.13 * k)
+    tail = sum(math.comb(k, i) * guess ** i * (1 - guess) ** (k - i)
+               for i in range(successes, k + 1))
+    assert v.best_t == 1 and v.p_value == pytest.approx(min(1.0, 3 * tail), rel=1e-9)
+    out = v.to_dict()
+    assert out["confidence"] == CONFIDENCE and out["p_value"] == v.p_value
+    assert out["samples"] == out["trajectories"] == k
+    assert "95% confidence" in v.text and "K = 32 shots, one per noise trajectory" in v.text
+    assert "p = " in v.text
+    # half the shots, the same fraction: a larger p-value, a weaker statement
+    assert verdict(per_t, guess, 16).p_value > v.p_value

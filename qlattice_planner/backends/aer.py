@@ -227,6 +227,18 @@ class _AerGateLevelBackend(Backend):
                                 f"statevector of {n} qubits, {iterations} iterations")
 
 
+    def estimate_counting(self, counting_qubits: int) -> ResourceEstimate:
+        """The iterative phase-estimation circuit: the oracle's qubits and the control."""
+        n = self.circuit_qubits + 1
+        iterations = (1 << counting_qubits) - 1
+        state_mb = estimates.statevector_mb(n)
+        time_s = (iterations * self._ops_per_iteration() * float(1 << n)
+                  * estimates.STATEVECTOR_S_PER_GATE_AMPLITUDE + estimates.AER_RUN_OVERHEAD_S)
+        return ResourceEstimate(self.name, n, estimates.BASE_PROCESS_MB + 1.1 * state_mb,
+                                time_s, f"statevector of {n} qubits (the counting circuit), "
+                                f"{iterations} controlled iterations")
+
+
 class AerStatevectorBackend(_AerGateLevelBackend):
     name = "aer-statevector"
 

@@ -190,18 +190,21 @@ def _noisy_backend(name: str, scenario: Scenario, limits: BackendLimits, spec: N
 
 
 def check_budget(backend: Backend, limits: BackendLimits, iterations: int | None,
-                 timeout_s: float | None) -> ResourceEstimate:
+                 timeout_s: float | None,
+                 counting_qubits: int | None = None) -> ResourceEstimate:
     """Refuse a run over ``max_memory_mb`` (or, when ``iterations`` is known in
     advance, over the time limit) before it starts; returns the estimate.
 
     Without known iterations (bbht, adaptive) the estimate covers BBHT's whole
     range, up to sqrt(N) iterations, and only its memory is enforced: the time
-    limit is then checked between rounds.
+    limit is then checked between rounds. With ``counting_qubits`` it is the
+    counting circuit's estimate (one qubit more on gate-level backends).
     """
-    known = iterations is not None
+    known = iterations is not None or counting_qubits is not None
     if iterations is None:  # BBHT's range grows to sqrt(N); re-runs to twice that at most
         iterations = 2 * max(1, math.ceil(math.sqrt(backend.scenario.search_space)))
-    est = backend.estimate(iterations)
+    est = (backend.estimate(iterations) if counting_qubits is None
+           else backend.estimate_counting(counting_qubits))
     limit = memory_limit_mb(limits.max_memory_mb)
     if est.memory_mb > limit:
         raise MemoryBudgetError(est, limit)
@@ -228,14 +231,15 @@ def _check_gate_level_time(backend: Backend, limits: BackendLimits,
 
 
 def budgeted_backend(backend: Backend, limits: BackendLimits, iterations: int | None,
-                     timeout_s: float | None) -> tuple[Backend, ResourceEstimate]:
+                     timeout_s: float | None,
+                     counting_qubits: int | None = None) -> tuple[Backend, ResourceEstimate]:
     """The backend with its estimate; ``auto`` falls back to the emulator when the
     gate-level choice would exceed the memory or time budget (a noisy run needs gate
     level, so it never falls back). Raises BudgetError otherwise."""
     may_emulate = (backend.requested == "auto" and backend.name not in (AUTO_EMULATOR, "ideal")
                    and not backend.noisy)
     try:
-        estimate = check_budget(backend, limits, iterations, timeout_s)
+        estimate = check_budget(backend, limits, iterations, timeout_s, counting_qubits)
         if may_emulate:
             _check_gate_level_time(backend, limits, iterations)
         return backend, estimate
@@ -246,4 +250,4 @@ def budgeted_backend(backend: Backend, limits: BackendLimits, iterations: int | 
                                 getattr(backend, "oracle", None))
         fallback.requested = "auto"
         fallback.reason = f"{backend.reason}, but {exc}; emulated ({AUTO_EMULATOR}) instead"
-        return fallback, check_budget(fallback, limits, iterations, timeout_s)
+        return fallback, check_budget(fallback, limits, iterations, timeout_s, counting_qubits)

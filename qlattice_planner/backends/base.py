@@ -164,6 +164,12 @@ class Backend(ABC):
         """Memory and time of simulating ``iterations`` Grover iterations in ``runs`` runs
         (the saved distributions of a run serve every t up to its last)."""
 
+    def estimate_counting(self, counting_qubits: int) -> ResourceEstimate:
+        """Memory and time of one quantum-counting run with ``counting_qubits`` phase
+        bits (2**c - 1 applications of the Grover operator); gate-level backends
+        simulate one qubit more than their oracle."""
+        return self.estimate((1 << counting_qubits) - 1)
+
     @abstractmethod
     def sample(self, iterations: int, shots: int, seed: int | None) -> Counts:
         """Counts of measured sequence indices after ``iterations`` Grover iterations."""

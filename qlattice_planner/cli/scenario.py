@@ -100,7 +100,8 @@ def cmd_plan(scenario: Scenario, args: argparse.Namespace) -> int:
     print_accounting(result.accounting, result.backend_reason, result.noise)
     if result.counting is not None:
         cnt = result.counting
-        print(f"  quantum counting: M ~ {cnt.estimate:.3g} (+- {cnt.precision:.2g}), "
+        print(f"  quantum counting: M ~ {cnt.estimate:.3g} (+- {cnt.precision:.2g}: "
+              f"{cnt.confidence:.0%} interval [{cnt.interval_low}, {cnt.interval_high}]), "
               f"{cnt.counting_qubits} phase bits, {cnt.oracle_calls} oracle calls, "
               f"{cnt.circuit_qubits}-qubit circuit")
     print(f"policy {result.policy}, search space {result.search_space}, iterations "

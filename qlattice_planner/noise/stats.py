@@ -15,6 +15,10 @@ interval of ``shots`` measured shots.
 "Beats random" means that interval lies above M/N. At the best of several t
 the interval is widened for the choice (Bonferroni: z of 0.05 / (2 * number
 of t compared)), so picking the best t does not make random look like a win.
+Every verdict states its confidence level, the number of trajectories (or
+shots) it rests on, and its p-value: the chance, Bonferroni-corrected, that K
+shots of a device no better than random (P(valid) = M/N) would give at least
+the observed valid fraction at one of the t compared (exact binomial tail).
 """
 
 from __future__ import annotations
@@ -98,6 +102,9 @@ class Verdict:
     beats_random : bool
         The interval's lower end lies above M/N.
     compared : int
+    trajectories : int or None
+        Noise trajectories simulated, one measured shot each (None: an exact
+        distribution, scored as ``estimate.samples`` shots).
     """
 
     best_t: int
@@ -105,27 +112,52 @@ class Verdict:
     random_guess: float
     beats_random: bool
     compared: int
+    trajectories: int | None = None
+
+    @property
+    def p_value(self) -> float:
+        """Bonferroni-corrected one-sided p-value of "no better than random" (module doc)."""
+        return p_value(self.estimate.p_valid, self.estimate.samples, self.random_guess,
+                       self.compared)
 
     @property
     def text(self) -> str:
         e = self.estimate
         word = "beats random" if self.beats_random else "does not beat random"
+        unit = ("shots, one per noise trajectory" if self.trajectories is not None
+                else "shots")
         return (f"{word}: P(valid) {e.p_valid:.4f} [{e.low:.4f}, {e.high:.4f}] at t = "
-                f"{self.best_t} vs M/N {self.random_guess:.4f}")
+                f"{self.best_t} vs M/N {self.random_guess:.4f} ({CONFIDENCE:.0%} confidence, "
+                f"Bonferroni over {self.compared} t, K = {e.samples} {unit}, "
+                f"p = {self.p_value:.2g})")
 
     def to_dict(self) -> dict:
         return {"best_t": self.best_t, **self.estimate.to_dict(),
                 "random_guess": self.random_guess, "beats_random": self.beats_random,
                 "compared_t": self.compared, "confidence": CONFIDENCE,
+                "trajectories": self.trajectories,
+                "p_value": self.p_value,
                 "verdict": "beats random" if self.beats_random else "does not beat random"}
 
 
-def verdict(per_t: dict[int, np.ndarray], random_guess: float, shots: int) -> Verdict:
+def p_value(p_valid: float, samples: int, random_guess: float, compared: int = 1) -> float:
+    """min(1, compared * P(X >= ceil(K p_valid)) for X ~ Binomial(K, M/N)): how likely
+    K shots of random guessing reach the observed valid fraction at one of ``compared``
+    t."""
+    from scipy.stats import binom
+    successes = math.ceil(p_valid * samples - 1e-9)
+    tail = float(binom.sf(successes - 1, samples, random_guess))
+    return min(1.0, max(1, compared) * tail)
+
+
+def verdict(per_t: dict[int, np.ndarray], random_guess: float, shots: int,
+            trajectories: int | None = None) -> Verdict:
     """Best t of per-t P(valid) values (one row per trajectory, or one exact value) and
     whether it beats ``random_guess``, with the Wilson interval of ``shots`` shots
-    (pass K for trajectories)."""
+    (pass K for trajectories, and ``trajectories`` = K)."""
     ts = sorted(per_t)
     means = {t: float(np.mean(per_t[t])) for t in ts}
     best = max(ts, key=lambda t: (means[t], -t))
     est = wilson(means[best], shots, z_value(len(ts)))
-    return Verdict(best, est, random_guess, est.low > random_guess + TOLERANCE, len(ts))
+    return Verdict(best, est, random_guess, est.low > random_guess + TOLERANCE, len(ts),
+                   trajectories)

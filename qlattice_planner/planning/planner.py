@@ -251,7 +251,8 @@ def _count_then_search(search: _Search) -> None:
     for _ in range(config.max_attempts):
         if search.attempt(t, 1):
             search.message = (f"quantum counting estimated M ~ {run.estimate:.3g} "
-                              f"(+- {run.precision:.2g}); T = {t}")
+                              f"(+- {run.precision:.2g}: {run.confidence:.0%} interval "
+                              f"[{run.interval_low}, {run.interval_high}]); T = {t}")
             return
     if not search.bbht():
         search.message = search.bbht_miss()
@@ -333,9 +334,11 @@ def plan(scenario: Scenario, config: PlannerConfig | None = None,
         num_solutions = enumerate_sequences(scenario).num_solutions
         classical.append(f"M = {num_solutions} from classical enumeration of all {space} "
                          f"sequences, which sets T = {optimal_iterations(num_solutions, space)}")
+    counting = (config.counting_qubits or default_counting_qubits(space)
+                if policy is IterationPolicy.COUNTING else None)
     backend, estimate = budgeted_backend(backend, config.limits,
                                          planned_iterations(config, space, num_solutions),
-                                         timeout_s)
+                                         timeout_s, counting)
     search = _Search(scenario, config, backend, deadline, timeout_s, should_cancel)
     try:
         if policy is IterationPolicy.OPTIMAL and num_solutions == 0:

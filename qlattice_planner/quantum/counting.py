@@ -13,6 +13,14 @@ semiclassical Fourier transform of Griffiths and Niu): one control qubit is
 reused c times, measured mid-circuit, and earlier bits steer phase
 corrections. Its outcome distribution equals that of the textbook circuit
 with c counting qubits and an inverse QFT, with c - 1 fewer qubits.
+
+**Confidence.** The BHMT bound holds with probability >= 8/pi^2 only. Each
+result therefore also states a confidence interval for M from the exact
+outcome distribution (:func:`confidence_interval`, a Neyman construction):
+for every M the outcomes of highest probability that together reach the
+confidence level form its acceptance set, and the interval of an outcome k
+spans every M whose acceptance set holds k. So whatever the true M, the
+interval covers it with probability >= the stated confidence.
 Controlled-G needs a control only on the oracle's marking gates (its compute
 and uncompute cancel when the control is 0) and on the diffuser's
 multi-controlled Z; a Z on the control fixes the diffuser's global phase
@@ -23,6 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from functools import lru_cache
 
 import numpy as np
 from qiskit import ClassicalRegister, QuantumCircuit, QuantumRegister
@@ -44,7 +53,15 @@ class CountingResult:
     estimate : float
         M~ = N sin^2(pi k / 2**c).
     precision : float
-        The BHMT error bound evaluated at the estimate (holds with probability >= 8/pi^2).
+        Half-width of the confidence interval around the estimate:
+        max(estimate - interval_low, interval_high - estimate).
+    interval_low, interval_high : int
+        The confidence interval for M (:func:`confidence_interval`).
+    confidence : float
+        The probability, for every M, that the interval covers it.
+    bhmt_bound : float
+        The BHMT error bound evaluated at the estimate (holds with probability >=
+        8/pi^2 only).
     oracle_calls : int
         Applications of the (controlled) Grover operator: 2**c - 1.
     circuit_qubits : int
@@ -59,6 +76,10 @@ class CountingResult:
     outcome: int
     estimate: float
     precision: float
+    interval_low: int
+    interval_high: int
+    confidence: float
+    bhmt_bound: float
     oracle_calls: int
     circuit_qubits: int
     textbook_qubits: int
@@ -68,15 +89,65 @@ class CountingResult:
         return asdict(self)
 
 
+#: Confidence level of every counting interval.
+COUNTING_CONFIDENCE = 0.95
+#: Largest search space whose every M is tried for the interval; above, a grid of M.
+_EXACT_INTERVAL_SPACE = 8192
+
+
 def counting_result(outcome: int, counting_qubits: int, space: int, oracle_qubits: int,
                     fidelity: str) -> CountingResult:
     """The result of one counting run that measured phase index ``outcome`` (k), with the
-    estimate, its precision bound, the oracle calls and both circuit widths."""
+    estimate, its confidence interval, the BHMT bound, the oracle calls and both circuit
+    widths."""
     estimate = estimate_from_outcome(outcome, counting_qubits, space)
+    low, high = confidence_interval(outcome, counting_qubits, space)
     return CountingResult(counting_qubits, outcome, estimate,
+                          max(estimate - low, high - estimate), low, high, COUNTING_CONFIDENCE,
                           precision_bound(estimate, space, counting_qubits),
                           (1 << counting_qubits) - 1, oracle_qubits + 1,
                           oracle_qubits + counting_qubits, fidelity)
+
+
+def _candidate_counts(space: int) -> np.ndarray:
+    """Every M in 0..N, or for large N a grid dense in theta (the distribution's variable)."""
+    if space <= _EXACT_INTERVAL_SPACE:
+        return np.arange(space + 1)
+    theta = np.linspace(0.0, np.pi / 2, _EXACT_INTERVAL_SPACE + 1)
+    return np.unique(np.round(space * np.sin(theta) ** 2).astype(np.int64))
+
+
+def confidence_interval(outcome: int, counting_qubits: int, space: int,
+                        confidence: float = COUNTING_CONFIDENCE) -> tuple[int, int]:
+    """[low, high] holding every M whose acceptance set (its most likely outcomes, at
+    least ``confidence`` of its probability) contains ``outcome``: it covers the true M
+    with probability >= ``confidence`` whatever M is (the module doc). On a grid of M
+    (large N) the ends are widened to the next grid points, which keeps that."""
+    low, high = confidence_intervals(counting_qubits, space, confidence)
+    return int(low[outcome]), int(high[outcome])
+
+
+@lru_cache(maxsize=32)
+def confidence_intervals(counting_qubits: int, space: int,
+                         confidence: float = COUNTING_CONFIDENCE) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`confidence_interval` of every outcome k = 0..2**c - 1 (low, high arrays)."""
+    counts = _candidate_counts(space)
+    probs = _distributions(counts, space, counting_qubits)           # [M, k]
+    order = np.argsort(-probs, axis=1, kind="stable")
+    ranked = np.take_along_axis(probs, order, axis=1)
+    need = (np.cumsum(ranked, axis=1) < confidence - 1e-12).sum(axis=1) + 1
+    accepted = np.zeros(probs.shape, dtype=bool)                     # [M, k]
+    rows = np.arange(counts.size)[:, None]
+    accepted[rows, order] = np.arange(probs.shape[1])[None, :] < need[:, None]
+    any_m = accepted.any(axis=0)
+    lo = np.where(any_m, np.argmax(accepted, axis=0), 0)
+    hi = np.where(any_m, counts.size - 1 - np.argmax(accepted[::-1], axis=0), counts.size - 1)
+    if space > _EXACT_INTERVAL_SPACE:
+        lo, hi = np.maximum(0, lo - 1), np.minimum(counts.size - 1, hi + 1)
+    low, high = counts[lo], counts[hi]
+    low.setflags(write=False)
+    high.setflags(write=False)
+    return low, high
 
 
 def default_counting_qubits(space: int) -> int:
@@ -114,6 +185,24 @@ def counting_distribution(num_marked: int, space: int, counting_qubits: int) -> 
     phase = theta / math.pi
     return 0.5 * (phase_estimation_distribution(phase, counting_qubits)
                   + phase_estimation_distribution(-phase, counting_qubits))
+
+
+def _distributions(counts: np.ndarray, space: int, counting_qubits: int) -> np.ndarray:
+    """:func:`counting_distribution` for every M of ``counts`` at once, one row each."""
+    size = 1 << counting_qubits
+    theta = np.arcsin(np.sqrt(np.clip(counts / space, 0.0, 1.0)))
+    phase = theta / np.pi
+    grid = np.arange(size) / size
+
+    def pe(ph: np.ndarray) -> np.ndarray:
+        delta = ph[:, None] - grid[None, :]
+        sin = np.sin(np.pi * delta)
+        exact = np.isclose(sin, 0.0, atol=1e-15)
+        p = np.where(exact, 1.0, np.sin(np.pi * size * delta) ** 2
+                     / np.where(exact, 1.0, size ** 2 * sin ** 2))
+        return p / p.sum(axis=1, keepdims=True)
+
+    return 0.5 * (pe(phase) + pe(-phase))
 
 
 def _controlled_grover(oracle: Oracle, qc: QuantumCircuit, control, qubits) -> None:

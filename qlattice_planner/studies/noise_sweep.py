@@ -22,7 +22,7 @@ from ..backends.emulated import success_probability
 from ..classical import enumerate_sequences
 from ..noise.budget import predicted_p_valid
 from ..noise.spec import NoiseSpec
-from ..noise.stats import Verdict, from_trajectories, verdict, wilson, z_value
+from ..noise.stats import CONFIDENCE, Verdict, from_trajectories, verdict, wilson, z_value
 from ..planning.bbht import optimal_iterations
 from ..quantum.oracle import Oracle, build_oracle
 from ..scenario import Scenario
@@ -228,7 +228,9 @@ class NoiseSweep:
                          "budget_p_valid": predicted_p_valid(tal.fidelity, ideal, guess),
                          "excess": p - guess,
                          "budget_excess": tal.fidelity * (ideal - guess)})
-        v = verdict(per_t, guess, self.shots if backend.exact else len(per_t[self.iterations[0]]))
+        k = len(per_t[self.iterations[0]])
+        v = (verdict(per_t, guess, self.shots) if backend.exact
+             else verdict(per_t, guess, k, trajectories=k))
         return NoisyPoint(spec.text, None if spec.device else spec.p2, rows, v, backend.noise,
                           backend.simulated_qubits, seconds)
 
@@ -248,7 +250,10 @@ class Threshold:
     factor : float or None
         The threshold lies within estimate / factor .. estimate * factor.
     evaluated : list of dict
-        Every grid point the search ran: P2, best t, P(valid), interval, verdict.
+        Every grid point the search ran: P2, best t, P(valid), interval, verdict, its
+        p-value and the trajectories (or shots) it rests on.
+    samples : int
+        Trajectories (or, for exact points, shots) behind every verdict.
     monotone : bool
         Whether the evaluated verdicts change only once along the grid (what the
         binary search assumes).
@@ -265,21 +270,28 @@ class Threshold:
     evaluated: list[dict]
     monotone: bool
     budget_p2: float | None
+    samples: int = 0
+    #: The points were exact (density matrix): ``samples`` counts measured shots.
+    exact: bool = False
 
     def to_dict(self) -> dict:
         return {"last_beating_p2": self.last_beating, "first_failing_p2": self.first_failing,
                 "estimate_p2": self.estimate, "factor": self.factor,
                 "evaluated": self.evaluated, "monotone": self.monotone,
-                "budget_p2": self.budget_p2}
+                "budget_p2": self.budget_p2, "samples": self.samples,
+                "confidence": CONFIDENCE}
 
     @property
     def text(self) -> str:
+        unit = "shots" if self.exact else "trajectories"
+        basis = f" (each verdict at {CONFIDENCE:.0%} confidence, K = {self.samples} {unit})"
         if self.last_beating is None:
-            return f"below the grid: P2 = {self.first_failing:g} already does not beat random"
+            return (f"below the grid: P2 = {self.first_failing:g} already does not beat "
+                    f"random{basis}")
         if self.first_failing is None:
-            return f"above the grid: P2 = {self.last_beating:g} still beats random"
+            return f"above the grid: P2 = {self.last_beating:g} still beats random{basis}"
         return (f"P2 ~ {self.estimate:.2g} (x/ {self.factor:.2g}): beats random at "
-                f"{self.last_beating:g}, not at {self.first_failing:g}")
+                f"{self.last_beating:g}, not at {self.first_failing:g}{basis}")
 
 
 def find_threshold(run: Callable[[float], NoisyPoint], grid: Sequence[float],
@@ -324,13 +336,16 @@ def find_threshold(run: Callable[[float], NoisyPoint], grid: Sequence[float],
         v = done[i].verdict
         evaluated.append({"p2": grid[i], "best_t": v.best_t, "p_valid": v.estimate.p_valid,
                           "low": v.estimate.low, "high": v.estimate.high,
-                          "beats_random": v.beats_random, "seconds": done[i].seconds})
+                          "beats_random": v.beats_random, "p_value": v.p_value,
+                          "samples": v.estimate.samples, "seconds": done[i].seconds})
     flags = [e["beats_random"] for e in evaluated]
     monotone = all(a >= b for a, b in zip(flags, flags[1:]))
     estimate = factor = None
     if last is not None and first is not None:
         estimate, factor = float(np.sqrt(last * first)), float(np.sqrt(first / last))
-    return Threshold(last, first, estimate, factor, evaluated, monotone, None)
+    samples = max((done[i].verdict.estimate.samples for i in done), default=0)
+    exact = all(done[i].verdict.estimate.basis == "shots" for i in done)
+    return Threshold(last, first, estimate, factor, evaluated, monotone, None, samples, exact)
 
 
 def budget_threshold(wins: Callable[[float], bool], low: float, high: float) -> float | None:
