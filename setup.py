@@ -65,8 +65,11 @@ setup(
         "gpu": ["qiskit-aer-gpu>=0.15"],
         # Offline fake IBM devices (coupling maps, noise models) for noisy execution.
         "noise": ["qiskit-ibm-runtime>=0.30"],
+        # Offline fault-tolerant resource estimates (Microsoft's resource estimator, the
+        # qdk package that was qsharp): the resources and advantage commands.
+        "ft": ["qdk[qiskit]>=1.31,<2"],
         "test": ["pytest>=8", "hypothesis>=6", "ruff", "mypy", "types-PyYAML",
-                 "colcon-common-extensions", "colcon-ros"],
+                 "colcon-common-extensions", "colcon-ros", "qiskit-qasm3-import>=0.6"],
     },
     zip_safe=True,
     maintainer="qlattice_planner developers",

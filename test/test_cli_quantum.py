@@ -80,11 +80,28 @@ def test_sweep_json_and_plot(tmp_path, capsys):
     assert 137 <= counts[(6, 1)] <= 237 and 137 <= counts[(4, 3)] <= 237
 
 
-def test_resources_json(capsys):
-    code, out = run_json(capsys, "resources", "--json")
-    assert code == 0 and out["qubits"] <= 21 and out["oracle"]["cx"] <= 2000
+def test_resources_json(capsys, tmp_path):
+    qasm = tmp_path / "oracle.qasm"
+    code, out = run_json(capsys, "resources", "--json", "--qasm", str(qasm))
+    assert code == 0 and out["qubits"] <= 15 and out["oracle"]["cx"] <= 450
     assert set(out["oracle"]) >= {"cx", "u", "depth", "ops"}
     assert out["iteration"]["cx"] >= out["oracle"]["cx"]
+    assert out["qasm"] == {"path": str(qasm), "openqasm": 2}
+    assert qasm.read_text().startswith("OPENQASM 2.0;")
+    assert out["expected_oracle_calls"]["num_solutions"] == 16
+    from qlattice_planner.quantum.fault_tolerant import available
+    ftc = out["fault_tolerant"]
+    if not available():
+        assert ftc is None and "not installed" in out["fault_tolerant_note"]
+        return
+    for part in ("oracle_call", "iteration", "search"):
+        assert set(ftc[part]) >= {"physical_qubits", "runtime_s", "logical_qubits", "t_count",
+                                  "toffoli_count", "code_distance"}
+    assert ftc["assumptions"]["qubit_model"] == "qubit_gate_ns_e3"
+    code, out = run_json(capsys, "resources", "--json", "--qubit-model", "qubit_gate_us_e4",
+                         "--error-budget", "0.01")
+    assert out["fault_tolerant"]["assumptions"]["error_budget"] == 0.01
+    assert out["fault_tolerant"]["oracle_call"]["runtime_s"] > ftc["oracle_call"]["runtime_s"]
 
 
 def test_verify_exit_status(capsys):

@@ -81,7 +81,7 @@ def test_scenario_with_a_nav2_lattice_file_plans_and_verifies(tmp_path):
     assert best.found and enum.num_solutions > 0
     assert math.isclose(best.cost, enum.cost[enum.marked].min())
     report = verify_oracle(s)
-    assert report["ok"], report
+    assert report.ok, report
 
 
 @pytest.mark.parametrize("mutate,key", [

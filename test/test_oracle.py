@@ -107,7 +107,8 @@ def test_unreachable_goal_marks_nothing(paper):
 
 def test_verify_report(paper):
     report = verify_oracle(paper)
-    assert report["ok"] and report["marked"] == 16 and report["dirty_qubits"] == []
+    assert report.ok and report.marked == 16 and report.dirty_qubits == ()
+    assert report.phase_errors == 0 and report.to_dict()["ok"] is True
 
 
 def test_bitsim_detects_a_dirty_qubit():

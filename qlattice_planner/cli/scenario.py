@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable
+from pathlib import Path
 
 from ..classical import astar, enumerate_sequences
 from ..lattice import configuration_lists
@@ -154,18 +155,65 @@ def cmd_sweep(scenario: Scenario, args: argparse.Namespace) -> int:
 
 
 def cmd_resources(scenario: Scenario, args) -> int:
-    from ..quantum.resources import circuit_resources
+    from ..quantum import fault_tolerant as ft
+    from ..quantum.oracle import build_oracle
+    from ..quantum.resources import export_qasm
+    from ..studies.costs import plan_cost
     scenario.require_static("resources (the counts of the gate-level oracle)")
-    out = circuit_resources(scenario)
+    assumptions = ft.Assumptions(args.qubit_model, args.qec_scheme, args.error_budget)
+    oracle = build_oracle(scenario)
+    cost = plan_cost(scenario, assumptions, oracle, fault_tolerant=not args.no_fault_tolerant)
+    written = None
+    if args.qasm is not None:
+        version = export_qasm(oracle, args.qasm, args.qasm_version)
+        written = {"path": str(args.qasm), "openqasm": version}
     if args.json:
-        print_json(out)
+        print_json({**cost.to_dict(), "qasm": written})
         return 0
-    o, it = out["oracle"], out["iteration"]
-    print(f"qubits {out['qubits']} (registers: {out['registers']})")
-    print(f"oracle:    {o['cx']} CX, {o['u']} U, depth {o['depth']}")
-    print(f"iteration: {it['cx']} CX, depth {it['depth']}  (transpiled to cx+u, "
+    r = cost.resources
+    print(f"qubits {r.qubits} (registers: {dict(r.registers)}; mark: {r.mark})")
+    print(f"oracle:    {r.oracle.cx} CX, {r.oracle.u} U, depth {r.oracle.depth}")
+    print(f"iteration: {r.iteration.cx} CX, depth {r.iteration.depth}  (transpiled to cx+u, "
           f"optimization_level=1)")
+    calls = cost.calls
+    if calls.bbht is not None:
+        print(f"expected oracle calls: BBHT {calls.bbht:.3g}, with M known {calls.known_m:.3g}; "
+              f"random sampling {calls.random:.3g} guesses ({calls.basis})")
+    _print_fault_tolerant(cost)
+    if written is not None:
+        print(f"OpenQASM {written['openqasm']} of the counted circuit written to {args.qasm}")
     return 0
+
+
+def _print_fault_tolerant(cost) -> None:
+    ftc = cost.fault_tolerant
+    if ftc is None:
+        print(f"fault-tolerant: {cost.fault_tolerant_note}")
+        return
+    a = ftc.assumptions
+    print(f"fault-tolerant ({cost.fault_tolerant_note}; {a.qubit_model}, {a.qec_scheme}, "
+          f"error budget {a.error_budget:g}):")
+    for e in (ftc.oracle_call, ftc.iteration, ftc.search):
+        if e is not None:
+            print(f"  {e.what}: {e.physical_qubits:,} physical qubits, {e.runtime_s:.3g} s, "
+                  f"{e.logical_qubits} logical qubits, code distance {e.code_distance}, "
+                  f"T {e.t_count:,}, Toffoli {e.toffoli_count:,}, T states {e.t_states:,}")
+
+
+def resources_options(p: argparse.ArgumentParser) -> None:
+    from ..quantum import fault_tolerant as ft
+    p.add_argument("--qasm", type=Path, default=None, metavar="FILE",
+                   help="write the oracle as counted (the transpiled cx+u circuit) to FILE")
+    p.add_argument("--qasm-version", type=int, choices=(2, 3), default=None,
+                   help="OpenQASM version (default: 3 for a .qasm3 file, else 2)")
+    p.add_argument("--no-fault-tolerant", action="store_true",
+                   help="skip the fault-tolerant estimate")
+    p.add_argument("--qubit-model", choices=ft.QUBIT_MODELS, default="qubit_gate_ns_e3",
+                   help="physical qubit model of the estimate")
+    p.add_argument("--qec-scheme", choices=ft.QEC_SCHEMES, default="surface_code",
+                   help="error-correction scheme of the estimate")
+    p.add_argument("--error-budget", type=float, default=1e-3,
+                   help="total failure probability the estimate allows")
 
 
 def cmd_verify(scenario: Scenario, args) -> int:
@@ -173,14 +221,15 @@ def cmd_verify(scenario: Scenario, args) -> int:
     scenario.require_static("verify (the bit-level check of the gate-level oracle)")
     report = verify_oracle(scenario)
     if args.json:
-        print_json(report)
+        print_json(report.to_dict())
     else:
-        state = "OK" if report["ok"] else "MISMATCH"
-        print(f"{state}: oracle marks {report['marked']} of {report['search_space']} sequences, "
-              f"classical reference {report['num_solutions']}; "
-              f"{report['missing']} missing, {report['extra']} extra; "
-              f"dirty qubits: {report['dirty_qubits'] or 'none'}")
-    return 0 if report["ok"] else 1
+        state = "OK" if report.ok else "MISMATCH"
+        print(f"{state}: oracle marks {report.marked} of {report.search_space} sequences, "
+              f"classical reference {report.num_solutions}; "
+              f"{report.missing} missing, {report.extra} extra; "
+              f"dirty qubits: {list(report.dirty_qubits) or 'none'}; "
+              f"inputs with a phase left: {report.phase_errors}")
+    return 0 if report.ok else 1
 
 
 def plan_options(p: argparse.ArgumentParser) -> None:
@@ -214,7 +263,8 @@ COMMANDS: dict[str, tuple[Callable[[Scenario, argparse.Namespace], int], str,
     "plan": (cmd_plan, "plan a trajectory by Grover search", plan_options),
     "sweep": (cmd_sweep, "valid shots per Grover iteration count, against the sin^2 law",
               sweep_options),
-    "resources": (cmd_resources, "qubits and transpiled gate counts of the oracle", None),
+    "resources": (cmd_resources, "qubits, transpiled gate counts and the fault-tolerant "
+                  "estimate of the oracle and of the expected search", resources_options),
     "verify": (cmd_verify, "bit-level check of the oracle against the classical reference",
                None),
 }

@@ -69,3 +69,35 @@ def run_bbht(attempt: Callable[[int, int], bool], rng: np.random.Generator, spac
             if capped_failures >= BBHT_CAPPED_ROUNDS:
                 return False
         m = min(lam * m, cap)
+
+
+def bbht_expected_calls(num_marked: int, space: int, lam: float = 6.0 / 5.0,
+                        rounds: int = 4000) -> float:
+    """Exact expected oracle calls of :func:`run_bbht` until its first valid measurement
+    (M > 0): round r draws t uniformly below its range m_r, so it makes (m_r - 1) / 2
+    calls on average and succeeds with the mean of sin^2((2t + 1) theta) over those t.
+    Summed over rounds until the survival probability is negligible (the cap's rounds
+    repeat; BBHT's give-up bound is not applied, as for the expectation of BBHT)."""
+    if not 0 < num_marked <= space:
+        raise ValueError(f"need 0 < M <= N, got M = {num_marked}, N = {space}")
+    theta = math.asin(math.sqrt(num_marked / space))
+    ranges = bbht_ranges(space, lam)
+    alive, expected = 1.0, 0.0
+    for r in range(rounds):
+        width = ranges[min(r, len(ranges) - 1)]
+        expected += alive * (width - 1) / 2.0
+        t = np.arange(width)
+        alive *= 1.0 - float(np.mean(np.sin((2 * t + 1) * theta) ** 2))
+        if alive < 1e-15:
+            break
+    return expected
+
+
+def known_m_expected_calls(num_marked: int, space: int) -> float:
+    """Expected oracle calls with M known: T = :func:`optimal_iterations` per attempt,
+    attempts until one measurement is valid (each succeeds with sin^2((2T+1) theta))."""
+    if not 0 < num_marked <= space:
+        raise ValueError(f"need 0 < M <= N, got M = {num_marked}, N = {space}")
+    t = optimal_iterations(num_marked, space)
+    theta = math.asin(math.sqrt(num_marked / space))
+    return t / math.sin((2 * t + 1) * theta) ** 2
