@@ -45,6 +45,11 @@ class SearchResult:
     arrival_steps : list of int
         The spatiotemporal search only: the step boundary at which each of
         ``configurations`` is reached (0 for the start); empty otherwise.
+    successors : int
+        Valid non-null primitives applied from the expanded states that still had a
+        step left (the search's branching: ``successors / branching_expansions``).
+    branching_expansions : int
+        Expanded states that still had a step left.
     """
 
     found: bool
@@ -54,6 +59,13 @@ class SearchResult:
     expansions: int = 0
     codes: list[int] = field(default_factory=list)
     arrival_steps: list[int] = field(default_factory=list)
+    successors: int = 0
+    branching_expansions: int = 0
+
+    @property
+    def mean_branching(self) -> float:
+        """Mean valid successors per expanded state (0 when none branched)."""
+        return self.successors / self.branching_expansions if self.branching_expansions else 0.0
 
 
 def _heuristic(scenario: Scenario) -> np.ndarray:
@@ -71,21 +83,28 @@ def _heuristic(scenario: Scenario) -> np.ndarray:
     return ratio * dist
 
 
-def astar(scenario: Scenario, max_steps: int | None = None) -> SearchResult:
+def heuristic(scenario: Scenario) -> np.ndarray:
+    """The admissible cost-to-go per configuration that :func:`astar` uses."""
+    return _heuristic(scenario)
+
+
+def astar(scenario: Scenario, max_steps: int | None = None,
+          h: np.ndarray | None = None) -> SearchResult:
     """Cheapest goal-reaching trajectory of at most ``max_steps`` (default d) primitives;
-    with moving obstacles, of exactly ``max_steps`` time steps (:func:`spacetime_astar`)."""
+    with moving obstacles, of exactly ``max_steps`` time steps (:func:`spacetime_astar`).
+    ``h`` is :func:`heuristic` when computed already (e.g. to time the search alone)."""
     steps_limit = scenario.depth if max_steps is None else max_steps
     if scenario.moving_obstacles:
         return spacetime_astar(scenario, steps_limit)
     tables = scenario.tables
     goal = scenario.goal_mask
-    h = _heuristic(scenario)
+    h = _heuristic(scenario) if h is None else h
     n_codes = tables.num_codes
     start = scenario.start_index
     best: dict[tuple[int, int], float] = {(start, 0): 0.0}
     parent: dict[tuple[int, int], tuple[tuple[int, int], int]] = {}
     heap = [(h[start], 0.0, 0, start)]
-    expansions = 0
+    expansions = successors = branching = 0
     closed: set[tuple[int, int]] = set()
     while heap:
         _, g, steps, s = heapq.heappop(heap)
@@ -94,13 +113,15 @@ def astar(scenario: Scenario, max_steps: int | None = None) -> SearchResult:
             continue
         closed.add(key)
         if goal[s]:
-            return _result(scenario, key, parent, g, expansions)
+            return _result(scenario, key, parent, g, expansions, successors, branching)
         expansions += 1
         if steps == steps_limit:
             continue
+        branching += 1
         for code in range(1, n_codes):
             if not tables.valid[code, s]:
                 continue
+            successors += 1
             nxt = int(tables.next[code, s])
             ng = g + float(tables.cost[code, s])
             nkey = (nxt, steps + 1)
@@ -108,10 +129,12 @@ def astar(scenario: Scenario, max_steps: int | None = None) -> SearchResult:
                 best[nkey] = ng
                 parent[nkey] = (key, code)
                 heapq.heappush(heap, (ng + h[nxt], ng, steps + 1, nxt))
-    return SearchResult(found=False, cost=math.inf, expansions=expansions)
+    return SearchResult(found=False, cost=math.inf, expansions=expansions, successors=successors,
+                        branching_expansions=branching)
 
 
-def _result(scenario: Scenario, key, parent, cost: float, expansions: int) -> SearchResult:
+def _result(scenario: Scenario, key, parent, cost: float, expansions: int, successors: int,
+            branching: int) -> SearchResult:
     codes: list[int] = []
     states = [key[0]]
     while key in parent:
@@ -121,7 +144,8 @@ def _result(scenario: Scenario, key, parent, cost: float, expansions: int) -> Se
     codes.reverse()
     states.reverse()
     lat = scenario.lattice
-    return SearchResult(True, cost, codes, [lat.configuration(s) for s in states], expansions)
+    return SearchResult(True, cost, codes, [lat.configuration(s) for s in states], expansions,
+                        successors=successors, branching_expansions=branching)
 
 
 def spacetime_astar(scenario: Scenario, num_steps: int | None = None) -> SearchResult:

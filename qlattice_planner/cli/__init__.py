@@ -7,6 +7,7 @@
 - :mod:`.scenario`     solutions, astar, plan, sweep, resources, verify
 - :mod:`.map_plan`     ``plan --map``: whole-map plans
 - :mod:`.noise_sweep`  ``noise-sweep``
+- :mod:`.advantage`    ``advantage``: Grover vs classical search in oracle calls and time
 
 May import: results, params, lattice, maps, scenario, classical, quantum, noise, backends,
     planning, mapplan, studies, plots

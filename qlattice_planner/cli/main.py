@@ -18,6 +18,7 @@ from typing import NoReturn
 from ..backends import BudgetError
 from ..params import DeprecatedNameWarning
 from ..scenario import Scenario, ScenarioError, default_scenario_path, load_scenario
+from .advantage import add_advantage_args, cmd_advantage
 from .args import join_negative_values
 from .noise_sweep import add_noise_sweep_args, cmd_noise_sweep
 from .output import EXIT_USAGE, UsageError
@@ -32,6 +33,10 @@ COMMANDS: dict[str, Command] = {
     "noise-sweep": (cmd_noise_sweep,
                     "P(valid) under noise vs t, P2 and fake devices; the threshold P2",
                     add_noise_sweep_args),
+    "advantage": (cmd_advantage,
+                  "Grover vs A* and random sampling: oracle calls, fault-tolerant time, the "
+                  "break-even per classical expansion; --curve over growing problems",
+                  add_advantage_args),
 }
 
 

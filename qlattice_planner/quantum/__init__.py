@@ -9,7 +9,10 @@ The package owns
 - ``counting``   quantum counting circuits (iterative phase estimation of the Grover
                  operator: how many solutions the oracle marks)
 - ``bitsim``     bit-level simulation of classical reversible circuits (the oracle check)
-- ``resources``  qubit, gate and CX counts of the oracle and a Grover iteration
+- ``resources``  qubit, gate and CX counts of the oracle and a Grover iteration, the
+                 counted circuit as OpenQASM, the bit-level verification
+- ``fault_tolerant``  physical estimates (qubits, runtime, code distance, T counts) from
+                 Microsoft's resource estimator, offline (optional ``qdk``)
 
 It imports no simulator (Qiskit only, no Qiskit Aer) and no backend: backends,
 noise and planning build on it.

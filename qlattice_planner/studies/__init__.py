@@ -2,6 +2,12 @@
 
 - :mod:`.noise_sweep`  P(valid) against t, the two-qubit error and fake devices, and the
                        threshold where Grover planning stops beating random
+- :mod:`.t_sweep`      valid shots against the Grover iteration count
+- :mod:`.costs`        what a plan costs on a quantum computer: gates, expected oracle
+                       calls, the fault-tolerant estimate
+- :mod:`.advantage`    Grover against A* and random sampling in time as problems grow,
+                       each point an independent task
 
-May import: results, params, lattice, scenario, classical, quantum, noise, backends, planning
+May import: results, params, lattice, maps, scenario, classical, quantum, noise, backends,
+    planning
 """
