@@ -4,7 +4,7 @@ Until the oracle has step-indexed V operations (issue 17 phase 2), everything th
 or runs it must refuse a scenario with moving obstacles with one clear line instead of
 silently planning on the static obstacles alone: ``build_oracle``, ``oracle_layout``
 (through ``Scenario.tables``), every backend that runs the oracle (aer-statevector,
-aer-mps, aer-compiled, the noisy backends, a Qiskit target) and ``resources``/``verify``;
+aer-mps, emulated-oracle, the noisy backends, a Qiskit target) and ``resources``/``verify``;
 ``ideal`` plans from the enumerated spatiotemporal marked set and says so, and ``auto``
 picks it. Phase 2 must replace this module by the oracle's verification on every basis
 state with moving obstacles (and the sin^2 law at gate level).
@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from qlattice_planner.backends import AerCompiledBackend, BackendLimits, IdealBackend, make_backend
+from qlattice_planner.backends import BackendLimits, EmulatedOracleBackend, IdealBackend, make_backend
 from qlattice_planner.cli import main
 from qlattice_planner.planning import PlannerConfig, PlanStatus, plan
 from qlattice_planner.quantum.oracle import build_oracle, oracle_layout
@@ -42,7 +42,7 @@ def test_oracle_and_its_layout_refuse(crossing):
         _ = crossing.tables
 
 
-@pytest.mark.parametrize("name", ["aer-statevector", "aer-mps", "aer-compiled"])
+@pytest.mark.parametrize("name", ["aer-statevector", "aer-mps", "emulated-oracle"])
 def test_backends_that_run_the_oracle_refuse(crossing, name):
     with pytest.raises(ValueError, match=f"backend {name} .it runs the gate-level oracle. {REFUSAL}"):
         make_backend(name, crossing, BackendLimits())
@@ -59,9 +59,9 @@ def test_a_backend_given_a_prebuilt_static_oracle_refuses_too(crossing, paper):
     """An oracle built for the static scenario must not be run on the moving one."""
     static_oracle = build_oracle(paper)
     with pytest.raises(ValueError, match=REFUSAL):
-        AerCompiledBackend(crossing, static_oracle)
+        EmulatedOracleBackend(crossing, static_oracle)
     with pytest.raises(ValueError, match=REFUSAL):
-        make_backend("aer-compiled", crossing, BackendLimits(), static_oracle)
+        make_backend("emulated-oracle", crossing, BackendLimits(), static_oracle)
 
 
 @pytest.mark.aer
@@ -81,7 +81,7 @@ def test_gate_level_and_noisy_classes_refuse(crossing, paper):
 
 @pytest.mark.parametrize("argv", [
     ["plan", "--backend", "aer-statevector"],
-    ["plan", "--backend", "aer-compiled", "--policy", "adaptive"],
+    ["plan", "--backend", "emulated-oracle", "--policy", "adaptive"],
     ["plan", "--noise", "depolarizing:1e-4,1e-3"],
     ["sweep", "--backend", "aer-mps"],
     ["resources"],

@@ -237,6 +237,7 @@ def evaluate(spec: ProblemSpec | Scenario, assumptions: ft.Assumptions | None = 
     """One point of the curve (the module doc). A :class:`Scenario` may be given
     directly (a map segment); its ``seed`` is then 0."""
     scenario = spec.scenario() if isinstance(spec, ProblemSpec) else spec
+    scenario.require_static("advantage (the gate-level oracle's cost)")
     seed = spec.seed if isinstance(spec, ProblemSpec) else 0
     assumptions = assumptions or ft.Assumptions()
     m = count_solutions(scenario)

@@ -129,6 +129,7 @@ def plan_cost(scenario: Scenario, assumptions: ft.Assumptions | None = None,
               oracle: Oracle | None = None, fault_tolerant: bool = True) -> PlanCost:
     """The gate counts, the expected calls and (if installed and asked for) the
     fault-tolerant estimate of planning ``scenario``."""
+    scenario.require_static("the cost of a plan (the gate-level oracle)")
     oracle = oracle or build_oracle(scenario)
     m = count_solutions(scenario)
     calls = ExpectedCalls.of(m, scenario.search_space,
