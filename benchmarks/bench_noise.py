@@ -7,7 +7,7 @@ between the ``bench_noise`` markers.
     python benchmarks/bench_noise.py [--ref-trajectories 32] [--small-trajectories 400]
                                      [--devices fake_sherbrooke,fake_torino] [--quick] [--write]
 
-Scenarios: the reference (depth 3, 7 primitives per class, 18 qubits) and three
+Scenarios: the reference (depth 3, 6 primitives plus null per class, 13 qubits) and three
 smaller ones of the same lattice: depth 2 (goal (1, 2)) and 3 primitives per
 class at depth 3 (goal (0, 3)), both N = 64, M = 4; 3 primitives at depth 2
 (goal (1, 2)), N = 16, M = 2. Every point is a
@@ -16,9 +16,10 @@ after every u and depolarizing_error(P2, 2) after every cx, P1 = P2 / 10) up to
 t = T + 2, the exact distribution of every trajectory saved after every t
 (``qlattice_planner.noise``). Fake devices (qiskit-ibm-runtime, offline): the
 whole circuit transpiled to the device and run with its noise model, on the
-depth-2 scenario; on the reference only transpiled (its 18+ physical qubits with
+depth-2 scenario; on the reference only transpiled (its 13+ physical qubits with
 thermal-relaxation noise take minutes per trajectory here). Verdicts: 95 %
-Wilson interval of K shots, Bonferroni-corrected over the t compared.
+Wilson interval of K shots, Bonferroni-corrected over the t compared, with the
+p-value of random guessing (exact binomial tail).
 """
 
 from __future__ import annotations
@@ -32,7 +33,10 @@ from dataclasses import replace
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+if "--old-worker" in sys.argv:   # the baseline's tree, not this one
+    sys.path.insert(0, sys.argv[sys.argv.index("--old-worker") + 1])
+else:
+    sys.path.insert(0, str(ROOT))
 
 from qlattice_planner.noise.spec import NoiseSpec  # noqa: E402
 from qlattice_planner.scenario import Goal, default_scenario_path, load_scenario  # noqa: E402
@@ -44,7 +48,7 @@ CURVE_P2 = (1e-4, 1e-3, 1e-2)
 def scenarios() -> list[tuple[str, object]]:
     paper = load_scenario(default_scenario_path())
     few = replace(paper.primitives, by_class=tuple(b[:3] for b in paper.primitives.by_class))
-    return [("reference (depth 3, 7 primitives)", paper),
+    return [("reference (depth 3, 6 primitives + null)", paper),
             ("depth 2 (goal (1, 2))", paper.with_changes(depth=2, goals=(Goal(1, 2),),
                                                          name="paper-depth2")),
             ("3 primitives per class (goal (0, 3))",
@@ -127,14 +131,88 @@ def threshold_row(name: str, report: dict, cx_per_iteration: int, k: int) -> str
     estimate = "-" if th["estimate_p2"] is None else f"{th['estimate_p2']:.2g} ×/ {th['factor']:.2g}"
     budget = "below the grid" if th["budget_p2"] is None else f"{th['budget_p2']:.2g}"
     monotone = "" if th["monotone"] else " (not monotone)"
+    at = {e["p2"]: e for e in runs}
+
+    def cell(p2) -> str:
+        e = at.get(p2)
+        if e is None:
+            return "–"
+        return (f"t={e['best_t']}: {e['p_valid']:.3f} [{e['low']:.3f}, {e['high']:.3f}], "
+                f"p = {e['p_value']:.2g}")
     return (f"| {name} | {report['circuit_qubits']} | {cx_per_iteration} | {k} | {last} | "
-            f"{first} | {estimate} | {budget} | {len(runs)}{monotone} | {mean_s:.1f} "
+            f"{first} | {estimate} | {cell(th['last_beating_p2'])} | "
+            f"{cell(th['first_failing_p2'])} | {budget} | {len(runs)}{monotone} | {mean_s:.1f} "
             f"({per * 1e3:.1f} ms) |")
 
 
+def baseline_section(args) -> list[str]:
+    """The reference threshold of this oracle and of main's, same K, seed and grid."""
+    k = args.baseline_trajectories
+    rows = []
+    for label, result in (("this tree", reference_threshold(k, args.seed, args.per_decade)),
+                          (f"main `{args.baseline[:7]}`",
+                           baseline_threshold(k, args.seed, args.per_decade, args.baseline))):
+        if result is None:
+            rows.append(f"| {label} | – | – | – | baseline not available | | | |")
+            continue
+        rep, th = result["report"], result["report"]["threshold"]
+        est = "-" if th["estimate_p2"] is None else f"{th['estimate_p2']:.2g} ×/ {th['factor']:.2g}"
+        rows.append(f"| {label} | {rep['circuit_qubits']} | {result['cx']} | {k} | "
+                    f"{th['last_beating_p2']} | {th['first_failing_p2']} | {est} | "
+                    f"{float(result['seconds']):.0f} |")
+    return ["### Reference threshold, this oracle against main's (same run, same K, seed and "
+            "grid)", "", "| oracle | qubits | CX per iteration | K | last P2 beating | "
+            "first P2 not | threshold | seconds |", "|---|---|---|---|---|---|---|---|", *rows,
+            ""]
+
+
+#: main before issue 16 (the 18-qubit reference oracle), for --baseline-trajectories.
+BASELINE_COMMIT = "740d42dd35a2425d26b0472be1211ad406bbcc03"
+
+
+def reference_threshold(k: int, seed: int, per_decade: int) -> dict:
+    """The reference's threshold at K trajectories (this process's tree), as a JSON dict."""
+    paper = load_scenario(default_scenario_path())
+    sweep = NoiseSweep(paper, trajectories=k, seed=seed)
+    t0 = time.perf_counter()
+    report = run_report(sweep, CURVE_P2, [], log_grid(per_decade=per_decade))
+    first = report["points"][0]["rows"]
+    return {"report": report, "seconds": time.perf_counter() - t0,
+            "cx": first[1]["two_qubit_gates"] - first[0]["two_qubit_gates"]}
+
+
+def baseline_threshold(k: int, seed: int, per_decade: int, commit: str) -> dict | None:
+    """:func:`reference_threshold` with main's oracle: its tree from ``git archive`` in a
+    temporary folder, run in a subprocess (nothing of it is kept)."""
+    import json
+    import subprocess
+    import tarfile
+    import tempfile
+    from io import BytesIO
+    with tempfile.TemporaryDirectory() as tmp:
+        try:
+            blob = subprocess.run(["git", "-C", str(ROOT), "archive", commit, "qlattice_planner",
+                                   "config"], capture_output=True, check=True).stdout
+        except (OSError, subprocess.CalledProcessError):
+            return None
+        with tarfile.open(fileobj=BytesIO(blob)) as tar:
+            tar.extractall(tmp, filter="data")
+        proc = subprocess.run([sys.executable, __file__, "--old-worker", tmp, str(k), str(seed),
+                               str(per_decade)], capture_output=True, text=True)
+    if proc.returncode != 0:
+        print(proc.stderr[-2000:], file=sys.stderr)
+        return None
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
 def main(argv: list[str] | None = None) -> int:
+    if "--old-worker" in (argv or sys.argv):
+        import json
+        _, _, k, seed, per_decade = (argv or sys.argv[1:])[-5:]
+        print(json.dumps(reference_threshold(int(k), int(seed), int(per_decade)), default=str))
+        return 0
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--ref-trajectories", type=int, default=32)
+    parser.add_argument("--ref-trajectories", type=int, default=128)
     parser.add_argument("--small-trajectories", type=int, default=400)
     parser.add_argument("--devices", default="fake_sherbrooke,fake_torino",
                         help="fake devices, simulated on the depth-2 scenario")
@@ -143,6 +221,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=7)
     parser.add_argument("--quick", action="store_true", help="small scenarios only, K = 50")
     parser.add_argument("--write", action="store_true", help="update docs/benchmarks.md")
+    parser.add_argument("--baseline-trajectories", type=int, default=0,
+                        help="also the reference threshold of main's oracle and of this one "
+                             "at this K, side by side (0: skip)")
+    parser.add_argument("--baseline", default=BASELINE_COMMIT, help="commit of main's oracle")
     args = parser.parse_args(argv)
     devices = [d for d in args.devices.split(",") if d]
     grid = log_grid(per_decade=args.per_decade)
@@ -193,9 +275,12 @@ def main(argv: list[str] | None = None) -> int:
              "started from the curve points; budget: the largest P2 where F (P_ideal - M/N) "
              "reaches the interval half-width of K shots at M/N.", "",
              "| scenario | qubits | CX per iteration | K | last P2 beating | first P2 not | "
-             "threshold | error-budget prediction | points | seconds per point "
-             "(per trajectory-iteration) |", "|---|---|---|---|---|---|---|---|---|---|",
+             "threshold (the bracket's centre ×/ factor) | at the last win: P(valid) [95 %], "
+             "p | at the first loss | error-budget prediction | points | seconds per point "
+             "(per trajectory-iteration) |", "|---|---|---|---|---|---|---|---|---|---|---|---|",
              *threshold_lines, ""]
+    if args.baseline_trajectories:
+        text += baseline_section(args)
     out = "\n".join(text) + "\n"
     print(out)
     if args.write:

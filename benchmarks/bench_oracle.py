@@ -140,13 +140,14 @@ def case_scenario(name: str, data: Path | None) -> tuple[Scenario, float | None]
 
 def measure_case(name: str, data: Path | None, repeats: int, verify: bool) -> dict:
     """Width, gates, transpiled depth and build time of one oracle, in this process's tree."""
-    from qlattice_planner.quantum.oracle import build_oracle
+    from qlattice_planner.quantum.oracle import build_oracle, builder
     from qlattice_planner.quantum.resources import transpile_counts
 
     times = []
     for _ in range(repeats):
         scenario, bound = case_scenario(name, data)
         _ = scenario.tables
+        builder._COVER_CACHE.clear()   # every build from scratch, as the old one in its process
         t0 = time.perf_counter()
         oracle = build_oracle(scenario, bound)
         times.append(time.perf_counter() - t0)
@@ -290,7 +291,8 @@ def render(cases: list[tuple[str, dict, dict | None]], windows: tuple[dict, dict
            data: Path | None) -> str:
     lines = [f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python "
              f"{platform.python_version()}; load average {os.getloadavg()[0]:.1f} at the end. "
-             f"new: this tree, median of {repeats} builds; old: commit `{commit[:7]}` (main "
+             f"new: this tree, median of {repeats} builds (cover cache cleared before each); "
+             f"old: commit `{commit[:7]}` (main "
              "before issue 16), same run, one build in a subprocess. CX and depth after "
              "`transpile(basis cx+u, level 1)` (`quantum/resources.py` of each tree).", ""]
     if data is None:

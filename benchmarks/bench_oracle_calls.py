@@ -37,21 +37,8 @@ sys.path.insert(0, str(ROOT))
 from qlattice_planner.backends import make_backend  # noqa: E402
 from qlattice_planner.classical import astar, enumerate_sequences  # noqa: E402
 from qlattice_planner.planning import PlannerConfig, plan  # noqa: E402
-from qlattice_planner.planning.bbht import bbht_expected_bound, bbht_ranges  # noqa: E402
+from qlattice_planner.planning.bbht import bbht_expected_bound, bbht_expected_calls  # noqa: E402
 from qlattice_planner.scenario import default_scenario_path, load_scenario  # noqa: E402
-
-
-def bbht_expected_calls(num_marked: int, space: int, rounds: int = 400) -> float:
-    """Exact expected oracle calls of BBHT until the first valid measurement."""
-    theta = math.asin(math.sqrt(num_marked / space))
-    ranges = bbht_ranges(space)
-    alive, expected = 1.0, 0.0
-    for r in range(rounds):
-        width = ranges[min(r, len(ranges) - 1)]
-        expected += alive * (width - 1) / 2.0
-        success = np.mean([math.sin((2 * t + 1) * theta) ** 2 for t in range(width)])
-        alive *= 1.0 - success
-    return expected
 
 
 def scenarios(count: int, density: float = 0.2) -> list:
@@ -69,7 +56,8 @@ def scenarios(count: int, density: float = 0.2) -> list:
     return out
 
 
-def mean_calls(scenario, backend: str, policy: str, runs: int) -> tuple[float, float]:
+def mean_calls(scenario, backend: str, policy: str, runs: int,
+               with_error: bool = False) -> tuple[float, float] | tuple[float, float, float]:
     config = PlannerConfig(backend=backend, policy=policy)
     runner = make_backend(backend, scenario, config.limits)  # one oracle for all seeds
     calls, found = [], 0
@@ -78,13 +66,17 @@ def mean_calls(scenario, backend: str, policy: str, runs: int) -> tuple[float, f
                    backend=runner)
         calls.append(res.oracle_calls)
         found += res.status.value == "FOUND"
-    return statistics.mean(calls), found / runs
+    mean = statistics.mean(calls)
+    if with_error:
+        return mean, statistics.stdev(calls) / math.sqrt(runs), found / runs
+    return mean, found / runs
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=200)
-    parser.add_argument("--gate-level-runs", type=int, default=40)
+    parser.add_argument("--gate-level-runs", type=int, default=200,
+                        help="seeds of the reference on both samplers (the same seeds)")
     parser.add_argument("--scenarios", type=int, default=20)
     args = parser.parse_args(argv)
     rows = []
@@ -98,7 +90,10 @@ def main(argv: list[str] | None = None) -> int:
                      "counting": count, "ok_c": ok_c, "random": n / m,
                      "astar": astar(sc).expansions})
     ref = load_scenario(default_scenario_path())
-    gate, ok_g = mean_calls(ref, "aer-statevector", "bbht", args.gate_level_runs)
+    k = args.gate_level_runs
+    gate, gate_se, ok_g = mean_calls(ref, "aer-statevector", "bbht", k, with_error=True)
+    emu, emu_se, _ = mean_calls(ref, "ideal", "bbht", k, with_error=True)
+    exact_ref = bbht_expected_calls(16, 512)
     lines = ["| scenario | N | M | BBHT mean calls | BBHT exact expectation | (9/2) sqrt(N/M) "
              "| counting + optimal mean calls | random sampling N/M | A* expansions |",
              "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
@@ -119,10 +114,13 @@ def main(argv: list[str] | None = None) -> int:
     text = "\n".join(lines) + (
         f"\n\nBBHT and counting rows: {args.runs} seeds each on `ideal` (the same seeds for every "
         f"scenario, so scenarios with equal M and N give equal rows: BBHT's behaviour depends on "
-        f"nothing else); the worst scenario found a valid trajectory in {found:.0%} of its runs. "
-        f"Gate-level check, reference on "
-        f"aer-statevector over {args.gate_level_runs} seeds: BBHT mean {gate:.2f} oracle calls "
-        f"(found in {ok_g:.0%}).\n")
+        f"nothing else); the worst scenario found a valid trajectory in {found:.0%} of its runs.\n\n"
+        f"Reference, seeds 0..{k - 1} on both samplers: BBHT's exact expectation "
+        f"{exact_ref:.2f} oracle calls; measured {gate:.2f} ± {gate_se:.2f} on aer-statevector "
+        f"(gate-level, found in {ok_g:.0%}) and {emu:.2f} ± {emu_se:.2f} on ideal (emulated); "
+        f"± is the standard error of the mean. The two samplers draw different outcomes from "
+        f"the same exact distribution (seeded differently), so their means differ by sampling "
+        f"error only.\n")
     print(text)
     return 0
 

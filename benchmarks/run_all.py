@@ -32,7 +32,8 @@ SCRIPTS = {
     "bench_oracle_calls": ["--runs", "200"],
     "bench_auto": ["--seeds", "5"],
     "bench_step_tables": ["--repeats", "5"],
-    "bench_noise": [],  # about 40 min on the 2-core development machine
+    "bench_noise": ["--ref-trajectories", "128"],  # about 15 min on the 2-core machine
+    "bench_advantage": [],
 }
 
 
@@ -53,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
                                             "--scenarios", "5"],
                      "bench_auto": ["--seeds", "2"],
                      "bench_step_tables": ["--repeats", "1", "--quick"],
-                     "bench_noise": ["--quick"]}[name]
+                     "bench_noise": ["--quick"], "bench_advantage": ["--quick"]}[name]
         print(f"== {name} {' '.join(extra)}", flush=True)
         proc = subprocess.run([sys.executable, str(HERE / f"{name}.py"), *extra],
                               capture_output=True, text=True)

@@ -45,7 +45,7 @@
                                       # (bbht, counting, adaptive: one per round)
     seed: -1                          # sampling seed, -1: random
     max_qubits: 36                    # widest full gate-level circuit planned, on every backend
-                                      # (segments of the Nav2 diff lattice at depth 4: 33-34)
+                                      # (segments of the Nav2 diff lattice at depth 4: 18-23)
     gate_level_max_qubits: 20         # auto: gate-level statevector up to this circuit width
     gate_level_max_seconds: 2.0       # auto: ... and when the run's time estimate (for bbht and
                                       # adaptive: BBHT's whole range, sqrt(N) iterations) is

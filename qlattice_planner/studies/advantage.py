@@ -95,7 +95,7 @@ def map_segment(map_path: Path, start_xy_yaw: tuple[float, float, float | None],
                       if not sub.occupied[y, x] and math.dist((x + ox, y + oy), goal) <= limit)
     return Scenario(Lattice(sub.width, sub.height, prims.classes), prims,
                     Configuration(start[0] - ox, start[1] - oy, cls), goals, depth, sub.occupied,
-                    f"{path.stem} segment d{depth}")
+                    f"{path.parent.name} segment d{depth}")
 
 
 @dataclass(frozen=True)
