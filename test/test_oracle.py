@@ -244,7 +244,8 @@ def test_layout_without_synthesis_is_the_built_oracles(spec, bound):
     conf_bits = len(layout.conf_registers[0]) if layout.conf_registers else 0
     out_of_place = sum(u is UpdateKind.OUT_OF_PLACE for u in layout.updates)
     assert layout.num_qubits == (d * m + conf_bits * (1 + out_of_place) + len(layout.flags)
-                                 + (layout.mark is MarkKind.MATCH) + 1)
+                                 + (layout.mark is MarkKind.MATCH and layout.folded) + 1)
+    assert (layout.acc is not None) == (layout.mark is MarkKind.MATCH and layout.folded)
     if d <= 3:
         assert layout.folded == (d == 3)
     if d >= 4 and not layout.folded:

@@ -11,15 +11,16 @@ Registers (named in the circuit), allocated in this order:
              numbered per step where that is narrower
 - ``flag``   one qubit per step before the last whose primitive can be invalid at
              a reachable state: set when that step's primitive is invalid (V)
-- ``acc``    with ``MATCH``: "the state before the last step has a goal code"
+- ``acc``    with a folded ``MATCH``: "the state before the last step has a goal code"
 - ``phase``  the qubit in |-> that takes the phase kickback
 
 Per step: V (flag ^= primitive invalid here), then P (state -> next state).
 The mark reads the register of the state before the last step (or, folded,
 the one before step d-2 and its code) and the last code: with ``MATCH`` (at
 most one goal code per state) ``acc`` and that goal code, XORed into
-``p_{d-1}``, are computed, and one multi-controlled X flips the phase when
-acc = 1, every flag is 0 and ``p_{d-1}`` = 0; with ``LOOKAHEAD`` an ESOP of
+``p_{d-1}``, are computed, and the phase flips when the state has a goal code
+(``acc``, folded; else those cubes themselves), every flag is 0 and
+``p_{d-1}`` = 0; with ``LOOKAHEAD`` an ESOP of
 "valid and in a goal" guarded by the flags does. Then everything is uncomputed
 in reverse (:mod:`.layout` has the rules).
 

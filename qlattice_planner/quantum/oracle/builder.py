@@ -262,11 +262,12 @@ class _Builder:
             self._in_place(update, register)
 
     def _match(self, j: int, folded: bool) -> None:
-        """acc gets "the state before the last step has a goal code" and that code is
-        XORed into p_{d-1}; the mark is X on the phase qubit when acc = 1, every flag
-        is 0 and p_{d-1} = 0 (only the goal code gives 0). Read from the state before
-        step j = d-1, or folded from the state before step j = d-2 and p_j (step j
-        valid: its flag vetoes the rest)."""
+        """The goal code of the state before the last step is XORed into p_{d-1}; the
+        mark is X on the phase qubit when that state has a goal code, every flag is 0
+        and p_{d-1} = 0 (only the goal code gives 0). Read from the state before step
+        j = d-1 (the has-goal cubes guard the mark directly), or folded from the state
+        before step j = d-2 and p_j (has-goal computed into acc; step j valid: its flag
+        vetoes the rest)."""
         lay, mc, m = self.layout, self.mc, self.m
         codes = self.plan.codes[j]
         if folded:
@@ -282,12 +283,16 @@ class _Builder:
         goal = mc.accept[:, after]
         has_goal = np.asarray(goal.any(axis=0), dtype=bool)
         goal_code = np.argmax(goal, axis=0)
-        assert lay.acc is not None
-        self.emit(self.synth(inputs, has_goal, order), variables, lay.acc)
         last = lay.prim[self.d - 1]
         for b in range(m):
             self.emit(self.synth(inputs[has_goal], (goal_code[has_goal] >> b) & 1, order),
                       variables, last[b])
+        guard = tuple((f, 0) for f in lay.flags) + tuple((q, 0) for q in last)
+        if lay.acc is None:   # the has-goal cubes go into the mark itself
+            self.emit(self.synth(inputs, has_goal, order), variables, lay.phase, extra=guard,
+                      into=self.mark)
+            return
+        self.emit(self.synth(inputs, has_goal, order), variables, lay.acc)
         self.mark.append(Gate((lay.acc, *lay.flags, *last), 1, lay.phase))
 
     def _lookahead(self, j: int, folded: bool) -> None:

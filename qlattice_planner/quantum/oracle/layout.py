@@ -18,11 +18,16 @@ step is marked:
   an update that cannot be made in place), the last two steps are *folded*:
   the mark reads the state before step d-2, ``p_{d-2}`` and ``p_{d-1}``.
   When from every state before the last step at most one code reaches the
-  goal (:attr:`MarkKind.MATCH`), a qubit ``acc`` gets "this state has a goal
-  code" and that code is XORed into ``p_{d-1}``, so the mark is one
-  multi-controlled X on (acc, flags, p_{d-1} = 0); otherwise
-  (:attr:`MarkKind.LOOKAHEAD`) the mark is an ESOP of "valid and in a goal"
-  over those registers.
+  goal (:attr:`MarkKind.MATCH`), that code is XORed into ``p_{d-1}`` and the
+  mark fires on "this state has a goal code" with every flag 0 and
+  ``p_{d-1}`` = 0. Folded, "has a goal code" is a function of two registers
+  with many cubes: it is computed once into a qubit ``acc`` and the mark is one
+  multi-controlled X on (acc, flags, p_{d-1}); unfolded it is a function of the
+  state register alone and its cubes go into the mark directly (one qubit
+  fewer, about 10 % more CX on the reference lattice at depth 4..6; folded the
+  other way round: the reference oracle at depth 3 has 13 qubits / 352 CX with
+  ``acc``, 12 / 482 without). Otherwise (:attr:`MarkKind.LOOKAHEAD`) the mark
+  is an ESOP of "valid and in a goal" over those registers.
 
 **In-place P (steps 2..d-2).** The register ``(conf, p_k)`` is turned into
 ``(next, g)`` one changing bit at a time, each bit flipped by an ESOP of all
@@ -115,7 +120,7 @@ class OracleLayout:
     encoding : StateEncoding or None
         How ``conf`` codes a state (None: no ``conf``).
     acc : int or None
-        The ``acc`` qubit of ``MATCH`` (None otherwise).
+        The ``acc`` qubit of a folded ``MATCH`` (None otherwise).
     """
 
     prim: tuple[tuple[int, ...], ...]
@@ -339,7 +344,7 @@ def allocate(plan: OraclePlan, depth: int, m: int) -> OracleLayout:
     prim = tuple(alloc(f"p{k}", m) for k in range(depth))
     conf = alloc("conf", plan.bits) if len(plan.codes) >= 3 else ()
     flags = alloc("flag", len(plan.flag_steps))
-    acc = alloc("acc", 1)[0] if plan.mark is MarkKind.MATCH else None
+    acc = alloc("acc", 1)[0] if plan.mark is MarkKind.MATCH and plan.folded else None
     phase = alloc("phase", 1)[0]
     state: list[tuple[int, ...]] = [()]
     if len(plan.codes) >= 2:
@@ -376,7 +381,7 @@ def oracle_layout(scenario: Scenario, cost_below: float | None = None) -> Oracle
                    + #flag steps              (steps before the last with an invalid
                                                code at a state reachable before them;
                                                not step d-2 of a folded LOOKAHEAD)
-                   + [MATCH]                  (acc)
+                   + [MATCH and folded]       (acc)
                    + 1                        (phase)
 
     and equals ``build_oracle(scenario, cost_below).num_qubits``.
