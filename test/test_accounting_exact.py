@@ -118,3 +118,14 @@ def test_old_emulator_name_as_a_node_parameter():
     with pytest.warns(DeprecatedNameWarning):
         settings = Settings.from_values(values)
     assert settings.config.backend == "emulated-oracle"
+
+
+@pytest.mark.aer
+def test_counting_estimate_is_the_counting_circuits(paper):
+    """Gate-level counting simulates the oracle's qubits and the control: its estimate
+    says so (it said the oracle's width before)."""
+    res = plan(paper, PlannerConfig(backend="aer-statevector", policy="counting", seed=1,
+                                    counting_qubits=4))
+    assert res.counting is not None and res.counting.circuit_qubits == 14
+    assert res.estimate.simulated_qubits == 14 and "counting circuit" in res.estimate.basis
+    assert res.simulated_iterations >= res.counting.oracle_calls == 15
