@@ -43,9 +43,9 @@ def aer_build() -> str:
 
 
 def extras() -> str:
-    """The setup.py extras to install: the Aer build, ros, noise, ft and test, plus cmake
-    when the system has no cmake >= 3.22."""
-    chosen = f"{AER_BUILDS[aer_build()][0]},ros,noise,ft,test"
+    """The setup.py extras to install: the Aer build, ros, noise and test, plus cmake when
+    the system has no cmake >= 3.22 (``ft`` is tried on its own: :func:`setup_env`)."""
+    chosen = f"{AER_BUILDS[aer_build()][0]},ros,noise,test"
     return chosen if build_interfaces.system_cmake() is not None else chosen + ",cmake"
 
 
@@ -70,6 +70,13 @@ def setup_env() -> Path:
         print("dev.py: installing qlattice_planner with its dependencies", flush=True)
         subprocess.run([str(py), "-m", "pip", "install", "-q", "--disable-pip-version-check",
                         "-e", f"{ROOT}[{chosen}]"], check=True)
+        # The fault-tolerant estimator (qdk) has wheels for common platforms only: without
+        # it resources and advantage say so and its tests skip, so a failure is a note.
+        ft = subprocess.run([str(py), "-m", "pip", "install", "-q", "--disable-pip-version-check",
+                             "-e", f"{ROOT}[ft]"], check=False, capture_output=True, text=True)
+        if ft.returncode != 0:
+            print("dev.py: note: the fault-tolerant resource estimator (qdk) could not be "
+                  "installed here; resources and advantage run without it", flush=True)
     build_interfaces.ensure_interfaces(VENV)
     if not fresh:
         STAMP.write_text(digest)
