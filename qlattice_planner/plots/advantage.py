@@ -69,9 +69,9 @@ def _break_even(ax: Axes, curve: AdvantageCurve) -> None:
     """Babbush et al.'s break-even time per classical expansion vs the measured one."""
     rows = sorted((r for r in curve.rows if r.break_even_s), key=lambda r: r.search_space)
     n = [r.search_space for r in rows]
-    ax.plot(n, [r.break_even_s or float("nan") for r in rows], "o-", color=_COLORS["quantum"],
+    ax.plot(n, [r.break_even_s or float("nan") for r in rows], "o", color=_COLORS["quantum"],
             label="break-even time per A* expansion")
-    ax.plot(n, [r.astar_s_per_expansion for r in rows], "s--", color=_COLORS["astar"],
+    ax.plot(n, [r.astar_s_per_expansion for r in rows], "s", color=_COLORS["astar"],
             label="measured time per A* expansion")
     ax.set_xscale("log")
     ax.set_yscale("log")
