@@ -18,6 +18,7 @@ from qlattice_planner.results import ErrorCode
 from qlattice_planner.scenario import config_dir, load_primitive_file
 from qlattice_planner.server.job import PlanJob, planning_window, run_job
 from qlattice_planner.server.process import death_reason
+from qlattice_planner.server.status import plan_summary
 
 PRIMS = load_primitive_file(config_dir() / "primitives" / "paper_velocity.yaml")
 RES = 0.5
@@ -99,6 +100,13 @@ def test_via_points_are_planned_in_order_and_joined_once():
     assert at == sorted(at) and cells[-1] == grid.world_to_cell(goals[-1].x_m, goals[-1].y_m)
     assert sum(len(leg.path) for leg in result.legs) - 2 == len(result.path)
     assert result.accounting.oracle_calls == sum(leg.accounting.oracle_calls for leg in result.legs)
+    # the status counts every leg: calls and segments by fidelity sum to the request's totals
+    summary = plan_summary(result.plan, result.legs)
+    assert summary["legs"] == 3 and summary["segments"] == sum(len(g.segments) for g in result.legs)
+    assert sum(summary["oracle_calls_by_fidelity"].values()) == summary["oracle_calls"] == sum(
+        sum(g.oracle_calls_by_fidelity.values()) for g in result.legs)
+    assert sum(summary["segments_by_fidelity"].values()) == summary["segments"]
+    assert summary["backends_run"] == sorted({b for g in result.legs for b in g.backends_run})
     # a leg that fails fails the request and says which
     occ = np.zeros((20, 4), dtype=bool)
     occ[9, 0] = True
