@@ -22,7 +22,7 @@ Three measurements, each printed as a markdown table:
    ``--baseline-src``, e.g. a checkout of main): a 200-goal action burst, transitions with
    a plan in flight, requests after a timeout, map ingestion of 1, 4 and 25 M cells.
 
-    python benchmarks/bench_ros.py [--goals 20] [--backends ideal aer-compiled aer-statevector]
+    python benchmarks/bench_ros.py [--goals 20] [--backends ideal emulated-oracle aer-statevector]
         [--baseline-src ../main] [--no-stack] [--quick-stack]
 """
 
@@ -229,7 +229,7 @@ def responsiveness_row() -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--goals", type=int, default=20)
-    ap.add_argument("--backends", nargs="+", default=["ideal", "aer-compiled", "aer-statevector"])
+    ap.add_argument("--backends", nargs="+", default=["ideal", "emulated-oracle", "aer-statevector"])
     ap.add_argument("--json", action="store_true", help="also print the rows as JSON")
     ap.add_argument("--baseline-src", type=Path, default=None,
                     help="source tree of the baseline node for the stack tables (e.g. ../main)")

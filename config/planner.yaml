@@ -44,7 +44,7 @@
     max_segments: 400                 # segments before a plan gives up
     planning_timeout: 5.0             # seconds per request, end to end, 0.0: no limit
     # the quantum search
-    backend: auto                     # auto | aer-statevector | aer-mps | aer-compiled | ideal
+    backend: auto                     # auto | aer-statevector | aer-mps | emulated-oracle | ideal
     device: auto                      # CPU | GPU | auto (GPU when the installed Aer has one)
     iteration_policy: bbht            # bbht | counting | adaptive | fixed | optimal | schedule
     iterations: 1                     # Grover iterations of the 'fixed' policy
@@ -54,7 +54,7 @@
                                       # (bbht, counting, adaptive: one per round)
     seed: -1                          # sampling seed, -1: random
     max_qubits: 36                    # widest full gate-level circuit planned, on every backend
-                                      # (segments of the Nav2 diff lattice at depth 4: 33-34)
+                                      # (segments of the Nav2 diff lattice at depth 4: 18-23)
     gate_level_max_qubits: 20         # auto: gate-level statevector up to this circuit width
     gate_level_max_seconds: 2.0       # auto: ... and when the run's time estimate (for bbht and
                                       # adaptive: BBHT's whole range, sqrt(N) iterations) is

@@ -36,7 +36,7 @@ def _load(spec, obstacles, tmp_path_factory):
 
 def _marked(oracle) -> list[int]:
     check = run_oracle(oracle.circuit(), oracle.layout.prim_qubits, oracle.layout.phase)
-    assert check.dirty_qubits == [], check.dirty_qubits
+    assert check.dirty_qubits == [] and check.phase_errors == 0, check.dirty_qubits
     return sorted(np.flatnonzero(check.marked).tolist())
 
 
@@ -83,11 +83,12 @@ def test_deeper_oracles_with_moving_obstacles(tmp_path_factory, case):
 def test_crossing_scenarios_verify(name, solutions):
     scenario = load_scenario(SCENARIOS / f"{name}.yaml")
     report = verify_oracle(scenario)
-    assert report["ok"] and report["marked"] == report["num_solutions"] == solutions, report
+    assert report.ok and report.marked == report.num_solutions == solutions, report
+    assert report.phase_errors == 0 and report.dirty_qubits == ()
     static = load_scenario(SCENARIOS / f"{name}.yaml").with_changes(moving_obstacles=())
     # no time register: at most the static oracle's width plus one flag per extra flagged step
     extra = scenario.depth - 1
-    assert report["qubits"] <= verify_oracle(static)["qubits"] + extra
+    assert report.qubits <= verify_oracle(static).qubits + extra
 
 
 def test_verify_and_resources_run_with_moving_obstacles(capsys):
@@ -136,7 +137,7 @@ def test_crossing_amplifies_as_the_sin2_law_says_at_gate_level(crossing):
 
 @pytest.mark.aer
 @pytest.mark.slow
-@pytest.mark.parametrize("backend", ["aer-statevector", "aer-mps", "aer-compiled", "ideal",
+@pytest.mark.parametrize("backend", ["aer-statevector", "aer-mps", "emulated-oracle", "ideal",
                                      "auto"])
 @pytest.mark.parametrize("policy", ["bbht", "adaptive", "counting", "optimal"])
 def test_every_backend_and_policy_plans_the_crossing(crossing, backend, policy):
