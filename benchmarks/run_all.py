@@ -32,6 +32,7 @@ SCRIPTS = {
     "bench_oracle_calls": ["--runs", "200"],
     "bench_auto": ["--seeds", "5"],
     "bench_step_tables": ["--repeats", "5"],
+    "bench_moving": ["--repeats", "5", "--maps"],
     "bench_noise": ["--ref-trajectories", "128"],  # about 15 min on the 2-core machine
     "bench_advantage": [],
 }
@@ -54,6 +55,7 @@ def main(argv: list[str] | None = None) -> int:
                                             "--scenarios", "5"],
                      "bench_auto": ["--seeds", "2"],
                      "bench_step_tables": ["--repeats", "1", "--quick"],
+                     "bench_moving": ["--repeats", "1", "--quick"],
                      "bench_noise": ["--quick"], "bench_advantage": ["--quick"]}[name]
         print(f"== {name} {' '.join(extra)}", flush=True)
         proc = subprocess.run([sys.executable, str(HERE / f"{name}.py"), *extra],

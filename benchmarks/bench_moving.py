@@ -1,0 +1,251 @@
+#!/usr/bin/env python3
+"""Trajectories among moving obstacles (issue 17): crossing, oncoming, overtaking.
+
+- **Lattice cases** (the paper's velocity primitives): the two crossing scenarios of
+  ``config/scenarios`` and an oncoming and an overtaking car on a 5x10 lattice. Each is
+  planned ``--repeats`` times (seeds 1..R) by Grover search at gate level
+  (aer-statevector, BBHT) and by the spatiotemporal A*; reported: success, collision-free
+  in space-time by the independent checker below (obstacle cells from the definitions,
+  the vehicle's cells as straight lines between its boundary cells, exact fractions), the
+  planning time (median), the path duration (arrival step x step_duration_s) against A*'s,
+  the oracle's width and CX count.
+- **Obstacles**: the planning cost against the number of moving obstacles (0..16 random
+  cars that leave the start free) on a 6x12 lattice at depth 3: oracle qubits and CX
+  (cx+u, level 1), the oracle's build time, Grover's planning time and A*'s.
+- **Map cases** (``--maps``, skipped when ../shared/data/maps is absent): whole-map plans
+  among moving obstacles in metres, see :func:`map_rows`.
+
+    python benchmarks/bench_moving.py [--repeats 5] [--write]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import random
+import statistics
+import sys
+import time
+from fractions import Fraction
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ROOT / "config" / "scenarios"
+PRIMITIVES = ROOT / "config" / "primitives" / "paper_velocity.yaml"
+
+
+# ------------------------------------------------------------------ the independent checker
+
+def _line(x0: int, y0: int, x1: int, y1: int) -> set[tuple[int, int]]:
+    """Cells of the straight segment between two cells, sampled with exact fractions at
+    every 1/8 of a cell (a cell counts where the segment passes through its interior)."""
+    n = 8 * max(abs(x1 - x0), abs(y1 - y0), 1)
+    out = set()
+    for j in range(n + 1):
+        f = Fraction(j, n)
+        x, y = x0 + f * (x1 - x0), y0 + f * (y1 - y0)
+        out.add((math.floor(x + Fraction(1, 2)), math.floor(y + Fraction(1, 2))))
+    return out
+
+
+def obstacle_cells(entry: dict, k: int) -> set[tuple[int, int]]:
+    """Cells an obstacle definition (the scenario file's mapping) occupies during step k."""
+    if "schedule" in entry:
+        sched = entry["schedule"]
+        a, b = sched[min(k, len(sched) - 1)], sched[min(k + 1, len(sched) - 1)]
+        return {tuple(c) for c in a} | {tuple(c) for c in b}
+    vx, vy = entry["velocity"]
+    out: set[tuple[int, int]] = set()
+    for x, y in entry["cells"]:
+        out |= _line(x + k * vx, y + k * vy, x + (k + 1) * vx, y + (k + 1) * vy)
+    return out
+
+
+def collision_free(data: dict, positions: list[tuple[int, int]]) -> bool:
+    """The vehicle at ``positions`` (its cell at boundaries 0..d) never shares a cell with an
+    obstacle during a step, nor leaves the lattice, nor enters a static obstacle."""
+    w, h = data["lattice"]["width"], data["lattice"]["height"]
+    static = {tuple(c) for c in data.get("obstacles", [])}
+    for k, (a, b) in enumerate(zip(positions, positions[1:])):
+        mine = _line(*a, *b)
+        if any(not (0 <= x < w and 0 <= y < h) for x, y in mine) or mine & static:
+            return False
+        for entry in data.get("moving_obstacles", []):
+            if mine & obstacle_cells(entry, k):
+                return False
+    return True
+
+
+# ------------------------------------------------------------------ lattice cases
+
+def _base(name: str, width: int, height: int, start, goal, depth: int, moving: list) -> dict:
+    return {"name": name, "lattice": {"width": width, "height": height, "classes": ["low", "high"]},
+            "primitives": str(PRIMITIVES), "start": start, "goals": [goal], "depth": depth,
+            "obstacles": [], "step_duration_s": 1.0, "moving_obstacles": moving}
+
+
+def lattice_cases() -> list[tuple[str, dict]]:
+    import yaml
+    cases = []
+    for name in ("crossing", "crossing_slow"):
+        data = yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text())
+        data["primitives"] = str(PRIMITIVES)
+        cases.append((name, data))
+    # a fast car coming down the vehicle's lane (column 1) at 2 cells per step
+    cases.append(("oncoming", _base("oncoming", 5, 10, [1, 0, "low"], [2, 6], 3,
+                                    [{"name": "car", "cells": [[1, 8]], "velocity": [0, -2]}])))
+    # a slow car ahead in the vehicle's lane at 1 cell per step; the goal is ahead of it
+    cases.append(("overtaking", _base("overtaking", 5, 10, [1, 0, "low"], [1, 7], 3,
+                                      [{"name": "slow car", "cells": [[1, 2]],
+                                        "velocity": [0, 1]}])))
+    return cases
+
+
+def _scenario(data: dict, tmp: Path):
+    import yaml
+
+    from qlattice_planner.scenario import load_scenario
+    path = tmp / f"{data['name']}.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return load_scenario(path)
+
+
+def _positions(scenario, codes) -> list[tuple[int, int]]:
+    conf = scenario.start
+    out = [(conf.x, conf.y)]
+    for code in codes:
+        prim = scenario.primitives.primitive(conf.c, code) if code else None
+        if prim is not None and not prim.is_null:
+            conf = type(conf)(conf.x + prim.dx, conf.y + prim.dy, prim.end_class)
+        out.append((conf.x, conf.y))
+    return out
+
+
+def lattice_rows(repeats: int, tmp: Path) -> list[dict]:
+    from qlattice_planner.classical import astar, enumerate_sequences
+    from qlattice_planner.planning import PlannerConfig, PlanStatus, plan
+    from qlattice_planner.quantum.resources import circuit_resources
+    rows = []
+    for name, data in lattice_cases():
+        sc = _scenario(data, tmp)
+        enum = enumerate_sequences(sc)
+        t0 = time.perf_counter()
+        best = astar(sc.with_changes())
+        astar_s = time.perf_counter() - t0
+        res = circuit_resources(sc)
+        ok = free = 0
+        times, durations, calls = [], [], []
+        for seed in range(1, repeats + 1):
+            t0 = time.perf_counter()
+            result = plan(sc.with_changes(), PlannerConfig(backend="aer-statevector",
+                                                           policy="bbht", seed=seed))
+            times.append(time.perf_counter() - t0)
+            calls.append(result.oracle_calls)
+            if result.status is PlanStatus.FOUND:
+                ok += 1
+                codes = list(result.trajectory.step_codes or result.trajectory.codes)
+                free += collision_free(data, _positions(sc, codes))
+                durations.append(result.trajectory.arrival_steps[-1] * sc.step_duration_s)
+        static = enumerate_sequences(sc.with_changes(moving_obstacles=()))
+        rows.append({
+            "case": name, "N": enum.search_space, "M": enum.num_solutions,
+            "M_static": static.num_solutions, "qubits": res["qubits"], "oracle_cx": res["oracle"]["cx"],
+            "success": f"{ok}/{repeats}", "collision_free": f"{free}/{ok}",
+            "plan_s_median": statistics.median(times),
+            "oracle_calls_median": statistics.median(calls),
+            "duration_s_median": statistics.median(durations) if durations else None,
+            "astar_duration_s": (best.arrival_steps[-1] * sc.step_duration_s) if best.found else None,
+            "astar_codes": best.codes, "astar_s": astar_s,
+            "astar_collision_free": collision_free(data, _positions(sc, best.codes))
+            if best.found else None,
+        })
+    return rows
+
+
+def obstacle_rows(counts: list[int], repeats: int, tmp: Path, seed: int = 7) -> list[dict]:
+    """Planning cost against the number of random cars on a 6x12 lattice, depth 3."""
+    from qlattice_planner.classical import astar, enumerate_sequences
+    from qlattice_planner.planning import PlannerConfig, PlanStatus, plan
+    from qlattice_planner.quantum.oracle import build_oracle
+    from qlattice_planner.quantum.resources import circuit_resources
+    rng = random.Random(seed)
+    rows = []
+    for n in counts:
+        cars = []
+        while len(cars) < n:
+            x, y = rng.randrange(-3, 9), rng.randrange(2, 14)
+            v = rng.choice([(1, 0), (-1, 0), (2, 0), (-2, 0), (0, -1), (1, -1)])
+            if (x, y) in ((2, 0), (2, 1)):
+                continue
+            cars.append({"name": f"car {len(cars)}", "cells": [[x, y]], "velocity": list(v)})
+        data = _base(f"cars{n}", 6, 12, [2, 0, "low"], [3, 6], 3, cars)
+        sc = _scenario(data, tmp)
+        enum = enumerate_sequences(sc)
+        t0 = time.perf_counter()
+        build_oracle(sc.with_changes())
+        build_s = time.perf_counter() - t0
+        res = circuit_resources(sc)
+        t0 = time.perf_counter()
+        best = astar(sc.with_changes())
+        astar_s = time.perf_counter() - t0
+        times, found = [], 0
+        for s in range(1, repeats + 1):
+            t0 = time.perf_counter()
+            r = plan(sc.with_changes(), PlannerConfig(backend="aer-statevector", policy="bbht",
+                                                      seed=s))
+            times.append(time.perf_counter() - t0)
+            found += r.status is PlanStatus.FOUND
+        rows.append({"obstacles": n, "M": enum.num_solutions, "N": enum.search_space,
+                     "qubits": res["qubits"], "oracle_cx": res["oracle"]["cx"], "build_s": build_s,
+                     "plan_s_median": statistics.median(times), "found": f"{found}/{repeats}",
+                     "astar_found": best.found, "astar_s": astar_s})
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    import tempfile
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--obstacles", default="0,1,2,4,8,16")
+    parser.add_argument("--quick", action="store_true", help="fewer cases (CI smoke run)")
+    parser.add_argument("--maps", action="store_true", help="also the whole-map cases")
+    parser.add_argument("--json", type=Path, default=None, help="write the rows as JSON")
+    args = parser.parse_args(argv)
+    counts = [int(c) for c in args.obstacles.split(",")]
+    if args.quick:
+        counts = counts[:2]
+    out: dict = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        out["lattice"] = lattice_rows(args.repeats, Path(tmp))
+        out["obstacles"] = obstacle_rows(counts, args.repeats, Path(tmp))
+        if args.maps:
+            out["maps"] = map_rows(args.repeats)
+    for section, rows in out.items():
+        print(f"\n## {section}")
+        if not rows:
+            print("(skipped)")
+            continue
+        keys = list(rows[0])
+        print("| " + " | ".join(keys) + " |")
+        print("|" + "---|" * len(keys))
+        for row in rows:
+            print("| " + " | ".join(_fmt(row[k]) for k in keys) + " |")
+    if args.json is not None:
+        args.json.write_text(json.dumps(out, indent=1, default=str))
+    return 0
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.3g}"
+    return str(v)
+
+
+def map_rows(repeats: int) -> list[dict]:
+    """Whole-map cases: filled in by the map integration (skipped without ../shared)."""
+    return []
+
+
+if __name__ == "__main__":
+    sys.exit(main())
