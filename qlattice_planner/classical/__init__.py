@@ -4,6 +4,7 @@ Owns the classical answers the quantum planner is checked and measured against:
 every valid code sequence of a scenario, depth-bounded A* over its tables, and the
 unbounded (x, y, class) lattice A* over a whole grid.
 
+- :mod:`.spacetime_astar` the spatiotemporal lattice A* of whole maps among moving obstacles
 - :mod:`.enumerate`      all sequences, packed codes
 - :mod:`.astar`          depth-bounded A* on a scenario
 - :mod:`.lattice_astar`  whole-grid lattice A* (the optimum of whole-map plans)
