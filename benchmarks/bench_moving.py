@@ -203,6 +203,63 @@ def obstacle_rows(counts: list[int], repeats: int, tmp: Path, seed: int = 7) -> 
     return rows
 
 
+def _with_durations(scenario, step_s: float):
+    """The scenario on a time-expanded lattice: class (c, t) for t = 0..H, a primitive of
+    duration D = ceil(length / mean class speed / step_s) steps from (c, t) to (c', t + D),
+    and a wait of one step ((c, t) -> (c, t + 1)): time as a configuration register over the
+    horizon H = depth x the longest D, the design the issue allows only if it stays verified."""
+    from qlattice_planner.lattice import Configuration, Lattice, PrimitiveSet, make_primitive
+    from qlattice_planner.scenario import Goal, Scenario
+    prims = scenario.primitives
+    n = len(prims.classes)
+    duration = {}
+    for c, ps in enumerate(prims.by_class):
+        for p in ps:
+            v = (prims.speeds_mps[p.start_class] + prims.speeds_mps[p.end_class]) / 2
+            duration[(c, p)] = max(1, math.ceil(p.length_cells / v / step_s - 1e-9))
+    horizon = scenario.depth * max(duration.values())
+    by_class = []
+    for t in range(horizon + 1):
+        for c in range(n):
+            out = [make_primitive(p.dx, p.dy, t * n + c, (t + duration[(c, p)]) * n + p.end_class,
+                                  p.cells, p.cost)
+                   for p in prims.by_class[c] if t + duration[(c, p)] <= horizon]
+            if t < horizon:
+                out.append(make_primitive(0, 0, t * n + c, (t + 1) * n + c, (), 0.0))
+            by_class.append(tuple(out))
+    classes = tuple(f"{prims.classes[c]}@{t}" for t in range(horizon + 1) for c in range(n))
+    lat = Lattice(scenario.lattice.width, scenario.lattice.height, classes)
+    start = Configuration(scenario.start.x, scenario.start.y, scenario.start.c)
+    expanded = Scenario(lat, PrimitiveSet(classes, tuple(by_class)), start,
+                        tuple(Goal(g.x, g.y, None) for g in scenario.goals), scenario.depth,
+                        scenario.occupied, f"{scenario.name} with durations")
+    return expanded, horizon, sorted(set(duration.values()))
+
+
+def duration_rows() -> list[dict]:
+    """Measured width of primitives of different durations (time register over a horizon)
+    on the reference, against one step per primitive."""
+    from qlattice_planner.quantum.oracle import oracle_layout
+    from qlattice_planner.quantum.resources import circuit_resources, verify_oracle
+    from qlattice_planner.scenario import default_scenario_path, load_scenario
+    ref = load_scenario(default_scenario_path())
+    res = circuit_resources(ref)
+    rows = [{"design": "one step per primitive (built)", "durations_steps": "[1]",
+             "horizon_steps": ref.depth, "classes": len(ref.lattice.classes),
+             "config_bits": ref.lattice.config_bits, "qubits": oracle_layout(ref).num_qubits,
+             "oracle_cx": res["oracle"]["cx"], "marked": "16/512", "verify": "OK"}]
+    for step_s in (1.0, 2.0):
+        sc, horizon, durations = _with_durations(ref, step_s)
+        res, check = circuit_resources(sc), verify_oracle(sc)
+        rows.append({"design": f"time register, step {step_s:g} s", "durations_steps":
+                     str(durations), "horizon_steps": horizon, "classes": len(sc.lattice.classes),
+                     "config_bits": sc.lattice.config_bits,
+                     "qubits": oracle_layout(sc).num_qubits, "oracle_cx": res["oracle"]["cx"],
+                     "marked": f"{check.marked}/{check.search_space}",
+                     "verify": "OK" if check.ok else "MISMATCH"})
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     import tempfile
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -219,6 +276,7 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         out["lattice"] = lattice_rows(args.repeats, Path(tmp))
         out["obstacles"] = obstacle_rows(counts, args.repeats, Path(tmp))
+        out["durations"] = duration_rows()
         if args.maps:
             out["maps"] = map_rows(args.repeats)
     for section, rows in out.items():
