@@ -38,10 +38,10 @@ __all__ = [
     "make_primitive", "occupancy_grid", "Pose", "polyline_cells", "straight_poses",
 ]
 
-from .moving import MAX_VELOCITY_CELLS, MovingObstacle, occupancy_during  # noqa: E402
+from .moving import MAX_VELOCITY_CELLS, MovingObstacle, StepOccupancy, occupancy_during  # noqa: E402
 from .spacetime import MAX_STEP_TABLE_ENTRIES, StepTables, build_step_tables  # noqa: E402
 from .trajectory import Trajectory, configuration_lists, follow  # noqa: E402
 
-__all__ += ["MAX_STEP_TABLE_ENTRIES", "MAX_VELOCITY_CELLS", "MovingObstacle", "StepTables",
-            "Trajectory", "build_step_tables", "configuration_lists", "follow",
+__all__ += ["MAX_STEP_TABLE_ENTRIES", "MAX_VELOCITY_CELLS", "MovingObstacle", "StepOccupancy",
+            "StepTables", "Trajectory", "build_step_tables", "configuration_lists", "follow",
             "occupancy_during"]

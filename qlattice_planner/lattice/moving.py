@@ -141,6 +141,58 @@ class MovingObstacle:
         return 2 * sum(len(self.cells_at(b)) for b in range(num_steps + 1))
 
 
+@dataclass(frozen=True, eq=False)
+class StepOccupancy:
+    """Moving obstacles given as the cells they occupy during each step (e.g. obstacles in
+    metres rasterised onto a whole-map window, :func:`qlattice_planner.maps.moving.rasterise`).
+
+    ``during[k, y, x]`` on the lattice it was made for; steps after the last hold the last.
+    Its cells at boundary b are taken as those of the step starting there (for b = 0: the
+    start check), which is what the vehicle's own cell is checked against in that step.
+    """
+
+    during: np.ndarray
+    name: str = "moving obstacles (rasterised)"
+    velocity = None
+    cells: tuple[Cell, ...] = ()
+
+    def __post_init__(self) -> None:
+        occ = np.array(self.during, dtype=bool, copy=True)
+        if occ.ndim != 3 or occ.shape[0] < 1:
+            raise ValueError(f"StepOccupancy needs (steps >= 1, height, width), got {occ.shape}")
+        occ.setflags(write=False)
+        object.__setattr__(self, "during", occ)
+
+    @property
+    def form(self) -> str:
+        return "occupancy"
+
+    def _step(self, k: int) -> np.ndarray:
+        return self.during[min(max(k, 0), self.during.shape[0] - 1)]
+
+    def cells_at(self, boundary: int) -> tuple[Cell, ...]:
+        ys, xs = np.nonzero(self._step(boundary))
+        return tuple(zip(xs.tolist(), ys.tolist()))
+
+    def cells_during(self, step: int) -> frozenset[Cell]:
+        return frozenset(self.cells_at(step))
+
+    def _points(self, num_steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        ks, xs, ys = [], [], []
+        for k in range(num_steps):
+            y, x = np.nonzero(self._step(k))
+            ks.append(np.full(len(x), k, dtype=np.int64))
+            xs.append(x.astype(np.int64))
+            ys.append(y.astype(np.int64))
+        if not ks:
+            empty = np.zeros(0, dtype=np.int64)
+            return empty, empty, empty
+        return np.concatenate(ks), np.concatenate(xs), np.concatenate(ys)
+
+    def num_points(self, num_steps: int) -> int:
+        return int(sum(np.count_nonzero(self._step(k)) for k in range(num_steps)))
+
+
 def occupancy_during(lattice: Lattice, obstacles, num_steps: int) -> np.ndarray:
     """``occupied[k, y, x]``: some moving obstacle occupies cell (x, y) during step k.
 

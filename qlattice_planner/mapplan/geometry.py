@@ -94,3 +94,56 @@ def trajectory_poses(trajectory: Trajectory, primitives: PrimitiveSet, resolutio
 def path_length_m(poses: Sequence[PathPose]) -> float:
     """Length of the polyline through the poses (translation only)."""
     return float(sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(poses, poses[1:])))
+
+
+def timed_path_poses(steps: Sequence[tuple[Configuration, MotionPrimitive]], start: Configuration,
+                     primitives: PrimitiveSet, resolution_m: float,
+                     origin_xy_m: tuple[float, float], step_duration_s: float,
+                     start_pose: tuple[float, float, float | None] | None = None
+                     ) -> tuple[list[PathPose], list[float]]:
+    """:func:`path_poses` with the planned time of every pose (seconds from the plan start).
+
+    ``steps`` holds every step, waits (null primitives) included: step k lasts from
+    k x ``step_duration_s`` to (k + 1) x ``step_duration_s``; the start pose and the start
+    configuration are at 0, a primitive's poses are spread over its step by the distance
+    along them (by their index when it turns in place), and a wait repeats the pose it
+    waits at with the step's end time. Poses at the same place and time are merged.
+    """
+    ox, oy = origin_xy_m
+    moving = [s for s in steps if not s[1].is_null]
+    first = moving[0][1] if moving else None
+    yaw0 = _start_yaw(primitives, start, first)
+    out: list[PathPose] = []
+    times: list[float] = []
+    if start_pose is not None:
+        out.append((float(start_pose[0]), float(start_pose[1]),
+                    yaw0 if start_pose[2] is None else float(start_pose[2])))
+        times.append(0.0)
+    out.append((ox + (start.x + 0.5) * resolution_m, oy + (start.y + 0.5) * resolution_m, yaw0))
+    times.append(0.0)
+    for k, (conf, prim) in enumerate(steps):
+        t0, t1 = k * step_duration_s, (k + 1) * step_duration_s
+        if prim.is_null:
+            out.append(out[-1])
+            times.append(t1)
+            continue
+        part = path_poses([(conf, prim)], conf, primitives, resolution_m, origin_xy_m)[1:]
+        prev = out[-1]
+        lengths = []
+        for pose in part:
+            lengths.append(math.hypot(pose[0] - prev[0], pose[1] - prev[1]))
+            prev = pose
+        total = sum(lengths)
+        done = 0.0
+        for i, (pose, length) in enumerate(zip(part, lengths)):
+            done += length
+            frac = done / total if total > 1e-12 else (i + 1) / len(part)
+            out.append(pose)
+            times.append(t0 + frac * (t1 - t0))
+    merged_poses, merged_times = [out[0]], [times[0]]
+    for pose, t in zip(out[1:], times[1:]):
+        if _same(pose, merged_poses[-1]) and abs(t - merged_times[-1]) < 1e-12:
+            continue
+        merged_poses.append(pose)
+        merged_times.append(t)
+    return merged_poses, merged_times

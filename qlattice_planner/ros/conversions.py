@@ -288,23 +288,25 @@ def lattice_markers(grid, frame_id: str, stamp_ns: int = 0,
 
 
 def poses_to_path(poses: Sequence[Sequence[float]], frame_id: str, stamp_ns: int,
-                  speed_mps: float = 1.0) -> Path:
+                  speed_mps: float = 1.0, times_s: Sequence[float] | None = None) -> Path:
     """nav_msgs/Path of planned poses ``[x, y, yaw]`` (metres, radians, map frame).
 
-    Each pose is stamped with its planned arrival: the request time plus the
-    distance driven so far at ``speed_mps`` (a turn in place takes no time here).
+    Each pose is stamped with its planned time: the plan start ``stamp_ns`` plus
+    ``times_s`` (the plan's own times: step x step_duration, intermediate poses
+    interpolated), or without them the distance driven so far at ``speed_mps``
+    (a turn in place takes no time then).
     """
     path = Path()
     path.header = Header(frame_id=frame_id, stamp=ns_to_time(stamp_ns))
     travelled = 0.0
     previous = None
-    for x, y, yaw in poses:
+    for i, (x, y, yaw) in enumerate(poses):
         if previous is not None:
             travelled += math.hypot(x - previous[0], y - previous[1])
         previous = (x, y)
+        offset_s = times_s[i] if times_s is not None else travelled / speed_mps
         ps = PoseStamped()
-        ps.header = Header(frame_id=frame_id,
-                           stamp=ns_to_time(stamp_ns + round(travelled / speed_mps * 1e9)))
+        ps.header = Header(frame_id=frame_id, stamp=ns_to_time(stamp_ns + round(offset_s * 1e9)))
         ps.pose = Pose(position=Point(x=float(x), y=float(y), z=0.0),
                        orientation=quaternion_from_yaw(float(yaw)))
         path.poses.append(ps)
