@@ -1,0 +1,123 @@
+"""The node among moving obstacles, across processes: Autoware PredictedObjects in, a timed
+Path out (issue 17).
+
+A publisher process (``helpers_predicted_publisher.py``) sends a car crossing the vehicle's
+route as ``autoware_perception_msgs/msg/PredictedObjects`` (its most confident predicted path,
+a bounding box), the planning node runs as its own process, and this process asks for a plan
+and checks the answer with the independent reference of ``helpers_metric``: the vehicle's
+centre, moving along the Path between its stamps, stays more than ``robot_radius`` away from
+the car's box at every moment (the car's motion taken from the publisher's definition, not
+from the node); the stamps increase; the status says how many moving obstacles were used and
+how far ahead they reach. Stale predictions are dropped and said so.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytestmark = [pytest.mark.ros, pytest.mark.aer, pytest.mark.slow]
+pytest.importorskip("rclpy")
+pytest.importorskip("autoware_perception_msgs.msg")
+
+from helpers_metric import clearance  # noqa: E402
+from test_ros_node import RES, node_process, xy  # noqa: E402
+
+from qlattice_planner.ros.conversions import time_to_ns  # noqa: E402
+
+PUBLISHER = Path(__file__).resolve().parent / "helpers_predicted_publisher.py"
+ROBOT_RADIUS = 0.15
+STEP_S = 1.0
+START, GOAL = (0, 0), (1, 5)
+#: A car 1 m x 0.4 m crossing row 3 (y = 1.75 m) at 2 m/s, its centre at x = -1.0 m at t0:
+#: over columns 0-1 (x 0..1 m) during about 0.2-1.8 s after t0.
+CAR = {"x": -1.0, "y": 1.75, "vx": 2.0, "vy": 0.0, "length": 1.0, "width": 0.4}
+
+
+def _publisher(topic: str, spec: dict, log: Path) -> subprocess.Popen:
+    with open(log, "w") as fh:
+        return subprocess.Popen([sys.executable, str(PUBLISHER), topic, json.dumps(spec)],
+                                env=dict(os.environ), stdout=fh, stderr=subprocess.STDOUT)
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    proc.terminate()
+    try:
+        proc.wait(10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+
+
+@pytest.fixture(scope="module")
+def moving_node(tmp_path_factory):
+    with node_process(tmp_path_factory, "-p", "predicted_objects_topic:=objects",
+                      "-p", f"robot_radius:={ROBOT_RADIUS}", "-p", f"step_duration:={STEP_S}",
+                      "-p", "predicted_objects_max_age:=1.0", "-p", "planning_timeout:=60.0",
+                      "-p", "max_segments:=12") as h:
+        assert h.client.wait_for_node(30.0), "node topics not matched"
+        h.restore()
+        yield h
+
+
+def test_a_crossing_car_is_waited_for_or_avoided_never_met(moving_node, tmp_path):
+    c = moving_node.client
+    topic = c.namespace + "/objects"
+    t0 = c.now_ns() + 3_000_000_000
+    spec = {"t0_ns": t0, "rate_hz": 10, "horizon_s": 8.0, "time_step_s": 0.5, "cars": [CAR]}
+    pub = _publisher(topic, spec, tmp_path / "publisher.log")
+    try:
+        deadline = time.monotonic() + 30
+        while "ready" not in (tmp_path / "publisher.log").read_text() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert pub.poll() is None, (tmp_path / "publisher.log").read_text()
+        c.spin_for(1.0)
+        while c.now_ns() < t0:  # plan from t0 on: the car is on its way to the crossing
+            c.spin_for(0.02)
+        status, path = c.request(*xy(GOAL), timeout_s=120.0)
+    finally:
+        _stop(pub)
+    assert status["error_code"] == "NONE", status
+    moving = status["moving_obstacles"]
+    assert moving["used"] == 1 and moving["dropped"] == 0, moving
+    assert moving["horizon_s"] == pytest.approx(8.0, abs=0.3) and 0 <= moving["age_s"] < 1.0
+    stamps = [time_to_ns(p.header.stamp) for p in path.poses]
+    assert all(a <= b for a, b in zip(stamps, stamps[1:])) and stamps[-1] > stamps[0]
+    origin = time_to_ns(path.header.stamp)
+    timed = [((s - origin) * 1e-9, p.pose.position.x, p.pose.position.y)
+             for s, p in zip(stamps, path.poses)]
+    # the car as the publisher defines it, in seconds from the plan's start (the Path's stamp)
+    since = (origin - t0) * 1e-9
+    entry = {"shape": "box", "size": [CAR["length"], CAR["width"]], "yaw_rad": 0.0,
+             "position": [CAR["x"] + CAR["vx"] * since, CAR["y"] + CAR["vy"] * since],
+             "velocity": [CAR["vx"], CAR["vy"]], "start_time_s": 0.0}
+    best, when = clearance([entry], timed, samples_per_s=400)
+    assert best > ROBOT_RADIUS, (best, when, timed)
+    # the car was in the way: the path crosses row 3 only after it has passed
+    crossing = [t for t, x, y in timed if 1.5 - ROBOT_RADIUS <= y <= 2.0 + ROBOT_RADIUS]
+    assert crossing and min(crossing) >= 1.0, timed
+    assert path.poses[-1].pose.position.y == pytest.approx(xy(GOAL)[1], abs=RES)
+
+
+def test_stale_predictions_are_dropped_and_said_so(moving_node, tmp_path):
+    c = moving_node.client
+    topic = c.namespace + "/objects"
+    spec = {"t0_ns": c.now_ns(), "rate_hz": 0.2, "horizon_s": 4.0, "time_step_s": 0.5,
+            "cars": [CAR]}
+    pub = _publisher(topic, spec, tmp_path / "publisher.log")
+    try:
+        deadline = time.monotonic() + 30
+        while "ready" not in (tmp_path / "publisher.log").read_text() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        c.spin_for(2.5)  # the one message is now older than predicted_objects_max_age (1 s)
+        status, path = c.request(*xy(GOAL), timeout_s=120.0)
+    finally:
+        _stop(pub)
+    moving = status["moving_obstacles"]
+    assert moving["used"] == 0 and moving["dropped"] == 1 and moving["age_s"] > 1.0, moving
+    assert any("predicted_objects_max_age" in w for w in status["warnings"]), status["warnings"]
