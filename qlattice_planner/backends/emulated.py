@@ -23,13 +23,16 @@ from __future__ import annotations
 
 import math
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..classical import enumerate_sequences
-from ..quantum.bitsim import run_oracle
 from ..quantum.counting import CountingResult, counting_distribution, counting_result
-from ..quantum.oracle import Oracle, build_oracle, oracle_layout
+from ..quantum.oracle import oracle_layout
+
+if TYPE_CHECKING:  # aer-compiled builds and runs the circuit; ideal needs no Qiskit
+    from ..quantum.oracle import Oracle
 from ..results import Fidelity
 from ..scenario import Scenario
 from . import estimates
@@ -168,6 +171,7 @@ class AerCompiledBackend(_EmulatedBackend):
     def __init__(self, scenario: Scenario, oracle: Oracle | None = None,
                  cost_below: float | None = None) -> None:
         super().__init__(scenario, cost_below)
+        from ..quantum.oracle import build_oracle
         self.oracle = oracle or build_oracle(scenario, cost_below)
 
     @property
@@ -177,6 +181,7 @@ class AerCompiledBackend(_EmulatedBackend):
     @cached_property
     def marked(self) -> np.ndarray:
         """The oracle's exact phase function, from the bit-level run of its circuit."""
+        from ..quantum.bitsim import run_oracle
         layout = self.oracle.layout
         check = run_oracle(self.oracle.circuit(), layout.prim_qubits, layout.phase)
         if not check.clean:

@@ -11,9 +11,9 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ..noise.spec import DEFAULT_P1_RATIO
 from ..params import Device
 from ..scenario import Scenario
-from ..studies.noise_sweep import DEFAULT_P1_RATIO, NoiseSweep, log_grid, run_report
 from .args import check_written, int_range, plot_file, positive_int
 from .output import print_json
 
@@ -104,6 +104,7 @@ class _Progress:
 
 def cmd_noise_sweep(scenario: Scenario, args: argparse.Namespace) -> int:
     from ..noise.devices import canonical_device_name
+    from ..studies.noise_sweep import NoiseSweep, log_grid, run_report  # Qiskit: when run
     devices = [canonical_device_name(n) for n in args.devices]
     p2_values = args.p2 or log_grid(per_decade=args.per_decade)
     grid = None if args.no_threshold else log_grid(per_decade=args.threshold_per_decade)

@@ -25,6 +25,10 @@ from functools import lru_cache
 from .devices import canonical_device_name
 from .errors import NoiseSpecError
 
+#: One-qubit error as a share of the two-qubit error on a noise sweep's P2 grid (typical of
+#: superconducting devices, whose one-qubit gates err about ten times less).
+DEFAULT_P1_RATIO = 0.1
+
 #: What the terms look like, for error messages.
 SYNTAX = "depolarizing:P1,P2, readout:P or device:NAME"
 

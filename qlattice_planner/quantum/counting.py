@@ -23,12 +23,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-from qiskit import ClassicalRegister, QuantumCircuit, QuantumRegister
-from qiskit.circuit.library import MCXGate
 
-from .oracle import Oracle
+if TYPE_CHECKING:  # the circuit functions import qiskit themselves (a light import for the rest)
+    from qiskit import QuantumCircuit
+
+    from .oracle import Oracle
 
 
 @dataclass(frozen=True)
@@ -118,6 +120,7 @@ def counting_distribution(num_marked: int, space: int, counting_qubits: int) -> 
 
 def _controlled_grover(oracle: Oracle, qc: QuantumCircuit, control, qubits) -> None:
     """Append controlled-G (G = (2|s><s| - I) O) with ``control`` as the extra control."""
+    from qiskit.circuit.library import MCXGate
     layout = oracle.layout
     for gate in oracle.compute:
         _append_gate(qc, qubits, gate)
@@ -138,6 +141,7 @@ def _controlled_grover(oracle: Oracle, qc: QuantumCircuit, control, qubits) -> N
 
 
 def _append_gate(qc: QuantumCircuit, qubits, gate, extra_control=None) -> None:
+    from qiskit.circuit.library import MCXGate
     controls = [qubits[c] for c in gate.controls]
     state = gate.ctrl_state
     if extra_control is not None:
@@ -157,6 +161,7 @@ def counting_circuit(oracle: Oracle, counting_qubits: int) -> QuantumCircuit:
     measured from the least significant one, each after 2**j applications of
     controlled-G and the phase correction given by the bits already measured.
     """
+    from qiskit import ClassicalRegister, QuantumCircuit, QuantumRegister
     c = counting_qubits
     n = oracle.num_qubits
     work = QuantumRegister(n, "search")

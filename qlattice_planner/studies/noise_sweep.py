@@ -21,7 +21,7 @@ import numpy as np
 from ..backends.emulated import success_probability
 from ..classical import enumerate_sequences
 from ..noise.budget import predicted_p_valid
-from ..noise.spec import NoiseSpec
+from ..noise.spec import DEFAULT_P1_RATIO, NoiseSpec
 from ..noise.stats import Verdict, from_trajectories, verdict, wilson, z_value
 from ..planning.bbht import optimal_iterations
 from ..quantum.oracle import Oracle, build_oracle
@@ -32,9 +32,6 @@ if TYPE_CHECKING:
 
 #: Default P2 grid: a log grid from 1e-5 to 1e-1.
 GRID_LOW, GRID_HIGH = 1e-5, 1e-1
-#: One-qubit error as a share of the two-qubit error on the P2 grid (typical of
-#: superconducting devices, whose one-qubit gates err about ten times less).
-DEFAULT_P1_RATIO = 0.1
 
 
 def log_grid(low: float = GRID_LOW, high: float = GRID_HIGH, per_decade: int = 2) -> list[float]:

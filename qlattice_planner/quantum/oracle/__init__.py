@@ -35,9 +35,22 @@ The modules, in the order a build runs them:
 - :mod:`.builder`  the ESOPs and gates, :class:`Oracle`, :func:`build_oracle`
 """
 
-from .builder import Gate, Oracle, build_oracle
+from typing import TYPE_CHECKING, Any
+
 from .layout import OracleLayout, UpdateKind, oracle_layout
 from .machine import StateMachine, cost_bounded_machine, encode, plain_machine
+
+if TYPE_CHECKING:
+    from .builder import Gate, Oracle, build_oracle
+
+
+def __getattr__(name: str) -> Any:
+    """The builder (and Qiskit with it) is imported when first asked for: the layout,
+    the machine and the emulators need no circuit."""
+    if name in ("Gate", "Oracle", "build_oracle"):
+        from . import builder
+        return getattr(builder, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = [
     "Gate",
