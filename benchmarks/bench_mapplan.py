@@ -31,13 +31,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from qlattice_planner.classical.lattice_astar import lattice_astar  # noqa: E402
-from qlattice_planner.lattice import Configuration, PrimitiveSet, make_primitive  # noqa: E402
+from qlattice_planner.lattice import PrimitiveSet, make_primitive  # noqa: E402
 from qlattice_planner.mapplan import MapPlanOptions, Pose2D, plan_on_map  # noqa: E402
+from qlattice_planner.mapplan.astar import plan_astar_on_map  # noqa: E402
 from qlattice_planner.mapplan.costtogo import grid_cost_to_go  # noqa: E402
-from qlattice_planner.mapplan.geometry import path_length_m, path_poses  # noqa: E402
 from qlattice_planner.mapplan.goals import goal_region  # noqa: E402
-from qlattice_planner.mapplan.motions import MoveTable  # noqa: E402
 from qlattice_planner.maps import load_map_yaml, load_movingai_map, load_scenarios, map_to_occupied  # noqa: E402
 from qlattice_planner.planning import PlannerConfig  # noqa: E402
 from qlattice_planner.scenario import config_dir, load_primitive_file  # noqa: E402
@@ -103,15 +101,11 @@ def run_pair(grid, prims, s, g, options, with_astar: bool) -> dict:
     sx, sy = grid.world_to_cell(s.x_m, s.y_m)
     out["dijkstra"] = float(h[sy, sx]) * grid.lattice_resolution_m
     if with_astar:
-        start = Configuration(sx, sy, prims.nearest_heading_class(s.yaw_rad) or 0)
-        t = time.perf_counter()
-        a = lattice_astar(MoveTable(grid.occupied, prims), start,
-                          region.configurations(len(prims.classes)), max_expansions=3_000_000)
-        out["astar_time"] = time.perf_counter() - t
-        out["astar_expansions"] = a.expansions
-        if a.found:
-            out["astar"] = path_length_m(path_poses(a.steps, start, prims, grid.lattice_resolution_m,
-                                                    grid.origin_xy_m, (s.x_m, s.y_m, s.yaw_rad)))
+        a = plan_astar_on_map(grid, s, g, options)   # the same lattice, options and smoother
+        out["astar_time"] = a.planning_time_s
+        out["astar_expansions"] = a.expansions or 0
+        if a.reached:
+            out["astar"] = a.length_m
     return out
 
 
@@ -166,7 +160,7 @@ def main(argv=None) -> int:
     maps = ["nav2_smoothers_world", "lse_arena"] if args.quick else args.maps.split(",")
     diff = load_primitive_file(NAV2 / SETS["diff"])
     print("Nav2 diff lattice (16 headings), depth 4, goal tolerance 0.25 m, nearest goal "
-          f"heading, candidate shots 16 (bbht), planning timeout 30 s; {pairs} seeded pairs "
+          f"heading, candidate shots 32 (bbht), planning timeout 30 s; {pairs} seeded pairs "
           "per band.\n")
     print(HEADER)
     for name in maps:

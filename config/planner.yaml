@@ -13,7 +13,8 @@
   ros__parameters:
     # lifecycle and interfaces
     autostart: true                   # configure and activate at start (false: lifecycle manager)
-    planner_id: GridBased             # ComputePathToPose planner_id accepted ("" also plans)
+    planner_id: GridBased             # ComputePathToPose planner_id of the Grover planner ("" also)
+    astar_planner_id: LatticeAStar    # planner_id of the classical lattice A* (same lattice)
     map_topic: map                    # OccupancyGrid: map_server map or global_costmap/costmap
     map_frame: map                    # frame of map, start and goal (no tf2 in this node)
     # the lattice
@@ -23,7 +24,9 @@
     lattice_resolution: 0.1           # lattice cell size (m), at least the map resolution
     occupied_threshold: 65            # map values >= this are occupied (0..100)
     allow_unknown: false              # unknown map cells (-1) free instead of occupied
-    robot_radius: 0.0                 # obstacle inflation radius (m)
+    robot_radius: 0.1                 # obstacle inflation radius (m); Nav2 costmap_2d's default
+    map_type: auto                    # occupancy | costmap (Nav2 costmap: inflated already, >= 99
+                                      # blocks, robot_radius not applied again) | auto (by values)
     cost_weight: 0.0                  # weight of map costs (values 1..occupied_threshold-1)
                                       # in primitive and path costs; 0.0: ignored
     start_class: ""                   # class of the start, "": nearest heading to the start yaw
@@ -34,8 +37,12 @@
                                       # yaw, always the nearest one (0.0: the nearest only)
     max_segments: 400                 # segments before a plan gives up
     planning_timeout: 5.0             # seconds per request, end to end, 0.0: no limit
+    smooth_path: true                 # Nav2-like smoother on the path, never into an obstacle
     # the quantum search
     backend: auto                     # auto | aer-statevector | aer-mps | aer-compiled | ideal
+    auto_emulator: ideal              # auto beyond gate level: ideal (marked set from the V/P
+                                      # tables, width from the layout, no synthesis) or
+                                      # aer-compiled (synthesised oracle run bit by bit)
     device: auto                      # CPU | GPU | auto (GPU when the installed Aer has one)
     iteration_policy: bbht            # bbht | counting | adaptive | fixed | optimal | schedule
     iterations: 1                     # Grover iterations of the 'fixed' policy

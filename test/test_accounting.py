@@ -64,14 +64,20 @@ def test_auto_chooses_by_circuit_width_and_says_why(paper):
     assert res.backend == "aer-statevector" and res.backend_requested == "auto"
     assert "fits gate_level_max_qubits" in res.backend_reason and res.fidelity == "gate-level"
     res = plan(paper, PlannerConfig(backend="auto", gate_level_max_qubits=17, seed=3))
-    assert res.backend == "aer-compiled" and "exceeds gate_level_max_qubits = 17" in \
+    assert res.backend == "ideal" and "exceeds gate_level_max_qubits = 17" in \
         res.backend_reason and res.fidelity == "emulated"
+    assert "marked set from the lattice's V/P tables" in res.backend_reason
+    # the width reported is the gate-level circuit's, from its layout (nothing synthesised)
+    assert res.circuit_qubits == oracle_layout(paper).num_qubits == 18
+    res = plan(paper, PlannerConfig(backend="auto", auto_emulator="aer-compiled",
+                                    gate_level_max_qubits=17, seed=3))
+    assert res.backend == "aer-compiled" and "run bit by bit" in res.backend_reason
 
 
 def test_auto_falls_back_to_the_emulator_when_gate_level_would_be_too_slow(paper):
     cfg = PlannerConfig(backend="auto", policy="fixed", iterations=5000, shots=10, seed=1)
     res = plan(paper, cfg, timeout_s=5.0)
-    assert res.backend == "aer-compiled" and "more than the time limit" in res.backend_reason
+    assert res.backend == "ideal" and "more than the time limit" in res.backend_reason
 
 
 def test_auto_keeps_gate_level_within_gate_level_max_seconds(paper):
@@ -85,7 +91,7 @@ def test_auto_keeps_gate_level_within_gate_level_max_seconds(paper):
     assert res.backend == "aer-statevector"
     res = plan(paper, PlannerConfig(backend="auto", policy="bbht", seed=3,
                                     gate_level_max_seconds=0.5 * worst))
-    assert res.backend == "aer-compiled" and res.fidelity == "emulated"
+    assert res.backend == "ideal" and res.fidelity == "emulated"
     assert "more than gate_level_max_seconds" in res.backend_reason, res.backend_reason
     res = plan(paper, PlannerConfig(backend="auto", policy="bbht", seed=3,
                                     gate_level_max_seconds=0.0))

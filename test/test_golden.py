@@ -71,6 +71,8 @@ CLI_CASES = {
     "map_plan_lse_auto_depth2": ["plan", "--map", LSE, "--start", "0.5,0.5,0", "--goal",
                                  "2.0,1.0", "--depth", "2", "--lattice-resolution", "0.25",
                                  "--seed", "4", "--timeout", "0"],
+    "map_astar_lse": ["astar", "--map", LSE, "--start", "0.5,0.5,0", "--goal", "3.4,2.4,1.57",
+                      "--robot-radius", "0.1", "--timeout", "0"],
 }
 
 

@@ -19,7 +19,6 @@ from qlattice_planner.mapplan import (
     trajectory_poses,
 )
 from qlattice_planner.mapplan.goals import goal_region
-from qlattice_planner.mapplan.motions import MoveTable
 from qlattice_planner.maps import load_map_yaml, load_movingai_map, map_to_occupied
 from qlattice_planner.planning import PlannerConfig
 from qlattice_planner.scenario import config_dir, load_primitive_file
@@ -84,7 +83,7 @@ def test_fixed_pairs_on_real_maps_reach_the_goal_collision_free(diff, map_file, 
     # never cheaper than the classical lattice optimum over the same primitives
     region = goal_region(grid, diff, g, options.goal_tolerance_m, 0.0)
     sx, sy = grid.world_to_cell(s.x_m, s.y_m)
-    best = lattice_astar(MoveTable(grid.occupied, diff),
+    best = lattice_astar(grid.occupied, diff,
                          Configuration(sx, sy, diff.nearest_heading_class(s.yaw_rad)),
                          region.configurations(len(diff.classes)))
     cost = sum(seg.cost for seg in result.segments)
@@ -208,12 +207,14 @@ def test_kinematically_unreachable_goal_answers_before_any_segment():
     assert "reachability check" in result.message
     assert not result.segments and result.oracle_calls == 0
     assert result.reachability_check.reachable is False
-    # without the check the segments find it out themselves (BBHT bounds, then the fallback)
+    # without the check the segments find it out themselves: no configuration the
+    # primitives reach from the start lowers the cost-to-go (every goal set is empty, so
+    # nothing is searched), then the exact fallback says there is no path
     slow = plan_on_map(grid, Pose2D(3.1, 0.6), Pose2D(0.6, 0.6),
                        MapPlanOptions(prims, depth=2, config=replace(config, backend="ideal"),
                                       reachability_check_max_configs=0))
     assert slow.status is MapPlanStatus.NO_VALID_PATH and slow.reachability_check is None
-    assert slow.oracle_calls > 0
+    assert "lattice cost-to-go is infinite" in slow.message and slow.fallbacks
 
 
 @pytest.mark.aer
@@ -224,7 +225,7 @@ def test_auto_segments_over_the_gate_level_time_are_emulated():
     map_data = load_map_yaml(DATA / "maps" / "lse_arena" / "lse_arena.yaml")
     grid = map_to_occupied(map_data, 0.25, robot_radius_m=RADIUS)
     s, g = Pose2D(0.4, 0.4), Pose2D(1.1, 0.9)
-    for seconds, expected in ((60.0, "aer-statevector"), (1e-9, "aer-compiled")):
+    for seconds, expected in ((60.0, "aer-statevector"), (1e-9, "ideal")):
         config = PlannerConfig(backend="auto", policy="bbht", shots=4, seed=2,
                                gate_level_max_seconds=seconds)
         result = plan_on_map(grid, s, g, MapPlanOptions(prims, depth=2, config=config))

@@ -18,7 +18,6 @@ from qlattice_planner.lattice import (
 )
 from qlattice_planner.mapplan import MapPlanOptions, MapPlanStatus, Pose2D, plan_on_map
 from qlattice_planner.mapplan.goals import goal_region
-from qlattice_planner.mapplan.motions import MoveTable
 from qlattice_planner.maps import map_to_occupied
 from qlattice_planner.maps.model import MapData
 from qlattice_planner.planning import PlannerConfig
@@ -70,7 +69,7 @@ def test_planner_reaches_whenever_lattice_astar_does_and_is_never_cheaper(proble
                                                   seed=seed))
     result = plan_on_map(grid, s, g, options)
     region = goal_region(grid, prims, g, 0.0, 0.0)
-    best = lattice_astar(MoveTable(grid.occupied, prims),
+    best = lattice_astar(grid.occupied, prims,
                          Configuration(start[0], start[1], prims.nearest_heading_class(start[2])),
                          region.configurations(4))
     if best.found:

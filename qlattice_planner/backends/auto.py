@@ -35,8 +35,15 @@ if TYPE_CHECKING:
 
 #: Registry names; ``auto`` picks one of the others per problem.
 BACKEND_NAMES = BackendName.values()
-#: What ``auto`` runs when the gate-level circuit is too wide (or too slow) for gate level.
-AUTO_EMULATOR = BackendName.COMPILED.value
+#: What ``auto`` runs by default when the gate-level circuit is too wide (or too slow) for
+#: gate level (``BackendLimits.emulator``; the ``auto_emulator`` parameter).
+AUTO_EMULATOR = BackendName.IDEAL.value
+#: The emulators ``auto`` may fall back to, and what each says it did.
+AUTO_EMULATORS = {
+    BackendName.IDEAL.value: "the marked set from the lattice's V/P tables, the circuit "
+                             "width from its register layout, nothing synthesised",
+    BackendName.COMPILED.value: "the synthesised oracle circuit run bit by bit on every input",
+}
 
 
 @dataclass(frozen=True)
@@ -59,6 +66,11 @@ class BackendLimits:
         Noise of the gate-level simulation (:mod:`qlattice_planner.noise.spec`).
     trajectories : int
         Noise trajectories of a noisy backend (the request's shots).
+    emulator : str
+        What ``auto`` runs when gate level is out of reach: ``ideal`` (the exact
+        Grover statistics of the marked set taken from the V/P tables; the
+        circuit's width from its layout) or ``aer-compiled`` (the synthesised
+        oracle run bit by bit). Both are emulations and say so.
     """
 
     max_qubits: int = 36
@@ -68,6 +80,7 @@ class BackendLimits:
     device: str = "CPU"
     noise_model: str = ""
     trajectories: int = 1000
+    emulator: str = AUTO_EMULATOR
 
     @cached_property
     def noise(self) -> NoiseSpec | None:
@@ -84,15 +97,16 @@ def choose_backend(circuit_qubits: int, limits: BackendLimits) -> tuple[str, str
     ``gate_level_max_qubits`` (and qiskit-aer is installed), else the emulator;
     returns (backend name, reason)."""
     limit = limits.gate_level_max_qubits
+    emulator = limits.emulator
+    emulated = f"emulated ({emulator}: {AUTO_EMULATORS[emulator]})"
     if circuit_qubits <= limit and not aer_installed():
-        return AUTO_EMULATOR, (f"the {circuit_qubits}-qubit circuit fits gate_level_max_qubits "
-                               f"= {limit}, but qiskit-aer is not installed: emulated "
-                               f"({AUTO_EMULATOR})")
+        return emulator, (f"the {circuit_qubits}-qubit circuit fits gate_level_max_qubits "
+                          f"= {limit}, but qiskit-aer is not installed: {emulated}")
     if circuit_qubits <= limit:
         return "aer-statevector", (f"the {circuit_qubits}-qubit circuit fits "
                                    f"gate_level_max_qubits = {limit}: gate-level statevector")
-    return AUTO_EMULATOR, (f"the {circuit_qubits}-qubit circuit exceeds gate_level_max_qubits = "
-                           f"{limit}: emulated ({AUTO_EMULATOR})")
+    return emulator, (f"the {circuit_qubits}-qubit circuit exceeds gate_level_max_qubits = "
+                      f"{limit}: {emulated}")
 
 
 def make_backend(name: str, scenario: Scenario, limits: BackendLimits,
@@ -147,7 +161,7 @@ def _noisy_backend(name: str, scenario: Scenario, limits: BackendLimits, spec: N
     from .aer import resolve_device
     from .noisy import make_noisy_backend
     chosen, reason = name, "requested"
-    if name in ("ideal", AUTO_EMULATOR):
+    if name in AUTO_EMULATORS:
         raise ValueError(f"backend {name} is emulated (no gates to put noise on): noise "
                          f"{spec.text} needs aer-statevector, aer-mps or auto")
     if name == "auto":
@@ -209,7 +223,8 @@ def budgeted_backend(backend: Backend, limits: BackendLimits, iterations: int | 
     """The backend with its estimate; ``auto`` falls back to the emulator when the
     gate-level choice would exceed the memory or time budget (a noisy run needs gate
     level, so it never falls back). Raises BudgetError otherwise."""
-    may_emulate = backend.requested == "auto" and backend.name != AUTO_EMULATOR and not backend.noisy
+    may_emulate = (backend.requested == "auto" and backend.name not in AUTO_EMULATORS
+                   and not backend.noisy)
     try:
         estimate = check_budget(backend, limits, iterations, timeout_s)
         if may_emulate:
@@ -218,8 +233,10 @@ def budgeted_backend(backend: Backend, limits: BackendLimits, iterations: int | 
     except BudgetError as exc:
         if not may_emulate:
             raise
-        fallback = make_backend(AUTO_EMULATOR, backend.scenario, limits,
+        emulator = limits.emulator
+        fallback = make_backend(emulator, backend.scenario, limits,
                                 getattr(backend, "oracle", None))
         fallback.requested = "auto"
-        fallback.reason = f"{backend.reason}, but {exc}; emulated ({AUTO_EMULATOR}) instead"
+        fallback.reason = (f"{backend.reason}, but {exc}; emulated ({emulator}: "
+                           f"{AUTO_EMULATORS[emulator]}) instead")
         return fallback, check_budget(fallback, limits, iterations, timeout_s)

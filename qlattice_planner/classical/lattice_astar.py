@@ -1,21 +1,38 @@
-"""Classical (x, y, class) lattice A* over a whole grid, no depth bound: the optimum
-that whole-map plans are measured against (benchmarks, tests).
+"""Classical (x, y, class) lattice A* over a whole grid: the reference planner.
 
-Successors come from :class:`~qlattice_planner.mapplan.motions.MoveTable` (the
-same validity rule as the oracle's tables). The heuristic is the Euclidean
-distance to the nearest goal cell times the least cost per cell of any moving
-primitive, which never overestimates, so the cost found is optimal.
+The same lattice, primitives, validity rule and costs as the Grover segments (a
+primitive is valid where every swept cell and its end cell lie inside the grid
+and are free, as in :func:`~qlattice_planner.lattice.build_tables`; it costs
+its primitive cost plus ``cost_weight`` times the traversal costs of its swept
+cells), no depth bound. It is the side-by-side reference of every whole-map
+benchmark row and the node's second planner (``LatticeAStar``).
+
+Efficiency: the successors of every class are precomputed once per grid as
+flat offsets into a padded free mask (:class:`SuccessorTable`), so one
+expansion is one numpy gather for all primitives of its class; the open list
+is a binary heap (``heapq``) and the closed set a dict.
+
+The heuristic is ``max(euclid, grid)``: the Euclidean distance to the nearest
+goal cell, and (optional) a grid cost-to-go in cells, each times the least
+cost per cell of any moving primitive. The caller scales a grid estimate so
+that it never exceeds a lattice path's length (e.g. a 16-connected distance
+divided by its metric error, see :mod:`qlattice_planner.mapplan.costtogo`);
+then the cost found is optimal up to the grid's discretisation, which the
+tests check against the exact lattice Dijkstra.
 """
 
 from __future__ import annotations
 
 import heapq
 import math
+import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
-from ..lattice import Configuration, MotionPrimitive
+from ..lattice import Configuration, MotionPrimitive, PrimitiveSet
 
 
 @dataclass(frozen=True)
@@ -31,6 +48,10 @@ class LatticePath:
         Each move with the configuration it starts from.
     end : Configuration or None
     expansions : int
+    stopped : str
+        Why the search stopped without a path ("" when it found one or proved
+        there is none): ``max_expansions`` or ``should_stop``.
+    time_s : float
     """
 
     found: bool
@@ -38,68 +59,234 @@ class LatticePath:
     steps: list[tuple[Configuration, MotionPrimitive]] = field(default_factory=list)
     end: Configuration | None = None
     expansions: int = 0
+    stopped: str = ""
+    time_s: float = 0.0
 
 
-def lattice_astar(moves, start: Configuration, goal_configs: np.ndarray,
-                  max_expansions: int = 5_000_000) -> LatticePath:
-    """Cheapest primitive sequence from ``start`` into ``goal_configs`` (classes, h, w)."""
+class SuccessorTable:
+    """Where every primitive is valid, as one bit mask per (class, cell), built once per
+    grid with numpy (every primitive is one AND of its swept cells' shifted free masks).
+
+    ``valid[c][i]`` has bit k set when primitive k of class c is valid at the cell
+    of flat index i, with cells on a padded grid (a border of ``pad`` blocked
+    cells): (x, y) is ``(y + pad) * stride + x + pad``. An expansion reads one
+    mask and looks its successors up in a table, so it costs no numpy call.
+    """
+
+    def __init__(self, occupied: np.ndarray, primitives: PrimitiveSet,
+                 cell_cost: np.ndarray | None = None, cost_weight: float = 0.0) -> None:
+        import array
+        occ = np.asarray(occupied, dtype=bool)
+        self.height, self.width = occ.shape
+        self.primitives = primitives
+        self.pad = pad = max(1, primitives.max_step_cells)
+        self.stride = stride = self.width + 2 * pad
+        free = np.zeros((self.height + 2 * pad, stride), dtype=bool)
+        free[pad:pad + self.height, pad:pad + self.width] = ~occ
+        self.free = free.ravel()
+        self.cost_flat: list[float] | None = None
+        #: the weighted cell costs on the padded grid (None without weights)
+        self.cost_flat_array: np.ndarray | None = None
+        if cell_cost is not None and cost_weight > 0:
+            cost_pad = np.zeros(free.shape)
+            cost_pad[pad:pad + self.height, pad:pad + self.width] = cell_cost
+            self.cost_flat_array = cost_pad.ravel()
+            self.cost_flat = self.cost_flat_array.tolist()
+        self.cost_weight = float(cost_weight)
+        n = self.free.size
+        inside = np.zeros(free.shape, dtype=bool)
+        inside[pad:pad + self.height, pad:pad + self.width] = True
+        inside = inside.ravel()
+        widest = max((len(p) for p in primitives.by_class), default=0)
+        dtype = np.uint8 if widest <= 8 else np.uint16 if widest <= 16 else np.uint32
+        self._dtype = dtype
+        self.valid: list = []
+        #: (classes, cells) bit masks, for vectorised reads (:meth:`bits_at`)
+        self.bits = np.zeros((len(primitives.by_class), n), dtype=dtype)
+        #: per (class, primitive slot): dx, dy, end class, base cost, cell/end extent
+        k_max = max(widest, 1)
+        shape = (len(primitives.by_class), k_max)
+        self.move_dx = np.zeros(shape, dtype=np.int64)
+        self.move_dy = np.zeros(shape, dtype=np.int64)
+        self.move_end = np.zeros(shape, dtype=np.int64)
+        self.move_cost = np.zeros(shape, dtype=np.float64)
+        self.move_box = np.zeros(shape + (4,), dtype=np.int64)
+        #: per class and primitive: (min dx, min dy, max dx, max dy) of its cells and end
+        self.extents: list[list[tuple[int, int, int, int]]] = []
+        #: per class and mask: the (end offset, end class, base cost, primitive, cell offsets)
+        #: of the primitives whose bit is set
+        self.moves: list[Any] = []
+        for c, prims in enumerate(primitives.by_class):
+            bits = self.bits[c]
+            entries = []
+            for k, p in enumerate(prims):
+                # build_tables' rule: every swept cell free, the end cell inside the grid
+                ok = np.roll(inside, -(p.dy * stride + p.dx))
+                for cx, cy in p.cells:
+                    ok &= np.roll(self.free, -(cy * stride + cx))
+                bits |= (ok.astype(dtype) << k)
+                self.move_dx[c, k], self.move_dy[c, k] = p.dx, p.dy
+                self.move_end[c, k], self.move_cost[c, k] = p.end_class, p.cost
+                self.move_box[c, k] = _extent(p)
+                entries.append((p.dy * stride + p.dx, p.end_class, float(p.cost), p,
+                                tuple(cy * stride + cx for cx, cy in p.cells)))
+            self.valid.append(bits.tobytes() if dtype == np.uint8 else
+                              array.array({np.uint16: "H", np.uint32: "I"}[dtype], bits.tobytes()))
+            self.extents.append([_extent(p) for p in prims])
+            self.moves.append([tuple(e for k, e in enumerate(entries) if m >> k & 1)
+                               for m in range(1 << len(prims))] if len(prims) <= 12 else [])
+            if len(prims) > 12:  # too many for a table of masks: decoded bit by bit
+                self.moves[-1] = _MaskDecoder(entries)
+
+    def index(self, x: int, y: int) -> int:
+        return (y + self.pad) * self.stride + x + self.pad
+
+    def valid_bits(self, c: int) -> np.ndarray:
+        """The bit masks of class c over the padded cells."""
+        return self.bits[c]
+
+    def move_mask(self, index: np.ndarray, classes: np.ndarray) -> np.ndarray:
+        """bool (states, slots): primitive slot k of each state's class is valid there."""
+        bits = self.bits[classes, index].astype(np.int64)
+        return ((bits[:, None] >> np.arange(self.move_dx.shape[1])[None, :]) & 1) == 1
+
+    def cell(self, index: int) -> tuple[int, int]:
+        y, x = divmod(index, self.stride)
+        return x - self.pad, y - self.pad
+
+    def successors(self, index: int, c: int) -> list[tuple[int, int, float, MotionPrimitive]]:
+        """(cell index, class, cost, primitive) of every primitive valid at (index, c)."""
+        out = []
+        costs = self.cost_flat
+        for off, c2, base, prim, cells in self.moves[c][self.valid[c][index]]:
+            if costs is not None:
+                base += self.cost_weight * sum(costs[index + o] for o in cells)
+            out.append((index + off, c2, base, prim))
+        return out
+
+
+def _extent(prim: MotionPrimitive) -> tuple[int, int, int, int]:
+    """(min dx, min dy, max dx, max dy) of a primitive's swept cells, end and start."""
+    cells = tuple(prim.cells) + ((prim.dx, prim.dy), (0, 0))
+    xs, ys = [c[0] for c in cells], [c[1] for c in cells]
+    return min(xs), min(ys), max(xs), max(ys)
+
+
+class _MaskDecoder:
+    """The successor entries of a bit mask, for classes with too many primitives for a table."""
+
+    def __init__(self, entries: list[tuple]) -> None:
+        self.entries = entries
+
+    def __getitem__(self, mask: int) -> tuple:
+        return tuple(e for k, e in enumerate(self.entries) if mask >> k & 1)
+
+
+def cost_per_cell(primitives: PrimitiveSet) -> float:
+    """The least cost per cell of displacement of any moving primitive (heuristic scale)."""
+    ratios = [p.cost / p.length_cells for p in primitives if p.length_cells > 0]
+    return min(ratios) if ratios else 0.0
+
+
+def euclidean_to_goal(goal_cells: np.ndarray) -> np.ndarray:
+    """Distance (cells) from every cell centre to the nearest goal cell centre."""
+    from scipy.ndimage import distance_transform_edt
+    goal_cells = np.asarray(goal_cells, dtype=bool)
+    if not goal_cells.any():
+        return np.full(goal_cells.shape, np.inf)
+    return np.asarray(distance_transform_edt(~goal_cells), dtype=np.float64)
+
+
+def lattice_astar(occupied: np.ndarray | SuccessorTable, primitives: PrimitiveSet | None,
+                  start: Configuration, goal_configs: np.ndarray, *,
+                  heuristic: np.ndarray | None = None, cell_cost: np.ndarray | None = None,
+                  cost_weight: float = 0.0, max_expansions: int = 5_000_000,
+                  should_stop: Callable[[], bool] | None = None) -> LatticePath:
+    """Cheapest primitive sequence from ``start`` into ``goal_configs`` (classes, h, w).
+
+    Parameters
+    ----------
+    occupied : bool (height, width) or SuccessorTable
+        C_obs of the lattice grid, or a table built on it before (reused).
+    primitives : PrimitiveSet (None when a table is given)
+    heuristic : float (height, width), optional
+        A lower bound of the cost-to-go in cells (scaled by the caller); the
+        Euclidean distance to the goal is used where it is larger.
+    should_stop : callable, optional
+        Polled every 1000 expansions (timeouts, cancels).
+    """
+    t0 = time.perf_counter()
+    table = occupied if isinstance(occupied, SuccessorTable) else \
+        SuccessorTable(occupied, primitives, cell_cost, cost_weight)  # type: ignore[arg-type]
     goal_configs = np.asarray(goal_configs, dtype=bool)
-    n_classes, height, width = goal_configs.shape
-    gy, gx = np.nonzero(goal_configs.any(axis=0))
-    if len(gx) == 0:
-        return LatticePath(False, math.inf)
-    ratios = [p.cost / p.length_cells for p in moves.primitives if p.length_cells > 0]
-    ratio = min(ratios) if ratios else 0.0
-    goal_pts = np.stack([gx, gy], axis=1).astype(float)
+    goal_cells = np.asarray(goal_configs.any(axis=0), dtype=bool)
+    if not goal_cells.any() or table.free[table.index(start.x, start.y)] == 0:
+        return LatticePath(False, math.inf, time_s=time.perf_counter() - t0)
+    ratio = cost_per_cell(table.primitives)
+    lower = euclidean_to_goal(goal_cells)
+    if heuristic is not None:
+        lower = np.maximum(lower, np.where(np.isfinite(heuristic), heuristic, np.inf))
+    h_pad = np.full((table.height + 2 * table.pad, table.stride), np.inf)
+    h_pad[table.pad:table.pad + table.height, table.pad:table.pad + table.width] = lower * ratio
+    h_flat = h_pad.ravel().tolist()
+    n_cells = len(h_flat)
+    goals = {c * n_cells + table.index(int(x), int(y))
+             for c, y, x in zip(*np.nonzero(goal_configs))}
+    return _search(table, start, goals, h_flat, n_cells, max_expansions, should_stop, t0)
 
-    h_cache: dict[tuple[int, int], float] = {}
 
-    def heuristic(x: int, y: int) -> float:
-        key = (x, y)
-        if key not in h_cache:
-            d = np.hypot(goal_pts[:, 0] - x, goal_pts[:, 1] - y).min()
-            h_cache[key] = ratio * float(d)
-        return h_cache[key]
-
-    table = moves.by_class
-    succ = [[(m.primitive, m.valid, m.cost) for m in class_moves] for class_moves in table]
-    s0 = (start.x, start.y, start.c)
+def _search(table: SuccessorTable, start: Configuration, goals: set[int], h_flat: list[float],
+            n_cells: int, max_expansions: int, should_stop: Callable[[], bool] | None,
+            t0: float) -> LatticePath:
+    s0 = start.c * n_cells + table.index(start.x, start.y)
     best = {s0: 0.0}
-    parent: dict[tuple[int, int, int], tuple[tuple[int, int, int], MotionPrimitive]] = {}
-    heap = [(heuristic(start.x, start.y), 0.0, s0)]
-    closed: set[tuple[int, int, int]] = set()
+    parent: dict[int, tuple[int, MotionPrimitive]] = {}
+    heap = [(h_flat[s0 % n_cells], 0.0, s0)]
+    valid, moves, costs, weight = table.valid, table.moves, table.cost_flat, table.cost_weight
+    push, pop = heapq.heappush, heapq.heappop
     expansions = 0
+    stopped = ""
     while heap:
-        _, g, s = heapq.heappop(heap)
-        if s in closed:
+        _, neg_g, s = pop(heap)
+        g = -neg_g
+        if g > best[s] + 1e-12:  # a stale entry: s was reached cheaper since
             continue
-        closed.add(s)
-        x, y, c = s
-        if goal_configs[c, y, x]:
-            return _unwind(s, parent, g, expansions)
+        if s in goals:
+            return _unwind(table, s, parent, g, expansions, n_cells, t0)
         expansions += 1
         if expansions > max_expansions:
+            stopped = "max_expansions"
             break
-        for prim, valid, cost in succ[c]:
-            if not valid[y, x]:
-                continue
-            t = (x + prim.dx, y + prim.dy, prim.end_class)
-            if t in closed:
-                continue
-            ng = g + float(cost[y, x])
+        if should_stop is not None and expansions % 1000 == 0 and should_stop():
+            stopped = "should_stop"
+            break
+        c, i = divmod(s, n_cells)
+        for off, c2, cost, prim, cells in moves[c][valid[c][i]]:
+            if costs is not None:
+                cost += weight * sum(costs[i + o] for o in cells)
+            j = i + off
+            t = c2 * n_cells + j
+            ng = g + cost
             if ng < best.get(t, math.inf) - 1e-12:
                 best[t] = ng
                 parent[t] = (s, prim)
-                heapq.heappush(heap, (ng + heuristic(t[0], t[1]), ng, t))
-    return LatticePath(False, math.inf, expansions=expansions)
+                push(heap, (ng + h_flat[j], -ng, t))
+    return LatticePath(False, math.inf, expansions=expansions, stopped=stopped,
+                       time_s=time.perf_counter() - t0)
 
 
-def _unwind(s, parent, cost: float, expansions: int) -> LatticePath:
+def _unwind(table: SuccessorTable, s: int, parent: dict[int, tuple[int, MotionPrimitive]],
+            cost: float, expansions: int, n_cells: int, t0: float) -> LatticePath:
+    def conf(state: int) -> Configuration:
+        c, i = divmod(state, n_cells)
+        x, y = table.cell(i)
+        return Configuration(x, y, c)
+
     steps = []
-    end = Configuration(*s)
+    end = conf(s)
     while s in parent:
         prev, prim = parent[s]
-        steps.append((Configuration(*prev), prim))
+        steps.append((conf(prev), prim))
         s = prev
     steps.reverse()
-    return LatticePath(True, cost, steps, end, expansions)
+    return LatticePath(True, cost, steps, end, expansions, time_s=time.perf_counter() - t0)

@@ -22,7 +22,8 @@ def _noise_model(args: argparse.Namespace) -> str:
 
 def planner_config(args: argparse.Namespace) -> PlannerConfig:
     """The PlannerConfig of ``plan`` and ``sweep`` options."""
-    return PlannerConfig(backend=args.backend, policy=args.policy, iterations=args.iterations,
+    return PlannerConfig(backend=args.backend, auto_emulator=args.auto_emulator,
+                         policy=args.policy, iterations=args.iterations,
                          schedule=tuple(args.schedule), shots=args.shots,
                          seed=None if args.seed is None or args.seed < 0 else args.seed,
                          max_attempts=args.max_attempts, max_qubits=args.max_qubits,
@@ -37,6 +38,7 @@ def backend_options(p: argparse.ArgumentParser) -> None:
     (:mod:`qlattice_planner.params.schema`), defaults from config/planner.yaml."""
     param_option(p, "--backend", "backend",
                  help="auto: gate-level statevector up to --gate-level-max-qubits, else emulated")
+    param_option(p, "--auto-emulator", "auto_emulator")
     param_option(p, "--shots", "shots")
     param_option(p, "--seed", "seed", help="-1: random")
     param_option(p, "--device", "device")

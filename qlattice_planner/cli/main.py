@@ -55,7 +55,7 @@ def main(argv: list[str] | None = None) -> int:
     argv = join_negative_values(list(sys.argv[1:] if argv is None else argv))
     try:
         args = build_parser().parse_args(argv)
-        if args.command == "plan" and args.map is not None:
+        if args.command in ("plan", "astar") and args.map is not None:
             from .map_plan import cmd_plan_map
             return cmd_plan_map(args)
         scenario = load_scenario(args.scenario or default_scenario_path())

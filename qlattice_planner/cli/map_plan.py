@@ -1,4 +1,8 @@
-"""``qlattice-plan plan --map``: whole-map plans from the command line.
+"""``qlattice-plan plan --map`` and ``astar --map``: whole-map plans from the command line.
+
+``plan --map`` plans with the Grover segments, ``astar --map`` with the classical
+lattice A* on the same lattice; both print the same JSON shape (``planner``
+names which ran).
 
 Start and goal are ``X,Y[,YAW]``: metres and radians in the map
 frame for map_server yaml maps (a negative value may follow the flag directly:
@@ -14,12 +18,16 @@ import argparse
 import math
 import statistics
 import sys
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..mapplan import MapPlanError, MapPlanOptions, MapPlanResult, Pose2D, ResolutionPolicy, plan_on_map
-from ..maps import MapError, load_map_yaml, load_movingai_map, map_to_occupied
+from ..maps import MapError, lattice_grid, load_map_yaml, load_movingai_map
+from ..maps.lattice_builder import LatticeGrid
+from ..maps.model import MapData
 from ..params import config_dir, default
+from ..planning import PlannerConfig
 from ..results import ErrorCode
 from ..scenario import load_primitive_file
 from .args import check_written, param_option, plot_file, positive_float
@@ -53,6 +61,7 @@ def add_map_plan_args(p: argparse.ArgumentParser) -> None:
                    help="lattice cell size in metres (default lattice_resolution, at least "
                         "the map resolution)")
     param_option(g, "--robot-radius", "robot_radius")
+    param_option(g, "--map-type", "map_type")
     param_option(g, "--occupied-threshold", "occupied_threshold")
     param_option(g, "--allow-unknown", "allow_unknown")
     param_option(g, "--goal-tolerance", "goal_tolerance")
@@ -60,6 +69,8 @@ def add_map_plan_args(p: argparse.ArgumentParser) -> None:
     param_option(g, "--depth", "depth", help="primitive steps of each Grover segment")
     param_option(g, "--max-segments", "max_segments")
     param_option(g, "--cost-weight", "cost_weight")
+    g.add_argument("--no-smooth", action="store_true",
+                   help="keep the primitives' own poses (smooth_path: false)")
     g.add_argument("--resolution-policy", choices=[r.value for r in ResolutionPolicy],
                    default=ResolutionPolicy.RESCALE.value,
                    help="a Nav2 file made for another cell size: rescale (warn) or refuse")
@@ -112,53 +123,85 @@ class _Progress:
             self.bar.close()
 
 
+def default_grid(map_data: MapData, **overrides) -> tuple[LatticeGrid, list[str]]:
+    """The lattice grid of a map with the defaults of config/planner.yaml (``overrides``:
+    lattice_resolution, occupied_threshold, allow_unknown, robot_radius, map_type) and
+    the note on how the map was read."""
+    v = {k: default(k) for k in ("lattice_resolution", "occupied_threshold", "allow_unknown",
+                                 "robot_radius", "map_type")}
+    v.update({k: val for k, val in overrides.items() if val is not None})
+    res = float(v["lattice_resolution"])   # a given resolution finer than the map's is refused
+    if overrides.get("lattice_resolution") is None:
+        res = max(res, map_data.resolution_m)
+    grid, note = lattice_grid(map_data, res, v["occupied_threshold"], v["allow_unknown"],
+                              v["robot_radius"], v["map_type"])
+    return grid, [note] if note else []
+
+
+def default_options(**overrides) -> MapPlanOptions:
+    """MapPlanOptions of the defaults of config/planner.yaml (primitives, planner config,
+    planning_timeout included); ``overrides`` replace fields."""
+    prims = load_primitive_file(config_dir() / default("primitives_file"))
+    timeout = float(default("planning_timeout")) or None
+    options = MapPlanOptions(prims, config=PlannerConfig(), timeout_s=timeout)
+    return replace(options, **overrides) if overrides else options
+
+
 def _request(args: argparse.Namespace):
-    """The map, its lattice grid, start, goal and plan options of ``plan --map``."""
+    """The map, its lattice grid, start, goal and plan options of ``plan --map`` /
+    ``astar --map``, and the notes on how the map was read."""
     if args.start is None or args.goal is None:
-        raise UsageError("plan --map needs --start and --goal")
+        raise UsageError(f"{args.command} --map needs --start and --goal")
     if args.scenario is not None:
-        raise UsageError("plan --map takes no scenario file")
+        raise UsageError(f"{args.command} --map takes no scenario file")
     try:
         map_data, movingai = _load(args.map)
         prim_path = args.primitives or (config_dir() / default("primitives_file"))
         prims = load_primitive_file(prim_path)
-        res = args.lattice_resolution
-        if res is None:
-            res = max(float(default("lattice_resolution")), map_data.resolution_m)
-        grid = map_to_occupied(map_data, res, args.occupied_threshold, args.allow_unknown,
-                               args.robot_radius)
+        grid, notes = default_grid(map_data, lattice_resolution=args.lattice_resolution,
+                                   occupied_threshold=args.occupied_threshold,
+                                   allow_unknown=args.allow_unknown,
+                                   robot_radius=args.robot_radius, map_type=args.map_type)
         start = _to_pose(args.start, movingai, map_data.height)
         goal = _to_pose(args.goal, movingai, map_data.height)
-        timeout = args.timeout or None   # plan's --timeout (planning_timeout), 0: none
-        options = MapPlanOptions(prims, depth=args.depth, config=planner_config(args),
+        timeout = args.timeout or None   # --timeout (planning_timeout), 0: none
+        config = planner_config(args) if args.command == "plan" else PlannerConfig()
+        options = MapPlanOptions(prims, depth=args.depth, config=config,
                                  goal_tolerance_m=args.goal_tolerance,
                                  goal_yaw_tolerance_rad=args.goal_yaw_tolerance,
                                  max_segments=args.max_segments, timeout_s=timeout,
                                  cost_weight=args.cost_weight,
                                  lattice_fallback=not args.no_lattice_fallback,
-                                 resolution_policy=args.resolution_policy)
+                                 resolution_policy=args.resolution_policy,
+                                 smooth=not args.no_smooth)
     except MapError as exc:
         raise UsageError(str(exc)) from None
     except MapPlanError as exc:
         raise UsageError(f"{exc.code}: {exc.message}") from None
-    return map_data, grid, start, goal, options
+    return map_data, grid, start, goal, options, notes
 
 
 def cmd_plan_map(args: argparse.Namespace) -> int:
-    """Run ``plan --map``."""
-    map_data, grid, start, goal, options = _request(args)
-    bar = _Progress(sys.stderr.isatty() and not args.json)
+    """Run ``plan --map`` (Grover segments) or ``astar --map`` (lattice A*)."""
+    map_data, grid, start, goal, options, notes = _request(args)
+    bar = _Progress(sys.stderr.isatty() and not args.json and args.command == "plan")
     try:
-        result = plan_on_map(grid, start, goal, options, progress=bar)
+        if args.command == "astar":
+            from ..mapplan.astar import plan_astar_on_map
+            result = plan_astar_on_map(grid, start, goal, options)
+        else:
+            result = plan_on_map(grid, start, goal, options, progress=bar)
     except MapPlanError as exc:
         raise UsageError(f"{exc.code}: {exc.message}") from None
     finally:
         bar.close()
+    if notes:
+        result = replace(result, warnings=tuple(notes) + result.warnings)
     if args.plot is not None:
         from ..plots.map_plan import plot_map_plan
         plot_map_plan(map_data, grid, result, args.plot, start=(start.x_m, start.y_m),
                       goal=(goal.x_m, goal.y_m),
-                      title=f"{args.map.name}: {result.status.value}, "
+                      title=f"{args.map.name}: {result.planner.value} {result.status.value}, "
                             f"{len(result.segments)} segments, {result.length_m:.2f} m")
         check_written(args.plot)
     if args.json:
@@ -174,6 +217,14 @@ def _print_plan(result: MapPlanResult) -> None:
     acc, t = result.accounting, result.times
     widths = [s.circuit_qubits for s in result.segments]
     print(f"{result.status.value}: {result.message}")
+    if result.expansions is not None:
+        print(f"  lattice A* (classical): path {result.length_m:.2f} m ({len(result.path)} "
+              f"poses), cost {result.cost:.2f} cells, {result.expansions} expansions, "
+              f"lattice {result.lattice_resolution_m:g} m")
+        print(f"  time {t.total_s:.3f} s (cost-to-go heuristic {t.cost_to_go_s:.3f} s)")
+        for w in result.warnings:
+            print(f"  warning: {w}")
+        return
     print(f"  {len(result.segments)} segments, path {result.length_m:.2f} m "
           f"({len(result.path)} poses), backend {result.backend}, policy {result.policy}, "
           f"depth {result.depth}, lattice {result.lattice_resolution_m:g} m")

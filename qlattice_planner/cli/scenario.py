@@ -153,6 +153,12 @@ def plan_options(p: argparse.ArgumentParser) -> None:
     add_map_plan_args(p)
 
 
+def astar_options(p: argparse.ArgumentParser) -> None:
+    param_option(p, "--timeout", "planning_timeout",
+                 help="seconds (with --map: the search stops there, TIMEOUT), 0: no limit")
+    add_map_plan_args(p)
+
+
 def sweep_options(p: argparse.ArgumentParser) -> None:
     backend_options(p)
     p.add_argument("--iterations", dest="iterations_range", type=int_range,
@@ -167,8 +173,8 @@ COMMANDS: dict[str, tuple[Callable[[Scenario, argparse.Namespace], int], str,
                           Callable[[argparse.ArgumentParser], None] | None]] = {
     "solutions": (cmd_solutions, "enumerate every valid code sequence (classical reference)",
                   None),
-    "astar": (cmd_astar, "cheapest trajectory by A* within the depth (classical reference)",
-              None),
+    "astar": (cmd_astar, "cheapest trajectory by A* within the depth (classical reference); "
+              "with --map: the classical lattice A* across a whole map", astar_options),
     "plan": (cmd_plan, "plan a trajectory by Grover search", plan_options),
     "sweep": (cmd_sweep, "valid shots per Grover iteration count, against the sin^2 law",
               sweep_options),

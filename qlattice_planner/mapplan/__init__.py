@@ -7,14 +7,17 @@
 - :mod:`.planner`   :func:`plan_on_map`, the segment loop
 - :mod:`.geometry`  path poses in metres from the primitives' own geometry
 - :mod:`.report`    per run / segment / plan reports, ``to_dict`` for JSON
-- :mod:`.motions`   per-primitive validity over a whole grid (lattice A*, fallback)
+- :mod:`.motions`   per-primitive validity over a whole grid (lattice A*, reach, fallback)
+- :mod:`.potential` the cost-to-go the segments descend (grid, final approach, lattice)
+- :mod:`.smoother`  Nav2's path smoother, never into an obstacle
+- :mod:`.astar`     :func:`plan_astar_on_map`, the classical lattice A* beside the segments
 
 May import: results, params, lattice, maps, scenario, classical, quantum, noise, backends,
     planning
 """
 
 from .geometry import path_length_m, path_poses, trajectory_poses
-from .options import MapPlanError, MapPlanOptions, Pose2D, ProgressInfo, ResolutionPolicy
+from .options import MapPlanError, MapPlanOptions, PlannerKind, Pose2D, ProgressInfo, ResolutionPolicy
 from .planner import plan_on_map
 from .report import (
     Fallback,
@@ -27,6 +30,6 @@ from .report import (
 )
 
 __all__ = ["Fallback", "MapPlanError", "MapPlanOptions", "MapPlanResult", "MapPlanStatus",
-           "MapPlanTimes", "Pose2D", "ProgressInfo", "ReachabilityCheck", "ResolutionPolicy",
+           "MapPlanTimes", "PlannerKind", "Pose2D", "ProgressInfo", "ReachabilityCheck", "ResolutionPolicy",
            "RunReport", "SegmentReport", "path_length_m", "path_poses", "plan_on_map",
            "trajectory_poses"]

@@ -27,6 +27,13 @@ class Pose2D:
             raise ValueError(f"pose must hold finite numbers, got {self}")
 
 
+class PlannerKind(str, Enum):
+    """Which planner plans a request (the node's planner ids name them)."""
+
+    GROVER = "grover-segments"      #: receding-horizon Grover segments (:func:`plan_on_map`)
+    LATTICE_ASTAR = "lattice-astar"  #: the classical lattice A* (:func:`plan_astar_on_map`)
+
+
 class ResolutionPolicy(str, Enum):
     """What to do when a primitive file was made for another cell size than the lattice's."""
 
@@ -83,6 +90,12 @@ class MapPlanOptions:
     start_class : int or None
         Class of the start; None: the heading nearest the start yaw (heading
         lattices; without a yaw the heading toward the goal), else class 0.
+    smooth : bool
+        Smooth the path (:mod:`.smoother`, Nav2's smoother; ``smooth_path``).
+    final_approach_m : float
+        Within this grid distance of the goal the segments descend the exact
+        lattice cost-to-go of a box around the goal (classical, reported;
+        :mod:`.potential`), so they arrive at the goal heading; 0: never.
     """
 
     primitives: PrimitiveSet
@@ -96,8 +109,10 @@ class MapPlanOptions:
     lattice_fallback: bool = True
     resolution_policy: ResolutionPolicy = ResolutionPolicy.RESCALE
     start_class: int | None = None
-    candidate_shots: int = 16
+    candidate_shots: int = 32
     reachability_check_max_configs: int = 250_000
+    smooth: bool = field(default_factory=lambda: default("smooth_path"))
+    final_approach_m: float = 1.5
 
     #: Fields checked by the node parameter they come from.
     PARAMETER_OF: ClassVar[dict[str, str]] = {

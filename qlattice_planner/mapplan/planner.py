@@ -34,15 +34,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..classical.lattice_astar import cost_per_cell
 from ..lattice import Configuration, MotionPrimitive, PrimitiveSet, Trajectory
 from ..maps.lattice_builder import LatticeGrid
 from ..planning import IterationPolicy
 from ..results import ErrorCode
-from .costtogo import descent_directions, grid_cost_to_go, lattice_cost_to_go
+from .costtogo import grid_lattice_cost_to_go, request_cost_to_go
 from .geometry import path_length_m, path_poses
 from .goals import GoalRegion, cell_of, goal_region, start_class
-from .motions import MoveTable
+from .motions import successor_table
 from .options import MapPlanError, MapPlanOptions, Pose2D, ProgressInfo, ResolutionPolicy
+from .potential import LocalCostToGo, Potential, approach_cost_to_go, terminal_costs
 from .report import (
     Fallback,
     MapPlanResult,
@@ -57,70 +59,28 @@ from .segment import (
     SearchOutcome,
     SegmentStopError,
     Window,
-    cell_goals,
-    config_goals,
     make_window,
     margins,
     orient_classes,
     register_formula_qubits,
+    route_ladder,
     search_segment,
 )
-
-#: Weight of the heading misalignment of a segment end (cells per radian).
-ALIGNMENT_CELLS_PER_RAD = 1.0
+from .smoother import smooth_path
 
 
-class _Potential:
-    """The cost-to-go in use: the grid estimate h[y, x] or the lattice one h[c, y, x]."""
-
-    def __init__(self, grid_h: np.ndarray) -> None:
-        self.grid_h = grid_h
-        self.lattice_h: np.ndarray | None = None
-        self._descent: np.ndarray | None = None
-
-    def alignment(self, primitives: PrimitiveSet, win: Window) -> np.ndarray | None:
-        """(classes, h, w) of each class heading's angle to the grid descent direction
-        (rad, 0 where undefined); None without headings or with the lattice h."""
-        if not primitives.has_headings or self.lattice_h is not None:
-            return None
-        if self._descent is None:
-            self._descent = descent_directions(self.grid_h)
-        ox, oy = win.offset
-        part = self._descent[oy:oy + win.grid.height, ox:ox + win.grid.width]
-        headings = np.asarray(primitives.class_headings_rad)[:, None, None]
-        gap = np.abs(np.remainder(headings - part[None] + np.pi, 2 * np.pi) - np.pi)
-        return np.where(np.isnan(gap), 0.0, gap)
-
-    @property
-    def kind(self) -> str:
-        return "grid" if self.lattice_h is None else "lattice"
-
-    def at(self, conf: Configuration) -> float:
-        if self.lattice_h is None:
-            return float(self.grid_h[conf.y, conf.x])
-        return float(self.lattice_h[conf.c, conf.y, conf.x])
-
-    def window(self, win: Window, num_classes: int) -> np.ndarray:
-        """(classes, height, width) of the window."""
-        ox, oy = win.offset
-        h, w = win.grid.height, win.grid.width
-        if self.lattice_h is None:
-            part = self.grid_h[oy:oy + h, ox:ox + w]
-            return np.broadcast_to(part, (num_classes, h, w))
-        return self.lattice_h[:, oy:oy + h, ox:ox + w]
-
-
-def _region_goals(region: GoalRegion, win: Window) -> tuple:
+def _region_goals(region: GoalRegion, win: Window) -> np.ndarray | None:
+    """bool (classes, h, w): the goal region's configurations a segment can end in."""
     ox, oy = win.offset
     cells = region.cells[oy:oy + win.grid.height, ox:ox + win.grid.width]
     if not cells.any():
-        return ()
-    if region.heading_free:
-        return cell_goals(cells)
+        return None
     mask = np.zeros((len(win.scenario.lattice.classes),) + cells.shape, dtype=bool)
     for c in region.classes:
         mask[c] = cells
-    return config_goals(mask)
+    if win.ends is not None:
+        mask &= win.ends
+    return mask if mask.any() else None
 
 
 def _conf_list(primitives: PrimitiveSet, conf: Configuration) -> list:
@@ -129,45 +89,61 @@ def _conf_list(primitives: PrimitiveSet, conf: Configuration) -> list:
     return [conf.x, conf.y, name]
 
 
-def _segment_problem(grid: LatticeGrid, prims: PrimitiveSet, options: MapPlanOptions, potential: _Potential,
-                     region: GoalRegion, cur: Configuration, depth: int, level: int,
-                     adaptive: bool, orienting: bool, goal_yaw: float | None,
-                     name: str) -> tuple[Window, np.ndarray, list[GoalSet]]:
+def _segment_problem(planner: _MapPlanner, cur: Configuration, depth: int,
+                     orienting: bool, name: str) -> tuple[Window, np.ndarray, list[GoalSet]]:
     """The window of a segment of ``depth`` steps from ``cur``, the terminal cost T of
-    its configurations and the goal sets to try (see :mod:`.segment`)."""
+    its configurations and the goal sets to try (see :mod:`.segment`); every goal set
+    holds only configurations some sequence of the segment ends in."""
+    prims, options, potential = planner.prims, planner.options, planner.potential
+    region = planner.fixed.region
     num_classes = len(prims.classes)
-    win = make_window(grid, prims, cur, depth, options.cost_weight, name)
-    phi = potential.window(win, num_classes)
-    align = potential.alignment(prims, win)
+    win = make_window(planner.grid, prims, cur, depth, options.cost_weight, name, planner.table)
     ox, oy = win.offset
     cells = region.cells[oy:oy + win.grid.height, ox:ox + win.grid.width]
-    # T: the cost-to-go plus (grid estimate, heading lattices) the turn still needed
-    # toward the descent of h, at the rotation cost of 1 cell/rad (none on goal cells)
-    terminal = np.array(phi, dtype=np.float64)
-    if align is not None:
-        terminal += ALIGNMENT_CELLS_PER_RAD * align * ~cells[None]
+    terminal = terminal_costs(potential, prims, win, cells, planner.goal.yaw_rad, region.classes)
     ws = win.scenario.start
     t_cur = float(terminal[ws.c, ws.y, ws.x])
+    ends = win.ends if win.ends is not None else np.ones(terminal.shape, dtype=bool)
     goal_sets: list[GoalSet] = []
     region_goals = _region_goals(region, win)
-    if region_goals:
+    if region_goals is not None:
         goal_sets.append(GoalSet("goal", 0.0, region_goals))
     if orienting:
+        goal_yaw = planner.goal.yaw_rad
         closer = orient_classes(prims, goal_yaw, cur.c) if goal_yaw is not None else []
         mask = np.zeros((num_classes,) + cells.shape, dtype=bool)
         for c in closer:
             if c not in region.classes:
                 mask[c] = cells
+        mask &= ends
         if mask.any():
             goal_sets.append(GoalSet("orient", 0.0, mask))
+    elif planner.adaptive:
+        below = (terminal < t_cur - margins(depth, prims)[-1]) & ends
+        if below.any():
+            goal_sets.append(GoalSet("progress", 0.0, below, 0))
     else:
-        ladder = margins(depth, prims)
-        first = len(ladder) - 1 if adaptive else min(max(0, level - 1), len(ladder) - 1)
-        for k in range(first, len(ladder)):
-            below = terminal < t_cur - ladder[k]
-            if below.any():
-                goal_sets.append(GoalSet("progress", ladder[k], below, k))
+        goal_sets += _route_goal_sets(planner, win, terminal, t_cur, ends, depth)
     return win, terminal, goal_sets
+
+
+def _route_goal_sets(planner: _MapPlanner, win: Window, terminal: np.ndarray, t_cur: float,
+                     ends: np.ndarray, depth: int) -> list[GoalSet]:
+    """The progress goal sets of the on-route ladder (:data:`.segment.ROUTE_LADDER`):
+    ends that lower T by a margin and whose excess (T(e) + |e - start| - T(start), a
+    lower bound of how much worse than perfect progress a sequence to e is) is small."""
+    ws = win.scenario.start
+    ys, xs = np.mgrid[0:win.grid.height, 0:win.grid.width]
+    ratio = cost_per_cell(planner.prims)
+    h_start = planner.potential.at(planner.cur)   # without the start's misalignment
+    excess = terminal + ratio * np.hypot(xs - ws.x, ys - ws.y)[None] - h_start
+    progress = t_cur - terminal
+    out = []
+    for k, (margin, most) in enumerate(route_ladder(depth, planner.prims)):
+        mask = ends & (progress >= margin) & (excess <= most)
+        if mask.any():
+            out.append(GoalSet("progress", margin, mask, k, most))
+    return out
 
 
 class _PlanEndError(Exception):
@@ -218,6 +194,8 @@ class _MapPlanner:
         self.level = 0
         self.sim_time = 0.0
         self.cost_to_go_time_s = 0.0
+        self.approach_tried = False
+        self.approach_s: float | None = None
 
     # ----------------------------------------------------------------- before the segments
 
@@ -240,9 +218,11 @@ class _MapPlanner:
         if self.goal.yaw_rad is not None and not prims.has_headings:
             self.warnings.append("goal yaw ignored: the primitives have no heading classes")
         tc = time.perf_counter()
-        self.potential = _Potential(grid_cost_to_go(grid.occupied, region.cells, grid.cell_cost,
-                                                    self.options.cost_weight))
+        h, next_cell, _ = request_cost_to_go(grid.occupied, region.cells, (sx, sy),
+                                             grid.cell_cost, self.options.cost_weight)
+        self.potential = Potential(h, next_cell)
         self.cost_to_go_time_s = time.perf_counter() - tc
+        self.table = successor_table(grid, prims, self.options.cost_weight)
         c0, assumed = start_class(prims, start, self.potential.grid_h, (sx, sy),
                                   self.options.start_class)
         if assumed:
@@ -259,8 +239,8 @@ class _MapPlanner:
                 and free_configs <= options.reachability_check_max_configs):
             return
         tr = time.perf_counter()
-        self.exact_h = lattice_cost_to_go(
-            MoveTable(grid.occupied, prims, grid.cell_cost, options.cost_weight),
+        self.exact_h = grid_lattice_cost_to_go(
+            grid.occupied, prims, grid.cell_cost, options.cost_weight,
             self.fixed.region.configurations(len(prims.classes)))
         cur = self.cur
         reachable = bool(math.isfinite(self.exact_h[cur.c, cur.y, cur.x]))
@@ -306,6 +286,7 @@ class _MapPlanner:
         self.check_stop()
         ts = time.perf_counter()
         h_cur = self.potential.at(self.cur)
+        self.maybe_approach()
         orienting = bool(self.fixed.region.cells[self.cur.y, self.cur.x]) \
             and self.potential.kind == "grid"
         win, outcome, seg_depth = self.search(orienting)
@@ -320,6 +301,27 @@ class _MapPlanner:
             return
         self.execute(win, outcome, h_cur, ts)
 
+    def maybe_approach(self) -> None:
+        """Within ``final_approach_m`` of the goal (grid estimate), switch once to the exact
+        cost-to-go of a box around the goal (:mod:`.potential`), when it reaches the
+        current configuration."""
+        radius = self.options.final_approach_m
+        if radius <= 0 or self.potential.kind != "grid" or self.approach_tried or \
+                self.potential.at(self.cur) * self.res > radius:
+            return
+        self.approach_tried = True
+        if self.exact_h is not None:   # the reachability check's exact cost-to-go: all of it
+            local = LocalCostToGo((0, 0), self.exact_h, 0.0)
+        else:
+            local = approach_cost_to_go(self.grid, self.prims, self.fixed.region,
+                                        self.options.cost_weight,
+                                        int(math.ceil(radius / self.res)) + self.prims.max_step_cells)
+        self.approach_s = local.time_s
+        if math.isfinite(local.at(self.cur)):
+            self.potential.local = local
+            self.visited = {self.cur}  # a new potential: its descent starts afresh
+            self.level = 0
+
     def search(self, orienting: bool) -> tuple[Window, SearchOutcome, int]:
         """The segment's Grover search; one step shallower when this window's oracle
         needs out-of-place registers that the register formula did not count."""
@@ -327,13 +329,11 @@ class _MapPlanner:
         seg_depth = options.depth
         while True:
             win, terminal, goal_sets = _segment_problem(
-                self.grid, self.prims, options, self.potential, self.fixed.region, self.cur,
-                seg_depth, self.level, self.adaptive, orienting, self.goal.yaw_rad,
-                f"segment {len(self.segments)}")
+                self, self.cur, seg_depth, orienting, f"segment {len(self.segments)}")
             try:
                 outcome = search_segment(win, goal_sets, config, terminal, self.deadline,
                                          self.should_cancel, self.revisits(win),
-                                         options.candidate_shots)
+                                         options.candidate_shots, self.potential.at(self.cur))
                 return win, outcome, seg_depth
             except SegmentStopError as stop:
                 if stop.status is MapPlanStatus.QUBIT_BUDGET and seg_depth == options.depth > 1 \
@@ -387,10 +387,9 @@ class _MapPlanner:
         dead end the plan restarts at the start."""
         tf = time.perf_counter()
         if self.exact_h is None:
-            moves = MoveTable(self.grid.occupied, self.prims, self.grid.cell_cost,
-                              self.options.cost_weight)
-            self.exact_h = lattice_cost_to_go(
-                moves, self.fixed.region.configurations(len(self.prims.classes)))
+            self.exact_h = grid_lattice_cost_to_go(
+                self.grid.occupied, self.prims, self.grid.cell_cost, self.options.cost_weight,
+                self.fixed.region.configurations(len(self.prims.classes)))
         self.potential.lattice_h = self.exact_h
         spent = time.perf_counter() - tf
         reason = (f"no segment of depth {seg_depth} from {self.conf(self.cur)} "
@@ -462,6 +461,9 @@ class _MapPlanner:
         region = self.fixed.region
         poses = path_poses(self.steps, self.fixed.configuration, prims, self.res,
                            grid.origin_xy_m, (start.x_m, start.y_m, start.yaw_rad))
+        smoothing = None
+        if self.options.smooth and self.steps:
+            poses, smoothing = smooth_path(poses, grid, prims.has_headings)
         end_x, end_y = grid.cell_center(cur.x, cur.y)
         total = time.perf_counter() - self.t0
         h0 = self.fixed.h0
@@ -480,7 +482,17 @@ class _MapPlanner:
             cost_to_go=self.potential.grid_h, depth=self.options.depth,
             backend=self.config.backend, policy=self.config.policy.value, message=message,
             warnings=tuple(self.warnings), discarded_segments=tuple(self.discarded),
-            reachability_check=self.reachability, unused_runs=tuple(self.unused_runs))
+            reachability_check=self.reachability, unused_runs=tuple(self.unused_runs),
+            smoothing=smoothing, classical_inputs=self.classical_inputs())
+
+    def classical_inputs(self) -> tuple[str, ...]:
+        """What classical computation guided the segments (beyond the checks)."""
+        out = [f"grid cost-to-go (16-connected Dijkstra, {self.cost_to_go_time_s:.3f} s); the "
+               "window and goal sets from the configurations the primitives reach there"]
+        if self.potential.local is not None and self.approach_s is not None:
+            out.append(f"final approach: exact lattice cost-to-go within "
+                       f"{self.options.final_approach_m:g} m of the goal ({self.approach_s:.3f} s)")
+        return tuple(out)
 
 
 def plan_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: MapPlanOptions,

@@ -16,6 +16,8 @@ from typing import Any
 import numpy as np
 
 from ..results import Accounting, ErrorCode
+from .options import PlannerKind
+from .smoother import SmoothingReport
 
 
 class MapPlanStatus(str, Enum):
@@ -260,6 +262,17 @@ class MapPlanResult:
     reachability_check: ReachabilityCheck | None = None
     #: Grover runs of segment searches that executed nothing (every goal set failed).
     unused_runs: tuple[RunReport, ...] = ()
+    #: Which planner made the path: the Grover segments or the classical lattice A*.
+    planner: PlannerKind = PlannerKind.GROVER
+    #: Lattice A*: states expanded (None for the Grover planner).
+    expansions: int | None = None
+    #: Lattice A*: the cost of its primitive sequence (cells); the Grover planner's is
+    #: :attr:`cost`.
+    path_cost: float | None = None
+    #: The smoother's report (None when the path was not smoothed).
+    smoothing: SmoothingReport | None = None
+    #: Classical inputs of the plan beyond the grid cost-to-go (final approach, ...).
+    classical_inputs: tuple[str, ...] = ()
 
     @property
     def accounting(self) -> Accounting:
@@ -300,13 +313,17 @@ class MapPlanResult:
 
     @property
     def cost(self) -> float:
-        """Cost of the executed path (sum of its segments' costs)."""
+        """Cost of the executed primitives (cells): the sum of the segments' costs, or the
+        lattice A*'s path cost."""
+        if self.path_cost is not None:
+            return self.path_cost
         return sum(s.cost for s in self.segments)
 
     def to_dict(self) -> dict[str, Any]:
         """The command line's JSON object of this plan."""
         acc = self.accounting
         return {
+            "planner": self.planner.value,
             "status": self.status.value, "reached": self.reached, "path": self.path,
             "length_m": self.length_m, "message": self.message, "warnings": list(self.warnings),
             "backend": self.backend, "policy": self.policy, "depth": self.depth,
@@ -327,6 +344,9 @@ class MapPlanResult:
             "grover_runs": acc.attempts, "oracle_calls": acc.oracle_calls,
             "shots": acc.shots, "heuristic": self.heuristic,
             "fallbacks": [f.to_dict() for f in self.fallbacks],
+            "cost": self.cost, "expansions": self.expansions,
+            "smoothing": None if self.smoothing is None else self.smoothing.to_dict(),
+            "classical_inputs": list(self.classical_inputs),
             "time": self.times.to_dict(),
             "segments": [s.to_dict() for s in self.segments],
         }

@@ -34,15 +34,26 @@ from functools import cached_property
 
 import numpy as np
 
-from ..backends import BudgetError, QubitBudgetError, TimeBudgetError
+from ..backends import Backend, BudgetError, IdealBackend, QubitBudgetError, TimeBudgetError
+from ..backends.auto import choose_backend
+from ..classical.lattice_astar import SuccessorTable
 from ..lattice import Configuration, Lattice, LatticeTables, PrimitiveSet, Trajectory, build_tables
 from ..maps.lattice_builder import LatticeGrid, reach_box, window
+from ..params import BackendName
 from ..planning import IterationPolicy, PlannerConfig, PlanResult, PlanStatus, plan
 from ..scenario import Goal, Scenario
+from .motions import reach, reach_tables
 from .report import MapPlanStatus, RunReport
 
 #: Progress margins, as fractions of d x the median primitive length, most ambitious first.
 MARGIN_LADDER = (0.75, 0.55, 0.4, 0.25, 0.1, 0.0)
+#: The on-route ladder of the progress goal sets: (progress margin as a fraction of d x
+#: the median primitive length, excess in cells), most ambitious first. The excess of an
+#: end e is T(e) + |e - start| - T(start): how much worse than perfect progress the
+#: cheapest sequence to e could be at best (a sequence costs at least its displacement).
+ROUTE_LADDER = ((0.75, 1.0), (0.55, 1.0), (0.4, 1.0), (0.25, 1.0), (0.1, 1.0), (0.0, 1.0),
+                (0.55, 2.0), (0.25, 2.0), (0.0, 2.0), (0.25, 4.0), (0.0, 4.0), (0.0, 8.0),
+                (0.0, float("inf")))
 #: The smallest decrease of the cost-to-go that counts as progress (cells).
 MIN_PROGRESS = 1e-6
 
@@ -72,12 +83,26 @@ def register_formula_qubits(scenario: Scenario) -> int:
 
 @dataclass
 class Window:
-    """The lattice window of one segment, its tables and the start inside it."""
+    """The lattice window of one segment, its tables and the start inside it.
+
+    ``ends`` (bool, classes x height x width, or None when unknown) marks the
+    configurations some valid sequence of the segment ends in: a goal set needs no
+    other configuration (the oracle marks the same sequences without them).
+    """
 
     grid: LatticeGrid
     offset: tuple[int, int]
     scenario: Scenario
     tables: LatticeTables
+    ends: np.ndarray | None = None
+
+    @cached_property
+    def plain_qubits(self) -> int:
+        """Width of the window's plain oracle: the same for every goal set (its layout
+        follows the reachable states, flags and updates, not the goal), so it is
+        computed once per window (``oracle_layout``)."""
+        from ..quantum.oracle import oracle_layout
+        return oracle_layout(self.scenario).num_qubits
 
     @property
     def rect(self) -> list[int]:
@@ -88,16 +113,35 @@ class Window:
 
 
 def make_window(grid: LatticeGrid, primitives: PrimitiveSet, cur: Configuration, depth: int,
-                cost_weight: float, name: str = "segment") -> Window:
-    """The reach box of ``cur`` (every cell d primitives can touch), its tables and scenario."""
-    x0, y0, x1, y1 = reach_box(grid, (cur.x, cur.y), depth, primitives.max_step_cells)
+                cost_weight: float, name: str = "segment",
+                table: SuccessorTable | None = None) -> Window:
+    """The window of a segment from ``cur``, its tables and scenario.
+
+    With the grid's successor table: the box every valid sequence of ``depth``
+    primitives sweeps (:func:`~.motions.reach`), the configurations they end in,
+    and tables filled for the configurations they pass (:func:`~.motions.reach_tables`);
+    without: the primitives' reach box (every cell d primitives could touch) and
+    :func:`~qlattice_planner.lattice.build_tables` over all of it."""
+    got = None
+    if table is None:
+        x0, y0, x1, y1 = reach_box(grid, (cur.x, cur.y), depth, primitives.max_step_cells)
+    else:
+        got = reach(table, cur, depth)
+        x0, y0, x1, y1 = got.box
     sub, (ox, oy) = window(grid, [(x0, y0), (x1, y1)], x1 - x0 + 1, y1 - y0 + 1)
     lattice = Lattice(sub.width, sub.height, primitives.classes)
-    tables = build_tables(lattice, primitives, sub.occupied, sub.cell_cost, cost_weight)
+    ends = None
+    if got is None or table is None:
+        tables = build_tables(lattice, primitives, sub.occupied, sub.cell_cost, cost_weight)
+    else:
+        tables = reach_tables(table, got, (ox, oy), sub.width, sub.height, primitives)
+        ends = np.zeros((len(primitives.classes), sub.height, sub.width), dtype=bool)
+        for xs, ys, cs in got.levels:
+            ends[cs, ys - oy, xs - ox] = True
     start = Configuration(cur.x - ox, cur.y - oy, cur.c)
     scenario = Scenario(lattice, primitives, start, (Goal(start.x, start.y, start.c),), depth,
                         sub.occupied, name).use_tables(tables)
-    return Window(sub, (ox, oy), scenario, tables)
+    return Window(sub, (ox, oy), scenario, tables, ends)
 
 
 @dataclass(frozen=True, eq=False)
@@ -110,6 +154,9 @@ class GoalSet:
     margin_cells: float
     source: tuple[Goal, ...] | np.ndarray
     level: int = -1  #: index in the margin ladder (progress sets)
+    #: on-route progress sets: the largest excess of their ends (cells); the executed
+    #: sequence should not exceed it by more than :data:`ACCEPT_SLACK_CELLS`
+    excess_cells: float = float("inf")
 
     @cached_property
     def goals(self) -> tuple[Goal, ...]:
@@ -156,7 +203,8 @@ def _run(win: Window, goal_set: GoalSet, config: PlannerConfig, deadline: float 
         if remaining <= 0:
             raise SegmentStopError(MapPlanStatus.TIMEOUT, "planning timeout reached")
     try:
-        result = plan(scen, config, timeout_s=remaining, should_cancel=should_cancel,
+        result = plan(scen, config, backend=_emulator(win, scen, config),
+                      timeout_s=remaining, should_cancel=should_cancel,
                       candidate_shots=candidate_shots)
     except QubitBudgetError as exc:
         raise SegmentStopError(MapPlanStatus.QUBIT_BUDGET, f"segment circuit: {exc}",
@@ -177,6 +225,26 @@ def _run(win: Window, goal_set: GoalSet, config: PlannerConfig, deadline: float 
     return report, result, scen, elapsed
 
 
+def _emulator(win: Window, scen: Scenario, config: PlannerConfig) -> Backend | None:
+    """The ``ideal`` emulator of a goal set with the window's plain oracle width, when
+    that is what ``auto`` (or the request) runs; None: :func:`plan` builds the backend
+    (gate level, aer-compiled, noise, cost-bounded oracles)."""
+    if config.noise_model or config.policy is IterationPolicy.ADAPTIVE or \
+            config.backend not in (BackendName.AUTO.value, BackendName.IDEAL.value):
+        return None
+    width = win.plain_qubits
+    if width > config.max_qubits:
+        raise QubitBudgetError(width, config.max_qubits)
+    reason = "requested"
+    if config.backend == BackendName.AUTO.value:
+        chosen, reason = choose_backend(width, config.limits)
+        if chosen != BackendName.IDEAL.value:
+            return None
+    backend = IdealBackend(scen, circuit_qubits=width)
+    backend.requested, backend.reason = config.backend, reason
+    return backend
+
+
 def _prefixes(scen: Scenario, traj: Trajectory):
     """Every non-empty prefix of a trajectory, shortest first, costed by the scenario
     (its tables' traversal costs included, as in every other comparison)."""
@@ -184,36 +252,59 @@ def _prefixes(scen: Scenario, traj: Trajectory):
         yield scen.follow(traj.codes[:j])
 
 
+#: A progress set's executed sequence may exceed the set's excess bound by this (cells)
+#: before less ambitious sets are searched as well (at most EXTRA_SEARCHES more).
+ACCEPT_SLACK_CELLS = 1.0
+EXTRA_SEARCHES = 2
+#: Totals (cost + T(end), cells) closer than this count as equal when choosing a sequence;
+#: among equal ones the one ending with the lowest T (the most progress) is executed.
+TIE_CELLS = 0.05
+
+
 def _best(scen: Scenario, result: PlanResult, value: Callable[[Configuration], float],
           revisits: Callable[[Trajectory], int] | None = None) -> Trajectory | None:
     """The valid measured sequence, or prefix of one ending in the goal set, with the
     least cost + value(end), preferring those that reach no configuration twice
-    (``revisits`` counts how often one does). Executing a prefix keeps every step
-    measured and is what a receding horizon does when the end of a sequence adds
-    cost but no progress."""
-    best, best_key = None, None
+    (``revisits`` counts how often one does) and, among totals within
+    :data:`TIE_CELLS`, the one that ends lowest (most progress). Executing a prefix
+    keeps every step measured and is what a receding horizon does when the end of a
+    sequence adds cost but no progress."""
+    cands: list[tuple[int, float, float, int, Trajectory]] = []
+    seen: set[tuple[int, ...]] = set()
     for sample in result.samples:
-        if not sample.valid:
+        if not sample.valid or tuple(sample.codes) in seen:
             continue
+        seen.add(tuple(sample.codes))
         traj = scen.follow(sample.codes)
         if traj is None:  # a valid sample always decodes
             continue
         ends_in_goal = [p for p in _prefixes(scen, traj)
                         if scen.goal_mask[scen.lattice.index(p.configurations[-1])]]
         for cand in ends_in_goal or [traj]:
-            key = (revisits(cand) if revisits is not None else 0,
-                   cand.cost + value(cand.configurations[-1]), -sample.count)
-            if best_key is None or key < best_key:
-                best, best_key = cand, key
-    return best if best is not None else result.trajectory
+            end = value(cand.configurations[-1])
+            cands.append((revisits(cand) if revisits is not None else 0, cand.cost + end, end,
+                          -sample.count, cand))
+    if not cands:
+        return result.trajectory
+    fewest = min(c[0] for c in cands)
+    least = min(c[1] for c in cands if c[0] == fewest)
+    tied = [c for c in cands if c[0] == fewest and c[1] <= least + TIE_CELLS]
+    return min(tied, key=lambda c: (c[2], c[1], c[3]))[4]
 
 
 def search_segment(win: Window, goal_sets: list[GoalSet], config: PlannerConfig,
                    terminal: np.ndarray, deadline: float | None,
                    should_cancel: Callable[[], bool] | None,
                    revisits: Callable[[Trajectory], int] | None = None,
-                   candidate_shots: int = 1) -> SearchOutcome:
+                   candidate_shots: int = 1, start_value: float | None = None) -> SearchOutcome:
     """Try the goal sets in order until a search measures a valid sequence.
+
+    A progress goal set's chosen sequence whose excess (cost + T(end) -
+    ``start_value``, the start's cost-to-go without its misalignment) exceeds the
+    set's promise by more than :data:`ACCEPT_SLACK_CELLS` (its ends looked on
+    route, but the measured sequences to them turn a lot) is kept, and up to
+    :data:`EXTRA_SEARCHES` less ambitious goal sets are searched too; the cheapest
+    total of all is executed.
 
     A goal set whose circuit exceeds ``max_qubits`` (the layout depends on the
     goal set) is skipped and listed in ``refused``; SegmentStopError
@@ -231,9 +322,14 @@ def search_segment(win: Window, goal_sets: list[GoalSet], config: PlannerConfig,
     def value(conf: Configuration) -> float:
         return float(terminal[conf.c, conf.y, conf.x])
 
+    if start_value is None:
+        start_value = value(win.scenario.start)
+
     runs: list[RunReport] = []
     refused: list[tuple[str, int | None, str]] = []
     sim = 0.0
+    found: list[tuple[Trajectory, GoalSet, Scenario]] = []
+    extra = EXTRA_SEARCHES
     for goal_set in goal_sets:
         try:
             report, result, scen, elapsed = _run(win, goal_set, config, deadline, should_cancel,
@@ -248,11 +344,28 @@ def search_segment(win: Window, goal_sets: list[GoalSet], config: PlannerConfig,
         if result.status is not PlanStatus.FOUND:
             continue
         best = result.trajectory if adaptive else _best(scen, result, value, revisits)
-        return SearchOutcome(best, goal_set, runs, sim, refused)
+        if best is None:
+            continue
+        found.append((best, goal_set, scen))
+        excess = best.cost + value(best.configurations[-1]) - start_value
+        if goal_set.kind != "progress" or excess <= goal_set.excess_cells + ACCEPT_SLACK_CELLS \
+                or extra == 0:
+            break
+        extra -= 1   # worse than its goal set promised: try a less ambitious one too
+    if found:
+        traj, goal_set, _ = min(found, key=lambda f: (revisits(f[0]) if revisits else 0,
+                                                      f[0].cost + value(f[0].configurations[-1])))
+        return SearchOutcome(traj, goal_set, runs, sim, refused)
     if refused and not runs:
         kind, width, message = max(refused, key=lambda r: r[1] or 0)
         raise SegmentStopError(MapPlanStatus.QUBIT_BUDGET, message, width)
     return SearchOutcome(None, None, runs, sim, refused)
+
+
+def route_ladder(depth: int, primitives: PrimitiveSet) -> list[tuple[float, float]]:
+    """:data:`ROUTE_LADDER` in cells: (progress margin, largest excess)."""
+    unit = depth * median_step_cells(primitives)
+    return [(max(MIN_PROGRESS, f * unit), x) for f, x in ROUTE_LADDER]
 
 
 def margins(depth: int, primitives: PrimitiveSet) -> list[float]:
@@ -273,5 +386,5 @@ def orient_classes(primitives: PrimitiveSet, yaw: float, current: int) -> list[i
 
 
 __all__ = ["GoalSet", "MARGIN_LADDER", "SearchOutcome", "SegmentStopError", "Window", "cell_goals",
-           "config_goals", "heading_gap", "make_window", "margins", "median_step_cells",
+           "config_goals", "heading_gap", "make_window", "margins", "route_ladder", "median_step_cells",
            "orient_classes", "register_formula_qubits", "search_segment"]

@@ -13,9 +13,12 @@ May import: nothing
 """
 
 from .lattice_builder import (
+    MAP_TYPES,
     LatticeGrid,
     downsample_any,
     inflate_mask,
+    is_nav2_costmap,
+    lattice_grid,
     map_to_occupied,
     occupied_map_cells,
     window,
@@ -29,6 +32,7 @@ __all__ = [
     "MapError", "load_map_image", "load_map_yaml", "save_map_yaml",
     "MovingAIProblem", "cell_to_scenario", "load_movingai_map", "load_scenarios",
     "scenario_to_cell",
-    "LatticeGrid", "downsample_any", "inflate_mask", "map_to_occupied", "occupied_map_cells",
+    "LatticeGrid", "MAP_TYPES", "downsample_any", "is_nav2_costmap", "lattice_grid",
+    "inflate_mask", "map_to_occupied", "occupied_map_cells",
     "window",
 ]

@@ -36,7 +36,8 @@ import numpy as np
 from .map_server import MapError
 from .model import MapData
 
-__all__ = ["LatticeGrid", "map_to_occupied", "occupied_map_cells", "inflate_mask",
+__all__ = ["LatticeGrid", "MAP_TYPES", "NAV2_INSCRIBED_VALUE", "is_nav2_costmap", "lattice_grid",
+           "map_to_occupied", "occupied_map_cells", "inflate_mask",
            "downsample_any", "downsample_max", "map_cell_costs", "reach_box", "window"]
 
 #: Relative tolerance used to compare resolutions and snap ratios to integers.
@@ -296,6 +297,48 @@ def map_to_occupied(map_data: MapData, lattice_resolution_m: float, occupied_thr
     cell_cost = None if costs is None else downsample_max(costs, ratio)
     return LatticeGrid(lattice, lat_res, (ox, oy), map_data.frame_id,
                        (map_data.width, map_data.height), cell_cost)
+
+
+#: How a map's values are read: ``occupancy`` (a map_server map: threshold and inflate by
+#: the robot radius), ``costmap`` (a Nav2 costmap, inflated already), ``auto`` (tell them
+#: apart by :func:`is_nav2_costmap`).
+MAP_TYPES = ("auto", "occupancy", "costmap")
+#: OccupancyGrid value of Nav2's INSCRIBED_INFLATED_OBSTACLE (cost 253; lethal 254 is 100),
+#: as Nav2's Costmap2DPublisher translates costs.
+NAV2_INSCRIBED_VALUE = 99
+
+
+def is_nav2_costmap(map_data: MapData) -> bool:
+    """Whether a map carries a Nav2 costmap's values: the inscribed value 99 and an
+    inflation gradient (values 1..98) both occur. A map_server trinary map has only
+    0, 100 and -1."""
+    values = np.asarray(map_data.occupancy)
+    return bool((values == NAV2_INSCRIBED_VALUE).any()
+                and ((values >= 1) & (values < NAV2_INSCRIBED_VALUE)).any())
+
+
+def lattice_grid(map_data: MapData, lattice_resolution_m: float, occupied_threshold: int = 65,
+                 allow_unknown: bool = False, robot_radius_m: float = 0.0,
+                 map_type: str = "auto") -> tuple[LatticeGrid, str]:
+    """The lattice grid of a map read as its type says, and a note ("" when nothing
+    was decided for the user).
+
+    A Nav2 costmap (``costmap``, or ``auto`` and :func:`is_nav2_costmap`) is inflated
+    already: its inscribed and lethal cells (>= 99) block, 1..98 are traversal costs,
+    and the robot radius is not applied a second time. Any other map is thresholded
+    at ``occupied_threshold`` and inflated by ``robot_radius_m``
+    (:func:`map_to_occupied`).
+    """
+    if map_type not in MAP_TYPES:
+        raise MapError(f"map_type {map_type!r} is not one of {', '.join(MAP_TYPES)}")
+    costmap = map_type == "costmap" or (map_type == "auto" and is_nav2_costmap(map_data))
+    if not costmap:
+        return map_to_occupied(map_data, lattice_resolution_m, occupied_threshold, allow_unknown,
+                               robot_radius_m), ""
+    grid = map_to_occupied(map_data, lattice_resolution_m, NAV2_INSCRIBED_VALUE, allow_unknown, 0.0)
+    how = "map_type costmap" if map_type == "costmap" else "Nav2 costmap values (auto)"
+    return grid, (f"{how}: inflated already; cells >= {NAV2_INSCRIBED_VALUE} (inscribed, lethal) "
+                  f"block, robot_radius {robot_radius_m:g} m not applied again")
 
 
 def reach_box(grid: LatticeGrid, start: tuple[int, int], depth: int,

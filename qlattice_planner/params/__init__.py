@@ -1,7 +1,7 @@
 """The planner's parameters: each declared once, with its default from config/planner.yaml.
 
 - :mod:`.choices`  the closed sets: :class:`BackendName`, :class:`IterationPolicy`,
-                   :class:`Device`
+                   :class:`Device`, :class:`MapType`
 - :mod:`.files`    the shipped config folder and the defaults of ``config/planner.yaml``
 - :mod:`.schema`   :data:`PARAMETERS`: name, type, range or choices, description, Nav2
                    alias; the one validation that the node, the command line,
@@ -10,10 +10,10 @@
 May import: nothing
 """
 
-from .choices import BackendName, Device, IterationPolicy
+from .choices import BackendName, Device, IterationPolicy, MapType
 from .files import NODE_KEY, NODE_PATTERN, config_dir, default, planner_defaults
 from .schema import ALIASES, GRID_PARAMETERS, PARAMETERS, Kind, Param, check
 
 __all__ = ["ALIASES", "GRID_PARAMETERS", "NODE_KEY", "NODE_PATTERN", "PARAMETERS", "BackendName",
-           "Device", "IterationPolicy", "Kind", "Param", "check", "config_dir", "default",
+           "Device", "IterationPolicy", "Kind", "MapType", "Param", "check", "config_dir", "default",
            "planner_defaults"]

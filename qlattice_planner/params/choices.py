@@ -1,4 +1,4 @@
-"""The closed sets a parameter chooses from: backends, iteration policies, devices."""
+"""The closed sets a parameter chooses from: backends, iteration policies, devices, map types."""
 
 from __future__ import annotations
 
@@ -43,4 +43,12 @@ class Device(_Choice):
     AUTO = "auto"   #: the GPU when the installed Aer has one
 
 
-__all__ = ["BackendName", "Device", "IterationPolicy"]
+class MapType(_Choice):
+    """How a map's values are read (``maps.lattice_grid``)."""
+
+    AUTO = "auto"            #: a costmap when the Nav2 values 99 and 1..98 occur, else occupancy
+    OCCUPANCY = "occupancy"  #: a map_server map: threshold, inflate by the robot radius
+    COSTMAP = "costmap"      #: a Nav2 costmap: inflated already, >= 99 (inscribed) blocks
+
+
+__all__ = ["BackendName", "Device", "IterationPolicy", "MapType"]

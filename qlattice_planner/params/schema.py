@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from enum import Enum
 from typing import Any
 
-from .choices import BackendName, Device, IterationPolicy
+from .choices import BackendName, Device, IterationPolicy, MapType
 from .files import default
 
 
@@ -169,8 +169,10 @@ _LIFECYCLE, _LATTICE, _GOAL, _QUANTUM = "lifecycle and interfaces", "the lattice
 PARAMETERS: dict[str, Param] = _params(
     Param("autostart", Kind.BOOL, "configure and activate at start (false: wait for the "
           "lifecycle manager)", group=_LIFECYCLE),
-    Param("planner_id", Kind.STR, "the planner_id ComputePathToPose goals may name (empty: any)",
-          group=_LIFECYCLE),
+    Param("planner_id", Kind.STR, "the planner_id ComputePathToPose goals may name for the "
+          "Grover planner (empty: any)", group=_LIFECYCLE),
+    Param("astar_planner_id", Kind.STR, "the planner_id that selects the classical lattice A* "
+          "on the same lattice (empty: none)", group=_LIFECYCLE),
     Param("map_topic", Kind.STR, "OccupancyGrid to plan on: a map_server map or a Nav2 costmap "
           "(e.g. global_costmap/costmap)", non_empty=True, group=_LIFECYCLE),
     Param("map_frame", Kind.STR, "frame of the map; goals and starts must be in it",
@@ -185,8 +187,12 @@ PARAMETERS: dict[str, Param] = _params(
     Param("occupied_threshold", Kind.INT, "map values >= this are occupied (0..100); lower "
           "positive values are traversal costs", low=0, high=100, group=_LATTICE),
     Param("allow_unknown", Kind.BOOL, "treat unknown map cells (-1) as free", group=_LATTICE),
-    Param("robot_radius", Kind.FLOAT, "inflate obstacles by this radius, metres", low=0.0,
-          high=100.0, group=_LATTICE),
+    Param("robot_radius", Kind.FLOAT, "inflate obstacles by this radius, metres (a Nav2 "
+          "costmap is inflated already: see map_type)", low=0.0, high=100.0, group=_LATTICE),
+    Param("map_type", Kind.STR, "how map values are read: occupancy (threshold, inflate by "
+          "robot_radius), costmap (a Nav2 costmap: >= 99 blocks, no second inflation), auto "
+          "(costmap when the values 99 and 1..98 occur)", choices=MapType.values(),
+          group=_LATTICE),
     Param("cost_weight", Kind.FLOAT, "weight of map costs (1..occupied_threshold-1) in "
           "primitive and path costs (0: ignored)", low=0.0, high=1000.0, group=_LATTICE),
     Param("start_class", Kind.STR, "class of the start configuration (empty: the heading class "
@@ -199,9 +205,15 @@ PARAMETERS: dict[str, Param] = _params(
           high=100000, group=_GOAL),
     Param("planning_timeout", Kind.FLOAT, "seconds per request, end to end (0: no limit)",
           low=0.0, high=3600.0, alias="max_planning_time", group=_GOAL),
+    Param("smooth_path", Kind.BOOL, "smooth the path like Nav2's smoother, never into an "
+          "obstacle (turns in place and the end poses stay)", group=_GOAL),
     Param("backend", Kind.STR, "simulation backend (auto: gate-level statevector up to "
-          "gate_level_max_qubits, else the aer-compiled emulator)",
+          "gate_level_max_qubits, else the emulator auto_emulator)",
           choices=BackendName.values(), group=_QUANTUM),
+    Param("auto_emulator", Kind.STR, "what auto runs beyond gate level: ideal (exact Grover "
+          "statistics of the marked set from the V/P tables, width from the register layout) "
+          "or aer-compiled (the synthesised oracle run bit by bit); both emulated",
+          choices=(BackendName.IDEAL.value, BackendName.COMPILED.value), group=_QUANTUM),
     Param("device", Kind.STR, "Aer device of the statevector backend (auto: GPU when the "
           "installed Aer has one)", choices=Device.values(), group=_QUANTUM),
     Param("iteration_policy", Kind.STR, "Grover iterations per attempt",
@@ -237,7 +249,8 @@ PARAMETERS: dict[str, Param] = _params(
 ALIASES: dict[str, str] = {p.alias: p.name for p in PARAMETERS.values() if p.alias}
 
 #: Parameters whose change rebuilds the lattice grid of the current map.
-GRID_PARAMETERS = ("lattice_resolution", "occupied_threshold", "allow_unknown", "robot_radius")
+GRID_PARAMETERS = ("lattice_resolution", "occupied_threshold", "allow_unknown", "robot_radius",
+                   "map_type")
 
 
 def check(name: str, value: Any) -> Any:

@@ -29,7 +29,10 @@ class PlannerConfig:
     ----------
     backend : str
         One of :data:`BACKENDS`; ``auto`` runs the gate-level statevector when the
-        circuit fits ``gate_level_max_qubits``, else the ``aer-compiled`` emulator.
+        circuit fits ``gate_level_max_qubits``, else the emulator ``auto_emulator``.
+    auto_emulator : str
+        ``ideal`` (the marked set from the V/P tables, the width from the layout) or
+        ``aer-compiled`` (the synthesised oracle run bit by bit).
     policy : IterationPolicy
     iterations : int
         Grover iterations for the ``fixed`` policy.
@@ -65,6 +68,7 @@ class PlannerConfig:
     """
 
     backend: str = _default("backend")
+    auto_emulator: str = _default("auto_emulator")
     policy: IterationPolicy = field(default_factory=lambda: IterationPolicy(
         default("iteration_policy")))
     iterations: int = _default("iterations")
@@ -97,7 +101,7 @@ class PlannerConfig:
         """What of these settings bounds a backend and steers ``auto``."""
         return BackendLimits(self.max_qubits, self.gate_level_max_qubits,
                              self.gate_level_max_seconds, self.max_memory_mb, self.device,
-                             self.noise_model, self.shots)
+                             self.noise_model, self.shots, self.auto_emulator)
 
     def __post_init__(self) -> None:
         problems = []

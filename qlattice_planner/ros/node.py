@@ -45,7 +45,7 @@ from std_msgs.msg import String
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ..backends.estimates import memory_limit_mb
-from ..mapplan import Pose2D
+from ..mapplan import PlannerKind, Pose2D
 from ..params import default
 from ..results import ErrorCode
 from ..server.dispatcher import Dispatcher, Outcome, Ticket
@@ -352,7 +352,8 @@ class PlannerNode(LifecycleNode):
         self._request("topic", msg, start, frame)
 
     def _request(self, interface: str, goal: PoseStamped, start, start_frame,
-                 goal_handle=None, refused: RequestError | None = None) -> Request:
+                 goal_handle=None, refused: RequestError | None = None,
+                 planner: PlannerKind = PlannerKind.GROVER) -> Request:
         """Check a request and hand it to the dispatcher; failures are answered at once."""
         with self._lock:
             self._next_id += 1
@@ -364,7 +365,8 @@ class PlannerNode(LifecycleNode):
             req.done = threading.Event()
         received = time.monotonic()
         deadline = received + s.planning_timeout if s.planning_timeout > 0 else None
-        ticket = Ticket(request_id, Pose2D(0.0, 0.0), Pose2D(0.0, 0.0), received, deadline, req)
+        ticket = Ticket(request_id, Pose2D(0.0, 0.0), Pose2D(0.0, 0.0), received, deadline, req,
+                        planner=planner)
         try:
             if refused is not None:
                 raise refused
@@ -414,9 +416,13 @@ class PlannerNode(LifecycleNode):
         s = self._settings
         result = ComputePathToPose.Result()
         refused = None
-        if goal.planner_id and s.planner_id and goal.planner_id != s.planner_id:
+        planner = PlannerKind.GROVER
+        if goal.planner_id and s.astar_planner_id and goal.planner_id == s.astar_planner_id:
+            planner = PlannerKind.LATTICE_ASTAR
+        elif goal.planner_id and s.planner_id and goal.planner_id != s.planner_id:
+            others = f", '{s.astar_planner_id}' (lattice A*)" if s.astar_planner_id else ""
             refused = RequestError(ErrorCode.INVALID_PLANNER, f"planner_id '{goal.planner_id}' is not "
-                                   f"this planner's '{s.planner_id}' (or empty)")
+                                   f"this planner's '{s.planner_id}'{others} (or empty)")
         if goal.use_start:
             start: PlanarPose | RequestError | None
             try:
@@ -427,7 +433,7 @@ class PlannerNode(LifecycleNode):
         else:
             with self._lock:
                 start, start_frame = self._start, self._start_frame
-        req = self._request("action", goal.goal, start, start_frame, goal_handle, refused)
+        req = self._request("action", goal.goal, start, start_frame, goal_handle, refused, planner)
         done = req.done
         assert done is not None  # _request gives every action request its event
         while not done.wait(0.02):

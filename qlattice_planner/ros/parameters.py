@@ -82,6 +82,10 @@ class Settings:
         return self.values["planner_id"]
 
     @property
+    def astar_planner_id(self) -> str:
+        return self.values["astar_planner_id"]
+
+    @property
     def planning_timeout(self) -> float:
         return self.values["planning_timeout"]
 
@@ -90,18 +94,19 @@ class Settings:
         return self.values["autostart"]
 
     @property
-    def grid_parameters(self) -> tuple[float, int, bool, float]:
-        """lattice_resolution, occupied_threshold, allow_unknown, robot_radius."""
+    def grid_parameters(self) -> tuple[float, int, bool, float, str]:
+        """lattice_resolution, occupied_threshold, allow_unknown, robot_radius, map_type."""
         v = self.values
         return (v["lattice_resolution"], v["occupied_threshold"], v["allow_unknown"],
-                v["robot_radius"])
+                v["robot_radius"], v["map_type"])
 
     @staticmethod
     def from_values(values: dict) -> Settings:
         """Validate parameter values; ValueError (one line) when any is invalid."""
         v = {name: PARAMETERS[name].check(normalize_value(values[name])) for name in PARAMETERS}
         config = PlannerConfig(
-            backend=v["backend"], policy=v["iteration_policy"], iterations=v["iterations"],
+            backend=v["backend"], auto_emulator=v["auto_emulator"], policy=v["iteration_policy"],
+            iterations=v["iterations"],
             schedule=tuple(v["schedule"]), shots=v["shots"],
             seed=None if v["seed"] < 0 else v["seed"], max_attempts=v["max_attempts"],
             max_qubits=v["max_qubits"], gate_level_max_qubits=v["gate_level_max_qubits"],
@@ -129,7 +134,7 @@ class Settings:
                               goal_tolerance_m=v["goal_tolerance"],
                               goal_yaw_tolerance_rad=v["goal_yaw_tolerance"],
                               max_segments=v["max_segments"], cost_weight=v["cost_weight"],
-                              start_class=self.start_class)
+                              start_class=self.start_class, smooth=v["smooth_path"])
 
 
 def _primitives(raw_path: str) -> tuple[Path, PrimitiveSet]:

@@ -19,7 +19,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..mapplan import MapPlanOptions, Pose2D
+from ..mapplan import MapPlanOptions, PlannerKind, Pose2D
 from ..results import ErrorCode
 from .job import JobResult, PlanJob
 from .mapstore import MapStore
@@ -42,6 +42,7 @@ class Ticket:
     context: Any = None
     canceled: str | None = None
     started: float | None = None
+    planner: PlannerKind = PlannerKind.GROVER   #: which planner the request named
 
 
 @dataclass
@@ -173,7 +174,7 @@ class Dispatcher:
                 return Outcome(ticket, ErrorCode.TIMEOUT, "planning timeout reached before planning "
                                "started", map_version=state.version, replans=replans)
             job = PlanJob(ticket.request_id, state.version, version, ticket.start, ticket.goal,
-                          settings, left)
+                          settings, left, ticket.planner)
             try:
                 result = self.worker.run(job, ticket.deadline,
                                          abort=lambda: ticket.canceled is not None)

@@ -14,7 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 from ..backends import BudgetError, TimeBudgetError
-from ..mapplan import MapPlanError, MapPlanOptions, MapPlanResult, Pose2D, plan_on_map
+from ..mapplan import MapPlanError, MapPlanOptions, MapPlanResult, PlannerKind, Pose2D, plan_on_map
 from ..maps.lattice_builder import LatticeGrid
 from ..results import ErrorCode
 
@@ -31,6 +31,8 @@ class PlanJob:
     goal: Pose2D
     settings: MapPlanOptions  #: without a timeout; ``timeout_s`` is this request's
     timeout_s: float | None
+    #: the Grover segments, or the classical lattice A* (the node's second planner id)
+    planner: PlannerKind = PlannerKind.GROVER
 
 
 @dataclass(frozen=True)
@@ -77,7 +79,12 @@ def run_job(grid: LatticeGrid, job: PlanJob,
 
     try:
         options = replace(job.settings, timeout_s=job.timeout_s)
-        result = plan_on_map(grid, job.start, job.goal, options, should_cancel=should_cancel)
+        if job.planner is PlannerKind.LATTICE_ASTAR:
+            from ..mapplan.astar import plan_astar_on_map
+            result = plan_astar_on_map(grid, job.start, job.goal, options,
+                                       should_cancel=should_cancel)
+        else:
+            result = plan_on_map(grid, job.start, job.goal, options, should_cancel=should_cancel)
     except MapPlanError as exc:
         return answer(exc.code, exc.message)
     except TimeBudgetError as exc:

@@ -13,7 +13,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from ..maps.lattice_builder import LatticeGrid, map_to_occupied
+from ..maps.lattice_builder import LatticeGrid, lattice_grid
 from ..maps.map_server import MapError
 from ..maps.model import MapData
 
@@ -26,6 +26,7 @@ class GridParameters:
     occupied_threshold: int
     allow_unknown: bool
     robot_radius_m: float
+    map_type: str = "auto"        # occupancy | costmap | auto (maps.lattice_grid)
 
 
 @dataclass(frozen=True)
@@ -47,8 +48,8 @@ class MapState:
 def build_grid(map_data: MapData, params: GridParameters) -> LatticeGrid:
     """The lattice grid of a map; MapError when the parameters do not fit it."""
     res = max(params.lattice_resolution_m, map_data.resolution_m)
-    return map_to_occupied(map_data, res, params.occupied_threshold, params.allow_unknown,
-                           params.robot_radius_m)
+    return lattice_grid(map_data, res, params.occupied_threshold, params.allow_unknown,
+                        params.robot_radius_m, params.map_type)[0]
 
 
 class MapStore:

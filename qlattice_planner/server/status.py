@@ -35,7 +35,7 @@ def plan_summary(plan: MapPlanResult | None) -> dict[str, Any]:
                 "iterations_used": [], "oracle_calls": 0, "shots": 0, "attempts": 0,
                 "grover_searches": 0, "segments": 0, "cost": None, "length_m": None,
                 "final_position_error_m": None, "final_yaw_error_rad": None, "time": None,
-                "fallbacks": []}
+                "fallbacks": [], "expansions": None}
     acc = plan.accounting
     width = max(max((s.circuit_qubits for s in plan.segments), default=0),
                 plan.refused_circuit_qubits or 0)
@@ -59,6 +59,7 @@ def plan_summary(plan: MapPlanResult | None) -> dict[str, Any]:
         "final_yaw_error_rad": plan.final_yaw_error_rad,
         "time": plan.times.to_dict(),
         "fallbacks": [f.to_dict() for f in plan.fallbacks],
+        "expansions": plan.expansions,
     }
 
 
@@ -75,7 +76,7 @@ def status_document(outcome: Outcome, interface: str, goal_stamp_s: float,
         "backend_requested": backend_requested, "goal_stamp": goal_stamp_s,
         "planning_time_s": outcome.finished - ticket.received,
         "map_version": outcome.map_version, "replans": outcome.replans,
-        "warnings": list(warnings)}
+        "planner": ticket.planner.value, "warnings": list(warnings)}
     status.update(plan_summary(plan))
     status["backend"] = status["backend"] or backend_requested
     status["policy"] = status["policy"] or policy

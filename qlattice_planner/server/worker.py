@@ -40,7 +40,8 @@ CANCEL_GRACE_S = 0.3
 #: Seconds to wait for a new worker to import, warm up and report ready.
 START_TIMEOUT_S = 120.0
 #: Modules the forkserver imports once, so that every worker starts warm.
-PRELOAD = ["qlattice_planner.server.job", "qlattice_planner.backends.aer", "qiskit_aer"]
+PRELOAD = ["qlattice_planner.server.job", "qlattice_planner.backends.aer", "qiskit_aer",
+           "qlattice_planner.mapplan.astar", "scipy.sparse.csgraph", "scipy.ndimage"]
 #: Poll interval of the parent while a job runs (s).
 POLL_S = 0.01
 

@@ -1,0 +1,136 @@
+"""The classical planner beside the Grover one: lattice A* on the same map and lattice.
+
+:func:`plan_astar_on_map` takes exactly the request of
+:func:`~qlattice_planner.mapplan.planner.plan_on_map` (the lattice grid, start and
+goal in metres, :class:`~.options.MapPlanOptions`) and answers the same
+:class:`~.report.MapPlanResult`: the same goal region (position and heading
+tolerance), start class, primitive costs and path geometry, the same smoother,
+``planner: lattice-astar`` and no Grover segment. It is
+``qlattice-plan astar --map`` and the node's ``LatticeAStar`` planner id, and
+the side-by-side reference of every whole-map benchmark row.
+
+The search is :func:`~qlattice_planner.classical.lattice_astar.lattice_astar`
+with the grid cost-to-go (the one the segments use, :mod:`.costtogo`) as its
+heuristic; its per-grid successor table is cached like the grid graph.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from ..classical.lattice_astar import lattice_astar
+from ..lattice import Configuration
+from ..maps.lattice_builder import LatticeGrid
+from ..results import ErrorCode
+from .costtogo import request_cost_to_go
+from .geometry import path_length_m, path_poses
+from .goals import cell_of, goal_region, start_class
+from .motions import successor_table
+from .options import MapPlanError, MapPlanOptions, PlannerKind, Pose2D, ResolutionPolicy
+from .report import MapPlanResult, MapPlanStatus, MapPlanTimes
+from .smoother import smooth_path
+
+
+def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: MapPlanOptions,
+                      should_cancel: Callable[[], bool] | None = None) -> MapPlanResult:
+    """Plan from ``start`` to ``goal`` (metres, map frame) by lattice A*.
+
+    Raises MapPlanError like :func:`~qlattice_planner.mapplan.planner.plan_on_map`.
+    """
+    t0 = time.perf_counter()
+    prims, res = options.primitives, grid.lattice_resolution_m
+    warnings: list[str] = []
+    note = prims.resolution_mismatch(res)
+    if note:
+        if options.resolution_policy is ResolutionPolicy.REFUSE:
+            raise MapPlanError(ErrorCode.INVALID_PARAMETER,
+                               note + "; refused (resolution_policy: refuse)")
+        warnings.append(note)
+    sx, sy = cell_of(grid, start, "start")
+    if grid.occupied[sy, sx]:
+        raise MapPlanError(ErrorCode.START_OCCUPIED, f"start ({start.x_m:.3f}, {start.y_m:.3f}) m "
+                           f"lies in occupied lattice cell ({sx}, {sy})")
+    region = goal_region(grid, prims, goal, options.goal_tolerance_m,
+                         options.goal_yaw_tolerance_rad)
+    if goal.yaw_rad is not None and not prims.has_headings:
+        warnings.append("goal yaw ignored: the primitives have no heading classes")
+    tc = time.perf_counter()
+    h, _, limit = request_cost_to_go(grid.occupied, region.cells, (sx, sy), grid.cell_cost,
+                                     options.cost_weight)
+    cost_to_go_s = time.perf_counter() - tc
+    c0, assumed = start_class(prims, start, h, (sx, sy), options.start_class)
+    if assumed:
+        warnings.append(assumed)
+    deadline = None if options.timeout_s is None else t0 + options.timeout_s
+    status, message = MapPlanStatus.FOUND, ""
+
+    def should_stop() -> bool:
+        return bool((should_cancel is not None and should_cancel())
+                    or (deadline is not None and time.perf_counter() > deadline))
+
+    h0 = float(h[sy, sx])
+    found = None
+    if not math.isfinite(h0):
+        status, message = (MapPlanStatus.NO_VALID_PATH,
+                           "the goal region is not connected to the start on the inflated "
+                           "lattice grid")
+    else:
+        table = successor_table(grid, prims, options.cost_weight)
+        # beyond the Dijkstra's limit h is at least the limit: still a lower bound
+        found = lattice_astar(table, None, Configuration(sx, sy, c0),
+                              region.configurations(len(prims.classes)),
+                              heuristic=np.minimum(h, limit), should_stop=should_stop)
+        if found.found:
+            message = f"goal region reached: {len(found.steps)} primitives, cost " \
+                      f"{found.cost:.3f} cells, {found.expansions} expansions"
+        elif found.stopped == "should_stop":
+            canceled = should_cancel is not None and should_cancel()
+            status = MapPlanStatus.CANCELED if canceled else MapPlanStatus.TIMEOUT
+            message = ("request canceled" if canceled else
+                       f"planning exceeded {options.timeout_s:g} s ({found.expansions} "
+                       f"expansions)")
+        else:
+            status, message = (MapPlanStatus.NO_VALID_PATH,
+                               f"no primitive sequence leads from the start to the goal region "
+                               f"({found.expansions} expansions{', limit' if found.stopped else ''})")
+    steps = found.steps if found is not None and found.found else []
+    origin = Configuration(sx, sy, c0)
+    end = found.end if found is not None and found.found and found.end is not None else origin
+    poses = path_poses(steps, origin, prims, res, grid.origin_xy_m,
+                       (start.x_m, start.y_m, start.yaw_rad))
+    smoothing = None
+    if options.smooth and steps:
+        poses, smoothing = smooth_path(poses, grid, prims.has_headings)
+    ex, ey = grid.cell_center(end.x, end.y)
+    total = time.perf_counter() - t0
+    return MapPlanResult(
+        status, reached=bool(found is not None and found.found),
+        path=[list(p) for p in poses], length_m=path_length_m(poses),
+        start_configuration=_conf(prims, origin), goal_cell=list(region.goal_cell),
+        goal_classes=[prims.classes[c] for c in region.classes],
+        cost_to_go_start_m=h0 * res if math.isfinite(h0) else None,
+        times=MapPlanTimes(cost_to_go_s, total, 0.0, total),
+        final_position_error_m=math.hypot(ex - goal.x_m, ey - goal.y_m),
+        final_yaw_error_rad=(prims.heading_gap_rad(end.c, goal.yaw_rad)
+                             if goal.yaw_rad is not None and prims.has_headings else None),
+        lattice_resolution_m=res, cost_to_go=h, depth=0, backend="", policy="",
+        message=message, warnings=tuple(warnings), planner=PlannerKind.LATTICE_ASTAR,
+        expansions=None if found is None else found.expansions,
+        path_cost=found.cost if found is not None and found.found else None,
+        smoothing=smoothing)
+
+
+def _conf(prims, conf: Configuration) -> list:
+    name = prims.classes[conf.c] if prims.has_headings or len(prims.classes) > 1 else None
+    return [conf.x, conf.y, name]
+
+
+def goal_configurations(grid: LatticeGrid, options: MapPlanOptions, goal: Pose2D) -> np.ndarray:
+    """bool (classes, height, width) of the goal region of a request (for references)."""
+    region = goal_region(grid, options.primitives, goal, options.goal_tolerance_m,
+                         options.goal_yaw_tolerance_rad)
+    return region.configurations(len(options.primitives.classes))
