@@ -51,3 +51,18 @@ def path_collisions(map_data, blocked: np.ndarray, path) -> list[tuple[float, fl
 
 def yaw_gap(a: float, b: float) -> float:
     return abs(math.remainder(a - b, 2 * math.pi))
+
+
+def path_revisits(path, radius_m: float = 0.15, gap_m: float = 1.0) -> list[int]:
+    """Indices of poses within ``radius_m`` of an earlier pose that the path left more
+    than ``gap_m`` of travel before (a loop), by brute force over all pose pairs."""
+    pts = [tuple(p[:2]) for p in path]
+    travel = [0.0]
+    for (ax, ay), (bx, by) in zip(pts, pts[1:]):
+        travel.append(travel[-1] + math.hypot(bx - ax, by - ay))
+    out = []
+    for j, (x, y) in enumerate(pts):
+        if any(travel[i] < travel[j] - gap_m and math.hypot(x - pts[i][0], y - pts[i][1]) < radius_m
+               for i in range(j)):
+            out.append(j)
+    return out

@@ -86,3 +86,23 @@ def test_negative_coordinate_errors_name_the_flag(capsys, tmp_path, args, needle
     rc = main(["plan", "--map", str(_shifted_map(tmp_path))] + args + COMMON)
     err = capsys.readouterr().err
     assert rc == 2 and needle in err and err.count("\n") == 1, err
+
+
+def test_astar_map_prints_the_plan_map_json_shape(capsys):
+    """``astar --map``: the classical lattice A* on the same lattice, the same JSON shape
+    as ``plan --map`` (planner says which ran), never costlier than the Grover plan."""
+    common = ["--map", LSE, "--start", "0.5,0.5,0", "--goal", "3.4,2.4,1.57", "--json",
+              "--robot-radius", "0.1"]
+    assert main(["astar"] + common) == 0
+    astar = json.loads(capsys.readouterr().out)
+    assert main(["plan"] + common + ["--backend", "ideal", "--seed", "2"]) == 0
+    grover = json.loads(capsys.readouterr().out)
+    assert set(astar) == set(grover)
+    assert astar["planner"] == "lattice-astar" and grover["planner"] == "grover-segments"
+    assert astar["reached"] and astar["path"][0] == [0.5, 0.5, 0.0]
+    assert astar["expansions"] > 0 and astar["segments"] == [] and astar["oracle_calls"] == 0
+    assert astar["cost"] <= grover["cost"] + 1e-9
+    assert astar["time"]["simulation_s"] == 0.0
+    # bad input is one line and exit 2, as for plan --map
+    assert main(["astar", "--map", LSE, "--start", "0.5,0.5", "--goal", "9,9", "--json"]) == 2
+    assert "GOAL_OUTSIDE_MAP" in capsys.readouterr().err

@@ -339,6 +339,30 @@ def test_action_plans_the_reference(node):
     assert path_cells(result.path, grid)[-1] == (1, 6)
 
 
+def test_action_second_planner_id_plans_with_the_lattice_astar(node):
+    """Nav2 style A/B: planner_id LatticeAStar (astar_planner_id) plans the same request
+    with the classical lattice A*; its status says so and counts no oracle call."""
+    c = node.client
+    n_status = len(c.statuses)
+    handle = c.send_action_goal(*xy(GOAL), planner_id="LatticeAStar")
+    status, result = c.action_result(handle)
+    assert status == GoalStatus.STATUS_SUCCEEDED, result.error_msg
+    grid = LatticeGrid(np.zeros((H, W), dtype=bool), RES)
+    assert path_cells(result.path, grid)[-1] == GOAL
+
+    def new_docs(planner: str) -> list[dict]:
+        docs = [json.loads(m.msg.data) for m in c.statuses[n_status:]]
+        return [d for d in docs if d.get("planner") == planner]
+
+    assert c.spin_until(lambda: bool(new_docs("lattice-astar")), 5.0)
+    doc = new_docs("lattice-astar")[-1]
+    assert doc["oracle_calls"] == 0 and doc["expansions"] > 0 and doc["error_code"] == "NONE"
+    handle = c.send_action_goal(*xy(GOAL), planner_id="GridBased")
+    c.action_result(handle)
+    assert c.spin_until(lambda: bool(new_docs("grover-segments")), 5.0)
+    assert new_docs("grover-segments")[-1]["oracle_calls"] > 0
+
+
 @pytest.mark.parametrize("goal_kwargs, code, needle", [
     (dict(planner_id="SmacLattice"), ComputePathToPose.Result.INVALID_PLANNER, "INVALID_PLANNER"),
     (dict(goal_pose=_goal_pose(99.0, 1.0)), ComputePathToPose.Result.GOAL_OUTSIDE_MAP, "outside"),

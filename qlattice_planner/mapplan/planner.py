@@ -146,6 +146,11 @@ def _route_goal_sets(planner: _MapPlanner, win: Window, terminal: np.ndarray, t_
     return out
 
 
+#: Without turns in place the final approach starts at least this many of the longest
+#: primitive's steps from the goal (room to turn around on arcs).
+CAR_APPROACH_STEPS = 3
+
+
 class _PlanEndError(Exception):
     """The plan ends with this status and message."""
 
@@ -195,6 +200,8 @@ class _MapPlanner:
         self.sim_time = 0.0
         self.cost_to_go_time_s = 0.0
         self.approach_tried = False
+        self.approach_m = 0.0
+        self.approach_from = ""
         self.approach_s: float | None = None
 
     # ----------------------------------------------------------------- before the segments
@@ -306,18 +313,23 @@ class _MapPlanner:
         cost-to-go of a box around the goal (:mod:`.potential`), when it reaches the
         current configuration."""
         radius = self.options.final_approach_m
+        if radius > 0 and not any(p.dx == 0 and p.dy == 0 for p in self.prims):
+            # no turn in place: a car turns around on arcs
+            radius = max(radius, CAR_APPROACH_STEPS * self.prims.max_step_cells * self.res)
         if radius <= 0 or self.potential.kind != "grid" or self.approach_tried or \
                 self.potential.at(self.cur) * self.res > radius:
             return
         self.approach_tried = True
         if self.exact_h is not None:   # the reachability check's exact cost-to-go: all of it
             local = LocalCostToGo((0, 0), self.exact_h, 0.0)
+            self.approach_from = "the reachability check's "
         else:
             local = approach_cost_to_go(self.grid, self.prims, self.fixed.region,
                                         self.options.cost_weight,
                                         int(math.ceil(radius / self.res)) + self.prims.max_step_cells)
         self.approach_s = local.time_s
         if math.isfinite(local.at(self.cur)):
+            self.approach_m = radius
             self.potential.local = local
             self.visited = {self.cur}  # a new potential: its descent starts afresh
             self.level = 0
@@ -490,8 +502,8 @@ class _MapPlanner:
         out = [f"grid cost-to-go (16-connected Dijkstra, {self.cost_to_go_time_s:.3f} s); the "
                "window and goal sets from the configurations the primitives reach there"]
         if self.potential.local is not None and self.approach_s is not None:
-            out.append(f"final approach: exact lattice cost-to-go within "
-                       f"{self.options.final_approach_m:g} m of the goal ({self.approach_s:.3f} s)")
+            out.append(f"final approach: {self.approach_from}exact lattice cost-to-go within "
+                       f"{self.approach_m:g} m of the goal ({self.approach_s:.3f} s)")
         return tuple(out)
 
 

@@ -2,8 +2,9 @@
 
 The path is cut into pieces at cusps (the direction of travel reverses) and at
 turns in place (poses at one position), as Nav2's
-``findDirectionalPathSegments`` does, so a turn in place stays a turn in place
-and the first and last pose of every piece stay where the planner put them.
+``findDirectionalPathSegments`` does (and here on both poses of a turn), so a
+turn in place stays a turn in place and the first and last pose of every piece
+stay where the planner put them.
 Each piece of more than :data:`MIN_POSES` poses is smoothed by Nav2's
 iteration: every inner point moves by ``w_data * (original - point) +
 w_smooth * (previous + next - 2 * point)`` until the total change is below
@@ -70,16 +71,19 @@ def _length(xy: np.ndarray) -> float:
 
 
 def pieces(poses: np.ndarray) -> list[tuple[int, int]]:
-    """(first, last) pose indices of the pieces between cusps and turns in place."""
-    cuts = [0]
-    for i in range(1, len(poses) - 1):
-        oa = poses[i, :2] - poses[i - 1, :2]
+    """(first, last) pose indices of the pieces between cusps and turns in place; a turn
+    in place (poses i and i + 1 at one position) ends a piece at i and starts the next
+    at i + 1, so both of its poses stay where they are."""
+    cuts = {0, len(poses) - 1}
+    for i in range(len(poses) - 1):
         ab = poses[i + 1, :2] - poses[i, :2]
         turn = abs(math.remainder(poses[i + 1, 2] - poses[i, 2], 2 * math.pi))
-        if float(oa @ ab) < 0.0 or (np.all(np.abs(ab) < 1e-4) and turn > 1e-4):
-            cuts.append(i)
-    cuts.append(len(poses) - 1)
-    return [(a, b) for a, b in zip(cuts, cuts[1:]) if b > a]
+        if np.all(np.abs(ab) < 1e-4) and turn > 1e-4:
+            cuts.update((i, i + 1))
+        elif i >= 1 and float((poses[i, :2] - poses[i - 1, :2]) @ ab) < 0.0:
+            cuts.add(i)   # a cusp: the direction of travel reverses at i
+    order = sorted(cuts)
+    return [(a, b) for a, b in zip(order, order[1:]) if b > a]
 
 
 class _FreeCheck:

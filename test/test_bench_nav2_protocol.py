@@ -1,0 +1,75 @@
+"""The Nav2 benchmark protocol of benchmarks/bench_nav2_protocol.py against its rules
+(Nav2's metrics.py) and Nav2's costmap formulas, recomputed by brute force."""
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+import bench_nav2_protocol as bench  # noqa: E402
+
+from qlattice_planner.maps.model import MapData  # noqa: E402
+
+
+def brute_costmap(occ: np.ndarray, res: float) -> np.ndarray:
+    """nav2_costmap_2d's static + inflation layer, cell by cell (nav2_params.yaml values)."""
+    out = np.zeros(occ.shape, dtype=np.int32)
+    obst = np.argwhere(occ)
+    cells = math.ceil(bench.INFLATION_RADIUS / res - 1e-9)
+    for y, x in np.ndindex(occ.shape):
+        d_cells = float(np.min(np.hypot(obst[:, 0] - y, obst[:, 1] - x)))
+        d = d_cells * res
+        if d_cells == 0:
+            out[y, x] = 254
+        elif d_cells > cells:
+            out[y, x] = 0
+        elif d <= bench.ROBOT_RADIUS:
+            out[y, x] = 253
+        else:
+            out[y, x] = int(252 * math.exp(-bench.COST_SCALING * (d - bench.ROBOT_RADIUS)))
+    return out
+
+
+def test_costmap_is_nav2s_inflation_and_published_values():
+    rng = np.random.default_rng(1)
+    occ = np.zeros((40, 40), dtype=bool)
+    occ[rng.integers(0, 40, 12), rng.integers(0, 40, 12)] = True
+    data = MapData(np.where(occ, 100, 0).astype(np.int8), 0.05)
+    cost = bench.nav2_costmap(data)
+    assert np.array_equal(cost, brute_costmap(occ, 0.05))
+    values = bench.occupancy_grid_values(cost)
+    assert set(np.unique(values[cost == 254])) == {100} and set(np.unique(values[cost == 253])) == {99}
+    assert values[cost == 0].max(initial=0) == 0 and values[(cost > 0) & (cost < 253)].min() >= 1
+
+
+def test_pairs_follow_metrics_py():
+    occ = np.zeros((400, 400), dtype=bool)
+    occ[150:250, 150:250] = True
+    cost = bench.nav2_costmap(MapData(np.where(occ, 100, 0).astype(np.int8), 0.05))
+    pairs, redrawn = bench.nav2_pairs(cost, 0.05, 30, lambda x, y: True)
+    again, _ = bench.nav2_pairs(cost, 0.05, 30, lambda x, y: True)
+    assert pairs == again and redrawn == 0           # seed(33): the same pairs every run
+    for (sx, sy, syaw), (gx, gy, gyaw) in pairs:
+        for x, y in ((sx, sy), (gx, gy)):
+            row, col = round(y / 0.05), round(x / 0.05)
+            assert 100 <= row <= 300 and 100 <= col <= 300 and cost[row, col] < 210
+        assert math.hypot(gx - sx, gy - sy) > 3.0
+        assert 0 <= syaw < 2 * math.pi and 0 <= gyaw < 2 * math.pi
+    # a pair our lattice cannot hold is drawn again (and counted)
+    pairs, redrawn = bench.nav2_pairs(cost, 0.05, 5, lambda x, y: x < 10.0)
+    assert redrawn > 0 and all(s[0] < 10.0 and g[0] < 10.0 for s, g in pairs)
+
+
+def test_loops_and_path_costs():
+    straight = [(0.1 * i, 0.0, 0.0) for i in range(40)]
+    assert bench.loops(straight) == 0
+    circle = [(math.cos(t), math.sin(t), 0.0) for t in np.linspace(0, 2.2 * math.pi, 200)]
+    assert bench.loops(circle) > 0
+    cost = np.zeros((10, 10), dtype=np.int32)
+    cost[0, 3] = 200
+    avg, mx = bench.path_costs([(0.025 + 0.05 * i, 0.025, 0.0) for i in range(10)], cost,
+                               MapData(np.zeros((10, 10), dtype=np.int8), 0.05))
+    assert mx == 200 and avg == pytest.approx(20.0)
