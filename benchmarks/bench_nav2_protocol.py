@@ -3,7 +3,7 @@
 
     python benchmarks/bench_nav2_protocol.py [--pairs 100] [--real-pairs 20]
         [--maps 100by100_10,100by100_15,100by100_20] [--real-maps ...]
-        [--results benchmarks/results/nav2_protocol.jsonl] [--busy-core]
+        [--results out/nav2_protocol.jsonl] [--busy-core]
         [--baseline /work/main --baseline-pairs 20] [--report] [--pictures docs/images]
 
 The pairs follow Nav2's ``tools/planner_benchmarking/metrics.py`` (navigation2
@@ -526,7 +526,8 @@ def main(argv=None) -> int:
     ap.add_argument("--real-pairs", type=int, default=20, help="pairs per band on real maps")
     ap.add_argument("--maps", default=",".join(NAV2_MAPS))
     ap.add_argument("--real-maps", default=",".join(REAL_MAPS))
-    ap.add_argument("--results", default=str(ROOT / "benchmarks" / "results" / "nav2_protocol.jsonl"))
+    ap.add_argument("--results", default=str(ROOT / "out" / "nav2_protocol.jsonl"),
+                    help="JSON lines of every planned pair (resumable; out/ is not committed)")
     ap.add_argument("--timeout", type=float, default=None,
                     help="planning timeout per pair (default: planning_timeout of planner.yaml)")
     ap.add_argument("--busy-core", action="store_true", help="keep one core busy meanwhile")

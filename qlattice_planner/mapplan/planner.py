@@ -106,8 +106,8 @@ def _segment_problem(planner: _MapPlanner, cur: Configuration, depth: int,
     ends = win.ends if win.ends is not None else np.ones(terminal.shape, dtype=bool)
     goal_sets: list[GoalSet] = []
     region_goals = _region_goals(region, win)
-    if region_goals is not None:
-        goal_sets.append(GoalSet("goal", 0.0, region_goals))
+    if region_goals is not None:   # promises perfect progress: measured worse, try more
+        goal_sets.append(GoalSet("goal", 0.0, region_goals, excess_cells=0.0))
     if orienting:
         goal_yaw = planner.goal.yaw_rad
         closer = orient_classes(prims, goal_yaw, cur.c) if goal_yaw is not None else []

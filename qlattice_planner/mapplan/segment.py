@@ -348,8 +348,8 @@ def search_segment(win: Window, goal_sets: list[GoalSet], config: PlannerConfig,
             continue
         found.append((best, goal_set, scen))
         excess = best.cost + value(best.configurations[-1]) - start_value
-        if goal_set.kind != "progress" or excess <= goal_set.excess_cells + ACCEPT_SLACK_CELLS \
-                or extra == 0:
+        if goal_set.kind not in ("progress", "goal") or extra == 0 \
+                or excess <= goal_set.excess_cells + ACCEPT_SLACK_CELLS:
             break
         extra -= 1   # worse than its goal set promised: try a less ambitious one too
     if found:
