@@ -7,10 +7,12 @@ its primitive cost plus ``cost_weight`` times the traversal costs of its swept
 cells), no depth bound. It is the side-by-side reference of every whole-map
 benchmark row and the node's second planner (``LatticeAStar``).
 
-Efficiency: the successors of every class are precomputed once per grid as
-flat offsets into a padded free mask (:class:`SuccessorTable`), so one
-expansion is one numpy gather for all primitives of its class; the open list
-is a binary heap (``heapq``) and the closed set a dict.
+Efficiency: which primitives are valid in which cell is computed once per grid
+with numpy, one bit mask per (class, cell) (:class:`SuccessorTable`), so an
+expansion reads one mask and looks its successors up in a table; the open list
+is a binary heap (``heapq``); the best cost of every state reached is kept in a
+dict, and a state is expanded again only when it is reached cheaper (a
+heuristic that is nearly consistent still gives the optimum).
 
 The heuristic is ``max(euclid, grid)``: the Euclidean distance to the nearest
 goal cell, and (optional) a grid cost-to-go in cells, each times the least

@@ -253,23 +253,3 @@ def _lattice_graph(moves: MoveTable):
     first[1:] = key[1:] != key[:-1]
     key, wgt_a = key[first], wgt_a[first]
     return coo_matrix((wgt_a, (key // n, key % n)), shape=(n, n)).tocsr()
-
-
-def descent_directions(h: np.ndarray) -> np.ndarray:
-    """Angle (rad) from each cell to its neighbour of steepest descent of h; NaN where
-    no neighbour is lower (goal cells, unreachable cells)."""
-    height, width = h.shape
-    pad = np.full((height + 2, width + 2), np.inf)
-    pad[1:-1, 1:-1] = h
-    best = np.zeros((height, width))
-    angle = np.full((height, width), np.nan)
-    with np.errstate(invalid="ignore"):
-        for dx in (-1, 0, 1):
-            for dy in (-1, 0, 1):
-                if not (dx or dy):
-                    continue
-                slope = (h - pad[1 + dy:1 + dy + height, 1 + dx:1 + dx + width]) / math.hypot(dx, dy)
-                better = np.isfinite(slope) & (slope > best)
-                best = np.where(better, slope, best)
-                angle = np.where(better, math.atan2(dy, dx), angle)
-    return angle

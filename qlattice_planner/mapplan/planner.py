@@ -1,15 +1,17 @@
 """Whole-map planning by receding-horizon Grover segments toward a classical cost-to-go.
 
 :func:`plan_on_map` is the one implementation behind ``qlattice-plan plan --map``
-and the ROS node. The steps:
+and the ROS node's ``GridBased`` planner id. The steps:
 
-1. **Cost-to-go** (classical, timed): 8-connected Dijkstra from the goal region
-   over the inflated lattice grid (:mod:`.costtogo`).
+1. **Cost-to-go** (classical, timed): 16-connected Dijkstra from the goal region
+   over the inflated lattice grid (:mod:`.costtogo`), bounded to the disc a plan
+   can need; on small maps also the exact lattice cost-to-go (reachability check).
 2. **Segments**: from the current configuration, a Grover search of depth d in
-   the window the primitives can reach, toward the goal region when it lies in
-   the window, otherwise toward configurations with a lower cost-to-go
-   (:mod:`.segment`). The whole measured segment is executed; the next starts at
-   its end.
+   the window its valid sequences sweep, toward the goal region when it lies in
+   the window, otherwise toward on-route ends with a lower terminal cost
+   (:mod:`.segment`, :mod:`.potential`). The measured segment is executed; the
+   next starts at its end. Within ``final_approach_m`` of the goal the segments
+   descend the exact lattice cost-to-go of a box around it (final approach).
 3. **Termination**: the goal region (position tolerance; heading tolerance on
    heading lattices, with re-orientation segments at a goal cell), no progress
    (NO_VALID_PATH with the reason), ``max_segments``, the timeout, a cancel, or
@@ -17,12 +19,13 @@ and the ROS node. The steps:
    cost-to-go in use, and the check guards it). Within the path a configuration
    may recur (e.g. turning back and forth in place); the choice among measured
    sequences prefers those that reach no configuration twice.
+4. **Smoothing** (:mod:`.smoother`, ``smooth_path``), never into an obstacle.
 
-When no segment lowers the grid estimate (a kinematic dead end that the
-8-connected grid cannot see), the plan switches once to the exact (x, y,
-heading) cost-to-go over the primitives (classical, reported in ``fallbacks``)
-if ``lattice_fallback`` is set. Every primitive step of the result was measured
-from a Grover run; none is classical.
+When no segment lowers the grid estimate (a kinematic dead end that the grid
+cannot see), the plan switches once to the exact (x, y, heading) cost-to-go over
+the primitives (classical, reported in ``fallbacks``) if ``lattice_fallback`` is
+set. Every primitive step of the result was measured from a Grover run; none is
+classical.
 """
 
 from __future__ import annotations

@@ -1,27 +1,30 @@
-"""One receding-horizon segment: a Grover search of depth d in the window the
-primitives can reach, toward a goal set chosen from the cost-to-go.
+"""One receding-horizon segment: a Grover search of depth d in the window its valid
+sequences sweep, toward a goal set chosen from the cost-to-go.
 
-The value of a segment end is its terminal cost T: the cost-to-go h, plus on
-heading lattices with the grid estimate the turn still needed toward the descent
-of h (see :mod:`.planner`). Goal sets, tried in order until a search measures a
-valid sequence (BBHT reports "none" within its bound otherwise):
+The window (:func:`make_window`) is the box the valid sequences of d primitives
+sweep from the current configuration, found on the grid's successor table
+(:func:`~.motions.reach`), with tables filled where those sequences pass; ``ends``
+marks the configurations they end in, and every goal set holds only those. The
+value of a segment end is its terminal cost T (:mod:`.potential`). Goal sets, in
+order (see :mod:`.planner`):
 
 1. ``goal``: the goal region's configurations inside the window, when there are any;
-2. ``progress``: configurations whose T is lower than the current one by a
-   margin, the margin relaxed step by step down to "any decrease"
-   (:data:`MARGIN_LADDER`, in units of d times the median primitive length; a
-   plan starts each segment one step more ambitious than the last success;
-   with ``adaptive``, "any decrease" only);
+2. ``progress``: the on-route ladder (:data:`ROUTE_LADDER`): ends that lower T by
+   a margin and whose excess T(e) + |e - start| - h(start) is small, most
+   ambitious first (with ``adaptive``: "any decrease" only);
 3. ``orient`` (only at a goal cell with the wrong heading, grid cost-to-go): goal
    cells whose class is closer to the goal yaw than the current one.
 
 With ``iteration_policy: bbht``, once BBHT measured a valid sequence after t
-iterations, more measurements at t add candidates (``candidate_shots`` in all); the one
-executed is the valid measured sequence (or a prefix of it ending in the goal
-set) with the least cost + T(end). With ``adaptive`` the search is Grover
-adaptive search on cost + T(end) inside the goal set: T is the scenario's
-terminal cost, and after each success the cost-bounded oracle marks only
-sequences whose total is below the best found, until BBHT finds none within
+iterations, more measurements at t add candidates (``candidate_shots`` in all); the
+one chosen is the valid measured sequence (or a prefix of it ending in the goal
+set) with the least cost + T(end), ties to the most progress. When its excess is
+more than the goal set promised (its ends looked on route, but the measured
+sequences to them turn a lot), up to :data:`EXTRA_SEARCHES` further goal sets are
+searched and the cheapest total of all is executed. With ``adaptive`` the search
+is Grover adaptive search on cost + T(end) inside the goal set: T is the
+scenario's terminal cost, and after each success the cost-bounded oracle marks
+only sequences whose total is below the best found, until BBHT finds none within
 its bound; its best is executed.
 """
 
@@ -161,12 +164,6 @@ class GoalSet:
     @cached_property
     def goals(self) -> tuple[Goal, ...]:
         return self.source if isinstance(self.source, tuple) else config_goals(self.source)
-
-
-def cell_goals(mask: np.ndarray) -> tuple[Goal, ...]:
-    """Goals of every True cell of a (height, width) mask, any class."""
-    ys, xs = np.nonzero(mask)
-    return tuple(map(Goal, xs.tolist(), ys.tolist(), [None] * len(xs)))
 
 
 def config_goals(mask: np.ndarray) -> tuple[Goal, ...]:
@@ -374,10 +371,6 @@ def margins(depth: int, primitives: PrimitiveSet) -> list[float]:
     return [max(MIN_PROGRESS, f * unit) for f in MARGIN_LADDER]
 
 
-def heading_gap(primitives: PrimitiveSet, c: int, yaw: float | None) -> float:
-    return 0.0 if yaw is None else primitives.heading_gap_rad(c, yaw)
-
-
 def orient_classes(primitives: PrimitiveSet, yaw: float, current: int) -> list[int]:
     """Classes closer to ``yaw`` than the current one."""
     now = primitives.heading_gap_rad(current, yaw)
@@ -385,6 +378,7 @@ def orient_classes(primitives: PrimitiveSet, yaw: float, current: int) -> list[i
             if primitives.heading_gap_rad(c, yaw) < now - 1e-9]
 
 
-__all__ = ["GoalSet", "MARGIN_LADDER", "SearchOutcome", "SegmentStopError", "Window", "cell_goals",
-           "config_goals", "heading_gap", "make_window", "margins", "route_ladder", "median_step_cells",
-           "orient_classes", "register_formula_qubits", "search_segment"]
+__all__ = ["ACCEPT_SLACK_CELLS", "EXTRA_SEARCHES", "GoalSet", "MARGIN_LADDER", "ROUTE_LADDER",
+           "SearchOutcome", "SegmentStopError", "Window", "config_goals", "make_window",
+           "margins", "median_step_cells", "orient_classes", "register_formula_qubits",
+           "route_ladder", "search_segment"]
