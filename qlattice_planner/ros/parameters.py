@@ -82,10 +82,6 @@ class Settings:
         return self.values["planner_id"]
 
     @property
-    def astar_planner_id(self) -> str:
-        return self.values["astar_planner_id"]
-
-    @property
     def planning_timeout(self) -> float:
         return self.values["planning_timeout"]
 
