@@ -52,7 +52,7 @@ def generate_launch_description():
         DeclareLaunchArgument("log_level", default_value="info",
                               description="log level: debug, info, warn, error"),
         DeclareLaunchArgument("backend", default_value=planner_default(default_params, "backend"),
-                              description="auto | aer-statevector | aer-mps | aer-compiled | ideal"),
+                              description="auto | aer-statevector | aer-mps | emulated-oracle | ideal"),
         LifecycleNode(
             package="qlattice_planner",
             executable="qlattice_planner_node",

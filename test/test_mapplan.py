@@ -107,7 +107,7 @@ def test_movingai_arena_plans_in_cells(diff):
     check_plan(result, map_data, s, g, 1.0, 0.0, diff, 0.0)
 
 
-@pytest.mark.parametrize("backend", ["ideal", "aer-compiled",
+@pytest.mark.parametrize("backend", ["ideal", "emulated-oracle",
                                      pytest.param("aer-statevector", marks=pytest.mark.aer)])
 def test_lse_arena_plans_on_every_kind_of_backend(backend):
     """Small circuits (4-connected moves, depth 2: 14 qubits) so that every segment can

@@ -10,12 +10,15 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import NoReturn
 
 from ..backends import BudgetError
+from ..params import DeprecatedNameWarning
 from ..scenario import Scenario, ScenarioError, default_scenario_path, load_scenario
+from .advantage import add_advantage_args, cmd_advantage
 from .args import join_negative_values
 from .noise_sweep import add_noise_sweep_args, cmd_noise_sweep
 from .output import EXIT_USAGE, UsageError
@@ -30,6 +33,10 @@ COMMANDS: dict[str, Command] = {
     "noise-sweep": (cmd_noise_sweep,
                     "P(valid) under noise vs t, P2 and fake devices; the threshold P2",
                     add_noise_sweep_args),
+    "advantage": (cmd_advantage,
+                  "Grover vs A* and random sampling: oracle calls, fault-tolerant time, the "
+                  "break-even per classical expansion; --curve over growing problems",
+                  add_advantage_args),
 }
 
 
@@ -51,8 +58,25 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """Warnings meant for users (a deprecated name) as one line on stderr."""
+    if issubclass(category, DeprecatedNameWarning):
+        print(f"qlattice-plan: warning: {message}", file=sys.stderr)
+    else:
+        _default_showwarning(message, category, filename, lineno, file, line)
+
+
+_default_showwarning = warnings.showwarning
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = join_negative_values(list(sys.argv[1:] if argv is None else argv))
+    with warnings.catch_warnings():
+        warnings.showwarning = _show_warning
+        return _main(argv)
+
+
+def _main(argv: list[str]) -> int:
     try:
         args = build_parser().parse_args(argv)
         if args.command in ("plan", "astar") and args.map is not None:

@@ -1,7 +1,8 @@
 """The planner's parameters: each declared once, with its default from config/planner.yaml.
 
 - :mod:`.choices`  the closed sets: :class:`BackendName`, :class:`IterationPolicy`,
-                   :class:`Device`, :class:`MapType`
+                   :class:`Device`, :class:`MapType`; deprecated backend names and their
+                   new ones
 - :mod:`.files`    the shipped config folder and the defaults of ``config/planner.yaml``
 - :mod:`.schema`   :data:`PARAMETERS`: name, type, range or choices, description, Nav2
                    alias; the one validation that the node, the command line,
@@ -10,10 +11,19 @@
 May import: nothing
 """
 
-from .choices import BackendName, Device, IterationPolicy, MapType
+from .choices import (
+    DEPRECATED_BACKENDS,
+    BackendName,
+    DeprecatedNameWarning,
+    Device,
+    IterationPolicy,
+    MapType,
+    canonical_backend,
+)
 from .files import NODE_KEY, NODE_PATTERN, config_dir, default, planner_defaults
 from .schema import ALIASES, GRID_PARAMETERS, PARAMETERS, Kind, Param, check
 
-__all__ = ["ALIASES", "GRID_PARAMETERS", "NODE_KEY", "NODE_PATTERN", "PARAMETERS", "BackendName",
-           "Device", "IterationPolicy", "Kind", "MapType", "Param", "check", "config_dir", "default",
+__all__ = ["ALIASES", "DEPRECATED_BACKENDS", "GRID_PARAMETERS", "NODE_KEY", "NODE_PATTERN",
+           "PARAMETERS", "BackendName", "DeprecatedNameWarning", "Device", "IterationPolicy",
+           "Kind", "MapType", "Param", "canonical_backend", "check", "config_dir", "default",
            "planner_defaults"]

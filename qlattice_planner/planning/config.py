@@ -29,10 +29,11 @@ class PlannerConfig:
     ----------
     backend : str
         One of :data:`BACKENDS`; ``auto`` runs the gate-level statevector when the
-        circuit fits ``gate_level_max_qubits``, else the emulator ``auto_emulator``.
+        circuit fits ``gate_level_max_qubits``, else the emulator ``auto_emulator``
+        (the old name ``aer-compiled`` is taken as ``emulated-oracle``, with a warning).
     auto_emulator : str
         ``ideal`` (the marked set from the V/P tables, the width from the layout) or
-        ``aer-compiled`` (the synthesised oracle run bit by bit).
+        ``emulated-oracle`` (the synthesised oracle run bit by bit).
     policy : IterationPolicy
     iterations : int
         Grover iterations for the ``fixed`` policy.
@@ -114,9 +115,12 @@ class PlannerConfig:
             if name == "max_memory_mb" and isinstance(value, float) and value.is_integer():
                 value = int(value)
             try:
-                check(self.PARAMETER_OF.get(name, name), value)
+                checked = check(self.PARAMETER_OF.get(name, name), value)
             except ValueError as exc:
                 problems.append(str(exc))
+                continue
+            if name in ("backend", "auto_emulator"):  # a deprecated name becomes its new one
+                object.__setattr__(self, name, checked)
         problems += self._own_problems()
         if problems:
             raise ValueError("; ".join(problems))

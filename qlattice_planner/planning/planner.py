@@ -121,6 +121,19 @@ class _Search:
         self.cost_history: list[float] = []
         self.counting: CountingResult | None = None
         self.no_path = f"no valid trajectory within depth {scenario.depth}"
+        #: Every backend that ran (the cost-bounded ones of adaptive too), with its
+        #: simulated iterations before this request.
+        self.runners: list[tuple[Backend, int]] = [(backend, backend.simulated_iterations)]
+
+    def runner(self, backend: Backend) -> Backend:
+        """Remember a backend this request runs besides its own (cost-bounded oracles)."""
+        self.runners.append((backend, backend.simulated_iterations))
+        return backend
+
+    @property
+    def simulated_iterations(self) -> int:
+        """Grover iterations the simulators ran for this request."""
+        return sum(b.simulated_iterations - before for b, before in self.runners)
 
     def check_stop(self) -> None:
         if self.should_cancel is not None and self.should_cancel():
@@ -172,10 +185,11 @@ class _Search:
     def result(self, num_solutions: int | None, classical: list[str], estimate,
                t0: float) -> PlanResult:
         b = self.backend
-        accounting = Accounting(
-            backends=(b.name,), fidelities=(b.fidelity,), circuit_qubits=self.circuit_qubits,
-            simulated_qubits=self.simulated_qubits, search_space=self.space,
-            oracle_calls=self.oracle_calls, attempts=len(self.iterations), shots=self.shots,
+        accounting = Accounting.of_run(
+            b.fidelity, self.oracle_calls, backends=(b.name,),
+            circuit_qubits=self.circuit_qubits, simulated_qubits=self.simulated_qubits,
+            search_space=self.space, simulated_iterations=self.simulated_iterations,
+            attempts=len(self.iterations), shots=self.shots,
             iterations_used=tuple(self.iterations),
             classical_inputs=tuple(classical + b.classical_inputs),
             simulation_time_s=time.perf_counter() - t0)
@@ -237,7 +251,8 @@ def _count_then_search(search: _Search) -> None:
     for _ in range(config.max_attempts):
         if search.attempt(t, 1):
             search.message = (f"quantum counting estimated M ~ {run.estimate:.3g} "
-                              f"(+- {run.precision:.2g}); T = {t}")
+                              f"(+- {run.precision:.2g}: {run.confidence:.0%} interval "
+                              f"[{run.interval_low}, {run.interval_high}]); T = {t}")
             return
     if not search.bbht():
         search.message = search.bbht_miss()
@@ -258,7 +273,7 @@ def _improve(search: _Search) -> None:
     while True:
         bound = search.cost_history[-1]
         try:
-            runner = search.backend.with_cost_bound(bound)
+            runner = search.runner(search.backend.with_cost_bound(bound))
             if runner.circuit_qubits > config.max_qubits:
                 raise QubitBudgetError(runner.circuit_qubits, config.max_qubits,
                                        "cost-bounded oracle")
@@ -319,9 +334,11 @@ def plan(scenario: Scenario, config: PlannerConfig | None = None,
         num_solutions = enumerate_sequences(scenario).num_solutions
         classical.append(f"M = {num_solutions} from classical enumeration of all {space} "
                          f"sequences, which sets T = {optimal_iterations(num_solutions, space)}")
+    counting = (config.counting_qubits or default_counting_qubits(space)
+                if policy is IterationPolicy.COUNTING else None)
     backend, estimate = budgeted_backend(backend, config.limits,
                                          planned_iterations(config, space, num_solutions),
-                                         timeout_s)
+                                         timeout_s, counting)
     search = _Search(scenario, config, backend, deadline, timeout_s, should_cancel)
     try:
         if policy is IterationPolicy.OPTIMAL and num_solutions == 0:

@@ -35,7 +35,10 @@ def plan_summary(plan: MapPlanResult | None,
     if plan is None:
         return {"backend": None, "policy": None, "circuit_qubits": None, "qubits": None,
                 "simulated_qubits": None, "fidelity": None, "search_space": None,
-                "iterations_used": [], "oracle_calls": 0, "shots": 0, "attempts": 0,
+                "iterations_used": [], "oracle_calls": 0, "simulated_iterations": 0,
+                "oracle_calls_by_fidelity": {"gate-level": 0, "emulated": 0},
+                "segments_by_fidelity": {"gate-level": 0, "emulated": 0}, "backends_run": [],
+                "shots": 0, "attempts": 0,
                 "grover_searches": 0, "segments": 0, "legs": 0, "cost": None, "length_m": None,
                 "final_position_error_m": None, "final_yaw_error_rad": None, "time": None,
                 "fallbacks": [], "expansions": None}
@@ -55,6 +58,10 @@ def plan_summary(plan: MapPlanResult | None,
         "search_space": acc.search_space or None,
         "iterations_used": list(acc.iterations_used),
         "oracle_calls": acc.oracle_calls,
+        "simulated_iterations": acc.simulated_iterations,
+        "oracle_calls_by_fidelity": acc.calls_by_fidelity,
+        "segments_by_fidelity": _segments_by_fidelity(plans),
+        "backends_run": list(acc.backends),
         "shots": acc.shots,
         "attempts": acc.attempts,
         "grover_searches": sum(len(s.runs) for s in segments),
@@ -68,6 +75,15 @@ def plan_summary(plan: MapPlanResult | None,
         "fallbacks": [f.to_dict() for p in plans for f in p.fallbacks],
         "expansions": sum(expansions) if expansions else None,
     }
+
+
+def _segments_by_fidelity(plans: tuple[MapPlanResult, ...]) -> dict[str, int]:
+    """Executed segments per fidelity over every leg (``mixed`` where a leg has one)."""
+    out: dict[str, int] = {}
+    for p in plans:
+        for key, n in p.segments_by_fidelity.items():
+            out[key] = out.get(key, 0) + n
+    return out
 
 
 def status_document(outcome: Outcome, interface: str, goal_stamp_s: float,
