@@ -29,3 +29,12 @@
       depth: 4
       backend: auto
       iteration_policy: bbht
+    # A second planner id, Nav2 style, for A/B against the Grover planner: the classical
+    # lattice A* on the same lattice, primitives, costs and goal region. Add its id to
+    # planner_plugins (["GridBased", "LatticeAStar"]) and give it its plugin; with two
+    # planners a goal must name one (an empty planner_id is INVALID_PLANNER, Nav2's rule).
+    # LatticeAStar:
+    #   plugin: "qlattice_planner::LatticeAStarPlanner"
+    #   lattice_filepath: primitives/nav2/5cm_resolution_0.5m_turning_radius_diff.json
+    #   tolerance: 0.25
+    #   max_planning_time: 5.0

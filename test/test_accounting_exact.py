@@ -65,7 +65,7 @@ def test_whole_map_plan_splits_calls_and_segments_by_fidelity():
     grid = map_to_occupied(map_data, 0.25, robot_radius_m=RADIUS)
     s, g = Pose2D(0.4, 0.4), Pose2D(1.1, 0.9)
     for seconds, fidelity, backend in ((60.0, "gate-level", "aer-statevector"),
-                                       (1e-9, "emulated", "emulated-oracle")):
+                                       (1e-9, "emulated", "ideal")):
         config = PlannerConfig(backend="auto", policy="bbht", shots=4, seed=2,
                                gate_level_max_seconds=seconds)
         result = plan_on_map(grid, s, g, MapPlanOptions(four_connected(), depth=2,

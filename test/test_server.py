@@ -135,9 +135,13 @@ def _values(layout) -> dict:
 
 def test_flat_and_nav2_parameter_layouts():
     from qlattice_planner.ros.planners import Layout, ParameterState
+    from qlattice_planner.server.job import PlannerKind
     flat = Layout()
     state = ParameterState(flat, _values(flat))
-    assert list(state.planners) == ["GridBased"] and state.planner_for("").planner_id == "GridBased"
+    assert list(state.planners) == ["GridBased", "LatticeAStar"]
+    assert state.planner_for("").planner_id == "GridBased"
+    assert state.planner_for("LatticeAStar").kind is PlannerKind.LATTICE_ASTAR
+    assert state.planner_for("GridBased").kind is PlannerKind.GROVER
     with pytest.raises(ValueError, match="not a planner of this node"):
         state.planner_for("SmacLattice")
     nav2 = Layout(("GridBased", "Fast"))

@@ -1,7 +1,8 @@
 """The planner's parameters: each declared once, with its default from config/planner.yaml.
 
 - :mod:`.choices`  the closed sets: :class:`BackendName`, :class:`IterationPolicy`,
-                   :class:`Device`; deprecated backend names and their new ones
+                   :class:`Device`, :class:`MapType`; deprecated backend names and their
+                   new ones
 - :mod:`.files`    the shipped config folder and the defaults of ``config/planner.yaml``
 - :mod:`.schema`   :data:`PARAMETERS`: name, type, range or choices, description, Nav2
                    alias; the one validation that the node, the command line,
@@ -16,6 +17,7 @@ from .choices import (
     DeprecatedNameWarning,
     Device,
     IterationPolicy,
+    MapType,
     canonical_backend,
 )
 from .files import NODE_KEY, NODE_PATTERN, config_dir, default, planner_defaults
@@ -23,5 +25,5 @@ from .schema import ALIASES, GRID_PARAMETERS, PARAMETERS, Kind, Param, check
 
 __all__ = ["ALIASES", "DEPRECATED_BACKENDS", "GRID_PARAMETERS", "NODE_KEY", "NODE_PATTERN",
            "PARAMETERS", "BackendName", "DeprecatedNameWarning", "Device", "IterationPolicy",
-           "Kind", "Param", "canonical_backend", "check", "config_dir", "default",
+           "Kind", "MapType", "Param", "canonical_backend", "check", "config_dir", "default",
            "planner_defaults"]

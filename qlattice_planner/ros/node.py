@@ -6,7 +6,8 @@ Interfaces (while active):
   Jazzy; :mod:`.actions`: every goal answered exactly once, at any rate);
 - topics in: ``map`` (parameter ``map_topic``; nav_msgs/OccupancyGrid, a map_server map
   or a Nav2 costmap), ``initialpose``, ``amcl_pose`` and ``start_pose`` (the start),
-  ``goal_topic`` (``goal_pose``; plans from the last start; off in Nav2 mode);
+  ``goal_topic`` (``goal_pose``; plans from the last start with the first planner,
+  ``<goal_topic>/<planner_id>`` with that one; off in Nav2 mode);
 - topics out: ``plan`` (nav_msgs/Path), ``~/plan_status`` (one JSON object per goal),
   ``~/lattice_markers``.
 
@@ -65,7 +66,7 @@ from .markers import MapMarkers
 from .parameters import PARAMETERS, Settings
 from .planners import Layout, ParameterState
 from .predicted import PredictionStore
-from .startup import descriptor, one_line, spin, unreadable_params_file, usage
+from .startup import descriptor, goal_subscriptions, one_line, spin, unreadable_params_file, usage
 
 #: GIL switch interval of the node process (Python's default is 5 ms).
 SWITCH_INTERVAL_S = 0.0005
@@ -274,14 +275,12 @@ class PlannerNode(LifecycleNode):
                 callback_group=self._topics)]
         self._inputs += self._predictions.subscribe(self, s.values["predicted_objects_topic"],
                                                     self._topics)
-        goal_topic = s.values["goal_topic"]
-        if goal_topic:
-            self._inputs.append(sub(PoseStamped, goal_topic, self._on_goal, GOAL_QUEUE_DEPTH,
-                                    callback_group=self._topics))
+        subs, goal_topics = goal_subscriptions(self, s.values["goal_topic"], self._params.planners,
+                                               self._on_goal, GOAL_QUEUE_DEPTH, self._topics)
+        self._inputs += subs
         self._front.active = True
         self.get_logger().info(f"active: map on '{s.map_topic}', goals on "
-                               + ", ".join(f"'{n}'" for n in
-                                           ([goal_topic] if goal_topic else []) + self._front.available))
+                               + ", ".join(f"'{n}'" for n in goal_topics + self._front.available))
         return super().on_activate(state)
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
@@ -375,10 +374,10 @@ class PlannerNode(LifecycleNode):
 
     # ----------------------------------------------------------------- requests
 
-    def _on_goal(self, msg: PoseStamped) -> None:
+    def _on_goal(self, msg: PoseStamped, planner_id: str = "") -> None:
         with self._lock:
             start, frame = self._start, self._start_frame
-        self._request("topic", [msg], start, frame)
+        self._request("topic", [msg], start, frame, planner_id=planner_id)
 
     def _on_action_goal(self, action: str, goal_handle) -> None:
         """An accepted action goal (arrival order, on the actions' callback group)."""

@@ -42,8 +42,10 @@ PLAN_NEUTRAL = ("planning_timeout", "max_memory_mb") + tuple(
 PLUGIN_GRID_ALIASES = ("allow_unknown",)
 #: Defaults that differ in Nav2 mode (bt_navigator consumes goal_pose there).
 NAV2_DEFAULTS = {"goal_topic": ""}
-#: Extra planner ids of the flat layout beside ``planner_id`` (id -> kind).
-FLAT_EXTRA_PLANNERS: dict[str, PlannerKind] = {}
+#: Extra planner ids of the flat layout beside ``planner_id`` (id -> kind): the classical
+#: lattice A* on the same lattice, for A/B against the Grover planner (Nav2 mode names its
+#: planners and plugins itself).
+FLAT_EXTRA_PLANNERS: dict[str, PlannerKind] = {"LatticeAStar": PlannerKind.LATTICE_ASTAR}
 
 
 def plugin_kind(planner_id: str, plugin: str) -> PlannerKind:

@@ -4,6 +4,7 @@ declarations, and a spin loop that survives entities destroyed mid-wait."""
 
 from __future__ import annotations
 
+import functools
 import threading
 
 import yaml
@@ -98,3 +99,22 @@ def unreadable_params_file(argv: list[str]) -> str | None:
 def one_line(exc: Exception) -> str:
     text = " ".join(str(exc).split())
     return text.split(", at /")[0] if ", at /" in text else text
+
+
+def goal_subscriptions(node, goal_topic: str, planner_ids, on_goal, depth: int,
+                       callback_group) -> tuple[list, list[str]]:
+    """``goal_topic`` plans with the first planner, ``<goal_topic>/<planner_id>`` with each
+    planner (e.g. ``goal_pose/LatticeAStar``): the subscriptions and the topics subscribed."""
+    from geometry_msgs.msg import PoseStamped
+    if not goal_topic:
+        return [], []
+    subs, topics = [], []
+    for topic, pid in [(goal_topic, "")] + [(f"{goal_topic}/{p}", p) for p in planner_ids]:
+        try:
+            subs.append(node.create_subscription(
+                PoseStamped, topic, functools.partial(on_goal, planner_id=pid), depth,
+                callback_group=callback_group))
+            topics.append(topic)
+        except Exception as exc:  # a planner id that is no valid topic name
+            node.get_logger().warning(f"no goal topic for planner '{pid}': {one_line(exc)}")
+    return subs, topics

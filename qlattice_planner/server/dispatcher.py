@@ -58,7 +58,7 @@ class Ticket:
     canceled: str | None = None
     started: float | None = None
     planner_id: str = ""
-    kind: PlannerKind = PlannerKind.GROVER
+    kind: PlannerKind = PlannerKind.GROVER   #: what the request's planner id plans with
     via: tuple[Pose2D, ...] = ()
     limit_s: float | None = None
     answered: bool = False

@@ -6,10 +6,12 @@ planner kind) to a planning process, which plans it with :func:`run_job` on the
 lattice grid of that map version and answers a :class:`JobResult` with a
 Nav2-style error code.
 
-- **Planner kinds** (:class:`PlannerKind`): what a node ``planner_id`` plans with.
-  ``GROVER`` is :func:`~qlattice_planner.mapplan.plan_on_map`; another kind is one
-  enum member, its Nav2 plugin name in :data:`PLUGINS` and a branch in
-  :func:`_plan_leg`.
+- **Planner kinds** (:class:`~qlattice_planner.mapplan.PlannerKind`): what a node
+  ``planner_id`` plans with. ``GROVER`` is :func:`~qlattice_planner.mapplan.plan_on_map`
+  (the Grover segments), ``LATTICE_ASTAR`` the classical
+  :func:`~qlattice_planner.mapplan.astar.plan_astar_on_map` on the same lattice,
+  primitives, costs and goal region; a kind is one enum member, its Nav2 plugin name
+  in :data:`PLUGINS` and a branch in :func:`_plan_leg`.
 - **Via-points** (``ComputePathThroughPoses``): the legs start -> goal 1 -> ... ->
   goal n are planned in order, each from the configuration the previous one
   reached, within one time limit; the path joins them (the junction pose once).
@@ -25,10 +27,10 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
-from enum import Enum
 
 from ..backends import BudgetError, TimeBudgetError
-from ..mapplan import MapPlanError, MapPlanOptions, MapPlanResult, Pose2D, plan_on_map
+from ..mapplan import MapPlanError, MapPlanOptions, MapPlanResult, PlannerKind, Pose2D, plan_on_map
+from ..mapplan.astar import plan_astar_on_map
 from ..mapplan.report import MapPlanStatus
 from ..maps.lattice_builder import LatticeGrid, window
 from ..maps.moving import MetricObstacle
@@ -66,15 +68,10 @@ class MovingInputs:
                 "horizon_s": None if math.isinf(self.horizon_s) else self.horizon_s}
 
 
-class PlannerKind(str, Enum):
-    """What a planner id plans with (the node maps its ``planner_id`` s to these)."""
-
-    GROVER = "grover"   #: receding-horizon Grover segments (mapplan.plan_on_map)
-
-
 #: Nav2 ``<planner_id>.plugin`` names of the kinds (Nav2's own plugins are not ours).
 PLUGINS: dict[str, PlannerKind] = {
     "qlattice_planner::GroverLatticePlanner": PlannerKind.GROVER,
+    "qlattice_planner::LatticeAStarPlanner": PlannerKind.LATTICE_ASTAR,
 }
 #: The plugin name a planner id gets when its ``plugin`` parameter is not given.
 DEFAULT_PLUGIN = "qlattice_planner::GroverLatticePlanner"
@@ -175,23 +172,28 @@ def _first_margin(grid: LatticeGrid, start: Pose2D, goal: Pose2D) -> int:
 def _plan_leg(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: MapPlanOptions,
               kind: PlannerKind, should_cancel: Callable[[], bool] | None,
               windows: list[str]) -> MapPlanResult:
-    """One leg, on windows of a big grid (grown until the goal is connected)."""
-    if kind is not PlannerKind.GROVER:  # pragma: no cover - every kind has a branch
+    """One leg with the kind's planner, on windows of a big grid (grown until the goal
+    is connected)."""
+    if kind is PlannerKind.LATTICE_ASTAR:
+        plan = plan_astar_on_map
+    elif kind is PlannerKind.GROVER:
+        plan = plan_on_map
+    else:  # pragma: no cover - every kind has a branch
         raise MapPlanError(ErrorCode.INVALID_PLANNER, f"planner kind {kind.value} is not known")
     if grid.width * grid.height <= WINDOW_MIN_CELLS:
-        return plan_on_map(grid, start, goal, options, should_cancel=should_cancel)
+        return plan(grid, start, goal, options, should_cancel=should_cancel)
     t0 = time.perf_counter()
     margin = _first_margin(grid, start, goal)
     while True:
         found = planning_window(grid, start, goal, margin)
         if found is None:
-            return plan_on_map(grid, start, goal, options, should_cancel=should_cancel)
+            return plan(grid, start, goal, options, should_cancel=should_cancel)
         sub, (ox, oy) = found
         left = None if options.timeout_s is None else options.timeout_s - (time.perf_counter() - t0)
         if left is not None and left <= 0:
             raise TimeoutError
-        result = plan_on_map(sub, start, goal, replace(options, timeout_s=left),
-                             should_cancel=should_cancel)
+        result = plan(sub, start, goal, replace(options, timeout_s=left),
+                      should_cancel=should_cancel)
         connected = result.cost_to_go_start_m is not None
         if connected or result.status is not MapPlanStatus.NO_VALID_PATH:
             windows.append(f"a {sub.width}x{sub.height} window at cell ({ox}, {oy}) of the "

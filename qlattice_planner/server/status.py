@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from ..mapplan import MapPlanResult
+from ..mapplan import MapPlanResult, PlannerKind
 from ..results import Accounting
 from .dispatcher import Outcome
 
@@ -41,12 +41,13 @@ def plan_summary(plan: MapPlanResult | None,
                 "shots": 0, "attempts": 0,
                 "grover_searches": 0, "segments": 0, "legs": 0, "cost": None, "length_m": None,
                 "final_position_error_m": None, "final_yaw_error_rad": None, "time": None,
-                "fallbacks": []}
+                "fallbacks": [], "expansions": None}
     plans = legs or (plan,)
     acc = Accounting.combine(p.accounting for p in plans)
     segments = [s for p in plans for s in p.segments]
     width = max(max((s.circuit_qubits for s in segments), default=0),
                 max((p.refused_circuit_qubits or 0) for p in plans))
+    expansions = [p.expansions for p in plans if p.expansions is not None]
     return {
         "backend": acc.backend or plan.backend,
         "policy": plan.policy,
@@ -72,6 +73,7 @@ def plan_summary(plan: MapPlanResult | None,
         "final_yaw_error_rad": plan.final_yaw_error_rad,
         "time": plan.times.to_dict(),
         "fallbacks": [f.to_dict() for p in plans for f in p.fallbacks],
+        "expansions": sum(expansions) if expansions else None,
     }
 
 
@@ -87,7 +89,11 @@ def _segments_by_fidelity(plans: tuple[MapPlanResult, ...]) -> dict[str, int]:
 def status_document(outcome: Outcome, interface: str, goal_stamp_s: float,
                     backend_requested: str, policy: str, warnings: list[str],
                     path: PathSummary | None) -> dict[str, Any]:
-    """The status of one answered request (the keys of ``~/plan_status``)."""
+    """The status of one answered request (the keys of ``~/plan_status``).
+
+    ``planner`` names what planned (``grover-segments`` or ``lattice-astar``); a
+    classical lattice A* plan says ``backend: classical`` with no requested backend,
+    policy, qubits or oracle calls (it ran none)."""
     ticket, result = outcome.ticket, outcome.result
     plan = None if result is None else result.plan
     status: dict[str, Any] = {
@@ -97,10 +103,13 @@ def status_document(outcome: Outcome, interface: str, goal_stamp_s: float,
         "backend_requested": backend_requested, "goal_stamp": goal_stamp_s,
         "planning_time_s": outcome.finished - ticket.received,
         "map_version": outcome.map_version, "replans": outcome.replans,
-        "warnings": list(warnings)}
+        "planner": ticket.kind.value, "warnings": list(warnings)}
     status.update(plan_summary(plan, () if result is None else result.legs))
-    status["backend"] = status["backend"] or backend_requested
-    status["policy"] = status["policy"] or policy
+    if ticket.kind is PlannerKind.LATTICE_ASTAR:  # classical: no backend, policy or qubits
+        status.update(backend="classical", backend_requested=None, policy=None)
+    else:
+        status["backend"] = status["backend"] or backend_requested
+        status["policy"] = status["policy"] or policy
     if result is not None:
         status["warnings"] += [w for w in result.warnings if w not in status["warnings"]]
         status["search_time_s"] = result.planning_time_s
