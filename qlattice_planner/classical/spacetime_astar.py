@@ -7,11 +7,11 @@ whose start cell and swept cells are free during step k (the moving obstacles'
 occupancy of that step, :func:`~qlattice_planner.maps.moving.rasterise`) leads to
 step k + 1, and so does waiting (cost 0) when the vehicle's own cell is free
 during step k: the semantics of :mod:`qlattice_planner.lattice.spacetime`. The
-first state popped in the goal region ends the search (an arrival, the plan's end).
+first state popped in the goal region ends the search (an arrival, the plan's end);
+ties of f go to the larger cost so far (the deeper state), then the earlier step.
 The heuristic is a static cost-to-go given by the caller (admissible: moving
 obstacles only remove moves and waits cost nothing), so the cost is optimal over
-trajectories of at most ``max_steps`` steps; among equal costs the heap prefers
-the earlier arrival.
+trajectories of at most ``max_steps`` steps.
 
 The occupancy of step k is asked for (``occupied_during(k)``) when the search first
 reaches step k, so only the steps it needs are rasterised.
@@ -132,10 +132,11 @@ def spacetime_lattice_astar(occupied: np.ndarray, primitives: PrimitiveSet,
     best = {s0: 0.0}
     parent: dict[tuple, tuple[tuple, MotionPrimitive]] = {}
     h0 = float(heur[start.c, start.y, start.x])
-    heap = [(h0, 0, 0.0, s0)] if math.isfinite(h0) else []
+    heap = [(h0, -0.0, 0, s0)] if math.isfinite(h0) else []
     expansions = 0
     while heap:
-        _, _, g, s = heapq.heappop(heap)
+        _, neg_g, _, s = heapq.heappop(heap)
+        g = -neg_g
         if g > best.get(s, math.inf) + 1e-12:
             continue
         x, y, c, k = s
@@ -155,7 +156,7 @@ def spacetime_lattice_astar(occupied: np.ndarray, primitives: PrimitiveSet,
             if ng < best.get(nxt, math.inf) - 1e-12 and math.isfinite(hh):
                 best[nxt] = ng
                 parent[nxt] = (s, prim)
-                heapq.heappush(heap, (ng + hh, nxt[3], ng, nxt))
+                heapq.heappush(heap, (ng + hh, -ng, nxt[3], nxt))
     return TimedLatticePath(False, math.inf, expansions=expansions, time_s=time.perf_counter() - t0)
 
 

@@ -23,7 +23,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..mapplan import MapPlanError, MapPlanOptions, MapPlanResult, Pose2D, ResolutionPolicy, plan_on_map
-from ..maps import MapError, lattice_grid, load_map_yaml, load_movingai_map
+from ..maps import (
+    MapError,
+    MovingObstacleError,
+    lattice_grid,
+    load_map_yaml,
+    load_movingai_map,
+    parse_moving_obstacles,
+)
 from ..maps.lattice_builder import LatticeGrid
 from ..maps.model import MapData
 from ..params import config_dir, default
@@ -76,8 +83,15 @@ def add_map_plan_args(p: argparse.ArgumentParser) -> None:
                    help="a Nav2 file made for another cell size: rescale (warn) or refuse")
     g.add_argument("--no-lattice-fallback", action="store_true",
                    help="fail instead of switching to the exact lattice cost-to-go")
+    g.add_argument("--moving-obstacles", type=Path, default=None, metavar="FILE.yaml",
+                   help="moving obstacles in metres (boxes or discs with position, velocity, "
+                        "size and start time, or a predicted path each): the search is "
+                        "spatiotemporal")
+    param_option(g, "--step-duration", "step_duration",
+                 help="seconds of every primitive step, waits included")
     g.add_argument("--plot", type=plot_file, default=None,
-                   help="write a picture of the plan (.png, .svg, .pdf)")
+                   help="write a picture of the plan (.png, .svg, .pdf); with moving "
+                        "obstacles the space-time figure")
 
 
 def _load(path: Path):
@@ -173,12 +187,31 @@ def _request(args: argparse.Namespace):
                                  cost_weight=args.cost_weight,
                                  lattice_fallback=not args.no_lattice_fallback,
                                  resolution_policy=args.resolution_policy,
-                                 smooth=not args.no_smooth)
+                                 smooth=not args.no_smooth,
+                                 moving_obstacles=_moving(args.moving_obstacles),
+                                 step_duration_s=args.step_duration,
+                                 robot_radius_m=float(args.robot_radius if args.robot_radius
+                                                      is not None else default("robot_radius")))
+    except MovingObstacleError as exc:
+        raise UsageError(str(exc)) from None
     except MapError as exc:
         raise UsageError(str(exc)) from None
     except MapPlanError as exc:
         raise UsageError(f"{exc.code}: {exc.message}") from None
     return map_data, grid, start, goal, options, notes
+
+
+def _moving(path: Path | None) -> tuple:
+    """The obstacles of a ``--moving-obstacles`` file (one-line errors naming the key)."""
+    if path is None:
+        return ()
+    import yaml
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise MovingObstacleError(f"--moving-obstacles {path}: cannot be read: "
+                                  f"{str(exc).splitlines()[0]}") from None
+    return parse_moving_obstacles(data, str(path))
 
 
 def cmd_plan_map(args: argparse.Namespace) -> int:
@@ -197,7 +230,13 @@ def cmd_plan_map(args: argparse.Namespace) -> int:
         bar.close()
     if notes:
         result = replace(result, warnings=tuple(notes) + result.warnings)
-    if args.plot is not None:
+    if args.plot is not None and options.moving_obstacles:
+        from .map_spacetime import plot_map_spacetime
+        plot_map_spacetime(grid, result, options, args.plot,
+                           f"{args.map.name}: {result.planner.value} {result.status.value} among "
+                           f"{len(options.moving_obstacles)} moving obstacles")
+        check_written(args.plot)
+    elif args.plot is not None:
         from ..plots.map_plan import plot_map_plan
         plot_map_plan(map_data, grid, result, args.plot, start=(start.x_m, start.y_m),
                       goal=(goal.x_m, goal.y_m),
@@ -222,6 +261,7 @@ def _print_plan(result: MapPlanResult) -> None:
               f"poses), cost {result.cost:.2f} cells, {result.expansions} expansions, "
               f"lattice {result.lattice_resolution_m:g} m")
         print(f"  time {t.total_s:.3f} s (cost-to-go heuristic {t.cost_to_go_s:.3f} s)")
+        _print_timing(result)
         for w in result.warnings:
             print(f"  warning: {w}")
         return
@@ -239,5 +279,15 @@ def _print_plan(result: MapPlanResult) -> None:
         yaw = ("" if result.final_yaw_error_rad is None else
                f", heading {math.degrees(result.final_yaw_error_rad):.1f} deg off")
         print(f"  final pose {result.final_position_error_m:.3f} m from the goal{yaw}")
+    _print_timing(result)
     for w in result.warnings:
         print(f"  warning: {w}")
+
+
+def _print_timing(result: MapPlanResult) -> None:
+    if result.moving_obstacles:
+        waits = result.path_steps - sum(len([c for c in seg.codes if c]) for seg in result.segments) \
+            if result.segments else None
+        print(f"  among {result.moving_obstacles} moving obstacles: {result.path_steps} steps of "
+              f"{result.step_duration_s:g} s, arrives at {result.path_steps * result.step_duration_s:g} s"
+              + (f" ({waits} waits)" if waits is not None else ""))

@@ -22,12 +22,14 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..classical.lattice_astar import lattice_astar
+from ..classical.lattice_astar import cost_per_cell, lattice_astar
+from ..classical.spacetime_astar import spacetime_lattice_astar
 from ..lattice import Configuration
 from ..maps.lattice_builder import LatticeGrid
+from ..maps.moving import rasterise
 from ..results import ErrorCode
 from .costtogo import request_cost_to_go
-from .geometry import path_length_m, path_poses
+from .geometry import path_length_m, spread_times, timed_path_poses
 from .goals import cell_of, goal_region, start_class
 from .motions import successor_table
 from .options import MapPlanError, MapPlanOptions, PlannerKind, Pose2D, ResolutionPolicy
@@ -78,14 +80,19 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
         status, message = (MapPlanStatus.NO_VALID_PATH,
                            "the goal region is not connected to the start on the inflated "
                            "lattice grid")
+    elif options.moving_obstacles:
+        found = _spacetime(grid, options, Configuration(sx, sy, c0), region,
+                           np.minimum(h, limit), should_stop)
     else:
         table = successor_table(grid, prims, options.cost_weight)
         # beyond the Dijkstra's limit h is at least the limit: still a lower bound
         found = lattice_astar(table, None, Configuration(sx, sy, c0),
                               region.configurations(len(prims.classes)),
                               heuristic=np.minimum(h, limit), should_stop=should_stop)
+    if found is not None:
         if found.found:
-            message = f"goal region reached: {len(found.steps)} primitives, cost " \
+            moves = sum(1 for _, p in found.steps if not p.is_null)
+            message = f"goal region reached: {moves} primitives, cost " \
                       f"{found.cost:.3f} cells, {found.expansions} expansions"
         elif found.stopped == "should_stop":
             canceled = should_cancel is not None and should_cancel()
@@ -100,11 +107,13 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
     steps = found.steps if found is not None and found.found else []
     origin = Configuration(sx, sy, c0)
     end = found.end if found is not None and found.found and found.end is not None else origin
-    poses = path_poses(steps, origin, prims, res, grid.origin_xy_m,
-                       (start.x_m, start.y_m, start.yaw_rad))
+    poses, times = timed_path_poses(steps, origin, prims, res, grid.origin_xy_m,
+                                    options.step_duration_s, (start.x_m, start.y_m, start.yaw_rad))
     smoothing = None
-    if options.smooth and steps:
+    moving = len(options.moving_obstacles)
+    if options.smooth and steps and not moving:
         poses, smoothing = smooth_path(poses, grid, prims.has_headings)
+        times = spread_times(poses, len(steps) * options.step_duration_s)
     ex, ey = grid.cell_center(end.x, end.y)
     total = time.perf_counter() - t0
     return MapPlanResult(
@@ -121,7 +130,34 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
         message=message, warnings=tuple(warnings), planner=PlannerKind.LATTICE_ASTAR,
         expansions=None if found is None else found.expansions,
         path_cost=found.cost if found is not None and found.found else None,
-        smoothing=smoothing)
+        smoothing=smoothing, path_times_s=tuple(times), moving_obstacles=moving,
+        path_steps=len(steps), step_duration_s=options.step_duration_s,
+        classical_inputs=((f"spatiotemporal lattice A* among {moving} moving obstacles "
+                           "rasterised per step (the static grid cost-to-go as its heuristic)",)
+                          if moving else ()))
+
+
+def _spacetime(grid: LatticeGrid, options: MapPlanOptions, start: Configuration, region,
+               h: np.ndarray, should_stop: Callable[[], bool]):
+    """The spatiotemporal lattice A* among the moving obstacles. Waits cost nothing, so
+    its states repeat a configuration at every step: the horizon is bounded by twice the
+    steps of the static lattice A*'s path plus four segments of ``depth`` (a path that
+    must wait longer is not searched for; the message says the horizon)."""
+    prims = options.primitives
+    goal = region.configurations(len(prims.classes))
+    static = lattice_astar(successor_table(grid, prims, options.cost_weight), None, start, goal,
+                           heuristic=h, should_stop=should_stop)
+    if not static.found:
+        return static
+    horizon = 2 * len(static.steps) + 4 * options.depth
+
+    def during(k: int) -> np.ndarray:
+        return rasterise(grid, options.moving_obstacles, options.robot_radius_m,
+                         options.step_duration_s, 1, first_step=k)[0]
+
+    heuristic = np.where(np.isfinite(h), h * cost_per_cell(prims), np.inf)
+    return spacetime_lattice_astar(grid.occupied, prims, start, goal, during, heuristic, horizon,
+                                   grid.cell_cost, options.cost_weight, should_stop=should_stop)
 
 
 def _conf(prims, conf: Configuration) -> list:

@@ -147,3 +147,14 @@ def timed_path_poses(steps: Sequence[tuple[Configuration, MotionPrimitive]], sta
         merged_poses.append(pose)
         merged_times.append(t)
     return merged_poses, merged_times
+
+
+def spread_times(poses: Sequence[PathPose], duration_s: float) -> list[float]:
+    """Times of poses spread over ``duration_s`` by the distance along them (a smoothed path,
+    whose poses are no longer the primitives' own)."""
+    total = path_length_m(poses)
+    out, done = [0.0], 0.0
+    for a, b in zip(poses, poses[1:]):
+        done += math.hypot(b[0] - a[0], b[1] - a[1])
+        out.append(duration_s * done / total if total > 0 else duration_s)
+    return out

@@ -113,6 +113,13 @@ class MapPlanOptions:
     reachability_check_max_configs: int = 250_000
     smooth: bool = field(default_factory=lambda: default("smooth_path"))
     final_approach_m: float = 1.5
+    #: Moving obstacles in metres, times in seconds from the plan start
+    #: (:mod:`qlattice_planner.maps.moving`); the segments search in space-time.
+    moving_obstacles: tuple = ()
+    #: Seconds of every primitive step, waits included (``step_duration``).
+    step_duration_s: float = field(default_factory=lambda: default("step_duration"))
+    #: The vehicle's radius the moving obstacles are rasterised with (``robot_radius``).
+    robot_radius_m: float = 0.0
 
     #: Fields checked by the node parameter they come from.
     PARAMETER_OF: ClassVar[dict[str, str]] = {
@@ -134,6 +141,8 @@ class MapPlanOptions:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 problems.append(f"{name} must be an integer >= {low}, got {value!r}")
+        if not (self.step_duration_s > 0 and math.isfinite(self.step_duration_s)):
+            problems.append(f"step_duration_s must be > 0, got {self.step_duration_s!r}")
         if self.start_class is not None and not 0 <= self.start_class < len(self.primitives.classes):
             problems.append(f"start_class {self.start_class} is not a class of the primitives")
         if problems:

@@ -43,7 +43,7 @@ from ..maps.lattice_builder import LatticeGrid
 from ..planning import IterationPolicy
 from ..results import ErrorCode
 from .costtogo import grid_lattice_cost_to_go, request_cost_to_go
-from .geometry import path_length_m, path_poses
+from .geometry import path_length_m, path_poses, spread_times, timed_path_poses
 from .goals import GoalRegion, cell_of, goal_region, start_class
 from .motions import successor_table
 from .options import MapPlanError, MapPlanOptions, Pose2D, ProgressInfo, ResolutionPolicy
@@ -70,6 +70,7 @@ from .segment import (
     search_segment,
 )
 from .smoother import smooth_path
+from .timed import timed_steps, with_moving_obstacles
 
 
 def _region_goals(region: GoalRegion, win: Window) -> np.ndarray | None:
@@ -101,6 +102,8 @@ def _segment_problem(planner: _MapPlanner, cur: Configuration, depth: int,
     region = planner.fixed.region
     num_classes = len(prims.classes)
     win = make_window(planner.grid, prims, cur, depth, options.cost_weight, name, planner.table)
+    if options.moving_obstacles:
+        with_moving_obstacles(win, options, planner.steps_done)
     ox, oy = win.offset
     cells = region.cells[oy:oy + win.grid.height, ox:ox + win.grid.width]
     terminal = terminal_costs(potential, prims, win, cells, planner.goal.yaw_rad, region.classes)
@@ -196,6 +199,10 @@ class _MapPlanner:
         self.unused_runs: list[RunReport] = []
         self.fallbacks: list[Fallback] = []
         self.steps: list[tuple[Configuration, MotionPrimitive]] = []
+        #: every executed step, waits (null primitives) included, and their number: the
+        #: absolute step index the next segment starts at
+        self.timed: list[tuple[Configuration, MotionPrimitive]] = []
+        self.steps_done = 0
         self.reachability: ReachabilityCheck | None = None
         self.refused_circuit_qubits: int | None = None
         self.exact_h: np.ndarray | None = None
@@ -426,6 +433,8 @@ class _MapPlanner:
             self.discarded.extend(self.segments)
             self.segments = []
             self.steps.clear()
+            self.timed.clear()
+            self.steps_done = 0
             self.cur = origin
         self.fallbacks.append(Fallback(len(self.segments) if restarted is None else restarted,
                                        spent, reason, restarted))
@@ -455,8 +464,11 @@ class _MapPlanner:
             window=win.rect, goal_set=outcome.goal_set.kind, runs=tuple(outcome.runs),
             simulation_time_s=outcome.simulation_time_s,
             classical_time_s=time.perf_counter() - ts - outcome.simulation_time_s,
-            poses_m=[list(p) for p in poses]))
+            poses_m=[list(p) for p in poses], **self.timing(traj)))
         self.steps.extend(seg_steps)
+        timed = [(win.to_global(conf), prim) for conf, prim in timed_steps(traj, self.prims)]
+        self.timed.extend(timed)
+        self.steps_done += len(timed)
         repeated = end in self.visited
         self.cur = end
         if repeated:
@@ -469,16 +481,29 @@ class _MapPlanner:
                                        left * self.res if math.isfinite(left) else math.inf,
                                        self.fixed.h0 * self.res, time.perf_counter() - self.t0))
 
+    def timing(self, traj: Trajectory) -> dict:
+        """A segment's absolute time among moving obstacles (SegmentReport fields)."""
+        if not self.options.moving_obstacles:
+            return {}
+        codes = tuple(traj.step_codes or traj.codes)
+        return {"first_step": self.steps_done, "steps": len(codes), "step_codes": codes}
+
     # ----------------------------------------------------------------- the answer
 
     def finish(self, status: MapPlanStatus, message: str) -> MapPlanResult:
         grid, prims, cur, goal, start = self.grid, self.prims, self.cur, self.goal, self.start_pose
         region = self.fixed.region
-        poses = path_poses(self.steps, self.fixed.configuration, prims, self.res,
-                           grid.origin_xy_m, (start.x_m, start.y_m, start.yaw_rad))
+        moving = len(self.options.moving_obstacles)
+        poses, times = timed_path_poses(self.timed, self.fixed.configuration, prims, self.res,
+                                        grid.origin_xy_m, self.options.step_duration_s,
+                                        (start.x_m, start.y_m, start.yaw_rad))
         smoothing = None
-        if self.options.smooth and self.steps:
+        if self.options.smooth and self.steps and not moving:
             poses, smoothing = smooth_path(poses, grid, prims.has_headings)
+            times = spread_times(poses, self.steps_done * self.options.step_duration_s)
+        elif self.options.smooth and moving:
+            self.warnings.append("path not smoothed: with moving obstacles it keeps the "
+                                 "checked cells and times of its steps")
         end_x, end_y = grid.cell_center(cur.x, cur.y)
         total = time.perf_counter() - self.t0
         h0 = self.fixed.h0
@@ -498,12 +523,17 @@ class _MapPlanner:
             backend=self.config.backend, policy=self.config.policy.value, message=message,
             warnings=tuple(self.warnings), discarded_segments=tuple(self.discarded),
             reachability_check=self.reachability, unused_runs=tuple(self.unused_runs),
-            smoothing=smoothing, classical_inputs=self.classical_inputs())
+            smoothing=smoothing, classical_inputs=self.classical_inputs(),
+            path_times_s=tuple(times), moving_obstacles=moving, path_steps=self.steps_done,
+            step_duration_s=self.options.step_duration_s)
 
     def classical_inputs(self) -> tuple[str, ...]:
         """What classical computation guided the segments (beyond the checks)."""
         out = [f"grid cost-to-go (16-connected Dijkstra, {self.cost_to_go_time_s:.3f} s); the "
                "window and goal sets from the configurations the primitives reach there"]
+        if self.options.moving_obstacles:
+            out.append(f"{len(self.options.moving_obstacles)} moving obstacles rasterised per "
+                       "step onto each segment's window (classical); the cost-to-go stays static")
         if self.potential.local is not None and self.approach_s is not None:
             out.append(f"final approach: {self.approach_from}exact lattice cost-to-go within "
                        f"{self.approach_m:g} m of the goal ({self.approach_s:.3f} s)")

@@ -121,6 +121,11 @@ class SegmentReport:
     simulation_time_s: float = 0.0
     #: The segment's poses [x, y, yaw] in metres (for pictures; not in ``to_dict``).
     poses_m: list[list[float]] = field(default_factory=list, repr=False)
+    #: Among moving obstacles: the absolute step it starts at (the steps of the segments
+    #: before), its steps (waits included) and its code per step (0 = wait); None otherwise.
+    first_step: int | None = None
+    steps: int = 0
+    step_codes: tuple[int, ...] = ()
 
     @property
     def accounting(self) -> Accounting:
@@ -140,7 +145,11 @@ class SegmentReport:
 
     def to_dict(self) -> dict[str, Any]:
         acc = self.accounting
-        return {"index": self.index, "start": self.start, "end": self.end, "primitives": self.codes,
+        timed = ({} if self.first_step is None else
+                 {"first_step": self.first_step, "steps": self.steps,
+                  "codes_per_step": list(self.step_codes)})
+        return {**timed, "index": self.index, "start": self.start, "end": self.end,
+                "primitives": self.codes,
                 "configurations": self.configurations, "cost": self.cost,
                 "cost_to_go_start": self.cost_to_go_start, "cost_to_go_end": self.cost_to_go_end,
                 "window": self.window, "goal_set": self.goal_set,
@@ -276,6 +285,13 @@ class MapPlanResult:
     smoothing: SmoothingReport | None = None
     #: Classical inputs of the plan beyond the grid cost-to-go (final approach, ...).
     classical_inputs: tuple[str, ...] = ()
+    #: The planned time of every path pose (s from the plan start: step x step_duration_s,
+    #: intermediate poses interpolated); empty when the path has no step timing.
+    path_times_s: tuple[float, ...] = ()
+    #: Moving obstacles planned among (their number) and the steps the path takes.
+    moving_obstacles: int = 0
+    path_steps: int = 0
+    step_duration_s: float = 1.0
 
     @property
     def accounting(self) -> Accounting:
@@ -380,4 +396,7 @@ class MapPlanResult:
             "classical_inputs": list(self.classical_inputs),
             "time": self.times.to_dict(),
             "segments": [s.to_dict() for s in self.segments],
+            **({"moving_obstacles": self.moving_obstacles, "step_duration_s": self.step_duration_s,
+                "path_steps": self.path_steps, "duration_s": self.path_steps * self.step_duration_s,
+                "path_times_s": list(self.path_times_s)} if self.moving_obstacles else {}),
         }

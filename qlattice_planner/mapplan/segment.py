@@ -245,8 +245,11 @@ def _emulator(win: Window, scen: Scenario, config: PlannerConfig) -> Backend | N
 def _prefixes(scen: Scenario, traj: Trajectory):
     """Every non-empty prefix of a trajectory, shortest first, costed by the scenario
     (its tables' traversal costs included, as in every other comparison)."""
-    for j in range(1, len(traj.codes) + 1):
-        yield scen.follow(traj.codes[:j])
+    codes = traj.step_codes or traj.codes  # with moving obstacles: every step, waits too
+    for j in range(1, len(codes) + 1):
+        prefix = scen.follow(codes[:j])
+        if prefix is not None and prefix.codes:
+            yield prefix
 
 
 #: A progress set's executed sequence may exceed the set's excess bound by this (cells)

@@ -484,7 +484,8 @@ class PlannerNode(LifecycleNode):
         path, summary = None, None
         if outcome.code is ErrorCode.NONE and poses:
             speed = sum(s.primitives.speeds_mps) / len(s.primitives.speeds_mps)
-            path = poses_to_path(poses, s.map_frame, req.received_ns, speed)
+            path = poses_to_path(poses, s.map_frame, req.received_ns, speed,
+                                 outcome.result.path_times if outcome.result else None)
             summary = PathSummary(len(path.poses), poses[0], poses[-1],
                                   _stamp_s(path.poses[-1].header.stamp) - req.received_ns * 1e-9)
         status = status_document(outcome, req.interface, _stamp_s(req.goal.header.stamp),

@@ -130,7 +130,9 @@ class Settings:
                               goal_tolerance_m=v["goal_tolerance"],
                               goal_yaw_tolerance_rad=v["goal_yaw_tolerance"],
                               max_segments=v["max_segments"], cost_weight=v["cost_weight"],
-                              start_class=self.start_class, smooth=v["smooth_path"])
+                              start_class=self.start_class, smooth=v["smooth_path"],
+                              step_duration_s=v["step_duration"],
+                              robot_radius_m=v["robot_radius"])
 
 
 def _primitives(raw_path: str) -> tuple[Path, PrimitiveSet]:

@@ -138,6 +138,20 @@ class JobResult:
         return poses
 
     @property
+    def path_times(self) -> list[float] | None:
+        """The planned time of every pose of :attr:`path` (s from the plan start), legs one
+        after the other; None when a leg has no step timing."""
+        if self.code is not ErrorCode.NONE or not self.plans or \
+                not all(leg.path_times_s for leg in self.plans):
+            return None
+        times: list[float] = []
+        for i, leg in enumerate(self.plans):
+            offset = times[-1] if times else 0.0
+            part = [offset + t for t in leg.path_times_s]
+            times.extend(part if i == 0 else part[1:])
+        return times
+
+    @property
     def warnings(self) -> list[str]:
         out = [f"leg {i + 1}: {w}" if len(self.plans) > 1 else w
                for i, leg in enumerate(self.plans) for w in leg.warnings]
@@ -146,6 +160,13 @@ class JobResult:
     @property
     def accounting(self) -> Accounting:
         return Accounting.combine(p.accounting for p in self.plans)
+
+
+def _shifted(obstacles: tuple[MetricObstacle, ...], seconds: float) -> tuple[MetricObstacle, ...]:
+    """The obstacles with the clock started ``seconds`` later (a later leg's start)."""
+    if not seconds:
+        return obstacles
+    return tuple(replace(o, start_time_s=o.start_time_s - seconds) for o in obstacles)
 
 
 def planning_window(grid: LatticeGrid, start: Pose2D, goal: Pose2D,
@@ -237,12 +258,14 @@ def run_job(grid: LatticeGrid, job: PlanJob,
                          plans if len(job.goals) > 1 else (), tuple(windows))
 
     start = job.start
+    elapsed_s = 0.0  # when the leg starts: moving obstacles keep absolute time across legs
     try:
         for i, goal in enumerate(job.goals):
             left = None if job.timeout_s is None else job.timeout_s - (time.perf_counter() - t0)
             if left is not None and left <= 0:
                 return answer(ErrorCode.TIMEOUT, "")
-            options = replace(job.settings, timeout_s=left)
+            options = replace(job.settings, timeout_s=left,
+                              moving_obstacles=_shifted(job.moving.obstacles, elapsed_s))
             result = _plan_leg(grid, start, goal, options, job.planner, should_cancel, windows)
             legs.append(result)
             code = result.error_code
@@ -255,6 +278,7 @@ def run_job(grid: LatticeGrid, job: PlanJob,
                 return answer(code, message if code is ErrorCode.TIMEOUT else where + message)
             x, y, yaw = result.path[-1]
             start = Pose2D(float(x), float(y), float(yaw))
+            elapsed_s += result.path_times_s[-1] if result.path_times_s else 0.0
     except TimeoutError:
         return answer(ErrorCode.TIMEOUT, "")
     except MapPlanError as exc:
