@@ -35,9 +35,12 @@ PUBLISHER = Path(__file__).resolve().parent / "helpers_predicted_publisher.py"
 ROBOT_RADIUS = 0.15
 STEP_S = 1.0
 START, GOAL = (0, 0), (1, 5)
-#: A car 1 m x 0.4 m crossing row 3 (y = 1.75 m) at 2 m/s, its centre at x = -1.0 m at t0:
-#: over columns 0-1 (x 0..1 m) during about 0.2-1.8 s after t0.
-CAR = {"x": -1.0, "y": 1.75, "vx": 2.0, "vy": 0.0, "length": 1.0, "width": 0.4}
+#: A car 1 m x 0.4 m crossing row 3 (y = 1.75 m) at 2 m/s, its centre at x = -2.2 m at t0:
+#: over columns 0-1 (x 0..1 m) during about 0.85-1.85 s after t0, just when the static plan
+#: (codes [4, 3], (0,0) -> (0,2) -> (1,5), one step each) crosses row 3.
+CAR = {"x": -2.2, "y": 1.75, "vx": 2.0, "vy": 0.0, "length": 1.0, "width": 0.4}
+#: The static plan's poses (t, x, y) from the plan start: it would meet the car.
+STATIC_PLAN = [(0.0, 0.25, 0.25), (1.0, 0.25, 1.25), (2.0, 0.75, 2.75)]
 
 
 def _publisher(topic: str, spec: dict, log: Path) -> subprocess.Popen:
@@ -98,9 +101,9 @@ def test_a_crossing_car_is_waited_for_or_avoided_never_met(moving_node, tmp_path
              "velocity": [CAR["vx"], CAR["vy"]], "start_time_s": 0.0}
     best, when = clearance([entry], timed, samples_per_s=400)
     assert best > ROBOT_RADIUS, (best, when, timed)
-    # the car was in the way: the path crosses row 3 only after it has passed
-    crossing = [t for t, x, y in timed if 1.5 - ROBOT_RADIUS <= y <= 2.0 + ROBOT_RADIUS]
-    assert crossing and min(crossing) >= 1.0, timed
+    # the car was in the way of the static plan (so this one waited or went around)
+    assert clearance([entry], STATIC_PLAN, samples_per_s=400)[0] < ROBOT_RADIUS
+    print("timed plan (t, x, y):", [tuple(round(v, 2) for v in p) for p in timed])
     assert path.poses[-1].pose.position.y == pytest.approx(xy(GOAL)[1], abs=RES)
 
 
