@@ -27,6 +27,7 @@ import random
 import statistics
 import sys
 import time
+from dataclasses import replace
 from fractions import Fraction
 from pathlib import Path
 
@@ -300,9 +301,105 @@ def _fmt(v) -> str:
     return str(v)
 
 
-def map_rows(repeats: int) -> list[dict]:
-    """Whole-map cases: filled in by the map integration (skipped without ../shared)."""
-    return []
+SHARED = ROOT.parent / "shared" / "data" / "maps"
+MAP = SHARED / "turtlebot3_world" / "map.yaml"
+
+
+def _free_point(grid, fx: float, fy: float) -> tuple[float, float]:
+    import numpy as np
+    free = np.argwhere(~grid.occupied)
+    y, x = free[np.argmin(((free - np.array([fy * grid.height, fx * grid.width])) ** 2).sum(1))]
+    r = grid.lattice_resolution_m
+    return grid.origin_xy_m[0] + (x + 0.5) * r, grid.origin_xy_m[1] + (y + 0.5) * r
+
+
+def _map_cars(case: str, start, goal, duration_s: float, rng: random.Random, n: int = 1) -> list:
+    """Cars (helpers_metric / --moving-obstacles entries) against the static route."""
+    (sx, sy), (gx, gy) = start, goal
+    length = math.hypot(gx - sx, gy - sy)
+    ux, uy = (gx - sx) / length, (gy - sy) / length
+    speed = length / max(duration_s, 1.0)
+    box = {"shape": "box", "size": [0.5, 0.3]}
+    if case == "crossing":   # across the midpoint when the static plan gets there
+        mx, my, t = (sx + gx) / 2, (sy + gy) / 2, duration_s / 2
+        v = 0.4
+        return [{**box, "name": "crossing car", "position": [mx + uy * v * t, my - ux * v * t],
+                 "velocity": [-uy * v, ux * v]}]
+    if case == "oncoming":   # from the goal toward the start along the route
+        return [{**box, "name": "oncoming car", "position": [gx, gy],
+                 "velocity": [-ux * speed, -uy * speed]}]
+    if case == "overtaking":  # a slow car ahead, the same way
+        return [{**box, "name": "slow car", "position": [sx + ux * length / 4, sy + uy * length / 4],
+                 "velocity": [ux * speed / 3, uy * speed / 3]}]
+    cars = []  # "random": n cars crossing the map anywhere
+    for i in range(n):
+        ang = rng.uniform(-math.pi, math.pi)
+        v = rng.uniform(0.1, 0.4)
+        f = rng.uniform(0.2, 0.8)
+        cars.append({**box, "name": f"car {i}",
+                     "position": [sx + (gx - sx) * f - math.cos(ang) * v * duration_s / 2,
+                                  sy + (gy - sy) * f - math.sin(ang) * v * duration_s / 2],
+                     "velocity": [math.cos(ang) * v, math.sin(ang) * v]})
+    return cars
+
+
+def map_rows(repeats: int, counts: tuple[int, ...] = (0, 1, 2, 4, 8)) -> list[dict]:
+    """Whole-map cases on turtlebot3_world (../shared; skipped when absent): crossing,
+    oncoming, overtaking and 0..8 random cars; Grover segments (ideal emulation of the
+    segment oracles with step-indexed V, BBHT) beside the spatiotemporal lattice A*."""
+    if not MAP.is_file():
+        return []
+    sys.path.insert(0, str(ROOT / "test"))
+    from helpers_metric import clearance
+
+    from qlattice_planner.cli.map_plan import default_grid, default_options
+    from qlattice_planner.mapplan import Pose2D, plan_on_map
+    from qlattice_planner.mapplan.astar import plan_astar_on_map
+    from qlattice_planner.maps import load_map_yaml, parse_moving_obstacles
+    from qlattice_planner.planning import PlannerConfig
+    grid, _ = default_grid(load_map_yaml(MAP), lattice_resolution=0.1, robot_radius=0.1)
+    start, goal = _free_point(grid, 0.3, 0.3), _free_point(grid, 0.7, 0.6)
+    base = default_options(config=PlannerConfig(backend="ideal", policy="bbht"), timeout_s=None,
+                           robot_radius_m=0.1)
+    s_pose, g_pose = Pose2D(*start, 0.0), Pose2D(*goal, None)
+    static = plan_astar_on_map(grid, s_pose, g_pose, base)
+    duration = static.path_steps * base.step_duration_s
+    rows = []
+    cases = [("crossing", 1), ("oncoming", 1), ("overtaking", 1)] + [("random", n) for n in counts]
+    for case, n in cases:
+        rng = random.Random(n)
+        entries = _map_cars(case, start, goal, duration, rng, n)
+        obstacles = parse_moving_obstacles({"moving_obstacles": entries})
+        options = replace(base, moving_obstacles=obstacles)
+        t0 = time.perf_counter()
+        best = plan_astar_on_map(grid, s_pose, g_pose, options)
+        astar_s = time.perf_counter() - t0
+        ok = free = 0
+        times, durations, calls = [], [], []
+        for seed in range(1, repeats + 1):
+            opts = replace(options, config=replace(options.config, seed=seed))
+            t0 = time.perf_counter()
+            r = plan_on_map(grid, s_pose, g_pose, opts)
+            times.append(time.perf_counter() - t0)
+            calls.append(r.oracle_calls)
+            if r.reached:
+                ok += 1
+                timed = [(t, p[0], p[1]) for t, p in zip(r.path_times_s, r.path)]
+                free += (not entries) or clearance(entries, timed, 50)[0] > 0.1
+                durations.append(r.path_steps * opts.step_duration_s)
+        a_timed = [(t, p[0], p[1]) for t, p in zip(best.path_times_s, best.path)]
+        rows.append({
+            "case": case if case != "random" else f"{n} random cars",
+            "success": f"{ok}/{repeats}", "collision_free": f"{free}/{ok}",
+            "plan_s_median": statistics.median(times),
+            "oracle_calls_median": statistics.median(calls),
+            "duration_s_median": statistics.median(durations) if durations else None,
+            "astar_reached": best.reached,
+            "astar_duration_s": best.path_steps * base.step_duration_s if best.reached else None,
+            "astar_collision_free": (not entries) or clearance(entries, a_timed, 50)[0] > 0.1
+            if best.reached else None,
+            "astar_s": astar_s, "static_duration_s": duration})
+    return rows
 
 
 if __name__ == "__main__":

@@ -72,6 +72,8 @@ from .segment import (
 from .smoother import smooth_path
 from .timed import timed_steps, with_moving_obstacles
 
+#: "Hold" segments in a row (waiting for moving obstacles) before a plan gives up.
+MAX_HOLD_SEGMENTS = 8
 
 def _region_goals(region: GoalRegion, win: Window) -> np.ndarray | None:
     """bool (classes, h, w): the goal region's configurations a segment can end in."""
@@ -130,6 +132,12 @@ def _segment_problem(planner: _MapPlanner, cur: Configuration, depth: int,
             goal_sets.append(GoalSet("progress", 0.0, below, 0))
     else:
         goal_sets += _route_goal_sets(planner, win, terminal, t_cur, ends, depth)
+    if win.scenario.moving_obstacles:
+        # among moving obstacles, last: ends no worse than here, so that the vehicle can
+        # wait (or step aside) until the way is clear (see :mod:`.timed`)
+        hold = (terminal <= t_cur + 1e-9) & ends
+        if hold.any():
+            goal_sets.append(GoalSet("hold", 0.0, hold))
     return win, terminal, goal_sets
 
 
@@ -203,6 +211,7 @@ class _MapPlanner:
         #: absolute step index the next segment starts at
         self.timed: list[tuple[Configuration, MotionPrimitive]] = []
         self.steps_done = 0
+        self.holds = 0  #: consecutive "hold" segments (waiting for moving obstacles)
         self.reachability: ReachabilityCheck | None = None
         self.refused_circuit_qubits: int | None = None
         self.exact_h: np.ndarray | None = None
@@ -471,6 +480,13 @@ class _MapPlanner:
         self.steps_done += len(timed)
         repeated = end in self.visited
         self.cur = end
+        if outcome.goal_set.kind == "hold":   # time passed: not a loop, but bounded
+            self.holds += 1
+            if self.holds > MAX_HOLD_SEGMENTS:
+                raise _PlanEndError(MapPlanStatus.NO_VALID_PATH, f"waited {MAX_HOLD_SEGMENTS} "
+                                    "segments for moving obstacles without progress")
+            return
+        self.holds = 0
         if repeated:
             raise _PlanEndError(MapPlanStatus.NO_VALID_PATH, f"segment end {self.conf(end)} "
                             f"reached twice: stopped instead of looping")
