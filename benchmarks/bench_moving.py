@@ -261,6 +261,59 @@ def duration_rows() -> list[dict]:
     return rows
 
 
+_STATIC_SNIPPET = """
+import json, statistics, sys, time
+from qlattice_planner.planning import PlannerConfig, plan
+from qlattice_planner.scenario import default_scenario_path, load_scenario
+from qlattice_planner.cli.map_plan import default_grid, default_options
+from qlattice_planner.mapplan import Pose2D, plan_on_map
+from qlattice_planner.maps import load_map_yaml
+ref = load_scenario(default_scenario_path())
+out = {}
+ts = []
+for seed in range(1, REPEATS + 1):
+    t0 = time.perf_counter()
+    plan(ref.with_changes(), PlannerConfig(backend="aer-statevector", policy="bbht", seed=seed))
+    ts.append(time.perf_counter() - t0)
+out["reference_plan_s"] = statistics.median(ts)
+grid, _ = default_grid(load_map_yaml(LSE), robot_radius=0.1)
+opts = default_options(config=PlannerConfig(backend="ideal", policy="bbht", seed=2), timeout_s=None)
+ts = []
+for _ in range(REPEATS):
+    t0 = time.perf_counter()
+    plan_on_map(grid, Pose2D(0.5, 0.5, 0.0), Pose2D(3.4, 2.4, 1.57), opts)
+    ts.append(time.perf_counter() - t0)
+out["lse_map_plan_s"] = statistics.median(ts)
+print(json.dumps(out))
+"""
+
+
+def baseline_rows(baseline: Path | None, repeats: int) -> list[dict]:
+    """Static plans (the reference at gate level, lse_arena emulated) on this tree and on
+    ``baseline`` (main), fresh subprocesses, alternately: what the spatiotemporal code
+    costs when nothing moves."""
+    import os
+    import subprocess
+    trees = [("branch", ROOT)] + ([("main", baseline)] if baseline is not None else [])
+    code = _STATIC_SNIPPET.replace("REPEATS", str(repeats)).replace(
+        "LSE", repr(str(ROOT / "test" / "data" / "maps" / "lse_arena" / "lse_arena.yaml")))
+    results: dict[str, list[dict]] = {name: [] for name, _ in trees}
+    for _ in range(3):
+        for name, tree in trees:
+            env = dict(os.environ, PYTHONPATH=str(tree))
+            out = subprocess.run([sys.executable, "-c", code], env=env, cwd=tree,
+                                 capture_output=True, text=True, timeout=600)
+            if out.returncode == 0:
+                results[name].append(json.loads(out.stdout.strip().splitlines()[-1]))
+    rows = []
+    for name, runs in results.items():
+        if runs:
+            rows.append({"tree": name, "runs": len(runs),
+                         "reference_plan_s": statistics.median(r["reference_plan_s"] for r in runs),
+                         "lse_map_plan_s": statistics.median(r["lse_map_plan_s"] for r in runs)})
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     import tempfile
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -269,6 +322,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="fewer cases (CI smoke run)")
     parser.add_argument("--maps", action="store_true", help="also the whole-map cases")
     parser.add_argument("--json", type=Path, default=None, help="write the rows as JSON")
+    parser.add_argument("--baseline", type=Path, default=None,
+                        help="another checkout (main): static plans side by side")
     args = parser.parse_args(argv)
     counts = [int(c) for c in args.obstacles.split(",")]
     if args.quick:
@@ -280,6 +335,7 @@ def main(argv: list[str] | None = None) -> int:
         out["durations"] = duration_rows()
         if args.maps:
             out["maps"] = map_rows(args.repeats)
+        out["static, branch vs baseline"] = baseline_rows(args.baseline, args.repeats)
     for section, rows in out.items():
         print(f"\n## {section}")
         if not rows:

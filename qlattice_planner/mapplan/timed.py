@@ -5,8 +5,10 @@ its window's scenario gets the cells the moving obstacles (metres,
 :mod:`qlattice_planner.maps.moving`) occupy during the window's steps ``steps_done`` ..
 ``steps_done + d - 1``, rasterised with the robot radius, as a
 :class:`~qlattice_planner.lattice.StepOccupancy`; its oracle then has step-indexed V
-(no extra qubits). The cost-to-go the segments descend stays static (the obstacles move,
-the map's distances do not); only what each step may do changes.
+(no extra qubits). Its last step must also stay clear of what the obstacles occupy during
+the next d steps, so that every segment ends where the vehicle could wait. The cost-to-go
+the segments descend stays static (the obstacles move, the map's distances do not); only
+what each step may do changes.
 """
 
 from __future__ import annotations
@@ -16,13 +18,24 @@ from ..maps.moving import rasterise
 from .options import MapPlanOptions
 from .segment import Window
 
+#: Segments after a segment whose occupancy its last step must also be clear of.
+LOOKAHEAD_SEGMENTS = 1
+
 
 def with_moving_obstacles(win: Window, options: MapPlanOptions, first_step: int) -> None:
-    """Give the window's scenario the moving obstacles of its steps (in place)."""
+    """Give the window's scenario the moving obstacles of its steps (in place).
+
+    The last step also counts the cells occupied during the d steps after the segment
+    (:data:`LOOKAHEAD_SEGMENTS`): a segment may only end, and pass in its last step, where
+    the vehicle could then wait a whole segment, so the receding horizon never drives into a
+    place an obstacle is about to sweep over (and a next segment can always wait there)."""
     depth = win.scenario.depth
+    ahead = LOOKAHEAD_SEGMENTS * depth
     during = rasterise(win.grid, options.moving_obstacles, options.robot_radius_m,
-                       options.step_duration_s, depth, first_step=first_step)
-    moving = (StepOccupancy(during),) if during.any() else ()
+                       options.step_duration_s, depth + ahead, first_step=first_step)
+    steps = during[:depth].copy()
+    steps[-1] |= during[depth:].any(axis=0)
+    moving = (StepOccupancy(steps),) if steps.any() else ()
     win.scenario = win.scenario.with_changes(
         moving_obstacles=moving, step_duration_s=options.step_duration_s).use_tables(win.tables)
 
