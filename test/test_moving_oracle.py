@@ -132,7 +132,7 @@ def test_crossing_amplifies_as_the_sin2_law_says_at_gate_level(crossing):
         valid = sum(n for k, n in c.items() if marked[k])
         p = success_probability(t, 4, 512)
         assert abs(valid - 1000 * p) <= 4 * (1000 * p * (1 - p)) ** 0.5 + 1, (t, valid)
-    assert success_probability(8, 4, 512) > 0.99
+    assert success_probability(8, 4, 512) > 0.995
 
 
 @pytest.mark.aer
