@@ -65,6 +65,8 @@ setup(
         "gpu": ["qiskit-aer-gpu>=0.15"],
         # Offline fake IBM devices (coupling maps, noise models) for noisy execution.
         "noise": ["qiskit-ibm-runtime>=0.30"],
+        # Studies on more than one worker process, or on a cluster (qlattice_planner.tasks).
+        "distributed": ["dask[distributed]>=2024.1"],
         "test": ["pytest>=8", "hypothesis>=6", "ruff", "mypy", "types-PyYAML",
                  "colcon-common-extensions", "colcon-ros"],
     },

@@ -2,4 +2,5 @@
 
 from .cli import main
 
-raise SystemExit(main())
+if __name__ == "__main__":  # a study's worker processes are spawned and import this module
+    raise SystemExit(main())

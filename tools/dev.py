@@ -43,9 +43,9 @@ def aer_build() -> str:
 
 
 def extras() -> str:
-    """The setup.py extras to install: the Aer build, ros, noise and test, plus cmake when
-    the system has no cmake >= 3.22."""
-    chosen = f"{AER_BUILDS[aer_build()][0]},ros,noise,test"
+    """The setup.py extras to install: the Aer build, ros, noise, distributed and test, plus
+    cmake when the system has no cmake >= 3.22."""
+    chosen = f"{AER_BUILDS[aer_build()][0]},ros,noise,distributed,test"
     return chosen if build_interfaces.system_cmake() is not None else chosen + ",cmake"
 
 

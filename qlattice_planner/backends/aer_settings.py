@@ -11,16 +11,29 @@ with fusion on/off and 1 or all threads, idle and under load, and its table in
   threshold is 14). Above it, all cores are used unless the machine is already
   busy (as many other runnable processes as cores), where one thread avoids
   the oversubscription that made runs several times slower.
+- **A study's workers** set ``QLATTICE_AER_THREADS`` (:mod:`qlattice_planner.tasks`): each
+  worker process then uses at most that many threads, so workers x threads fit the cores.
 """
 
 from __future__ import annotations
 
 import os
 
+from ..params.environment import AER_THREADS_ENV
+
 #: Fusion is enabled only from this width on (it never paid off in the benchmark).
 FUSION_MIN_QUBITS = 64
 #: Narrower circuits run on one thread.
 PARALLEL_MIN_QUBITS = 20
+
+
+def thread_cap() -> int | None:
+    """``QLATTICE_AER_THREADS`` as a positive integer, else None (no cap)."""
+    try:
+        value = int(os.environ.get(AER_THREADS_ENV, ""))
+    except ValueError:
+        return None
+    return value if value >= 1 else None
 
 
 def runnable_processes() -> int | None:
@@ -51,12 +64,13 @@ def aer_options(method: str, num_qubits: int, device: str = "CPU") -> dict:
     options["fusion_enable"] = num_qubits >= FUSION_MIN_QUBITS
     if device == "CPU":
         single = num_qubits < PARALLEL_MIN_QUBITS or machine_busy()
-        options["max_parallel_threads"] = 1 if single else 0
+        cap = thread_cap()
+        options["max_parallel_threads"] = 1 if single else (cap or 0)
     return options
 
 
 def describe(options: dict) -> str:
     threads = options.get("max_parallel_threads", 0)
+    count = "all threads" if threads == 0 else ("1 thread" if threads == 1 else f"{threads} threads")
     return (f"{options['method']} on {options['device']}, fusion "
-            f"{'on' if options.get('fusion_enable', True) else 'off'}, "
-            f"{'1 thread' if threads == 1 else 'all threads'}")
+            f"{'on' if options.get('fusion_enable', True) else 'off'}, {count}")
