@@ -67,8 +67,11 @@ setup(
         "noise": ["qiskit-ibm-runtime>=0.30"],
         # Studies on more than one worker process, or on a cluster (qlattice_planner.tasks).
         "distributed": ["dask[distributed]>=2024.1"],
+        # Offline fault-tolerant resource estimates (Microsoft's resource estimator, the
+        # qdk package that was qsharp): the resources and advantage commands.
+        "ft": ["qdk[qiskit]>=1.31,<2"],
         "test": ["pytest>=8", "hypothesis>=6", "ruff", "mypy", "types-PyYAML",
-                 "colcon-common-extensions", "colcon-ros"],
+                 "colcon-common-extensions", "colcon-ros", "qiskit-qasm3-import>=0.6"],
     },
     zip_safe=True,
     maintainer="qlattice_planner developers",

@@ -35,7 +35,10 @@ def plan_summary(plan: MapPlanResult | None,
     if plan is None:
         return {"backend": None, "policy": None, "circuit_qubits": None, "qubits": None,
                 "simulated_qubits": None, "fidelity": None, "search_space": None,
-                "iterations_used": [], "oracle_calls": 0, "shots": 0, "attempts": 0,
+                "iterations_used": [], "oracle_calls": 0, "simulated_iterations": 0,
+                "oracle_calls_by_fidelity": {"gate-level": 0, "emulated": 0},
+                "segments_by_fidelity": {"gate-level": 0, "emulated": 0}, "backends_run": [],
+                "shots": 0, "attempts": 0,
                 "grover_searches": 0, "segments": 0, "legs": 0, "cost": None, "length_m": None,
                 "final_position_error_m": None, "final_yaw_error_rad": None, "time": None,
                 "fallbacks": []}
@@ -54,6 +57,10 @@ def plan_summary(plan: MapPlanResult | None,
         "search_space": acc.search_space or None,
         "iterations_used": list(acc.iterations_used),
         "oracle_calls": acc.oracle_calls,
+        "simulated_iterations": acc.simulated_iterations,
+        "oracle_calls_by_fidelity": _summed(p.oracle_calls_by_fidelity for p in plans),
+        "segments_by_fidelity": _summed(p.segments_by_fidelity for p in plans),
+        "backends_run": sorted({b for p in plans for b in p.backends_run}),
         "shots": acc.shots,
         "attempts": acc.attempts,
         "grover_searches": sum(len(s.runs) for s in segments),
@@ -66,6 +73,15 @@ def plan_summary(plan: MapPlanResult | None,
         "time": plan.times.to_dict(),
         "fallbacks": [f.to_dict() for p in plans for f in p.fallbacks],
     }
+
+
+def _summed(counts) -> dict[str, int]:
+    """Per-key sums of count dicts (one per leg), keys in first-seen order."""
+    total: dict[str, int] = {}
+    for c in counts:
+        for key, value in c.items():
+            total[key] = total.get(key, 0) + value
+    return total
 
 
 def status_document(outcome: Outcome, interface: str, goal_stamp_s: float,
