@@ -40,7 +40,8 @@ else:
 
 from qlattice_planner.noise.spec import NoiseSpec  # noqa: E402
 from qlattice_planner.scenario import Goal, default_scenario_path, load_scenario  # noqa: E402
-from qlattice_planner.studies.noise_sweep import NoiseSweep, log_grid, run_report  # noqa: E402
+from qlattice_planner.studies.noise_report import NoiseSweepReport, run_report  # noqa: E402
+from qlattice_planner.studies.noise_sweep import NoiseSweep, log_grid  # noqa: E402
 
 CURVE_P2 = (1e-4, 1e-3, 1e-2)
 
@@ -62,44 +63,39 @@ def fmt(p: float, se: float | None = None) -> str:
     return f"{p:.4f}" if not se else f"{p:.4f} ± {se:.4f}"
 
 
-def curve_table(name: str, report: dict) -> str:
-    points = report["points"]
-    head = ["t", "sin² law", "noiseless (gate-level)"] + [f"P2 = {p['p2']:g}" for p in points]
-    lines = [f"#### {name}: P(valid) vs t ({report['circuit_qubits']} qubits, M/N = "
-             f"{report['random_guess']:.4f}, K = {report['trajectories']})", "",
+def curve_table(name: str, report: NoiseSweepReport) -> str:
+    points, b = report.points, report.baseline
+    head = ["t", "sin² law", "noiseless (gate-level)"] + [f"P2 = {p.p2:g}" for p in points]
+    lines = [f"#### {name}: P(valid) vs t ({report.circuit_qubits} qubits, M/N = "
+             f"{b.random_guess:.4f}, K = {report.trajectories})", "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for i, t in enumerate(report["iterations"]):
-        cells = [str(t), fmt(report["sin2_law"][i]), fmt(report["noiseless_gate_level"][i])]
-        cells += [fmt(p["rows"][i]["p_valid"], p["rows"][i]["stderr"]) for p in points]
+    for i, t in enumerate(b.iterations):
+        cells = [str(t), fmt(b.sin2[i]), fmt(b.gate_level[i])]
+        cells += [fmt(p.rows[i].p_valid, p.rows[i].stderr) for p in points]
         lines.append("| " + " | ".join(cells) + " |")
     lines.append("| best t, verdict | | | " + " | ".join(
-        f"t={p['verdict']['best_t']}: {'**beats**' if p['verdict']['beats_random'] else 'no'} "
-        f"[{p['verdict']['low']:.3f}, {p['verdict']['high']:.3f}]" for p in points) + " |")
+        f"t={p.verdict.best_t}: {'**beats**' if p.verdict.beats_random else 'no'} "
+        f"[{p.verdict.estimate.low:.3f}, {p.verdict.estimate.high:.3f}]" for p in points) + " |")
     lines.append("| error budget F at best t (predicted P(valid)) | | | " + " | ".join(
-        _budget_cell(p) for p in points) + " |")
-    lines.append("| seconds per point | | | " + " | ".join(f"{p['seconds']:.1f}" for p in points)
+        f"{p.best_row.budget_fidelity:.3g} ({p.best_row.budget_p_valid:.4f})" for p in points)
+        + " |")
+    lines.append("| seconds per point | | | " + " | ".join(f"{p.seconds:.1f}" for p in points)
                  + " |")
     return "\n".join(lines) + "\n"
 
 
-def _budget_cell(point: dict) -> str:
-    row = point["rows"][point["verdict"]["best_t"] - point["rows"][0]["iterations"]]
-    return f"{row['budget_fidelity']:.3g} ({row['budget_p_valid']:.4f})"
-
-
-def device_rows(name: str, report: dict) -> list[str]:
+def device_rows(name: str, report: NoiseSweepReport) -> list[str]:
     out = []
-    t_max = report["iterations"][-1]
-    for p in report["devices"]:
-        v, noise = p["verdict"], p["noise"]
-        row = next(r for r in p["rows"] if r["iterations"] == v["best_t"])
-        per = p["seconds"] / max(1, report["trajectories"] * t_max)
-        out.append(f"| {name} | {p['model'][7:]} ({noise['device_qubits']} q, "
-                   f"{'/'.join(noise['two_qubit_gates'])}) | {p['simulated_qubits']} | "
-                   f"{v['best_t']} | {row['depth']} | {row['two_qubit_gates']} | "
-                   f"{fmt(v['p_valid'])} [{v['low']:.4f}, {v['high']:.4f}] | "
-                   f"{v['random_guess']:.4f} | {'**beats random**' if v['beats_random'] else 'no'}"
-                   f" | {row['budget_fidelity']:.2g} | {p['seconds']:.1f} ({per * 1e3:.0f} ms) |")
+    t_max = report.baseline.iterations[-1]
+    for p in report.devices:
+        v, e, noise, row = p.verdict, p.verdict.estimate, p.noise, p.best_row
+        per = p.seconds / max(1, report.trajectories * t_max)
+        out.append(f"| {name} | {p.label[7:]} ({noise['device_qubits']} q, "
+                   f"{'/'.join(noise['two_qubit_gates'])}) | {p.simulated_qubits} | "
+                   f"{v.best_t} | {row.depth} | {row.two_qubit_gates} | "
+                   f"{fmt(e.p_valid)} [{e.low:.4f}, {e.high:.4f}] | "
+                   f"{v.random_guess:.4f} | {'**beats random**' if v.beats_random else 'no'}"
+                   f" | {row.budget_fidelity:.2g} | {p.seconds:.1f} ({per * 1e3:.0f} ms) |")
     return out
 
 
@@ -121,27 +117,28 @@ def transpiled_rows(name: str, sweep: NoiseSweep, devices: list[str]) -> list[st
     return out
 
 
-def threshold_row(name: str, report: dict, cx_per_iteration: int, k: int) -> str:
-    th = report["threshold"]
-    runs = th["evaluated"]
-    mean_s = sum(e["seconds"] for e in runs) / len(runs)
-    per = mean_s / (k * report["iterations"][-1])
-    last = "< grid" if th["last_beating_p2"] is None else f"{th['last_beating_p2']:g}"
-    first = "> grid" if th["first_failing_p2"] is None else f"{th['first_failing_p2']:g}"
-    estimate = "-" if th["estimate_p2"] is None else f"{th['estimate_p2']:.2g} ×/ {th['factor']:.2g}"
-    budget = "below the grid" if th["budget_p2"] is None else f"{th['budget_p2']:.2g}"
-    monotone = "" if th["monotone"] else " (not monotone)"
-    at = {e["p2"]: e for e in runs}
+def threshold_row(name: str, report: NoiseSweepReport, cx_per_iteration: int, k: int) -> str:
+    th = report.threshold
+    assert th is not None
+    runs = th.evaluated
+    mean_s = sum(p.seconds for _, p in runs) / len(runs)
+    per = mean_s / (k * report.baseline.iterations[-1])
+    last = "< grid" if th.last_beating is None else f"{th.last_beating:g}"
+    first = "> grid" if th.first_failing is None else f"{th.first_failing:g}"
+    estimate = "-" if th.estimate is None else f"{th.estimate:.2g} ×/ {th.factor:.2g}"
+    budget = "below the grid" if th.budget_p2 is None else f"{th.budget_p2:.2g}"
+    monotone = "" if th.monotone else " (not monotone)"
+    at = dict(runs)
 
-    def cell(p2) -> str:
-        e = at.get(p2)
-        if e is None:
+    def cell(p2: float | None) -> str:
+        point = at.get(p2) if p2 is not None else None
+        if point is None:
             return "–"
-        return (f"t={e['best_t']}: {e['p_valid']:.3f} [{e['low']:.3f}, {e['high']:.3f}], "
-                f"p = {e['p_value']:.2g}")
-    return (f"| {name} | {report['circuit_qubits']} | {cx_per_iteration} | {k} | {last} | "
-            f"{first} | {estimate} | {cell(th['last_beating_p2'])} | "
-            f"{cell(th['first_failing_p2'])} | {budget} | {len(runs)}{monotone} | {mean_s:.1f} "
+        v, e = point.verdict, point.verdict.estimate
+        return f"t={v.best_t}: {e.p_valid:.3f} [{e.low:.3f}, {e.high:.3f}], p = {v.p_value:.2g}"
+    return (f"| {name} | {report.circuit_qubits} | {cx_per_iteration} | {k} | {last} | "
+            f"{first} | {estimate} | {cell(th.last_beating)} | "
+            f"{cell(th.first_failing)} | {budget} | {len(runs)}{monotone} | {mean_s:.1f} "
             f"({per * 1e3:.1f} ms) |")
 
 
@@ -175,7 +172,11 @@ def reference_threshold(k: int, seed: int, per_decade: int) -> dict:
     paper = load_scenario(default_scenario_path())
     sweep = NoiseSweep(paper, trajectories=k, seed=seed)
     t0 = time.perf_counter()
-    report = run_report(sweep, CURVE_P2, [], log_grid(per_decade=per_decade))
+    import inspect
+    newer = "batch" in inspect.signature(run_report).parameters   # main's has no rounds
+    typed = run_report(sweep, CURVE_P2, [], log_grid(per_decade=per_decade),
+                       **({"seed": seed, "batch": 1} if newer else {}))
+    report = typed.to_dict() if hasattr(typed, "to_dict") else typed   # main's gives a dict
     first = report["points"][0]["rows"]
     return {"report": report, "seconds": time.perf_counter() - t0,
             "cx": first[1]["two_qubit_gates"] - first[0]["two_qubit_gates"]}
@@ -236,16 +237,15 @@ def main(argv: list[str] | None = None) -> int:
             continue
         k = args.ref_trajectories if reference else (50 if args.quick else args.small_trajectories)
         sweep = NoiseSweep(scenario, trajectories=k, seed=args.seed + index)
-        report = run_report(sweep, CURVE_P2, [], grid,
-                            progress=lambda label: print(f"  {name}: {label}", file=sys.stderr,
-                                                         flush=True))
-        first = report["points"][0]["rows"]
-        per_iter = first[1]["two_qubit_gates"] - first[0]["two_qubit_gates"]
-        one_iter = first[1]["one_qubit_gates"] - first[0]["one_qubit_gates"]
-        scen_lines.append(f"| {name} | {report['circuit_qubits']} | {report['search_space']} | "
-                          f"{report['num_solutions']} | {report['random_guess']:.4f} | "
-                          f"{report['optimal_t']} | {per_iter} | {one_iter} | "
-                          f"0..{report['iterations'][-1]} | {k} |")
+        print(f"  {name} ...", file=sys.stderr, flush=True)
+        report = run_report(sweep, CURVE_P2, [], grid, seed=args.seed + index, batch=1)
+        first, b = report.points[0].rows, report.baseline
+        per_iter = first[1].two_qubit_gates - first[0].two_qubit_gates
+        one_iter = first[1].one_qubit_gates - first[0].one_qubit_gates
+        scen_lines.append(f"| {name} | {report.circuit_qubits} | {b.search_space} | "
+                          f"{b.num_solutions} | {b.random_guess:.4f} | "
+                          f"{b.optimal_t} | {per_iter} | {one_iter} | "
+                          f"0..{b.iterations[-1]} | {k} |")
         sections.append(curve_table(name, report))
         if reference:
             device_lines += transpiled_rows(name, sweep, devices)

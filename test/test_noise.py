@@ -21,7 +21,8 @@ from qlattice_planner.noise.model import apply_readout
 from qlattice_planner.noise.stats import Estimate, Verdict
 from qlattice_planner.planning import PlannerConfig
 from qlattice_planner.scenario import Goal
-from qlattice_planner.studies.noise_sweep import NoisyPoint, find_threshold, log_grid
+from qlattice_planner.studies.noise_report import find_threshold
+from qlattice_planner.studies.noise_sweep import NoisyPoint, log_grid
 
 pytestmark = pytest.mark.aer
 
@@ -119,32 +120,43 @@ def test_apply_readout_is_the_kronecker_confusion():
 
 def _point(p2: float, beats: bool) -> NoisyPoint:
     est = Estimate(0.5, 0.0, 0.4 if beats else 0.0, 0.6, 10, "shots")
-    return NoisyPoint(f"p{p2}", p2, [], Verdict(1, est, 0.1, beats, 1), {}, 8, 0.0)
+    return NoisyPoint(f"p{p2}", p2, (), Verdict(1, est, 0.1, beats, 1), {}, 8)
 
 
+@pytest.mark.parametrize("batch", [1, 2, 3])
 @pytest.mark.parametrize("true_threshold", [3e-5, 1e-3, 4e-2])
-def test_threshold_binary_search_brackets_the_change(true_threshold):
+def test_threshold_search_brackets_the_change(true_threshold, batch):
+    """Rounds of ``batch`` points: the bracket is the grid step around the change, never
+    more than ``batch`` new points a round, and for batch 1 a binary search's count."""
     grid = log_grid(per_decade=4)
-    ran = []
+    ran: list[float] = []
+    rounds: list[int] = []
 
-    def run(p2):
-        ran.append(p2)
-        return _point(p2, p2 <= true_threshold)
-    th = find_threshold(run, grid)
+    def run_many(p2s):
+        assert len(p2s) <= max(batch, 2)
+        ran.extend(p2s)
+        rounds.append(len(p2s))
+        return [_point(p2, p2 <= true_threshold) for p2 in p2s]
+    th = find_threshold(run_many, grid, batch=batch)
     assert th.last_beating <= true_threshold < th.first_failing
     assert grid.index(th.first_failing) == grid.index(th.last_beating) + 1
-    assert len(ran) <= 2 + int(np.ceil(np.log2(len(grid)))) and th.monotone
+    assert th.monotone and th.rounds == len(rounds) and len(set(ran)) == len(ran)
+    if batch == 1:
+        assert len(ran) <= 2 + int(np.ceil(np.log2(len(grid))))
+    else:
+        assert len(rounds) <= 2 + int(np.ceil(np.log(len(grid)) / np.log(batch + 1)))
     known = {1e-4: _point(1e-4, true_threshold >= 1e-4), 1e-2: _point(1e-2, true_threshold >= 1e-2)}
     ran.clear()
-    seeded = find_threshold(run, grid, known.get)
+    seeded = find_threshold(run_many, grid, known.get, batch=batch)
     assert (seeded.last_beating, seeded.first_failing) == (th.last_beating, th.first_failing)
     assert not set(ran) & set(known)
 
 
 def test_threshold_outside_the_grid():
     grid = log_grid(per_decade=1)
-    assert find_threshold(lambda p2: _point(p2, False), grid).last_beating is None
-    th = find_threshold(lambda p2: _point(p2, True), grid)
+    never = find_threshold(lambda p2s: [_point(p, False) for p in p2s], grid)
+    assert never.last_beating is None
+    th = find_threshold(lambda p2s: [_point(p, True) for p in p2s], grid)
     assert th.first_failing is None and th.last_beating == grid[-1]
 
 

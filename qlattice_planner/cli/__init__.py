@@ -8,9 +8,10 @@
 - :mod:`.map_plan`     ``plan --map``: whole-map plans
 - :mod:`.noise_sweep`  ``noise-sweep``
 - :mod:`.advantage`    ``advantage``: Grover vs classical search in oracle calls and time
+- :mod:`.tasks`        ``--workers``, ``--cluster``, ``--checkpoint`` of the studies
 
 May import: results, params, lattice, maps, scenario, classical, quantum, noise, backends,
-    planning, mapplan, studies, plots
+    planning, mapplan, studies, plots, tasks
 """
 
 from .main import build_parser, main

@@ -3,19 +3,22 @@
 P(valid) of the gate-level circuit under depolarizing noise against t and the
 two-qubit error P2, per offline fake IBM device, and the largest P2 that still
 beats random guessing, beside M/N, the noiseless sin^2 law and the error budget.
-Progress goes to stderr when it is a terminal (tqdm), never into ``--json`` output.
+Every point is a task (``--workers``, ``--cluster``, ``--checkpoint``: :mod:`.tasks`); the
+``--json`` output is the same for any worker count. Progress goes to stderr when it is a
+terminal (tqdm), never into ``--json`` output.
 """
 
 from __future__ import annotations
 
 import argparse
-import sys
 
 from ..params import Device
 from ..scenario import Scenario
-from ..studies.noise_sweep import DEFAULT_P1_RATIO, NoiseSweep, log_grid, run_report
+from ..studies.noise_report import NoiseSweepReport, run_report
+from ..studies.noise_sweep import DEFAULT_P1_RATIO, NoiseSweep, log_grid
 from .args import check_written, int_range, plot_file, positive_int
 from .output import print_json
+from .tasks import add_task_args, study_seed, task_engine
 
 #: Fake devices of the default sweep: a 127-qubit Eagle and a 133-qubit Heron.
 DEFAULT_DEVICES = "fake_sherbrooke,fake_torino"
@@ -55,6 +58,9 @@ def add_noise_sweep_args(p: argparse.ArgumentParser) -> None:
                    help="points per factor 10 of the default P2 grid")
     p.add_argument("--threshold-per-decade", type=positive_int, default=4,
                    help="points per factor 10 of the threshold's binary-search grid")
+    p.add_argument("--threshold-batch", type=positive_int, default=2,
+                   help="grid points per round of the threshold search (1: binary search); "
+                        "fixed, not the worker count, so every run visits the same points")
     p.add_argument("--no-threshold", action="store_true", help="skip the threshold search")
     p.add_argument("--p1-ratio", type=_probability, default=DEFAULT_P1_RATIO,
                    help="one-qubit error P1 = ratio x P2")
@@ -68,38 +74,13 @@ def add_noise_sweep_args(p: argparse.ArgumentParser) -> None:
                    help="measured shots behind the interval of exact (density-matrix) points")
     p.add_argument("--iterations", dest="iterations_range", type=int_range, default=None,
                    help="iteration counts, e.g. 0-6 (default 0..T+2)")
-    p.add_argument("--seed", type=int, default=-1, help="-1: random")
+    p.add_argument("--seed", type=int, default=-1,
+                   help="seed of the sweep; each point's seed is drawn from it and the "
+                        "model's text (-1: random, reported; a resumed checkpoint's)")
     p.add_argument("--device", choices=Device.values(), default="CPU", help="Aer device")
     p.add_argument("--plot", type=plot_file, default=None,
                    help="write the figure to this picture file (.png, .svg, .pdf, ...)")
-
-
-class _Progress:
-    """tqdm bar over the points, on stderr, only on a terminal."""
-
-    def __init__(self, total: int) -> None:
-        self.bar = None
-        if sys.stderr.isatty():
-            from tqdm import tqdm
-            self.bar = tqdm(total=total, unit="point", file=sys.stderr, desc="noise-sweep",
-                            leave=False, dynamic_ncols=True)
-        self.started = 0
-
-    def __call__(self, label: str) -> None:
-        if self.bar is None:
-            return
-        if self.started:
-            self.bar.update(1)
-        if self.started >= self.bar.total:
-            self.bar.total = self.started + 1
-        self.started += 1
-        self.bar.set_postfix_str(label)
-        self.bar.refresh()
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.update(1)
-            self.bar.close()
+    add_task_args(p)
 
 
 def cmd_noise_sweep(scenario: Scenario, args: argparse.Namespace) -> int:
@@ -107,55 +88,62 @@ def cmd_noise_sweep(scenario: Scenario, args: argparse.Namespace) -> int:
     devices = [canonical_device_name(n) for n in args.devices]
     p2_values = args.p2 or log_grid(per_decade=args.per_decade)
     grid = None if args.no_threshold else log_grid(per_decade=args.threshold_per_decade)
+    seed = study_seed(args)
     sweep = NoiseSweep(scenario, args.iterations_range, args.trajectories, args.shots,
-                       None if args.seed < 0 else args.seed, args.device)
-    progress = _Progress(len(p2_values) + len(devices) + (3 if grid else 0))
-    try:
-        out = run_report(sweep, p2_values, devices, grid, args.p1_ratio, args.readout, progress)
-    finally:
-        progress.close()
+                       seed, args.device)
+    arguments = {"scenario": scenario.name, "setup": sweep.setup.digest, "seed": seed,
+                 "trajectories": args.trajectories, "shots": args.shots,
+                 "iterations": list(sweep.iterations),
+                 "p2": p2_values, "devices": devices, "threshold_grid": grid,
+                 "threshold_batch": args.threshold_batch, "p1_ratio": args.p1_ratio,
+                 "readout": args.readout}
+    with task_engine(args, "noise-sweep", arguments, "noise-sweep") as engine:
+        report = run_report(sweep, p2_values, devices, grid, args.p1_ratio, args.readout,
+                            seed, engine, args.threshold_batch)
     if args.plot:
         from ..plots.noise import plot_noise_sweep
-        plot_noise_sweep(out, args.plot, title=f"{scenario.name}: {out['circuit_qubits']} "
-                                                f"qubits, {args.trajectories} trajectories")
+        plot_noise_sweep(report, args.plot, title=f"{scenario.name}: {report.circuit_qubits} "
+                                                  f"qubits, {args.trajectories} trajectories")
         check_written(args.plot)
     if args.json:
-        print_json(out)
+        print_json(report.to_dict())
         return 0
-    _print_report(out)
+    _print_report(report)
     if args.plot:
         print(f"plot written to {args.plot}")
     return 0
 
 
-def _print_report(out: dict) -> None:
-    guess = out["random_guess"]
-    print(f"scenario {out['scenario']}: {out['circuit_qubits']}-qubit circuit, gate-level "
-          f"(cx+u, depolarizing) on Aer; M = {out['num_solutions']} of N = "
-          f"{out['search_space']} (classical reference), M/N = {guess:.4f}, T = "
-          f"{out['optimal_t']}; {out['trajectories']} noise trajectories per point")
-    ts = out["iterations"]
-    header = "  P2        " + "".join(f"  t={t:<6d}" for t in ts) + "  best"
-    print(header)
-    print("  sin^2     " + "".join(f"  {p:<8.4f}" for p in out["sin2_law"]))
-    print("  noiseless " + "".join(f"  {p:<8.4f}" for p in out["noiseless_gate_level"]))
-    for point in out["points"] + out["devices"]:
-        v = point["verdict"]
-        name = f"{point['p2']:<9.3g}" if point["p2"] is not None else point["model"][7:][:9]
-        cells = "".join(f"  {r['p_valid']:<8.4f}" for r in point["rows"])
-        print(f"  {name:<9} {cells}  t={v['best_t']} {v['verdict']} "
-              f"[{v['low']:.4f}, {v['high']:.4f}] ({point['seconds']:.1f} s)")
-    for point in out["devices"]:
-        row = next(r for r in point["rows"] if r["iterations"] == point["verdict"]["best_t"])
-        noise = point["noise"]
-        print(f"  {point['model']}: {noise.get('device_qubits')}-qubit device, "
-              f"{point['simulated_qubits']} qubits simulated; at t={row['iterations']}: "
-              f"depth {row['depth']}, {row['two_qubit_gates']} two-qubit gates "
+def _print_report(report: NoiseSweepReport) -> None:
+    b = report.baseline
+    print(f"scenario {report.scenario}: {report.circuit_qubits}-qubit circuit, gate-level "
+          f"(cx+u, depolarizing) on Aer; M = {b.num_solutions} of N = {b.search_space} "
+          f"(classical reference), M/N = {b.random_guess:.4f}, T = {b.optimal_t}; "
+          f"{report.trajectories} noise trajectories per point; seed {report.seed}")
+    print("  P2        " + "".join(f"  t={t:<6d}" for t in b.iterations) + "  best")
+    print("  sin^2     " + "".join(f"  {p:<8.4f}" for p in b.sin2))
+    print("  noiseless " + "".join(f"  {p:<8.4f}" for p in b.gate_level))
+    for point in report.points + report.devices:
+        v = point.verdict
+        name = f"{point.p2:<9.3g}" if point.p2 is not None else point.label[7:][:9]
+        cells = "".join(f"  {r.p_valid:<8.4f}" for r in point.rows)
+        print(f"  {name:<9} {cells}  t={v.best_t} "
+              f"{'beats random' if v.beats_random else 'does not beat random'} "
+              f"[{v.estimate.low:.4f}, {v.estimate.high:.4f}] p = {v.p_value:.2g} "
+              f"({point.seconds:.1f} s)")
+    for point in report.devices:
+        row, noise = point.best_row, point.noise
+        print(f"  {point.label}: {noise.get('device_qubits')}-qubit device, "
+              f"{point.simulated_qubits} qubits simulated; at t={row.iterations}: "
+              f"depth {row.depth}, {row.two_qubit_gates} two-qubit gates "
               f"({', '.join(noise.get('two_qubit_gates', []))}), budget F = "
-              f"{row['budget_fidelity']:.3g}")
-    if out["threshold"] is not None:
-        th = out["threshold"]
-        budget = th["budget_p2"]
-        print(f"threshold: {out['threshold_text']}; error budget alone: "
-              f"{'below the grid' if budget is None else f'{budget:.2g}'}"
-              f"{'' if th['monotone'] else ' (verdicts not monotone in P2: see JSON)'}")
+              f"{row.budget_fidelity:.3g}")
+    th = report.threshold
+    if th is not None:
+        budget = th.budget_p2
+        print(f"threshold: {th.text}; error budget alone: "
+              f"{'below the grid' if budget is None else f'{budget:.2g}'}; "
+              f"{len(th.evaluated)} grid points in {th.rounds} rounds"
+              f"{'' if th.monotone else ' (verdicts not monotone in P2: see JSON)'}")
+    print(f"wall time {report.seconds:.1f} s, {report.compute_seconds:.1f} s of point "
+          f"computation")

@@ -10,5 +10,5 @@
 The figures draw finished results; nothing below this package imports it, and importing
 the package itself loads no matplotlib (each figure module does, when it is imported).
 
-May import: maps, mapplan, studies
+May import: noise, maps, mapplan, studies
 """

@@ -1,7 +1,8 @@
 """Studies built on the planner: many runs, one report (ROS-free).
 
-- :mod:`.noise_sweep`  P(valid) against t, the two-qubit error and fake devices, and the
-                       threshold where Grover planning stops beating random
+- :mod:`.noise_sweep`  P(valid) against t under one noise model: a point, a task
+- :mod:`.noise_report` the whole sweep: P2 grid and fake devices as tasks, the threshold
+                       where Grover planning stops beating random (in rounds), the report
 - :mod:`.t_sweep`      valid shots against the Grover iteration count
 - :mod:`.costs`        what a plan costs on a quantum computer: gates, expected oracle
                        calls, the fault-tolerant estimate
@@ -9,5 +10,5 @@
                        each point an independent task
 
 May import: results, params, lattice, maps, scenario, classical, quantum, noise, backends,
-    planning
+    planning, tasks
 """

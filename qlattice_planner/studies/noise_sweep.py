@@ -7,13 +7,21 @@ model. Beside each measurement stand the random-guess baseline M/N, the
 noiseless sin^2 law, the noiseless gate-level simulation of the same circuit,
 and the error budget (:mod:`qlattice_planner.noise.budget`). M and N come from the classical
 enumeration (to score the runs, never to steer them).
+
+Every point is an independent task (:mod:`qlattice_planner.tasks`): a pure function of the
+sweep's :class:`SweepSetup`, its noise model and its own seed, drawn from the sweep's seed
+and the model's text (:func:`point_seed`), so a sweep gives the same points on 1, 2 or N
+workers, in any completion order, resumed or not. The threshold search and the report
+are in :mod:`.noise_report`.
 """
 
 from __future__ import annotations
 
+import hashlib
 import time
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, replace
+import zlib
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -22,7 +30,7 @@ from ..backends.emulated import success_probability
 from ..classical import enumerate_sequences
 from ..noise.budget import predicted_p_valid
 from ..noise.spec import NoiseSpec
-from ..noise.stats import CONFIDENCE, Verdict, from_trajectories, verdict, wilson, z_value
+from ..noise.stats import Estimate, Verdict, from_trajectories, verdict, wilson, z_value
 from ..planning.bbht import optimal_iterations
 from ..quantum.oracle import Oracle, build_oracle
 from ..scenario import Scenario
@@ -101,6 +109,46 @@ def baseline(scenario: Scenario, oracle: Oracle, iterations: Sequence[int]) -> B
 
 
 @dataclass(frozen=True)
+class NoiseRow:
+    """P(valid) of one noise model after t iterations, beside its references.
+
+    Attributes
+    ----------
+    iterations : int
+    p_valid, stderr : float
+        Mean over the trajectories and its standard error (0 for an exact point).
+    low, high : float
+        95 % Wilson interval of as many shots (:mod:`qlattice_planner.noise.stats`).
+    sin2_law, noiseless : float
+        The noiseless law and the noiseless gate-level run at this t.
+    depth, two_qubit_gates, one_qubit_gates : int
+        Of the transpiled circuit up to t.
+    budget_fidelity, budget_p_valid : float
+        The error budget's F and its P(valid) = F P_ideal + (1 - F) M/N.
+    excess, budget_excess : float
+        P(valid) - M/N, measured and by the budget.
+    """
+
+    iterations: int
+    p_valid: float
+    stderr: float
+    low: float
+    high: float
+    sin2_law: float
+    noiseless: float
+    depth: int
+    two_qubit_gates: int
+    one_qubit_gates: int
+    budget_fidelity: float
+    budget_p_valid: float
+    excess: float
+    budget_excess: float
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
 class NoisyPoint:
     """One noise model's P(valid) per t, its verdict and its error budget.
 
@@ -110,31 +158,127 @@ class NoisyPoint:
         The model's text (``depolarizing:P1,P2``, ``device:NAME``).
     p2 : float or None
         Its two-qubit depolarizing parameter (None for a device).
-    rows : list of dict
-        Per t: P(valid) with its standard error over the trajectories and the 95 %
-        Wilson interval of as many shots (:mod:`.stats`), the transpiled
-        depth and gate counts up to t, the error-budget fidelity F, the budget's
-        P(valid) = F P_ideal + (1 - F) M/N, and both excesses over M/N.
+    rows : tuple of NoiseRow
+        Per t.
     verdict : Verdict
     noise : dict
         The backend's ``noise`` field (model, simulation, trajectories, ...).
     simulated_qubits : int
+    seed : int
+        The seed of its noise trajectories (:func:`point_seed`).
     seconds : float
-        Wall time of the point (transpiling and simulation).
+        Wall time of the point (transpiling and simulation): a measurement, kept out of
+        the JSON report (which is a function of the inputs alone).
     """
 
     label: str
     p2: float | None
-    rows: list[dict]
+    rows: tuple[NoiseRow, ...]
     verdict: Verdict
     noise: dict
     simulated_qubits: int
-    seconds: float
+    seed: int = 0
+    seconds: float = 0.0
+
+    def row(self, t: int) -> NoiseRow:
+        return next(r for r in self.rows if r.iterations == t)
+
+    @property
+    def best_row(self) -> NoiseRow:
+        return self.row(self.verdict.best_t)
 
     def to_dict(self) -> dict:
-        return {"model": self.label, "p2": self.p2, "rows": self.rows,
+        """The report's JSON of the point (no wall time)."""
+        return {"model": self.label, "p2": self.p2, "rows": [r.to_dict() for r in self.rows],
                 "verdict": self.verdict.to_dict(), "noise": self.noise,
-                "simulated_qubits": self.simulated_qubits, "seconds": self.seconds}
+                "simulated_qubits": self.simulated_qubits, "seed": self.seed}
+
+    def to_record(self) -> dict:
+        """Everything, for a checkpoint: :meth:`from_record` gives the point back exactly."""
+        v = self.verdict
+        return {"label": self.label, "p2": self.p2, "rows": [r.to_dict() for r in self.rows],
+                "verdict": {"best_t": v.best_t, "estimate": v.estimate.to_dict(),
+                            "random_guess": v.random_guess, "beats_random": v.beats_random,
+                            "compared": v.compared, "trajectories": v.trajectories},
+                "noise": self.noise, "simulated_qubits": self.simulated_qubits,
+                "seed": self.seed, "seconds": self.seconds}
+
+    @classmethod
+    def from_record(cls, d: dict) -> NoisyPoint:
+        v = d["verdict"]
+        verdict_ = Verdict(v["best_t"], Estimate(**v["estimate"]), v["random_guess"],
+                           v["beats_random"], v["compared"], v["trajectories"])
+        return cls(d["label"], d["p2"], tuple(NoiseRow(**r) for r in d["rows"]), verdict_,
+                   d["noise"], d["simulated_qubits"], d["seed"], d["seconds"])
+
+
+def point_seed(sweep_seed: int, label: str) -> int:
+    """The seed of one point: a function of the sweep's seed and the model's text only,
+    so it does not depend on which points ran before, where, or in what order."""
+    words = np.random.SeedSequence([sweep_seed, zlib.crc32(label.encode())]).generate_state(1)
+    return int(words[0]) & 0x7FFFFFFF
+
+
+@dataclass(frozen=True)
+class SweepSetup:
+    """What every point of a sweep shares: the task's inputs besides its model and seed.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    iterations : tuple of int
+        t of every point (sorted).
+    trajectories : int
+        K noise trajectories per point.
+    shots : int
+        Measured shots behind the interval of exact (density-matrix) points.
+    device : str
+        Aer device of the statevector runs.
+    simulation : str
+        ``auto``, ``trajectories`` or ``density_matrix``.
+    """
+
+    scenario: Scenario
+    iterations: tuple[int, ...]
+    trajectories: int = 100
+    shots: int = 1000
+    device: str = "CPU"
+    simulation: str = "auto"
+
+    @property
+    def digest(self) -> str:
+        """A digest of everything a point depends on besides its model and seed."""
+        sc = self.scenario
+        h = hashlib.sha256()
+        for part in (sc.name, repr(sc.lattice), repr(sc.primitives), repr(sc.start),
+                     repr(sc.goals), sc.depth, repr(sc.moving_obstacles), sc.step_duration_s,
+                     self.iterations, self.trajectories, self.shots, self.device,
+                     self.simulation):
+            h.update(repr(part).encode())
+        h.update(np.ascontiguousarray(sc.occupied, dtype=bool).tobytes())
+        if sc.terminal_cost is not None:
+            h.update(np.ascontiguousarray(sc.terminal_cost, dtype=float).tobytes())
+        return h.hexdigest()[:16]
+
+
+#: Sweeps built in this process, by setup digest: a worker builds a sweep's oracle,
+#: baseline and cx+u iteration once for all the points it runs.
+_SWEEPS: dict[str, NoiseSweep] = {}
+
+
+def sweep_for(setup: SweepSetup) -> NoiseSweep:
+    """The (memoised) sweep of ``setup`` in this process."""
+    key = setup.digest
+    if key not in _SWEEPS:
+        _SWEEPS.clear()   # one sweep at a time per process
+        _SWEEPS[key] = NoiseSweep(setup.scenario, setup.iterations, setup.trajectories,
+                                  setup.shots, None, setup.device, setup.simulation)
+    return _SWEEPS[key]
+
+
+def noise_point(setup: SweepSetup, spec: NoiseSpec, seed: int) -> NoisyPoint:
+    """The task of one point: P(valid) per t of ``setup`` under ``spec`` with ``seed``."""
+    return sweep_for(setup).run(spec, seed)
 
 
 class NoiseSweep:
@@ -169,15 +313,20 @@ class NoiseSweep:
         self.simulation = simulation
         self.baseline = baseline(scenario, self.oracle, self.iterations)
         self._block: IterationBlock | None = None  # the cx+u iteration, built once
-        self._points: dict[str, NoisyPoint] = {}
+        self._points: dict[tuple[str, int], NoisyPoint] = {}
+
+    @property
+    def setup(self) -> SweepSetup:
+        """This sweep's task inputs (registers it, so tasks in this process reuse it)."""
+        setup = SweepSetup(self.scenario, tuple(self.iterations), self.trajectories,
+                           self.shots, self.device, self.simulation)
+        _SWEEPS.clear()
+        _SWEEPS[setup.digest] = self
+        return setup
 
     @property
     def circuit_qubits(self) -> int:
         return self.oracle.num_qubits
-
-    def cached(self, spec: NoiseSpec) -> NoisyPoint | None:
-        """The point of ``spec`` when it has run already."""
-        return self._points.get(spec.text)
 
     def transpiled(self, spec: NoiseSpec) -> dict:
         """Depth, gate counts and error-budget fidelity per t of the circuit ``spec`` would
@@ -190,10 +339,13 @@ class NoiseSweep:
                 "rows": [t.to_dict() for _, t in sorted(backend.transpiled(self.iterations)
                                                         .items())]}
 
-    def run(self, spec: NoiseSpec) -> NoisyPoint:
-        """P(valid) per t under ``spec`` (memoised per model)."""
-        if spec.text in self._points:
-            return self._points[spec.text]
+    def run(self, spec: NoiseSpec, seed: int | None = None) -> NoisyPoint:
+        """P(valid) per t under ``spec`` with trajectory seed ``seed`` (None: drawn from
+        the sweep's generator), memoised per model and seed."""
+        if seed is None:
+            seed = int(self.rng.integers(0, 2**31 - 1))
+        if (spec.text, seed) in self._points:
+            return self._points[(spec.text, seed)]
         from ..backends.noisy import make_noisy_backend
         from ..noise.circuits import cx_u_block
         t0 = time.perf_counter()
@@ -202,12 +354,12 @@ class NoiseSweep:
         backend = make_noisy_backend("aer-statevector", self.scenario, spec, self.device,
                                      self.oracle, self.trajectories, self.simulation,
                                      block=self._block if spec.device is None else None)
-        backend.ensure(self.iterations, self.trajectories, int(self.rng.integers(0, 2**31 - 1)))
-        point = self._point(spec, backend, time.perf_counter() - t0)
-        self._points[spec.text] = point
+        backend.ensure(self.iterations, self.trajectories, seed)
+        point = self._point(spec, backend, seed, time.perf_counter() - t0)
+        self._points[(spec.text, seed)] = point
         return point
 
-    def _point(self, spec: NoiseSpec, backend, seconds: float) -> NoisyPoint:
+    def _point(self, spec: NoiseSpec, backend, seed: int, seconds: float) -> NoisyPoint:
         base = self.baseline
         marked, guess = base.marked, base.random_guess
         per_t = {t: backend.rows(t)[:, marked].sum(axis=1) for t in self.iterations}
@@ -219,204 +371,12 @@ class NoiseSweep:
             spread = from_trajectories(per_t[t], z).stderr if not backend.exact else 0.0
             shots = wilson(p, self.shots if backend.exact else per_t[t].size, z)
             tal = tallies[t]
-            rows.append({"iterations": t, "p_valid": p, "stderr": spread,
-                         "low": shots.low, "high": shots.high,
-                         "sin2_law": law, "noiseless": ideal, "depth": tal.depth,
-                         "two_qubit_gates": tal.two_qubit_gates,
-                         "one_qubit_gates": tal.one_qubit_gates,
-                         "budget_fidelity": tal.fidelity,
-                         "budget_p_valid": predicted_p_valid(tal.fidelity, ideal, guess),
-                         "excess": p - guess,
-                         "budget_excess": tal.fidelity * (ideal - guess)})
+            rows.append(NoiseRow(t, p, spread, shots.low, shots.high, law, ideal, tal.depth,
+                                 tal.two_qubit_gates, tal.one_qubit_gates, tal.fidelity,
+                                 predicted_p_valid(tal.fidelity, ideal, guess), p - guess,
+                                 tal.fidelity * (ideal - guess)))
         k = len(per_t[self.iterations[0]])
         v = (verdict(per_t, guess, self.shots) if backend.exact
              else verdict(per_t, guess, k, trajectories=k))
-        return NoisyPoint(spec.text, None if spec.device else spec.p2, rows, v, backend.noise,
-                          backend.simulated_qubits, seconds)
-
-
-@dataclass(frozen=True)
-class Threshold:
-    """The largest P2 of a grid at which the scenario still beats random at its best t.
-
-    Attributes
-    ----------
-    last_beating : float or None
-        Largest grid P2 found to beat random (None: not even the smallest does).
-    first_failing : float or None
-        Smallest grid P2 found not to (None: even the largest beats random).
-    estimate : float or None
-        Geometric mean of the two (the bracket's centre on the log grid).
-    factor : float or None
-        The threshold lies within estimate / factor .. estimate * factor.
-    evaluated : list of dict
-        Every grid point the search ran: P2, best t, P(valid), interval, verdict, its
-        p-value and the trajectories (or shots) it rests on.
-    samples : int
-        Trajectories (or, for exact points, shots) behind every verdict.
-    monotone : bool
-        Whether the evaluated verdicts change only once along the grid (what the
-        binary search assumes).
-    budget_p2 : float or None
-        Where the error budget alone would put the threshold: the largest P2 whose
-        predicted excess F (P_ideal - M/N) at some t reaches the interval half-width
-        of K trajectories at M/N.
-    """
-
-    last_beating: float | None
-    first_failing: float | None
-    estimate: float | None
-    factor: float | None
-    evaluated: list[dict]
-    monotone: bool
-    budget_p2: float | None
-    samples: int = 0
-    #: The points were exact (density matrix): ``samples`` counts measured shots.
-    exact: bool = False
-
-    def to_dict(self) -> dict:
-        return {"last_beating_p2": self.last_beating, "first_failing_p2": self.first_failing,
-                "estimate_p2": self.estimate, "factor": self.factor,
-                "evaluated": self.evaluated, "monotone": self.monotone,
-                "budget_p2": self.budget_p2, "samples": self.samples,
-                "confidence": CONFIDENCE}
-
-    @property
-    def text(self) -> str:
-        unit = "shots" if self.exact else "trajectories"
-        basis = f" (each verdict at {CONFIDENCE:.0%} confidence, K = {self.samples} {unit})"
-        if self.last_beating is None:
-            return (f"below the grid: P2 = {self.first_failing:g} already does not beat "
-                    f"random{basis}")
-        if self.first_failing is None:
-            return f"above the grid: P2 = {self.last_beating:g} still beats random{basis}"
-        return (f"P2 ~ {self.estimate:.2g} (x/ {self.factor:.2g}): beats random at "
-                f"{self.last_beating:g}, not at {self.first_failing:g}{basis}")
-
-
-def find_threshold(run: Callable[[float], NoisyPoint], grid: Sequence[float],
-                   known: Callable[[float], NoisyPoint | None] | None = None) -> Threshold:
-    """Binary search on an increasing P2 grid for the last point that beats random.
-
-    ``run(p2)`` gives the point of that P2 (memoised by the caller). The search
-    assumes the verdict changes once along the grid: its bracket starts from the
-    grid points ``known(p2)`` already has (the largest known win below the
-    smallest known loss), else from the grid's ends, and is halved until it
-    spans one grid step. ``budget_p2`` is left None (:func:`budget_threshold`).
-    """
-    grid = sorted(grid)
-    done: dict[int, NoisyPoint] = {}
-    if known is not None:
-        for i, p2 in enumerate(grid):
-            point = known(p2)
-            if point is not None:
-                done[i] = point
-
-    def beats(i: int) -> bool:
-        if i not in done:
-            done[i] = run(grid[i])
-        return done[i].verdict.beats_random
-
-    losses = [i for i in sorted(done) if not done[i].verdict.beats_random]
-    wins = [i for i in sorted(done) if done[i].verdict.beats_random
-            and (not losses or i < losses[0])]
-    lo = wins[-1] if wins else 0
-    hi = min((i for i in losses if i > lo), default=len(grid) - 1)
-    if not beats(lo):
-        last, first = None, grid[0]
-    elif beats(hi):
-        last, first = grid[-1], None
-    else:
-        while hi - lo > 1:
-            mid = (lo + hi) // 2
-            lo, hi = (mid, hi) if beats(mid) else (lo, mid)
-        last, first = grid[lo], grid[hi]
-    evaluated = []
-    for i in sorted(done):
-        v = done[i].verdict
-        evaluated.append({"p2": grid[i], "best_t": v.best_t, "p_valid": v.estimate.p_valid,
-                          "low": v.estimate.low, "high": v.estimate.high,
-                          "beats_random": v.beats_random, "p_value": v.p_value,
-                          "samples": v.estimate.samples, "seconds": done[i].seconds})
-    flags = [e["beats_random"] for e in evaluated]
-    monotone = all(a >= b for a, b in zip(flags, flags[1:]))
-    estimate = factor = None
-    if last is not None and first is not None:
-        estimate, factor = float(np.sqrt(last * first)), float(np.sqrt(first / last))
-    samples = max((done[i].verdict.estimate.samples for i in done), default=0)
-    exact = all(done[i].verdict.estimate.basis == "shots" for i in done)
-    return Threshold(last, first, estimate, factor, evaluated, monotone, None, samples, exact)
-
-
-def budget_threshold(wins: Callable[[float], bool], low: float, high: float) -> float | None:
-    """Largest P2 in [low, high] (to 1 %) where ``wins`` holds, assuming it holds below."""
-    if not wins(low):
-        return None
-    if wins(high):
-        return high
-    a, b = low, high
-    while b / a > 1.01:
-        mid = float(np.sqrt(a * b))
-        a, b = (mid, b) if wins(mid) else (a, mid)
-    return a
-
-
-def budget_wins(point: NoisyPoint, spec_of: Callable[[float], NoiseSpec], random_guess: float,
-                trajectories: int, bits: int) -> Callable[[float], bool]:
-    """Whether the error budget predicts a win at P2: F(P2) (P_ideal - M/N) at some t
-    exceeds the interval half-width of ``trajectories`` measured shots at M/N. The
-    gate counts per t come from ``point`` (any depolarizing point of the same circuit);
-    ``bits`` primitive bits are read out."""
-    z = z_value(len(point.rows))
-    half = z * float(np.sqrt(random_guess * (1 - random_guess) / trajectories))
-
-    def wins(p2: float) -> bool:
-        spec = spec_of(p2)
-        for row in point.rows:
-            f = ((1.0 - spec.p2 * 15.0 / 16.0) ** row["two_qubit_gates"]
-                 * (1.0 - spec.p1 * 3.0 / 4.0) ** row["one_qubit_gates"]
-                 * (1.0 - spec.readout) ** bits)
-            if f * (row["noiseless"] - random_guess) > half:
-                return True
-        return False
-    return wins
-
-
-def run_report(sweep: NoiseSweep, p2_values: Sequence[float], devices: Sequence[str],
-               threshold_grid: Sequence[float] | None, p1_ratio: float = DEFAULT_P1_RATIO,
-               readout: float = 0.0, progress: Callable[[str], None] | None = None) -> dict:
-    """The whole noise sweep as one JSON-ready dict: P(valid) per t at every P2 of
-    ``p2_values``, per fake device, and the threshold on ``threshold_grid`` (None: skip)."""
-    base = NoiseSpec(readout=readout)
-
-    def spec_of(p2: float) -> NoiseSpec:
-        return base.with_p2(p2, p1_ratio)
-
-    def run(spec: NoiseSpec) -> NoisyPoint:
-        if progress is not None and sweep.cached(spec) is None:
-            progress(spec.text)
-        return sweep.run(spec)
-
-    t0 = time.perf_counter()
-    points = [run(spec_of(p2)) for p2 in p2_values]
-    device_points = [run(NoiseSpec(device=name)) for name in devices]
-    threshold = None
-    if threshold_grid:
-        grid = sorted(threshold_grid)
-        threshold = find_threshold(lambda p2: run(spec_of(p2)), grid,
-                                   lambda p2: sweep.cached(spec_of(p2)))
-        reference = points[0] if points else run(spec_of(grid[0]))
-        bits = sweep.scenario.bits_per_step * sweep.scenario.depth
-        wins = budget_wins(reference, spec_of, sweep.baseline.random_guess, sweep.trajectories,
-                           bits)
-        threshold = replace(threshold, budget_p2=budget_threshold(wins, grid[0], grid[-1]))
-    b = sweep.baseline
-    return {"scenario": sweep.scenario.name, "depth": sweep.scenario.depth,
-            "circuit_qubits": sweep.circuit_qubits, **b.to_dict(),
-            "trajectories": sweep.trajectories, "p1_ratio": p1_ratio, "readout": readout,
-            "confidence": "95 %, Bonferroni-corrected over the t compared at the best t",
-            "points": [p.to_dict() for p in points],
-            "devices": [p.to_dict() for p in device_points],
-            "threshold": threshold.to_dict() if threshold is not None else None,
-            "threshold_text": threshold.text if threshold is not None else None,
-            "seconds": time.perf_counter() - t0}
+        return NoisyPoint(spec.text, None if spec.device else spec.p2, tuple(rows), v,
+                          backend.noise, backend.simulated_qubits, seed, seconds)

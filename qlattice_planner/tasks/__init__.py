@@ -10,14 +10,15 @@ order**, so the output is identical for 1, 2 or N workers and any completion ord
 - :mod:`.spec`        :class:`Task` and :class:`Codec` (a result to JSON and back)
 - :mod:`.checkpoint`  the JSON-lines checkpoint: header with the study's arguments, one
                       line per finished task, fsynced; resume and refusal of other arguments
-- :mod:`.engine`      :func:`run_tasks`: in-process or Dask distributed, progress, threads
+- :mod:`.engine`      :func:`run_tasks` and :class:`TaskEngine` (one engine for several
+                      batches): in-process or Dask distributed, progress, threads
 
 May import: params
 """
 
 from .checkpoint import Checkpoint, CheckpointError
-from .engine import EngineOptions, default_workers, run_tasks
+from .engine import EngineOptions, TaskEngine, default_workers, run_tasks
 from .spec import Codec, Task
 
-__all__ = ["Checkpoint", "CheckpointError", "Codec", "EngineOptions", "Task", "default_workers",
-           "run_tasks"]
+__all__ = ["Checkpoint", "CheckpointError", "Codec", "EngineOptions", "Task", "TaskEngine",
+           "default_workers", "run_tasks"]

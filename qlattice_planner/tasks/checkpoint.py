@@ -105,6 +105,17 @@ class Checkpoint:
         finally:
             os.close(fd)
 
+    @staticmethod
+    def stored_arguments(path: Path) -> dict[str, Any] | None:
+        """The arguments in the header of the checkpoint at ``path`` (None: no such file,
+        or no header yet), e.g. to adopt the seed a first run drew at random."""
+        try:
+            with open(path, "rb") as fh:
+                header = json.loads(fh.readline())
+        except (OSError, ValueError):
+            return None
+        return header.get("arguments") if isinstance(header, dict) else None
+
     def record(self, key: str, encoded: Any) -> None:
         """Append one finished task (fsynced before returning)."""
         if key in self.done:

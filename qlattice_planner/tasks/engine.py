@@ -100,6 +100,103 @@ class _Progress:
             self.bar.close()
 
 
+class TaskEngine:
+    """Runs batches of tasks on one engine kept for the whole study.
+
+    A study whose later tasks depend on earlier results (a threshold search in rounds)
+    calls :meth:`run` once per round; the local cluster, if any, starts at the first
+    batch that has work and stops at :meth:`close` (or the end of a ``with`` block), so
+    its workers keep what they built (oracles, tables) across rounds.
+    """
+
+    def __init__(self, options: EngineOptions | None = None,
+                 checkpoint: Checkpoint | None = None) -> None:
+        self.options = options or EngineOptions()
+        self.checkpoint = checkpoint
+        self._client: Any = None
+        self._cluster: Any = None
+
+    def __enter__(self) -> TaskEngine:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    @property
+    def in_process(self) -> bool:
+        return self.options.cluster is None and self.options.n_workers == 1
+
+    def run(self, tasks: Sequence[Task[R]], codec: Codec[R],
+            on_result: Callable[[Task[R], R], None] | None = None) -> list[R]:
+        """Every task's result, in task order (see :func:`run_tasks`)."""
+        options, checkpoint = self.options, self.checkpoint
+        keys = [t.key for t in tasks]
+        if len(set(keys)) != len(keys):
+            raise ValueError("task keys must be unique within a study")
+        encoded: dict[str, Any] = dict(checkpoint.done) if checkpoint is not None else {}
+        todo = [t for t in tasks if t.key not in encoded]
+        progress = _Progress(len(tasks), len(tasks) - len(todo), options)
+
+        def finished(task: Task[R], result: R) -> None:
+            value = codec.encode(result)
+            if checkpoint is not None:
+                checkpoint.record(task.key, value)
+            encoded[task.key] = value
+            progress.update(task.key)
+            if on_result is not None:
+                on_result(task, codec.decode(value))
+
+        try:
+            if todo and self.in_process:
+                _run_here(todo, finished, options)
+            elif todo:
+                self._run_on_dask(todo, finished)
+        finally:
+            progress.close()
+        return [codec.decode(encoded[t.key]) for t in tasks]
+
+    def _connect(self) -> Any:
+        if self._client is not None:
+            return self._client
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise RuntimeError("more than one worker needs Dask distributed: pip install "
+                               "'qlattice_planner[distributed]' (or --workers 1)") from None
+        options = self.options
+        if options.cluster is not None:
+            self._client = Client(options.cluster)
+        else:
+            env = {AER_THREADS_ENV: str(options.threads), "OMP_NUM_THREADS": str(options.threads),
+                   "OPENBLAS_NUM_THREADS": str(options.threads)}
+            self._cluster = LocalCluster(n_workers=options.n_workers, threads_per_worker=1,
+                                         processes=True, dashboard_address=None, env=env,
+                                         silence_logs=40)
+            self._client = Client(self._cluster)
+        return self._client
+
+    def _run_on_dask(self, tasks: Sequence[Task[R]],
+                     finished: Callable[[Task[R], R], None]) -> None:
+        """On the cluster; results handed to ``finished`` in completion order (the caller
+        orders them)."""
+        from distributed import as_completed
+        client = self._connect()
+        token = uuid.uuid4().hex[:8]
+        futures = {client.submit(_call, task, key=f"{task.key}#{token}", pure=False): task
+                   for task in tasks}
+        for future in as_completed(futures):
+            finished(futures[future], future.result())
+
+    def close(self) -> None:
+        """Stop the local cluster (if one was started) and disconnect."""
+        if self._client is not None:
+            self._client.close()
+            self._client = None
+        if self._cluster is not None:
+            self._cluster.close()
+            self._cluster = None
+
+
 def run_tasks(tasks: Sequence[Task[R]], codec: Codec[R],
               options: EngineOptions | None = None,
               checkpoint: Checkpoint | None = None,
@@ -111,31 +208,8 @@ def run_tasks(tasks: Sequence[Task[R]], codec: Codec[R],
     now as those read back, so a resumed run returns exactly what an uninterrupted
     one does. A task that raises stops the study with its key in the message.
     """
-    options = options or EngineOptions()
-    keys = [t.key for t in tasks]
-    if len(set(keys)) != len(keys):
-        raise ValueError("task keys must be unique within a study")
-    encoded: dict[str, Any] = dict(checkpoint.done) if checkpoint is not None else {}
-    todo = [t for t in tasks if t.key not in encoded]
-    progress = _Progress(len(tasks), len(tasks) - len(todo), options)
-
-    def finished(task: Task[R], result: R) -> None:
-        value = codec.encode(result)
-        if checkpoint is not None:
-            checkpoint.record(task.key, value)
-        encoded[task.key] = value
-        progress.update(task.key)
-        if on_result is not None:
-            on_result(task, codec.decode(value))
-
-    try:
-        if todo and options.cluster is None and options.n_workers == 1:
-            _run_here(todo, finished, options)
-        elif todo:
-            _run_on_dask(todo, finished, options)
-    finally:
-        progress.close()
-    return [codec.decode(encoded[t.key]) for t in tasks]
+    with TaskEngine(options, checkpoint) as engine:
+        return engine.run(tasks, codec, on_result)
 
 
 def _run_here(tasks: Sequence[Task[R]], finished: Callable[[Task[R], R], None],
@@ -162,36 +236,4 @@ def _call(task: Task[R]) -> R:
         raise RuntimeError(f"task {task.key} failed: {exc!r}") from exc
 
 
-def _run_on_dask(tasks: Sequence[Task[R]], finished: Callable[[Task[R], R], None],
-                 options: EngineOptions) -> None:
-    """A local cluster of ``workers`` processes (or the scheduler at ``cluster``); results
-    are handed to ``finished`` in completion order (the caller orders them)."""
-    try:
-        from distributed import Client, LocalCluster, as_completed
-    except ImportError:
-        raise RuntimeError("more than one worker needs Dask distributed: pip install "
-                           "'qlattice_planner[distributed]' (or --workers 1)") from None
-    cluster = None
-    if options.cluster is not None:
-        client = Client(options.cluster)
-    else:
-        env = {AER_THREADS_ENV: str(options.threads), "OMP_NUM_THREADS": str(options.threads),
-               "OPENBLAS_NUM_THREADS": str(options.threads)}
-        cluster = LocalCluster(n_workers=options.n_workers, threads_per_worker=1,
-                               processes=True, dashboard_address=None, env=env,
-                               silence_logs=40)
-        client = Client(cluster)
-    try:
-        token = uuid.uuid4().hex[:8]
-        futures = {client.submit(_call, task, key=f"{task.key}#{token}", pure=False): task
-                   for task in tasks}
-        for future in as_completed(futures):
-            task = futures[future]
-            finished(task, future.result())
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
-
-
-__all__ = ["EngineOptions", "default_workers", "run_tasks"]
+__all__ = ["EngineOptions", "TaskEngine", "default_workers", "run_tasks"]
