@@ -90,3 +90,23 @@ def test_cli_advantage_json_and_curve_plot(capsys, tmp_path):
     text = capsys.readouterr().out
     assert "crossover against astar" in text and "break-even" in text or not ft.available()
     assert plot.is_file() and plot.stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_curve_counts_are_the_same_on_one_and_two_workers_and_resume_from_a_checkpoint(tmp_path):
+    """Issue 18: the points' counts and estimates are tasks (identical for any worker
+    count, checkpointed); only the measured classical times are taken afterwards."""
+    from qlattice_planner.studies.advantage import COUNTS_CODEC, advantage_curve
+    from qlattice_planner.tasks import Checkpoint, EngineOptions, TaskEngine
+    specs = [ProblemSpec(4, 8, d, 0.1, seed=3) for d in (2, 3)]
+    one = advantage_curve(specs, repeats=1, engine=TaskEngine(EngineOptions(workers=1)))
+    path = tmp_path / "adv.jsonl"
+    with TaskEngine(EngineOptions(workers=2, progress=False),
+                    Checkpoint(path, "advantage", {"n": 2})) as engine:
+        two = advantage_curve(specs, repeats=1, engine=engine)
+    for a, b in zip(one.rows, two.rows):
+        da, db = dataclasses.asdict(a), dataclasses.asdict(b)
+        assert {k: da[k] for k in set(da) - MEASURED} == {k: db[k] for k in set(db) - MEASURED}
+    done = Checkpoint(path, "advantage", {"n": 2}).done
+    assert len(done) == 2
+    assert [COUNTS_CODEC.decode(v).search_space for v in done.values()] == [64, 512]

@@ -28,6 +28,7 @@ from ..studies.advantage import (
 )
 from .args import check_written, int_range, plot_file, positive_float, positive_int
 from .output import UsageError, print_json
+from .tasks import add_task_args, task_engine
 
 
 def _pose(text: str) -> tuple[float, ...]:
@@ -81,6 +82,7 @@ def add_advantage_args(p: argparse.ArgumentParser) -> None:
     e.add_argument("--error-budget", type=float, default=1e-3)
     p.add_argument("--repeats", type=positive_int, default=5,
                    help="timed A* runs per point (median)")
+    add_task_args(p)
     p.add_argument("--plot", type=plot_file, default=None,
                    help="write the figure to this picture file (.png, .svg, .pdf)")
 
@@ -138,6 +140,14 @@ def _print_curve(curve: AdvantageCurve) -> None:
         print(f"crossover against {c.against}: {where}; {ext}")
 
 
+def _point_key(spec: ProblemSpec | Scenario) -> str:
+    """What identifies a point in a checkpoint's header."""
+    if isinstance(spec, ProblemSpec):
+        return repr(spec)
+    return f"{spec.name} {spec.lattice.width}x{spec.lattice.height} d{spec.depth} " \
+           f"{spec.start} {spec.goals} {int(spec.occupied.sum())} occupied"
+
+
 def cmd_advantage(scenario: Scenario, args: argparse.Namespace) -> int:
     assumptions = ft.Assumptions(args.qubit_model, args.qec_scheme, args.error_budget)
     specs = _specs(scenario, args)
@@ -145,7 +155,10 @@ def cmd_advantage(scenario: Scenario, args: argparse.Namespace) -> int:
     if not args.json and sys.stderr.isatty() and len(specs) > 1:
         def progress(label: str) -> None:
             print(f"advantage: {label}", file=sys.stderr, flush=True)
-    curve = advantage_curve(specs, assumptions, args.repeats, progress)
+    arguments = {"points": [_point_key(s) for s in specs], "assumptions": assumptions.to_dict(),
+                 "estimator": ft.estimator_version()}
+    with task_engine(args, "advantage", arguments, "advantage") as engine:
+        curve = advantage_curve(specs, assumptions, args.repeats, progress, engine)
     if args.plot:
         from ..plots.advantage import plot_advantage
         plot_advantage(curve, args.plot)

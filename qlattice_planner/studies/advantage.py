@@ -21,13 +21,14 @@ side's few, slow, error-corrected ones. Per problem (:func:`evaluate`):
   expected calls x time per call / A* expansions. A classical expansion faster
   than that wins; the ratio says by how much.
 
-Every point is a pure function of its :class:`ProblemSpec` (and the seed in it)
-apart from the two measured classical times, which say how they were measured:
-the points are independent tasks. The oracle is built from the states
-reachable within d steps (:mod:`qlattice_planner.quantum.oracle`): that
-classical work, reported as ``oracle_states``, is itself of the order of a
-breadth-first search, which the comparison leaves out in the quantum side's
-favour.
+Every point's counts and fault-tolerant estimate are a pure function of its
+:class:`ProblemSpec` (and the seed in it): independent tasks (:mod:`qlattice_planner.tasks`,
+any worker count, checkpointed). The two classical times are measurements: they are
+taken afterwards in the study's own process, one point at a time, and say how.
+The oracle is built from the states reachable within d steps
+(:mod:`qlattice_planner.quantum.oracle`): that classical work, reported as
+``oracle_states``, is itself of the order of a breadth-first search, which the
+comparison leaves out in the quantum side's favour.
 """
 
 from __future__ import annotations
@@ -50,6 +51,7 @@ from ..quantum.oracle import build_oracle
 from ..quantum.oracle.machine import plain_machine, reachable
 from ..quantum.resources import counted_circuit
 from ..scenario import Goal, Scenario, config_dir, load_primitive_file
+from ..tasks import Codec, Task, TaskEngine
 from .costs import ExpectedCalls, count_solutions
 
 #: The reference primitive set (velocity classes low / high).
@@ -232,44 +234,114 @@ def oracle_states(scenario: Scenario) -> int:
     return int(sum(len(r) for r in reachable(plain_machine(scenario), scenario.depth)))
 
 
-def evaluate(spec: ProblemSpec | Scenario, assumptions: ft.Assumptions | None = None,
-             repeats: int = 5) -> AdvantageRow:
-    """One point of the curve (the module doc). A :class:`Scenario` may be given
-    directly (a map segment); its ``seed`` is then 0."""
-    scenario = spec.scenario() if isinstance(spec, ProblemSpec) else spec
+@dataclass(frozen=True)
+class PointCounts:
+    """What one problem costs in calls, gates and fault-tolerant time: a pure function of
+    the problem and the assumptions (the expensive part of a point, run as a task)."""
+
+    label: str
+    width: int
+    height: int
+    depth: int
+    search_space: int
+    num_solutions: int
+    b_max: int
+    b_avg: float
+    circuit_qubits: int
+    iteration_cx: int
+    bbht_calls: float | None
+    known_m_calls: float | None
+    astar_expansions: int
+    astar_found: bool
+    random_guesses: float | None
+    oracle_states: int
+    iteration_runtime_s: float | None
+    physical_qubits: int | None
+    t_count_per_iteration: int | None
+    assumptions: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class ClassicalTimes:
+    """The two measured classical times of a point (seconds, this machine)."""
+
+    astar_s_per_expansion: float
+    check_s_per_guess: float
+    repeats: int
+
+
+def _scenario_of(spec: ProblemSpec | Scenario) -> tuple[Scenario, int]:
+    if isinstance(spec, ProblemSpec):
+        return spec.scenario(), spec.seed
+    return spec, 0
+
+
+def point_counts(spec: ProblemSpec | Scenario,
+                 assumptions: ft.Assumptions | None = None) -> PointCounts:
+    """The task of one point: counts, widths, expected calls, the fault-tolerant estimate
+    of one Grover iteration. A :class:`Scenario` may be given directly (a map segment)."""
+    scenario, _ = _scenario_of(spec)
     scenario.require_static("advantage (the gate-level oracle's cost)")
-    seed = spec.seed if isinstance(spec, ProblemSpec) else 0
     assumptions = assumptions or ft.Assumptions()
     m = count_solutions(scenario)
     n = scenario.search_space
     calls = ExpectedCalls.of(m, n, "M counted from the lattice tables")
-    h = heuristic(scenario)       # computed once, like a cost-to-go shared by searches
-    _ = scenario.goal_mask
-    search = astar(scenario, h=h)
-    per_expansion = _measure(lambda: astar(scenario, h=h), repeats) / max(1, search.expansions)
-    per_check = _check_time(scenario, seed)
+    search = astar(scenario, h=heuristic(scenario))
     oracle = build_oracle(scenario)
     iteration = grover_iteration(oracle)
-    b_max = 1 << scenario.bits_per_step
     runtime = phys = t_count = None
     if ft.available():
         est = ft.estimate_circuit(iteration, assumptions, "one Grover iteration")
         runtime, phys, t_count = est.runtime_s, est.physical_qubits, est.t_count
-    quantum_s = None if runtime is None or calls.bbht is None else calls.bbht * runtime
-    astar_s = search.expansions * per_expansion
-    random_s = None if calls.random is None else calls.random * per_check
-    break_even = None if quantum_s is None else quantum_s / max(1, search.expansions)
     label = spec.label if isinstance(spec, ProblemSpec) else scenario.name
-    return AdvantageRow(
-        label, scenario.lattice.width, scenario.lattice.height, scenario.depth, n, m, b_max,
-        search.mean_branching, search.mean_branching > math.sqrt(b_max), oracle.num_qubits,
+    return PointCounts(
+        label, scenario.lattice.width, scenario.lattice.height, scenario.depth, n, m,
+        1 << scenario.bits_per_step, search.mean_branching, oracle.num_qubits,
         int(counted_circuit(iteration).count_ops().get("cx", 0)), calls.bbht, calls.known_m,
         search.expansions, search.found, calls.random, oracle_states(scenario), runtime, phys,
-        t_count, per_expansion, per_check, quantum_s, astar_s, random_s, break_even,
-        assumptions.to_dict() if ft.available() else {"estimator": "not installed"},
-        f"classical times measured here (Python, this machine): median of {repeats} A* "
+        t_count, assumptions.to_dict() if ft.available() else {"estimator": "not installed"})
+
+
+def classical_times(spec: ProblemSpec | Scenario, repeats: int = 5) -> ClassicalTimes:
+    """Measure A*'s time per expansion and the time per check of a guessed sequence.
+
+    Run in the study's own process, one point after another, never beside other work
+    of the study: these are measurements of this machine, not functions of the inputs.
+    """
+    scenario, seed = _scenario_of(spec)
+    h = heuristic(scenario)       # computed once, like a cost-to-go shared by searches
+    _ = scenario.goal_mask
+    expansions = astar(scenario, h=h).expansions
+    per_expansion = _measure(lambda: astar(scenario, h=h), repeats) / max(1, expansions)
+    return ClassicalTimes(per_expansion, _check_time(scenario, seed), repeats)
+
+
+def combine(c: PointCounts, times: ClassicalTimes) -> AdvantageRow:
+    """The row of a point from its counts and its measured classical times."""
+    runtime = c.iteration_runtime_s
+    quantum_s = None if runtime is None or c.bbht_calls is None else c.bbht_calls * runtime
+    astar_s = c.astar_expansions * times.astar_s_per_expansion
+    random_s = None if c.random_guesses is None else c.random_guesses * times.check_s_per_guess
+    break_even = None if quantum_s is None else quantum_s / max(1, c.astar_expansions)
+    return AdvantageRow(
+        c.label, c.width, c.height, c.depth, c.search_space, c.num_solutions, c.b_max, c.b_avg,
+        c.b_avg > math.sqrt(c.b_max), c.circuit_qubits, c.iteration_cx, c.bbht_calls,
+        c.known_m_calls, c.astar_expansions, c.astar_found, c.random_guesses, c.oracle_states,
+        runtime, c.physical_qubits, c.t_count_per_iteration, times.astar_s_per_expansion,
+        times.check_s_per_guess, quantum_s, astar_s, random_s, break_even, c.assumptions,
+        f"classical times measured here (Python, this machine): median of {times.repeats} A* "
         "searches / expansions (its heuristic computed once beforehand, not timed), median "
         "of 3 x 2000 checks of guessed sequences")
+
+
+def evaluate(spec: ProblemSpec | Scenario, assumptions: ft.Assumptions | None = None,
+             repeats: int = 5) -> AdvantageRow:
+    """One point of the curve (the module doc), in this process."""
+    return combine(point_counts(spec, assumptions), classical_times(spec, repeats))
+
+
+#: How a point's counts go into a checkpoint and come back exactly.
+COUNTS_CODEC: Codec[PointCounts] = Codec(encode=asdict, decode=lambda d: PointCounts(**d))
 
 
 def default_specs(depths: Sequence[int] = (2, 3, 4, 5, 6, 7, 8),
@@ -337,11 +409,25 @@ class AdvantageCurve:
 
 def advantage_curve(specs: Sequence[ProblemSpec | Scenario],
                     assumptions: ft.Assumptions | None = None, repeats: int = 5,
-                    progress=None) -> AdvantageCurve:
-    """:func:`evaluate` every point (independent tasks, here one after the other)."""
+                    progress=None, engine: TaskEngine | None = None) -> AdvantageCurve:
+    """Every point: its counts as independent tasks of ``engine`` (None: in this process),
+    then its classical times measured here, one point after another (so parallel
+    workers never disturb a measurement)."""
+    tasks = [Task(f"{i:03d} {_label(s)}", point_counts, (s, assumptions))
+             for i, s in enumerate(specs)]
+    own = engine or TaskEngine()
+    try:
+        counts = own.run(tasks, COUNTS_CODEC)
+    finally:
+        if engine is None:
+            own.close()
     rows = []
-    for spec in specs:
+    for spec, c in zip(specs, counts):
         if progress is not None:
-            progress(spec.label if isinstance(spec, ProblemSpec) else spec.name)
-        rows.append(evaluate(spec, assumptions, repeats))
+            progress(_label(spec))
+        rows.append(combine(c, classical_times(spec, repeats)))
     return AdvantageCurve(tuple(rows), crossover(rows, "astar"), crossover(rows, "random"))
+
+
+def _label(spec: ProblemSpec | Scenario) -> str:
+    return spec.label if isinstance(spec, ProblemSpec) else spec.name
