@@ -53,6 +53,7 @@ class Checkpoint:
 
     def _load(self) -> None:
         if not self.path.exists() or self.path.stat().st_size == 0:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
             self._write_line({"checkpoint": FORMAT_VERSION, "study": self.study,
                               "arguments": self.arguments}, truncate=True)
             return
