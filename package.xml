@@ -28,7 +28,9 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
   <!-- qiskit, qiskit-aer and qiskit-ibm-runtime have no rosdep keys:
-       pip install "qiskit>=2,<3" qiskit-aer qiskit-ibm-runtime -->
+       pip install "qiskit>=2,<3" qiskit-aer qiskit-ibm-runtime
+       Optional, for the fault-tolerant estimates of resources and advantage (no rosdep key
+       either): pip install "qdk[qiskit]>=1.31,<2" -->
 
   <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>

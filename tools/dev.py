@@ -55,11 +55,11 @@ def extras() -> str:
 _PIP_PROGRESS = ("Collecting ", "Building ", "Installing collected packages", "Successfully installed")
 
 
-def pip_install(py: Path, args: list[str]) -> None:
+def pip_install(py: Path, args: list[str], log_name: str = "pip.log") -> None:
     """pip install, printing one line per package it collects and the elapsed time, so a
-    first setup is never minutes of silence; the full output goes to .venv/pip.log."""
+    first setup is never minutes of silence; the full output goes to .venv/``log_name``."""
     started = time.monotonic()
-    log_path = VENV / "pip.log"
+    log_path = VENV / log_name
     cmd = [str(py), "-m", "pip", "install", "--disable-pip-version-check", "--progress-bar",
            "off", *args]
     count = 0
@@ -104,9 +104,11 @@ def setup_env() -> Path:
         pip_install(py, ["-e", f"{ROOT}[{chosen}]"])
         # The fault-tolerant estimator (qdk) has wheels for common platforms only: without
         # it resources and advantage say so and its tests skip, so a failure is a note.
-        ft = subprocess.run([str(py), "-m", "pip", "install", "-q", "--disable-pip-version-check",
-                             "-e", f"{ROOT}[ft]"], check=False, capture_output=True, text=True)
-        if ft.returncode != 0:
+        print("dev.py: installing the fault-tolerant resource estimator (extra [ft], qdk)",
+              flush=True)
+        try:
+            pip_install(py, ["-e", f"{ROOT}[ft]"], "pip-ft.log")
+        except subprocess.CalledProcessError:
             print("dev.py: note: the fault-tolerant resource estimator (qdk) could not be "
                   "installed here; resources and advantage run without it", flush=True)
     build_interfaces.ensure_interfaces(VENV)

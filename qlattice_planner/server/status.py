@@ -58,9 +58,9 @@ def plan_summary(plan: MapPlanResult | None,
         "iterations_used": list(acc.iterations_used),
         "oracle_calls": acc.oracle_calls,
         "simulated_iterations": acc.simulated_iterations,
-        "oracle_calls_by_fidelity": _summed(p.oracle_calls_by_fidelity for p in plans),
-        "segments_by_fidelity": _summed(p.segments_by_fidelity for p in plans),
-        "backends_run": sorted({b for p in plans for b in p.backends_run}),
+        "oracle_calls_by_fidelity": acc.calls_by_fidelity,
+        "segments_by_fidelity": _segments_by_fidelity(plans),
+        "backends_run": list(acc.backends),
         "shots": acc.shots,
         "attempts": acc.attempts,
         "grover_searches": sum(len(s.runs) for s in segments),
@@ -75,13 +75,13 @@ def plan_summary(plan: MapPlanResult | None,
     }
 
 
-def _summed(counts) -> dict[str, int]:
-    """Per-key sums of count dicts (one per leg), keys in first-seen order."""
-    total: dict[str, int] = {}
-    for c in counts:
-        for key, value in c.items():
-            total[key] = total.get(key, 0) + value
-    return total
+def _segments_by_fidelity(plans: tuple[MapPlanResult, ...]) -> dict[str, int]:
+    """Executed segments per fidelity over every leg (``mixed`` where a leg has one)."""
+    out: dict[str, int] = {}
+    for p in plans:
+        for key, n in p.segments_by_fidelity.items():
+            out[key] = out.get(key, 0) + n
+    return out
 
 
 def status_document(outcome: Outcome, interface: str, goal_stamp_s: float,
