@@ -30,7 +30,9 @@
   <!-- qiskit, qiskit-aer and qiskit-ibm-runtime have no rosdep keys:
        pip install "qiskit>=2,<3" qiskit-aer qiskit-ibm-runtime
        Optional, for the fault-tolerant estimates of resources and advantage (no rosdep key
-       either): pip install "qdk[qiskit]>=1.31,<2" -->
+       either): pip install "qdk[qiskit]>=1.31,<2"
+       Optional, for studies on more than one worker or a cluster (qlattice_planner.tasks):
+       pip install "dask[distributed]>=2024.1" -->
 
   <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>

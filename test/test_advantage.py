@@ -109,4 +109,4 @@ def test_curve_counts_are_the_same_on_one_and_two_workers_and_resume_from_a_chec
         assert {k: da[k] for k in set(da) - MEASURED} == {k: db[k] for k in set(db) - MEASURED}
     done = Checkpoint(path, "advantage", {"n": 2}).done
     assert len(done) == 2
-    assert [COUNTS_CODEC.decode(v).search_space for v in done.values()] == [64, 512]
+    assert sorted(COUNTS_CODEC.decode(v).search_space for v in done.values()) == [64, 512]

@@ -14,7 +14,8 @@ ROOT = Path(__file__).resolve().parents[1]
 PYTHON_KEYS = {"numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yaml",
                "PIL": "python3-pil", "matplotlib": "python3-matplotlib", "tqdm": "python3-tqdm",
                "qiskit": None, "qiskit_aer": None, "qiskit_ibm_runtime": None,
-               "qdk": None}  # qdk: optional (the [ft] extra), imported lazily
+               "qdk": None,          # optional (the [ft] extra), imported lazily
+               "distributed": None}  # optional (the [distributed] extra), imported lazily
 ROS_PACKAGES = ("rclpy", "launch", "launch_ros", "ament_index_python")
 
 
