@@ -79,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
 def _main(argv: list[str]) -> int:
     try:
         args = build_parser().parse_args(argv)
-        if args.command == "plan" and args.map is not None:
+        if args.command in ("plan", "astar") and args.map is not None:
             from .map_plan import cmd_plan_map
             return cmd_plan_map(args)
         scenario = load_scenario(args.scenario or default_scenario_path())

@@ -11,14 +11,17 @@ terminal (tqdm), never into ``--json`` output.
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
+from ..noise.spec import DEFAULT_P1_RATIO
 from ..params import Device
 from ..scenario import Scenario
-from ..studies.noise_report import NoiseSweepReport, run_report
-from ..studies.noise_sweep import DEFAULT_P1_RATIO, NoiseSweep, log_grid
 from .args import check_written, int_range, plot_file, positive_int
 from .output import print_json
 from .tasks import add_task_args, study_seed, task_engine
+
+if TYPE_CHECKING:
+    from ..studies.noise_report import NoiseSweepReport
 
 #: Fake devices of the default sweep: a 127-qubit Eagle and a 133-qubit Heron.
 DEFAULT_DEVICES = "fake_sherbrooke,fake_torino"
@@ -85,6 +88,8 @@ def add_noise_sweep_args(p: argparse.ArgumentParser) -> None:
 
 def cmd_noise_sweep(scenario: Scenario, args: argparse.Namespace) -> int:
     from ..noise.devices import canonical_device_name
+    from ..studies.noise_report import run_report  # Qiskit: when run
+    from ..studies.noise_sweep import NoiseSweep, log_grid
     devices = [canonical_device_name(n) for n in args.devices]
     p2_values = args.p2 or log_grid(per_decade=args.per_decade)
     grid = None if args.no_threshold else log_grid(per_decade=args.threshold_per_decade)

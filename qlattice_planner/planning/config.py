@@ -29,8 +29,11 @@ class PlannerConfig:
     ----------
     backend : str
         One of :data:`BACKENDS`; ``auto`` runs the gate-level statevector when the
-        circuit fits ``gate_level_max_qubits``, else the ``emulated-oracle`` emulator
-        (the old name ``aer-compiled`` is taken as that, with a warning).
+        circuit fits ``gate_level_max_qubits``, else the emulator ``auto_emulator``
+        (the old name ``aer-compiled`` is taken as ``emulated-oracle``, with a warning).
+    auto_emulator : str
+        ``ideal`` (the marked set from the V/P tables, the width from the layout) or
+        ``emulated-oracle`` (the synthesised oracle run bit by bit).
     policy : IterationPolicy
     iterations : int
         Grover iterations for the ``fixed`` policy.
@@ -66,6 +69,7 @@ class PlannerConfig:
     """
 
     backend: str = _default("backend")
+    auto_emulator: str = _default("auto_emulator")
     policy: IterationPolicy = field(default_factory=lambda: IterationPolicy(
         default("iteration_policy")))
     iterations: int = _default("iterations")
@@ -98,7 +102,7 @@ class PlannerConfig:
         """What of these settings bounds a backend and steers ``auto``."""
         return BackendLimits(self.max_qubits, self.gate_level_max_qubits,
                              self.gate_level_max_seconds, self.max_memory_mb, self.device,
-                             self.noise_model, self.shots)
+                             self.noise_model, self.shots, self.auto_emulator)
 
     def __post_init__(self) -> None:
         problems = []
@@ -115,8 +119,8 @@ class PlannerConfig:
             except ValueError as exc:
                 problems.append(str(exc))
                 continue
-            if name == "backend":  # a deprecated name becomes its new one (with a warning)
-                object.__setattr__(self, "backend", checked)
+            if name in ("backend", "auto_emulator"):  # a deprecated name becomes its new one
+                object.__setattr__(self, name, checked)
         problems += self._own_problems()
         if problems:
             raise ValueError("; ".join(problems))

@@ -6,7 +6,8 @@ Interfaces (while active):
   Jazzy; :mod:`.actions`: every goal answered exactly once, at any rate);
 - topics in: ``map`` (parameter ``map_topic``; nav_msgs/OccupancyGrid, a map_server map
   or a Nav2 costmap), ``initialpose``, ``amcl_pose`` and ``start_pose`` (the start),
-  ``goal_topic`` (``goal_pose``; plans from the last start; off in Nav2 mode);
+  ``goal_topic`` (``goal_pose``; plans from the last start with the first planner,
+  ``<goal_topic>/<planner_id>`` with that one; off in Nav2 mode);
 - topics out: ``plan`` (nav_msgs/Path), ``~/plan_status`` (one JSON object per goal),
   ``~/lattice_markers``.
 
@@ -29,6 +30,7 @@ status (and one action result).
 
 from __future__ import annotations
 
+import functools
 import sys
 import threading
 import time
@@ -270,15 +272,27 @@ class PlannerNode(LifecycleNode):
                 callback_group=self._topics),
             sub(PoseStamped, "start_pose", self._on_start_pose, GOAL_QUEUE_DEPTH,
                 callback_group=self._topics)]
-        goal_topic = s.values["goal_topic"]
-        if goal_topic:
-            self._inputs.append(sub(PoseStamped, goal_topic, self._on_goal, GOAL_QUEUE_DEPTH,
-                                    callback_group=self._topics))
+        goal_topics = self._subscribe_goal_topics(s.values["goal_topic"])
         self._front.active = True
         self.get_logger().info(f"active: map on '{s.map_topic}', goals on "
-                               + ", ".join(f"'{n}'" for n in
-                                           ([goal_topic] if goal_topic else []) + self._front.available))
+                               + ", ".join(f"'{n}'" for n in goal_topics + self._front.available))
         return super().on_activate(state)
+
+    def _subscribe_goal_topics(self, goal_topic: str) -> list[str]:
+        """``goal_topic`` plans with the first planner, ``<goal_topic>/<planner_id>`` with
+        each planner (e.g. ``goal_pose/LatticeAStar``); returns the topics subscribed."""
+        if not goal_topic:
+            return []
+        topics = []
+        for topic, pid in [(goal_topic, "")] + [(f"{goal_topic}/{p}", p) for p in self._params.planners]:
+            try:
+                self._inputs.append(self.create_subscription(
+                    PoseStamped, topic, functools.partial(self._on_goal, planner_id=pid),
+                    GOAL_QUEUE_DEPTH, callback_group=self._topics))
+                topics.append(topic)
+            except Exception as exc:  # a planner id that is no valid topic name
+                self.get_logger().warning(f"no goal topic for planner '{pid}': {one_line(exc)}")
+        return topics
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._front.active = False
@@ -371,10 +385,10 @@ class PlannerNode(LifecycleNode):
 
     # ----------------------------------------------------------------- requests
 
-    def _on_goal(self, msg: PoseStamped) -> None:
+    def _on_goal(self, msg: PoseStamped, planner_id: str = "") -> None:
         with self._lock:
             start, frame = self._start, self._start_frame
-        self._request("topic", [msg], start, frame)
+        self._request("topic", [msg], start, frame, planner_id=planner_id)
 
     def _on_action_goal(self, action: str, goal_handle) -> None:
         """An accepted action goal (arrival order, on the actions' callback group)."""

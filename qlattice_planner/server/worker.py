@@ -42,7 +42,8 @@ KILL_GRACE_S = 0.05
 #: Seconds to wait for a process to import, warm up and report ready (no deadline given).
 START_TIMEOUT_S = 120.0
 #: Modules the forkserver imports once, so that every process starts warm.
-PRELOAD = ["qlattice_planner.server.job", "qlattice_planner.backends.aer", "qiskit_aer"]
+PRELOAD = ["qlattice_planner.server.job", "qlattice_planner.backends.aer", "qiskit_aer",
+           "qlattice_planner.mapplan.astar", "scipy.sparse.csgraph", "scipy.ndimage"]
 #: Poll interval of the parent while a job runs, and of the keeper (s).
 POLL_S = 0.01
 KEEPER_POLL_S = 0.05

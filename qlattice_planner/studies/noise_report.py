@@ -17,11 +17,10 @@ from typing import Any
 
 import numpy as np
 
-from ..noise.spec import NoiseSpec
+from ..noise.spec import DEFAULT_P1_RATIO, NoiseSpec
 from ..noise.stats import CONFIDENCE, z_value
 from ..tasks import Codec, Task, TaskEngine
 from .noise_sweep import (
-    DEFAULT_P1_RATIO,
     Baseline,
     NoiseSweep,
     NoisyPoint,

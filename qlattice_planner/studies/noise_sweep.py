@@ -40,9 +40,6 @@ if TYPE_CHECKING:
 
 #: Default P2 grid: a log grid from 1e-5 to 1e-1.
 GRID_LOW, GRID_HIGH = 1e-5, 1e-1
-#: One-qubit error as a share of the two-qubit error on the P2 grid (typical of
-#: superconducting devices, whose one-qubit gates err about ten times less).
-DEFAULT_P1_RATIO = 0.1
 
 
 def log_grid(low: float = GRID_LOW, high: float = GRID_HIGH, per_decade: int = 2) -> list[float]:
