@@ -3,7 +3,8 @@
 
     python benchmarks/bench_nav2_protocol.py [--pairs 100] [--real-pairs 20]
         [--maps 100by100_10,100by100_15,100by100_20] [--real-maps ...]
-        [--results out/nav2_protocol.jsonl] [--busy-core]
+        [--checkpoint out/nav2_protocol.jsonl] [--workers N | --cluster ADDRESS] [--seed 0]
+        [--json] [--busy-core]
         [--baseline /work/main --baseline-pairs 20] [--report] [--pictures docs/images]
 
 The pairs follow Nav2's ``tools/planner_benchmarking/metrics.py`` (navigation2
@@ -31,10 +32,14 @@ before), and the share of oracle calls that ran gate-level. On the shared
 real maps (``../shared/data/maps``) 20 pairs per distance band are drawn with
 the same rule (seeded per map and band).
 
-Every planned pair is appended to ``--results`` (JSON lines), so an
-interrupted run resumes where it stopped, and ``--report`` prints the tables
-from what was recorded. With ``--busy-core`` a second process keeps one core
-busy for the whole run (the 2-core machine under load).
+Every job (one planner on one pair) is a task of ``qlattice_planner.tasks``: ``--workers N``
+plans on a local Dask cluster (default: the cores; 1: in this process), ``--cluster`` on an
+existing scheduler; each pair's Grover seed comes from ``--seed`` and the job's key. Each
+row is appended to ``--checkpoint`` (JSON lines, fsynced) as it arrives, so an interrupted
+run resumes where it stopped; ``--report`` prints the tables from what was recorded, and
+``--json`` prints the rows in job order without the measured times (the same output for
+any worker count). With ``--busy-core`` a second process keeps one core busy for the whole
+run (the 2-core machine under load).
 """
 
 from __future__ import annotations
@@ -55,6 +60,11 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from nav2_protocol_tasks import ROW_CODEC, PairJob, PairRow, job_key, plan_pair  # noqa: E402
+
+from qlattice_planner.tasks import Checkpoint, EngineOptions, Task, TaskEngine, task_seed  # noqa: E402
 
 SHARED = Path(os.environ.get("QLATTICE_SHARED_DATA", ROOT.parent / "shared" / "data"))
 NAV2_MAPS = ("100by100_10", "100by100_15", "100by100_20")
@@ -197,7 +207,7 @@ def record(result, cost, map_data) -> dict:
             "raw_length_m": (result.smoothing.length_before_m if result.smoothing
                              else result.length_m),
             "expansions": result.expansions, "message": result.message[:200],
-            "path": [[round(v, 3) for v in p] for p in result.path]}
+            "path": tuple(tuple(round(v, 3) for v in p) for p in result.path)}
 
 
 # ------------------------------------------------------------------ the runs
@@ -207,14 +217,10 @@ def _burn() -> None:  # pragma: no cover - a busy core
         pass
 
 
-def load_results(path: Path) -> dict:
-    done = {}
-    if path.is_file():
-        for line in path.read_text().splitlines():
-            if line.strip():
-                row = json.loads(line)
-                done[(row["map"], row["band"], row["pair"], row["planner"])] = row
-    return done
+def load_results(path: Path) -> dict[tuple[str, str, int, str], PairRow]:
+    """The rows a run recorded in its checkpoint, by (map, band, pair, planner)."""
+    rows = [ROW_CODEC.decode(v) for v in Checkpoint.stored_results(path).values()]
+    return {(r.map, r.band, r.pair, r.planner): r for r in rows}
 
 
 def planners():
@@ -230,30 +236,21 @@ def setup(map_data, is_costmap: bool):
     return grid, default_options(), notes
 
 
-def run_map(name: str, band: str, map_data, cost, grid, options, pairs, out: Path, done: dict,
-            timeout_s: float) -> None:
-    from dataclasses import replace
+def map_jobs(name: str, band: str, yaml: Path, costmap: bool, pairs, timeout_s: float | None,
+             seed: int) -> list[PairJob]:
+    """Both planners on every pair of one map (and band), each job with its own seed."""
+    jobs = []
+    for k, (s, g) in enumerate(pairs):
+        for pname in planners():
+            key = job_key(name, band, k, pname)
+            jobs.append(PairJob(name, band, k, pname, str(yaml), costmap, tuple(s), tuple(g),
+                                timeout_s, task_seed(seed, key)))
+    return jobs
 
-    from qlattice_planner.mapplan import MapPlanError, Pose2D
-    opts = replace(options, timeout_s=timeout_s)
-    with out.open("a") as fh:
-        for k, (s, g) in enumerate(pairs):
-            for pname, fn in planners().items():
-                key = (name, band, k, pname)
-                if key in done:
-                    continue
-                start, goal = Pose2D(*s), Pose2D(*g)
-                try:
-                    row = record(fn(grid, start, goal, opts), cost, map_data)
-                except MapPlanError as exc:
-                    row = {"reached": False, "status": exc.code.name, "message": exc.message}
-                row.update(map=name, band=band, pair=k, planner=pname, start=list(s), goal=list(g),
-                           distance_m=math.dist(s[:2], g[:2]))
-                done[key] = row
-                fh.write(json.dumps(row) + "\n")
-                fh.flush()
-                print(f"{name} {band} #{k} {pname}: {row['status']} "
-                      f"{row.get('length_m', 0):.1f} m {row.get('time_s', 0):.2f} s", flush=True)
+
+def _log(task, row: PairRow) -> None:
+    print(f"{row.map} {row.band} #{row.pair} {row.planner}: {row.status} "
+          f"{row.length_m:.1f} m {row.time_s:.2f} s", file=sys.stderr, flush=True)
 
 
 BASELINE_CHILD = r"""
@@ -289,7 +286,7 @@ for item in job:
 """
 
 
-def run_baseline(args, jobs: list[dict], out: Path, done: dict) -> None:
+def run_baseline(args, jobs: list[dict], checkpoint: Checkpoint) -> None:
     """The Grover planner of another checkout (``--baseline``, e.g. main) on the same
     pairs and lattice grid (its own defaults otherwise), in a subprocess; rows are
     recorded as planner ``main``."""
@@ -298,7 +295,8 @@ def run_baseline(args, jobs: list[dict], out: Path, done: dict) -> None:
     from qlattice_planner.maps import load_map_yaml
     todo = []
     for item in jobs:
-        pairs = [(k, p) for k, p in item["pairs"] if (item["map"], item["band"], k, "main") not in done]
+        pairs = [(k, p) for k, p in item["pairs"]
+                 if job_key(item["map"], item["band"], k, "main") not in checkpoint.done]
         if pairs:
             todo.append({**item, "pairs": pairs})
     if not todo:
@@ -309,76 +307,95 @@ def run_baseline(args, jobs: list[dict], out: Path, done: dict) -> None:
                              str(Path(__file__).parent), fh.name], stdout=subprocess.PIPE, text=True)
     maps = {}
     assert proc.stdout is not None
-    with out.open("a") as fo:
-        for line in proc.stdout:
-            row = json.loads(line)
-            item = next(i for i in todo if i["map"] == row["map"] and i["band"] == row["band"])
-            if row["map"] not in maps:
-                m = load_map_yaml(item["yaml"])
-                maps[row["map"]] = (m, nav2_costmap(m))
-            m, cost = maps[row["map"]]
-            if row["reached"]:
-                row["avg_cost"], row["max_cost"] = path_costs(row["path"], cost, m)
-                row["loops"] = loops(row["path"])
-            s, g = dict(item["pairs"])[row["pair"]]
-            row.update(planner="main", start=list(s), goal=list(g), distance_m=math.dist(s[:2], g[:2]))
-            row["path"] = [[round(v, 3) for v in p] for p in row.get("path", [])]
-            done[(row["map"], row["band"], row["pair"], "main")] = row
-            fo.write(json.dumps(row) + "\n")
-            fo.flush()
-            print(f"{row['map']} {row['band']} #{row['pair']} main: {row['status']} "
-                  f"{row.get('length_m', 0):.1f} m {row.get('time_s', 0):.2f} s", flush=True)
+    for line in proc.stdout:
+        row = json.loads(line)
+        item = next(i for i in todo if i["map"] == row["map"] and i["band"] == row["band"])
+        if row["map"] not in maps:
+            m = load_map_yaml(item["yaml"])
+            maps[row["map"]] = (m, nav2_costmap(m))
+        m, cost = maps[row["map"]]
+        if row["reached"]:
+            row["avg_cost"], row["max_cost"] = path_costs(row["path"], cost, m)
+            row["loops"] = loops(row["path"])
+        s, g = dict(item["pairs"])[row["pair"]]
+        row.update(planner="main", start=list(s), goal=list(g), distance_m=math.dist(s[:2], g[:2]))
+        row["path"] = [[round(v, 3) for v in p] for p in row.get("path", [])]
+        typed = PairRow.from_dict(row)
+        checkpoint.record(job_key(typed.map, typed.band, typed.pair, "main"),
+                          ROW_CODEC.encode(typed))
+        _log(None, typed)
     proc.wait()
 
 
-def run(args) -> None:
+def checkpoint_arguments(args) -> dict:
+    """What the recorded rows depend on: a checkpoint written with others is refused."""
+    return {"pairs": args.pairs, "real_pairs": args.real_pairs, "maps": args.maps,
+            "real_maps": args.real_maps, "timeout": args.timeout, "seed": args.seed}
+
+
+def collect_jobs(args, out: Path) -> tuple[list[PairJob], list[dict]]:
+    """Every job of the run (maps in order, pairs in order, both planners) and the
+    baseline's work items."""
     from qlattice_planner.maps import load_map_yaml
-    out = Path(args.results)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    done = load_results(out)
+    jobs: list[PairJob] = []
     baseline: list[dict] = []
+    for name in [m for m in args.maps.split(",") if m]:
+        path = SHARED / "nav2" / "planner_benchmarking" / f"{name}.yaml"
+        if not path.is_file():
+            print(f"skipped {name}: {path} absent", file=sys.stderr)
+            continue
+        map_data = load_map_yaml(path)
+        cost = nav2_costmap(map_data)
+        grid, options, notes = setup(costmap_map(map_data, cost), True)
+        pairs, redrawn = nav2_pairs(cost, map_data.resolution_m, args.pairs,
+                                    lambda x, y, grid=grid: _usable(grid, x, y))
+        print(f"{name}: {len(pairs)} pairs, {redrawn} redrawn; {'; '.join(notes)}", file=sys.stderr)
+        _write_meta(out, name, redrawn, notes, args)
+        jobs += map_jobs(name, "nav2", path, True, pairs, args.timeout, args.seed)
+        baseline.append({"map": name, "band": "nav2", "yaml": str(path), "costmap": True,
+                         "threshold": 99, "radius": 0.0, "timeout": args.timeout,
+                         "pairs": list(enumerate(pairs))[:args.baseline_pairs]})
+    for name in [m for m in args.real_maps.split(",") if m]:
+        path = SHARED / "maps" / name / REAL_MAPS.get(name, "")
+        if name not in REAL_MAPS or not path.is_file():
+            print(f"skipped {name}: ../shared/data/maps/{name} absent", file=sys.stderr)
+            continue
+        map_data = load_map_yaml(path)
+        cost = nav2_costmap(map_data)
+        grid, options, notes = setup(map_data, False)
+        for band, dist in BANDS:
+            pairs = band_pairs(cost, map_data, dist, args.real_pairs,
+                               lambda x, y, grid=grid: _usable(grid, x, y), f"{name}|{band}")
+            jobs += map_jobs(name, band, path, False, pairs, args.timeout, args.seed)
+            baseline.append({"map": name, "band": band, "yaml": str(path), "costmap": False,
+                             "threshold": options_threshold(), "radius": options_radius(),
+                             "timeout": args.timeout,
+                             "pairs": list(enumerate(pairs))[:args.baseline_pairs]})
+    return jobs, baseline
+
+
+def run(args) -> list[PairRow]:
+    """Plan every job as a task (``--workers``, ``--cluster``), recording each row in the
+    checkpoint as it arrives; returns the rows in job order."""
+    out = Path(args.checkpoint)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    checkpoint = Checkpoint(out, "nav2-protocol", checkpoint_arguments(args))
     burner = None
     if args.busy_core:
         burner = multiprocessing.Process(target=_burn, daemon=True)
         burner.start()
     try:
-        for name in [m for m in args.maps.split(",") if m]:
-            path = SHARED / "nav2" / "planner_benchmarking" / f"{name}.yaml"
-            if not path.is_file():
-                print(f"skipped {name}: {path} absent")
-                continue
-            map_data = load_map_yaml(path)
-            cost = nav2_costmap(map_data)
-            grid, options, notes = setup(costmap_map(map_data, cost), True)
-            pairs, redrawn = nav2_pairs(cost, map_data.resolution_m, args.pairs,
-                                        lambda x, y, grid=grid: _usable(grid, x, y))
-            print(f"{name}: {len(pairs)} pairs, {redrawn} redrawn; {'; '.join(notes)}")
-            _write_meta(out, name, redrawn, notes, args)
-            run_map(name, "nav2", map_data, cost, grid, options, pairs, out, done, args.timeout)
-            baseline.append({"map": name, "band": "nav2", "yaml": str(path), "costmap": True,
-                             "threshold": 99, "radius": 0.0, "timeout": args.timeout,
-                             "pairs": list(enumerate(pairs))[:args.baseline_pairs]})
-        for name in [m for m in args.real_maps.split(",") if m]:
-            path = SHARED / "maps" / name / REAL_MAPS.get(name, "")
-            if name not in REAL_MAPS or not path.is_file():
-                print(f"skipped {name}: ../shared/data/maps/{name} absent")
-                continue
-            map_data = load_map_yaml(path)
-            cost = nav2_costmap(map_data)
-            grid, options, notes = setup(map_data, False)
-            for band, dist in BANDS:
-                pairs = band_pairs(cost, map_data, dist, args.real_pairs,
-                                   lambda x, y, grid=grid: _usable(grid, x, y), f"{name}|{band}")
-                run_map(name, band, map_data, cost, grid, options, pairs, out, done, args.timeout)
-                baseline.append({"map": name, "band": band, "yaml": str(path), "costmap": False,
-                                 "threshold": options_threshold(), "radius": options_radius(),
-                                 "timeout": args.timeout,
-                                 "pairs": list(enumerate(pairs))[:args.baseline_pairs]})
+        jobs, baseline = collect_jobs(args, out)
+        options = EngineOptions(workers=args.workers, cluster=args.cluster, label="nav2-protocol")
+        with TaskEngine(options, checkpoint) as engine:
+            rows = engine.run([Task(j.key, plan_pair, (j,)) for j in jobs], ROW_CODEC,
+                              None if args.json else _log)
         if args.baseline:
-            run_baseline(args, baseline, out, done)
+            run_baseline(args, baseline, checkpoint)
     finally:
         if burner is not None:
             burner.terminate()
+    return rows
 
 
 def _usable(grid, x: float, y: float) -> bool:
@@ -414,7 +431,7 @@ def _med(values) -> float:
 
 def report(results: Path) -> str:
     rows = load_results(results)
-    groups: dict[tuple[str, str], dict[int, dict]] = {}
+    groups: dict[tuple[str, str], dict[int, dict[str, PairRow]]] = {}
     for (m, band, k, pname), row in rows.items():
         groups.setdefault((m, band), {}).setdefault(k, {})[pname] = row
     lines = ["| map | band | pairs | planner | success | avg length m | avg time s | "
@@ -428,38 +445,37 @@ def report(results: Path) -> str:
             rs = [p[pname] for p in pairs.values() if pname in p]
             if not rs:
                 continue
-            ok = [r for r in rs if r["reached"]]
+            ok = [r for r in rs if r.reached]
+            times = [r.time_s for r in rs if math.isfinite(r.time_s)] or [math.nan]
             lines.append(
                 f"| {m} | {band} | {len(rs)} | {pname} | {100 * len(ok) / len(rs):.0f} % | "
-                f"{statistics.mean(r['length_m'] for r in ok) if ok else math.nan:.2f} | "
-                f"{statistics.mean(r.get('time_s', 0) for r in rs):.3f} | "
-                f"{_med(r.get('time_s') for r in rs):.3f} | "
-                f"{max(r.get('time_s', 0) for r in rs):.3f} | "
-                f"{statistics.mean(r['avg_cost'] for r in ok) if ok else math.nan:.1f} | "
-                f"{statistics.mean(r['max_cost'] for r in ok) if ok else math.nan:.1f} | "
-                f"{sum(r.get('loops', 0) > 0 for r in ok)} |")
+                f"{statistics.mean(r.length_m for r in ok) if ok else math.nan:.2f} | "
+                f"{statistics.mean(times):.3f} | {_med(times):.3f} | {max(times):.3f} | "
+                f"{statistics.mean(r.avg_cost for r in ok) if ok else math.nan:.1f} | "
+                f"{statistics.mean(r.max_cost for r in ok) if ok else math.nan:.1f} | "
+                f"{sum(r.loops > 0 for r in ok)} |")
         both = [p for p in pairs.values() if "grover" in p and "astar" in p
-                and p["grover"]["reached"] and p["astar"]["reached"]]
+                and p["grover"].reached and p["astar"].reached]
         if both:
-            lr = [p["grover"]["length_m"] / p["astar"]["length_m"] for p in both]
-            tr = [p["grover"]["time_s"] / p["astar"]["time_s"] for p in both]
-            calls = sum(p["grover"]["oracle_calls"] for p in both)
-            gate = sum(p["grover"]["gate_level_oracle_calls"] for p in both)
+            lr = [p["grover"].length_m / p["astar"].length_m for p in both]
+            tr = [p["grover"].time_s / p["astar"].time_s for p in both]
+            calls = sum(p["grover"].oracle_calls for p in both)
+            gate = sum(p["grover"].gate_level_oracle_calls for p in both)
             ratios.append(f"| {m} | {band} | {len(both)} | {_med(lr):.3f} | {max(lr):.3f} | "
                           f"{_med(tr):.2f} | {sum(t < 1 for t in tr)} of {len(tr)} | "
                           f"{100 * gate / max(calls, 1):.1f} % | {_main_cell(pairs)} |")
     return "\n".join(lines) + "\n\n" + "\n".join(ratios)
 
 
-def _main_cell(pairs: dict[int, dict]) -> str:
+def _main_cell(pairs: dict[int, dict[str, PairRow]]) -> str:
     """The baseline checkout's Grover planner on the pairs it ran: reached, ratios to A*."""
     ran = [p for p in pairs.values() if "main" in p and "astar" in p]
     if not ran:
         return "–"
-    ok = [p for p in ran if p["main"]["reached"] and p["astar"]["reached"]]
-    lr = [p["main"]["length_m"] / p["astar"]["length_m"] for p in ok]
-    tr = [p["main"]["time_s"] / p["astar"]["time_s"] for p in ran if p["astar"].get("time_s")]
-    return (f"{sum(p['main']['reached'] for p in ran)} of {len(ran)}, "
+    ok = [p for p in ran if p["main"].reached and p["astar"].reached]
+    lr = [p["main"].length_m / p["astar"].length_m for p in ok]
+    tr = [p["main"].time_s / p["astar"].time_s for p in ran if p["astar"].time_s]
+    return (f"{sum(p['main'].reached for p in ran)} of {len(ran)}, "
             f"{_med(lr):.3f}, {_med(tr):.1f}")
 
 
@@ -480,8 +496,8 @@ def pictures(results: Path, outdir: Path, typical: int = 3, worst: int = 3) -> l
     both = []
     for (m, band, k, pname), row in rows.items():
         other = rows.get((m, band, k, "astar"))
-        if pname == "grover" and other and row["reached"] and other["reached"]:
-            both.append((row["length_m"] / other["length_m"], m, band, k, row, other))
+        if pname == "grover" and other and row.reached and other.reached:
+            both.append((row.length_m / other.length_m, m, band, k, row, other))
     if not both:
         return []
     both.sort(key=lambda b: b[0])
@@ -494,17 +510,17 @@ def pictures(results: Path, outdir: Path, typical: int = 3, worst: int = 3) -> l
         data = _map_of(m)
         occ = np.asarray(data.occupancy) >= 65
         res, (ox, oy) = data.resolution_m, data.origin_xy_m
-        pts = np.asarray([p[:2] for p in g["path"] + a["path"]])
+        pts = np.asarray([p[:2] for p in g.path + a.path])
         lo, hi = pts.min(axis=0) - 1.0, pts.max(axis=0) + 1.0
         fig, ax = plt.subplots(figsize=(4.2, 4.2), dpi=80)
         ax.imshow(~occ, cmap="gray", origin="lower", vmin=0, vmax=1,
                   extent=(ox, ox + occ.shape[1] * res, oy, oy + occ.shape[0] * res))
-        for path, color, label in ((a["path"], "tab:orange", "lattice A*"),
-                                   (g["path"], "tab:blue", "Grover")):
+        for path, color, label in ((a.path, "tab:orange", "lattice A*"),
+                                   (g.path, "tab:blue", "Grover")):
             xy = np.asarray(path)
             ax.plot(xy[:, 0], xy[:, 1], color=color, lw=1.4,
                     label=f"{label} {sum(np.hypot(*np.diff(xy[:, :2], axis=0).T)):.1f} m")
-        for pose, color in ((g["start"], "green"), (g["goal"], "red")):
+        for pose, color in ((g.start, "green"), (g.goal, "red")):
             ax.arrow(pose[0], pose[1], 0.4 * math.cos(pose[2]), 0.4 * math.sin(pose[2]),
                      color=color, width=0.04, length_includes_head=True)
         ax.set_xlim(lo[0], hi[0])
@@ -526,29 +542,45 @@ def main(argv=None) -> int:
     ap.add_argument("--real-pairs", type=int, default=20, help="pairs per band on real maps")
     ap.add_argument("--maps", default=",".join(NAV2_MAPS))
     ap.add_argument("--real-maps", default=",".join(REAL_MAPS))
-    ap.add_argument("--results", default=str(ROOT / "out" / "nav2_protocol.jsonl"),
-                    help="JSON lines of every planned pair (resumable; out/ is not committed)")
+    ap.add_argument("--checkpoint", default=str(ROOT / "out" / "nav2_protocol.jsonl"),
+                    help="JSON lines of every planned pair, fsynced (a rerun with the same "
+                         "arguments resumes; out/ is not committed)")
+    ap.add_argument("--workers", type=int, default=None,
+                    help="worker processes (default: the cores; 1: in this process)")
+    ap.add_argument("--cluster", default=None, help="address of an existing Dask scheduler")
+    ap.add_argument("--seed", type=int, default=0,
+                    help="the run's seed: each pair's Grover seed is drawn from it and the "
+                         "pair's key")
+    ap.add_argument("--json", action="store_true",
+                    help="print every row in job order as JSON, without the measured times "
+                         "(the same for any worker count), instead of the tables")
     ap.add_argument("--timeout", type=float, default=None,
-                    help="planning timeout per pair (default: planning_timeout of planner.yaml)")
+                    help="planning timeout per pair (default: planning_timeout of planner.yaml; "
+                         "0: none)")
     ap.add_argument("--busy-core", action="store_true", help="keep one core busy meanwhile")
     ap.add_argument("--baseline", default="", help="checkout whose Grover planner runs the same "
                     "pairs (e.g. /work/main), recorded as planner 'main'")
     ap.add_argument("--baseline-pairs", type=int, default=20,
                     help="pairs per map (and band) for --baseline")
-    ap.add_argument("--report", action="store_true", help="print the tables of --results only")
+    ap.add_argument("--report", action="store_true",
+                    help="print the tables of --checkpoint only")
     ap.add_argument("--pictures", default="", help="write PNGs of 3 typical and the 3 worst "
                     "pairs into this folder")
     args = ap.parse_args(argv)
     if args.timeout is None:
         from qlattice_planner.params import default
-        args.timeout = float(default("planning_timeout")) or None
+        args.timeout = float(default("planning_timeout"))
+    args.timeout = args.timeout or None        # 0: no limit
     if not args.report:
         t0 = time.perf_counter()
-        run(args)
+        rows = run(args)
+        if args.json:
+            print(json.dumps([r.to_dict(measured=False) for r in rows]))
+            return 0
         print(f"run: {time.perf_counter() - t0:.0f} s")
-    print(report(Path(args.results)))
+    print(report(Path(args.checkpoint)))
     if args.pictures:
-        for name in pictures(Path(args.results), Path(args.pictures)):
+        for name in pictures(Path(args.checkpoint), Path(args.pictures)):
             print(f"picture {Path(args.pictures) / name}")
     return 0
 

@@ -124,20 +124,25 @@ def noise_row(repeats: int, trajectories: int) -> dict:
 
 
 def protocol_row(repeats: int, pairs: int) -> dict | None:
+    """Nav2's protocol on 100by100_10 (both planners, no timeout so no result depends on
+    the load), 1 and 2 workers alternating, each run from a fresh checkpoint."""
+    import tempfile
     script = ROOT / "benchmarks" / "bench_nav2_protocol.py"
-    if not script.exists():
+    shared = ROOT.parent / "shared" / "data" / "nav2" / "planner_benchmarking" / "100by100_10.yaml"
+    if not script.exists() or not shared.is_file():
         return None
     times: dict[int, list[float]] = {1: [], 2: []}
     out: dict[int, str] = {}
     for _ in range(repeats):
         for workers in (1, 2):
-            cmd = [sys.executable, str(script), "--maps", "100by100_10", "--pairs", str(pairs),
-                   "--real-pairs", "0", "--workers", str(workers), "--json-only"]
-            t0 = time.perf_counter()
-            proc = subprocess.run(cmd, capture_output=True, text=True, check=False, cwd=ROOT)
-            times[workers].append(time.perf_counter() - t0)
-            if proc.returncode == 77:
-                return None     # ../shared absent
+            with tempfile.TemporaryDirectory() as tmp:
+                cmd = [sys.executable, str(script), "--maps", "100by100_10", "--pairs",
+                       str(pairs), "--real-maps", "", "--timeout", "0", "--workers",
+                       str(workers), "--checkpoint", f"{tmp}/run.jsonl", "--json"]
+                t0 = time.perf_counter()
+                proc = subprocess.run(cmd, capture_output=True, text=True, check=False,
+                                      cwd=ROOT)
+                times[workers].append(time.perf_counter() - t0)
             if proc.returncode != 0:
                 raise SystemExit(f"protocol: {' '.join(cmd)} failed:\n{proc.stderr}")
             out[workers] = proc.stdout

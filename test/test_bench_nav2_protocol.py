@@ -73,3 +73,39 @@ def test_loops_and_path_costs():
     avg, mx = bench.path_costs([(0.025 + 0.05 * i, 0.025, 0.0) for i in range(10)], cost,
                                MapData(np.zeros((10, 10), dtype=np.int8), 0.05))
     assert mx == 200 and avg == pytest.approx(20.0)
+
+
+@pytest.mark.slow
+def test_a_small_protocol_run_is_byte_identical_on_one_and_two_workers(tmp_path):
+    """Issue 18: the protocol's jobs are tasks; their rows (measured times aside) in job
+    order are the same JSON for 1 and 2 workers, and a cut checkpoint resumes to them."""
+    import json
+
+    from nav2_protocol_tasks import ROW_CODEC, plan_pair
+
+    from qlattice_planner.maps import load_map_yaml
+    from qlattice_planner.tasks import Checkpoint, EngineOptions, Task, TaskEngine
+    yaml = Path(__file__).resolve().parent / "data" / "maps" / "lse_arena" / "lse_arena.yaml"
+    map_data = load_map_yaml(yaml)
+    cost = bench.nav2_costmap(map_data)
+    grid, _, _ = bench.setup(map_data, False)
+    pairs = bench.band_pairs(cost, map_data, 2.0, 2, lambda x, y: bench._usable(grid, x, y),
+                             "lse|2 m")
+    jobs = bench.map_jobs("lse_arena", "2 m", yaml, False, pairs, None, 4)
+    tasks = [Task(j.key, plan_pair, (j,)) for j in jobs]
+    outputs = {}
+    for workers in (1, 2):
+        with TaskEngine(EngineOptions(workers=workers, progress=False),
+                        Checkpoint(tmp_path / f"w{workers}.jsonl", "nav2-protocol", {})) as e:
+            rows = e.run(tasks, ROW_CODEC)
+        outputs[workers] = json.dumps([r.to_dict(measured=False) for r in rows])
+    assert outputs[1] == outputs[2]
+    assert len(rows) == 4 and all(r.reached for r in rows)
+    assert {r.planner for r in rows} == {"grover", "astar"}
+    lines = (tmp_path / "w1.jsonl").read_text().splitlines()
+    (tmp_path / "w1.jsonl").write_text("\n".join(lines[:2]) + "\n")     # one job recorded
+    with TaskEngine(EngineOptions(workers=1, progress=False),
+                    Checkpoint(tmp_path / "w1.jsonl", "nav2-protocol", {})) as e:
+        resumed = e.run(tasks, ROW_CODEC)
+    assert json.dumps([r.to_dict(measured=False) for r in resumed]) == outputs[1]
+    assert resumed[0].time_s == ROW_CODEC.decode(json.loads(lines[1])["result"]).time_s

@@ -117,6 +117,23 @@ class Checkpoint:
             return None
         return header.get("arguments") if isinstance(header, dict) else None
 
+    @staticmethod
+    def stored_results(path: Path) -> dict[str, Any]:
+        """Every complete task line of the checkpoint at ``path``, by key, without
+        checking its arguments (to report on what a run recorded)."""
+        done: dict[str, Any] = {}
+        try:
+            lines = Path(path).read_bytes().split(b"\n")[1:]
+        except OSError:
+            return done
+        for line in lines:
+            try:
+                entry = json.loads(line)
+                done[str(entry["key"])] = entry["result"]
+            except (ValueError, KeyError, TypeError):
+                continue
+        return done
+
     def record(self, key: str, encoded: Any) -> None:
         """Append one finished task (fsynced before returning)."""
         if key in self.done:

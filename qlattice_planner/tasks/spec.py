@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Generic, TypeVar
@@ -46,4 +47,11 @@ class Codec(Generic[R]):
     decode: Callable[[Any], R]
 
 
-__all__ = ["Codec", "Task"]
+def task_seed(study_seed: int, key: str) -> int:
+    """A task's own seed, from the study's seed and the task's key only (not from the
+    order tasks run in or where): a 31-bit integer."""
+    digest = hashlib.sha256(f"{int(study_seed)}\x1f{key}".encode()).digest()
+    return int.from_bytes(digest[:4], "little") & 0x7FFFFFFF
+
+
+__all__ = ["Codec", "Task", "task_seed"]
