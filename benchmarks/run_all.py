@@ -27,7 +27,7 @@ SCRIPTS = {
     "bench_maps": ["--runs", "5"],
     "bench_mapplan": ["--pairs", "20", "--policies", "bbht,adaptive", "--auto-maps",
                       "turtlebot3_world", "--sweep", "--gate-level"],
-    # about 25 min on the 2-core machine (resumable: --results keeps what was planned)
+    # about 25 min on the 2-core machine (resumable: --checkpoint keeps what was planned)
     "bench_nav2_protocol": ["--pairs", "100", "--real-pairs", "20", "--pictures", "docs/images"],
     "bench_mapplan_profile": ["--repeats", "3"],
     "bench_oracle": ["--repeats", "3"],
@@ -37,6 +37,7 @@ SCRIPTS = {
     "bench_step_tables": ["--repeats", "5"],
     "bench_noise": ["--ref-trajectories", "128"],  # about 15 min on the 2-core machine
     "bench_advantage": [],
+    "bench_tasks": ["--repeats", "3"],   # 1 vs 2 workers: wants a quiet machine
 }
 
 
@@ -53,8 +54,9 @@ def main(argv: list[str] | None = None) -> int:
                      "bench_ros": ["--goals", "5"], "bench_maps": ["--runs", "1"],
                      "bench_mapplan": ["--quick"], "bench_oracle": ["--quick"],
                      "bench_nav2_protocol": ["--pairs", "5", "--real-pairs", "2",
-                                             "--results", "out/nav2_protocol_quick.jsonl"],
+                                             "--checkpoint", "out/nav2_protocol_quick.jsonl"],
                      "bench_mapplan_profile": ["--repeats", "1"],
+                     "bench_tasks": ["--repeats", "1", "--spin", "4", "--no-protocol"],
                      "bench_aer_settings": ["--repeats", "1", "--max-qubits", "20"],
                      "bench_oracle_calls": ["--runs", "40", "--gate-level-runs", "5",
                                             "--scenarios", "5"],
