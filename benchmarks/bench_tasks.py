@@ -58,6 +58,12 @@ def loops_for(seconds: float) -> int:
     return max(1, int(n * seconds / max(time.perf_counter() - t0, 1e-6)))
 
 
+def cpu_s() -> float:
+    """CPU seconds of this process and its reaped children (the workers, once closed)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
 def timed(fn) -> tuple[float, object]:
     t0 = time.perf_counter()
     out = fn()
@@ -100,19 +106,22 @@ def engine_rows(n_noop: int, n_spin: int, spin_s: float, repeats: int) -> list[d
 def cli_rows(label: str, argv_of, repeats: int) -> dict:
     """A CLI study with --workers 1 and 2, alternating; stdout compared byte for byte."""
     times: dict[int, list[float]] = {1: [], 2: []}
+    cpu: dict[int, list[float]] = {1: [], 2: []}
     out: dict[int, bytes] = {}
     for _ in range(repeats):
         for workers in (1, 2):
             cmd = [sys.executable, "-m", "qlattice_planner", *argv_of(workers)]
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), cpu_s()
             proc = subprocess.run(cmd, capture_output=True, check=False, cwd=ROOT)
             times[workers].append(time.perf_counter() - t0)
+            cpu[workers].append((cpu_s() - c0) / times[workers][-1])
             if proc.returncode != 0:
                 raise SystemExit(f"{label}: {' '.join(cmd)} failed:\n{proc.stderr.decode()}")
             out[workers] = proc.stdout
     one, two = statistics.median(times[1]), statistics.median(times[2])
     return {"workload": label, "one_s": one, "two_s": two, "speedup": one / two,
-            "identical": out[1] == out[2], "per_task_ms_1": None, "per_task_ms_2": None}
+            "identical": out[1] == out[2], "per_task_ms_1": None, "per_task_ms_2": None,
+            "cores_1": statistics.median(cpu[1]), "cores_2": statistics.median(cpu[2])}
 
 
 def noise_row(repeats: int, trajectories: int) -> dict:
@@ -132,9 +141,11 @@ def protocol_row(repeats: int, pairs: int) -> dict | None:
     if not script.exists() or not shared.is_file():
         return None
     times: dict[int, list[float]] = {1: [], 2: []}
+    cpu: dict[int, list[float]] = {1: [], 2: []}
     out: dict[int, str] = {}
     for _ in range(repeats):
         for workers in (1, 2):
+            c0 = cpu_s()
             with tempfile.TemporaryDirectory() as tmp:
                 cmd = [sys.executable, str(script), "--maps", "100by100_10", "--pairs",
                        str(pairs), "--real-maps", "", "--timeout", "0", "--workers",
@@ -143,13 +154,15 @@ def protocol_row(repeats: int, pairs: int) -> dict | None:
                 proc = subprocess.run(cmd, capture_output=True, text=True, check=False,
                                       cwd=ROOT)
                 times[workers].append(time.perf_counter() - t0)
+            cpu[workers].append((cpu_s() - c0) / times[workers][-1])
             if proc.returncode != 0:
                 raise SystemExit(f"protocol: {' '.join(cmd)} failed:\n{proc.stderr}")
             out[workers] = proc.stdout
     one, two = statistics.median(times[1]), statistics.median(times[2])
     return {"workload": f"Nav2 protocol, 100by100_10, {pairs} pairs x 2 planners",
             "one_s": one, "two_s": two, "speedup": one / two, "identical": out[1] == out[2],
-            "per_task_ms_1": None, "per_task_ms_2": None}
+            "per_task_ms_1": None, "per_task_ms_2": None,
+            "cores_1": statistics.median(cpu[1]), "cores_2": statistics.median(cpu[2])}
 
 
 def fmt(v: float | None, spec: str) -> str:
@@ -157,12 +170,14 @@ def fmt(v: float | None, spec: str) -> str:
 
 
 def print_table(rows: list[dict]) -> None:
-    print("| workload | 1 worker s | 2 workers s | 1 / 2 | identical | ms per task, 1 | "
-          "ms per task beyond the cluster, 2 |")
-    print("|---|---|---|---|---|---|---|")
+    print("| workload | 1 worker s | 2 workers s | 1 / 2 | identical | cores busy, 1 / 2 "
+          "(CPU s / wall s) | ms per task, 1 | ms per task beyond the cluster, 2 |")
+    print("|---|---|---|---|---|---|---|---|")
     for r in rows:
+        busy = (f"{r['cores_1']:.2f} / {r['cores_2']:.2f}" if r.get("cores_1") is not None
+                else "")
         print(f"| {r['workload']} | {fmt(r['one_s'], '.2f')} | {fmt(r['two_s'], '.2f')} | "
-              f"{fmt(r['speedup'], '.2f')} | {'yes' if r['identical'] else 'NO'} | "
+              f"{fmt(r['speedup'], '.2f')} | {'yes' if r['identical'] else 'NO'} | {busy} | "
               f"{fmt(r['per_task_ms_1'], '.3f')} | {fmt(r['per_task_ms_2'], '.2f')} |")
 
 
@@ -173,7 +188,7 @@ def main(argv=None) -> int:
     ap.add_argument("--spin", type=int, default=16)
     ap.add_argument("--spin-s", type=float, default=0.5)
     ap.add_argument("--trajectories", type=int, default=32)
-    ap.add_argument("--protocol-pairs", type=int, default=8)
+    ap.add_argument("--protocol-pairs", type=int, default=20)
     ap.add_argument("--no-noise", action="store_true")
     ap.add_argument("--no-protocol", action="store_true")
     args = ap.parse_args(argv)
