@@ -103,18 +103,21 @@ def engine_rows(n_noop: int, n_spin: int, spin_s: float, repeats: int) -> list[d
     return rows
 
 
-def cli_rows(label: str, argv_of, repeats: int) -> dict:
-    """A CLI study with --workers 1 and 2, alternating; stdout compared byte for byte."""
+def alternate(label: str, cmd_of, repeats: int) -> dict:
+    """A study's command with 1 and 2 workers, alternating; stdout compared byte for byte.
+    ``cmd_of(workers, tmp)`` gives the command (``tmp``: a fresh folder per run)."""
+    import tempfile
     times: dict[int, list[float]] = {1: [], 2: []}
     cpu: dict[int, list[float]] = {1: [], 2: []}
     out: dict[int, bytes] = {}
     for _ in range(repeats):
         for workers in (1, 2):
-            cmd = [sys.executable, "-m", "qlattice_planner", *argv_of(workers)]
-            t0, c0 = time.perf_counter(), cpu_s()
-            proc = subprocess.run(cmd, capture_output=True, check=False, cwd=ROOT)
-            times[workers].append(time.perf_counter() - t0)
-            cpu[workers].append((cpu_s() - c0) / times[workers][-1])
+            with tempfile.TemporaryDirectory() as tmp:
+                cmd = cmd_of(workers, tmp)
+                t0, c0 = time.perf_counter(), cpu_s()
+                proc = subprocess.run(cmd, capture_output=True, check=False, cwd=ROOT)
+                times[workers].append(time.perf_counter() - t0)
+                cpu[workers].append((cpu_s() - c0) / times[workers][-1])
             if proc.returncode != 0:
                 raise SystemExit(f"{label}: {' '.join(cmd)} failed:\n{proc.stderr.decode()}")
             out[workers] = proc.stdout
@@ -125,44 +128,27 @@ def cli_rows(label: str, argv_of, repeats: int) -> dict:
 
 
 def noise_row(repeats: int, trajectories: int) -> dict:
-    def argv(workers: int) -> list[str]:
-        return ["noise-sweep", "--trajectories", str(trajectories), "--devices", "none",
+    def cmd(workers: int, tmp: str) -> list[str]:
+        return [sys.executable, "-m", "qlattice_planner", "noise-sweep", "--trajectories",
+                str(trajectories), "--devices", "none",
                 "--p2", "1e-4,3.2e-4,1e-3,3.2e-3,1e-2,3.2e-2", "--no-threshold",
                 "--seed", "7", "--json", "--workers", str(workers)]
-    return cli_rows(f"noise sweep, reference, 6 P2 x K = {trajectories}", argv, repeats)
+    return alternate(f"noise sweep, reference, 6 P2 x K = {trajectories}", cmd, repeats)
 
 
 def protocol_row(repeats: int, pairs: int) -> dict | None:
     """Nav2's protocol on 100by100_10 (both planners, no timeout so no result depends on
-    the load), 1 and 2 workers alternating, each run from a fresh checkpoint."""
-    import tempfile
+    the load), each run from a fresh checkpoint."""
     script = ROOT / "benchmarks" / "bench_nav2_protocol.py"
     shared = ROOT.parent / "shared" / "data" / "nav2" / "planner_benchmarking" / "100by100_10.yaml"
     if not script.exists() or not shared.is_file():
         return None
-    times: dict[int, list[float]] = {1: [], 2: []}
-    cpu: dict[int, list[float]] = {1: [], 2: []}
-    out: dict[int, str] = {}
-    for _ in range(repeats):
-        for workers in (1, 2):
-            c0 = cpu_s()
-            with tempfile.TemporaryDirectory() as tmp:
-                cmd = [sys.executable, str(script), "--maps", "100by100_10", "--pairs",
-                       str(pairs), "--real-maps", "", "--timeout", "0", "--workers",
-                       str(workers), "--checkpoint", f"{tmp}/run.jsonl", "--json"]
-                t0 = time.perf_counter()
-                proc = subprocess.run(cmd, capture_output=True, text=True, check=False,
-                                      cwd=ROOT)
-                times[workers].append(time.perf_counter() - t0)
-            cpu[workers].append((cpu_s() - c0) / times[workers][-1])
-            if proc.returncode != 0:
-                raise SystemExit(f"protocol: {' '.join(cmd)} failed:\n{proc.stderr}")
-            out[workers] = proc.stdout
-    one, two = statistics.median(times[1]), statistics.median(times[2])
-    return {"workload": f"Nav2 protocol, 100by100_10, {pairs} pairs x 2 planners",
-            "one_s": one, "two_s": two, "speedup": one / two, "identical": out[1] == out[2],
-            "per_task_ms_1": None, "per_task_ms_2": None,
-            "cores_1": statistics.median(cpu[1]), "cores_2": statistics.median(cpu[2])}
+
+    def cmd(workers: int, tmp: str) -> list[str]:
+        return [sys.executable, str(script), "--maps", "100by100_10", "--pairs", str(pairs),
+                "--real-maps", "", "--timeout", "0", "--workers", str(workers),
+                "--checkpoint", f"{tmp}/run.jsonl", "--json"]
+    return alternate(f"Nav2 protocol, 100by100_10, {pairs} pairs x 2 planners", cmd, repeats)
 
 
 def fmt(v: float | None, spec: str) -> str:
