@@ -136,3 +136,15 @@ def test_a_worker_that_dies_has_its_task_run_elsewhere_once(tmp_path):
     assert out[-1] == draw("dies", 7, 3)
     keys = [json.loads(line)["key"] for line in path.read_text().splitlines()[1:]]
     assert sorted(keys) == sorted(t.key for t in study)   # each result recorded once
+
+
+def test_the_default_worker_count_runs_in_process_without_dask(monkeypatch, capsys):
+    """Without Dask distributed the default (the cores) falls back to this process and says
+    so once; an explicit worker count > 1 needs Dask and says how to get it."""
+    from qlattice_planner.tasks import TaskEngine, engine
+    monkeypatch.setattr(engine, "_have_distributed", lambda: False)
+    tasks = [Task(f"draw-{i}", draw, (f"draw-{i}", i, 2)) for i in range(3)]
+    with TaskEngine(EngineOptions(workers=None, progress=False)) as e:
+        assert [r.seed for r in e.run(tasks, CODEC)] == [0, 1, 2]
+        e.run(tasks[:1], CODEC)
+    assert capsys.readouterr().err.count("Dask distributed is not installed") == 1

@@ -115,6 +115,7 @@ class TaskEngine:
         self.checkpoint = checkpoint
         self._client: Any = None
         self._cluster: Any = None
+        self._noted = False
 
     def __enter__(self) -> TaskEngine:
         return self
@@ -124,7 +125,19 @@ class TaskEngine:
 
     @property
     def in_process(self) -> bool:
-        return self.options.cluster is None and self.options.n_workers == 1
+        """One worker: asked for, or the default when Dask distributed is not installed
+        (then said once on stderr; an explicit ``workers`` > 1 needs it and says so)."""
+        options = self.options
+        if options.cluster is None and options.n_workers == 1:
+            return True
+        if options.cluster is None and options.workers is None and not _have_distributed():
+            if not self._noted:
+                print("tasks: Dask distributed is not installed, so the tasks run in this "
+                      "process (pip install 'qlattice_planner[distributed]' for workers)",
+                      file=sys.stderr)
+                self._noted = True
+            return True
+        return False
 
     def run(self, tasks: Sequence[Task[R]], codec: Codec[R],
             on_result: Callable[[Task[R], R], None] | None = None) -> list[R]:
@@ -227,6 +240,11 @@ def _run_here(tasks: Sequence[Task[R]], finished: Callable[[Task[R], R], None],
                 os.environ.pop(AER_THREADS_ENV, None)
             else:
                 os.environ[AER_THREADS_ENV] = saved
+
+
+def _have_distributed() -> bool:
+    import importlib.util
+    return importlib.util.find_spec("distributed") is not None
 
 
 def _call(task: Task[R]) -> R:
