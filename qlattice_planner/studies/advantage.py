@@ -51,7 +51,7 @@ from ..quantum.oracle import build_oracle
 from ..quantum.oracle.machine import plain_machine, reachable
 from ..quantum.resources import counted_circuit
 from ..scenario import Goal, Scenario, config_dir, load_primitive_file
-from ..tasks import Codec, Task, TaskEngine
+from ..tasks import Codec, EngineOptions, Task, TaskEngine
 from .costs import ExpectedCalls, count_solutions
 
 #: The reference primitive set (velocity classes low / high).
@@ -415,7 +415,7 @@ def advantage_curve(specs: Sequence[ProblemSpec | Scenario],
     workers never disturb a measurement)."""
     tasks = [Task(f"{i:03d} {_label(s)}", point_counts, (s, assumptions))
              for i, s in enumerate(specs)]
-    own = engine or TaskEngine()
+    own = engine or TaskEngine(EngineOptions(workers=1))
     try:
         counts = own.run(tasks, COUNTS_CODEC)
     finally:

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..noise.spec import DEFAULT_P1_RATIO, NoiseSpec
 from ..noise.stats import CONFIDENCE, z_value
-from ..tasks import Codec, Task, TaskEngine
+from ..tasks import Codec, EngineOptions, Task, TaskEngine
 from .noise_sweep import (
     Baseline,
     NoiseSweep,
@@ -258,7 +258,7 @@ def run_report(sweep: NoiseSweep, p2_values: Sequence[float], devices: Sequence[
     base = NoiseSpec(readout=readout)
     setup: SweepSetup = sweep.setup
     memo: dict[str, NoisyPoint] = {}
-    own = engine or TaskEngine()
+    own = engine or TaskEngine(EngineOptions(workers=1))
 
     def spec_of(p2: float) -> NoiseSpec:
         return base.with_p2(p2, p1_ratio)
