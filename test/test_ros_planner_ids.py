@@ -61,6 +61,14 @@ def _last_id(c) -> int:
     return max((d["request_id"] for d in _docs(c)), default=0)
 
 
+def _what_ran(status: dict) -> str:
+    """The fields that say what a plan ran, for an assertion's message."""
+    keys = ("request_id", "planner", "planner_id", "backend", "backend_requested", "segments",
+            "grover_searches", "oracle_calls", "circuit_qubits", "fallbacks", "warnings",
+            "replans", "num_poses", "path_start", "path_end", "time")
+    return json.dumps({k: status.get(k) for k in keys})
+
+
 def _plan(c, planner_id: str, named: str | None = None):
     n = _last_id(c)
     status, result = c.action_result(c.send_action_goal(*xy(GOAL), planner_id=planner_id))
@@ -81,7 +89,8 @@ def test_both_planner_ids_plan_the_same_request_and_say_what_ran(node):
         assert cells[0] == START and cells[-1] == GOAL
         assert all(cell is not None for cell in cells)
     assert g["planner"] == "grover-segments" and g["planner_id"] == "GridBased"
-    assert g["oracle_calls"] > 0 and g["circuit_qubits"] > 0 and g["backend"] != "classical"
+    assert g["oracle_calls"] > 0 and g["circuit_qubits"] > 0 and g["backend"] != "classical", \
+        _what_ran(g)
     assert a["planner"] == "lattice-astar" and a["planner_id"] == "LatticeAStar"
     assert a["backend"] == "classical" and a["backend_requested"] is None
     assert a["policy"] is None and a["circuit_qubits"] is None and a["qubits"] is None
@@ -173,7 +182,7 @@ def test_nav2_mode_with_both_plugins(tmp_path_factory, tmp_path):
         h.restore()
         _, g = _plan(c, "GridBased")
         _, a = _plan(c, "LatticeAStar")
-        assert g["planner"] == "grover-segments" and g["oracle_calls"] > 0, g
+        assert g["planner"] == "grover-segments" and g["oracle_calls"] > 0, _what_ran(g)
         assert a["planner"] == "lattice-astar" and a["backend"] == "classical"
         status, result = c.action_result(c.send_action_goal(*xy(GOAL), planner_id=""))
         assert status == GoalStatus.STATUS_ABORTED
