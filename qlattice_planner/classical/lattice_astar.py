@@ -25,6 +25,7 @@ tests check against the exact lattice Dijkstra.
 
 from __future__ import annotations
 
+import gc
 import heapq
 import math
 import time
@@ -52,7 +53,7 @@ class LatticePath:
     expansions : int
     stopped : str
         Why the search stopped without a path ("" when it found one or proved
-        there is none): ``max_expansions`` or ``should_stop``.
+        there is none): ``max_expansions``, ``should_stop`` or ``deadline``.
     time_s : float
     """
 
@@ -199,11 +200,21 @@ def euclidean_to_goal(goal_cells: np.ndarray) -> np.ndarray:
     return np.asarray(distance_transform_edt(~goal_cells), dtype=np.float64)
 
 
+#: Expansions between two polls of ``should_stop`` and the deadline (a few milliseconds).
+STOP_POLL_EXPANSIONS = 200
+#: Seconds to free the search's bookkeeping, per state reached (its cost entry, parent
+#: and heap tuples): 0.5-0.6 us measured on the shared 2-core machine at load 3, with
+#: margin for a saturated core. A search with a deadline stops this long before it,
+#: so that the answer, freed memory included, comes within the deadline.
+FREE_S_PER_STATE = 1.2e-6
+
+
 def lattice_astar(occupied: np.ndarray | SuccessorTable, primitives: PrimitiveSet | None,
                   start: Configuration, goal_configs: np.ndarray, *,
                   heuristic: np.ndarray | None = None, cell_cost: np.ndarray | None = None,
                   cost_weight: float = 0.0, max_expansions: int = 5_000_000,
-                  should_stop: Callable[[], bool] | None = None) -> LatticePath:
+                  should_stop: Callable[[], bool] | None = None,
+                  deadline: float | None = None) -> LatticePath:
     """Cheapest primitive sequence from ``start`` into ``goal_configs`` (classes, h, w).
 
     Parameters
@@ -215,7 +226,13 @@ def lattice_astar(occupied: np.ndarray | SuccessorTable, primitives: PrimitiveSe
         A lower bound of the cost-to-go in cells (scaled by the caller); the
         Euclidean distance to the goal is used where it is larger.
     should_stop : callable, optional
-        Polled every 1000 expansions (timeouts, cancels).
+        Polled before and after the heuristic is built and every
+        :data:`STOP_POLL_EXPANSIONS` expansions (timeouts, cancels): a stop answers
+        within a fraction of a second, however large the grid.
+    deadline : float, optional
+        ``time.perf_counter()`` by which the answer must be back: polled like
+        ``should_stop``, counting the time to free what the search holds
+        (:data:`FREE_S_PER_STATE`); ``stopped == "deadline"`` then.
     """
     t0 = time.perf_counter()
     table = occupied if isinstance(occupied, SuccessorTable) else \
@@ -224,6 +241,9 @@ def lattice_astar(occupied: np.ndarray | SuccessorTable, primitives: PrimitiveSe
     goal_cells = np.asarray(goal_configs.any(axis=0), dtype=bool)
     if not goal_cells.any() or table.free[table.index(start.x, start.y)] == 0:
         return LatticePath(False, math.inf, time_s=time.perf_counter() - t0)
+    early = _stop_reason(should_stop, deadline, 0)
+    if early:
+        return LatticePath(False, math.inf, stopped=early, time_s=time.perf_counter() - t0)
     ratio = cost_per_cell(table.primitives)
     lower = euclidean_to_goal(goal_cells)
     if heuristic is not None:
@@ -234,11 +254,33 @@ def lattice_astar(occupied: np.ndarray | SuccessorTable, primitives: PrimitiveSe
     n_cells = len(h_flat)
     goals = {c * n_cells + table.index(int(x), int(y))
              for c, y, x in zip(*np.nonzero(goal_configs))}
-    return _search(table, start, goals, h_flat, n_cells, max_expansions, should_stop, t0)
+    early = _stop_reason(should_stop, deadline, 0)
+    if early:
+        return LatticePath(False, math.inf, stopped=early, time_s=time.perf_counter() - t0)
+    # the open list and the cost dict hold only tuples of numbers (no reference cycles):
+    # the cyclic collector's full passes over them are pure pauses, so it rests meanwhile
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        return _search(table, start, goals, h_flat, n_cells, max_expansions,
+                       lambda held: _stop_reason(should_stop, deadline, held), t0)
+    finally:
+        if collecting:
+            gc.enable()
+
+
+def _stop_reason(should_stop: Callable[[], bool] | None, deadline: float | None,
+                 held: int) -> str:
+    """Why to stop now ("" to go on), holding ``held`` states."""
+    if should_stop is not None and should_stop():
+        return "should_stop"
+    if deadline is not None and time.perf_counter() + held * FREE_S_PER_STATE > deadline:
+        return "deadline"
+    return ""
 
 
 def _search(table: SuccessorTable, start: Configuration, goals: set[int], h_flat: list[float],
-            n_cells: int, max_expansions: int, should_stop: Callable[[], bool] | None,
+            n_cells: int, max_expansions: int, stop: Callable[[int], str],
             t0: float) -> LatticePath:
     s0 = start.c * n_cells + table.index(start.x, start.y)
     best = {s0: 0.0}
@@ -259,9 +301,10 @@ def _search(table: SuccessorTable, start: Configuration, goals: set[int], h_flat
         if expansions > max_expansions:
             stopped = "max_expansions"
             break
-        if should_stop is not None and expansions % 1000 == 0 and should_stop():
-            stopped = "should_stop"
-            break
+        if expansions % STOP_POLL_EXPANSIONS == 0:
+            stopped = stop(len(best))
+            if stopped:
+                break
         c, i = divmod(s, n_cells)
         for off, c2, cost, prim, cells in moves[c][valid[c][i]]:
             if costs is not None:

@@ -74,7 +74,12 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
 
     h0 = float(h[sy, sx])
     found = None
-    if not math.isfinite(h0):
+    if should_stop():   # the cost-to-go took the time (a detour, a loaded machine)
+        canceled = should_cancel is not None and should_cancel()
+        status = MapPlanStatus.CANCELED if canceled else MapPlanStatus.TIMEOUT
+        message = ("request canceled" if canceled else
+                   f"planning exceeded {options.timeout_s:g} s (in the grid cost-to-go)")
+    elif not math.isfinite(h0):
         status, message = (MapPlanStatus.NO_VALID_PATH,
                            "the goal region is not connected to the start on the inflated "
                            "lattice grid")
@@ -83,11 +88,12 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
         # beyond the Dijkstra's limit h is at least the limit: still a lower bound
         found = lattice_astar(table, None, Configuration(sx, sy, c0),
                               region.configurations(len(prims.classes)),
-                              heuristic=np.minimum(h, limit), should_stop=should_stop)
+                              heuristic=np.minimum(h, limit), should_stop=should_cancel,
+                              deadline=deadline)
         if found.found:
             message = f"goal region reached: {len(found.steps)} primitives, cost " \
                       f"{found.cost:.3f} cells, {found.expansions} expansions"
-        elif found.stopped == "should_stop":
+        elif found.stopped in ("should_stop", "deadline"):
             canceled = should_cancel is not None and should_cancel()
             status = MapPlanStatus.CANCELED if canceled else MapPlanStatus.TIMEOUT
             message = ("request canceled" if canceled else

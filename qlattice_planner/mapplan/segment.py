@@ -242,11 +242,29 @@ def _emulator(win: Window, scen: Scenario, config: PlannerConfig) -> Backend | N
     return backend
 
 
-def _prefixes(scen: Scenario, traj: Trajectory):
-    """Every non-empty prefix of a trajectory, shortest first, costed by the scenario
-    (its tables' traversal costs included, as in every other comparison)."""
-    for j in range(1, len(traj.codes) + 1):
-        yield scen.follow(traj.codes[:j])
+def _goal_prefixes(scen: Scenario, traj: Trajectory) -> list[Trajectory]:
+    """The non-empty prefixes of a (followed, so valid) trajectory that end in the goal
+    set, shortest first, costed as :meth:`Scenario.follow` costs them (its tables'
+    traversal costs included, as in every other comparison). A prefix of a valid
+    sequence is valid, so it is cut from ``traj`` instead of followed again; with
+    moving obstacles (timed steps) each prefix is followed."""
+    confs = traj.configurations
+    ends = [j for j in range(1, len(confs)) if scen.goal_mask[scen.lattice.index(confs[j])]]
+    if not ends:
+        return []
+    if scen.moving_obstacles:
+        out = [scen.follow(traj.codes[:j]) for j in ends]
+        return [t for t in out if t is not None]
+    tables = scen.__dict__.get("static_tables")
+    steps = ([float(tables.cost[code, scen.lattice.index(conf)])
+              for code, conf in zip(traj.codes, confs[:-1])] if tables is not None
+             else [p.cost for p in traj.primitives])
+    totals, run = [], 0.0
+    for step in steps:        # the sums in the order follow() adds them
+        run += step
+        totals.append(run)
+    return [Trajectory(traj.codes[:j], traj.primitives[:j], confs[:j + 1], totals[j - 1])
+            for j in ends]
 
 
 #: A progress set's executed sequence may exceed the set's excess bound by this (cells)
@@ -275,8 +293,7 @@ def _best(scen: Scenario, result: PlanResult, value: Callable[[Configuration], f
         traj = scen.follow(sample.codes)
         if traj is None:  # a valid sample always decodes
             continue
-        ends_in_goal = [p for p in _prefixes(scen, traj)
-                        if scen.goal_mask[scen.lattice.index(p.configurations[-1])]]
+        ends_in_goal = _goal_prefixes(scen, traj)
         for cand in ends_in_goal or [traj]:
             end = value(cand.configurations[-1])
             cands.append((revisits(cand) if revisits is not None else 0, cand.cost + end, end,

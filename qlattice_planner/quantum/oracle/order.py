@@ -49,7 +49,9 @@ def feasible_orders(word: np.ndarray, target: np.ndarray, max_orders: int,
         return bits
 
     def collides(mask: int) -> bool:
-        return np.unique(word ^ (diff & mask)).size != size
+        # sorted, equal neighbours: several times faster than np.unique on these sizes
+        moved = np.sort(word ^ (diff & mask))
+        return bool((moved[1:] == moved[:-1]).any())
 
     found = _order_search(changing, bits, lowest_first, collides, distinct, max_orders,
                           check_budget)
@@ -134,6 +136,12 @@ def _collision_constraints(word: np.ndarray, target: np.ndarray,
         keep = upper & ((low & high) == 0) & ((low & ~changing) == 0)
         lows.append(low[keep])
         highs.append(high[keep])
-    pairs = np.unique(np.stack([np.concatenate(lows), np.concatenate(highs)], axis=1), axis=0)
-    return pairs[:, 0], pairs[:, 1]
+    # distinct (low, high) pairs: one int64 key each (both fit in 31 bits) is far cheaper
+    # than np.unique over rows
+    low_all, high_all = np.concatenate(lows), np.concatenate(highs)
+    if low_all.size and max(int(low_all.max()), int(high_all.max())) >= 1 << 31:
+        pairs = np.unique(np.stack([low_all, high_all], axis=1), axis=0)
+        return pairs[:, 0], pairs[:, 1]
+    key = np.unique((low_all << 32) | high_all)
+    return key >> 32, key & 0xFFFFFFFF
 

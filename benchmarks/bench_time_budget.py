@@ -1,0 +1,223 @@
+#!/usr/bin/env python3
+"""Nav2's time budget side by side: checkouts of the planner on the same Nav2-map pairs.
+
+    python benchmarks/bench_time_budget.py --trees /work/main,. [--longest 30]
+        [--maps 100by100_10,100by100_15,100by100_20] [--busy-core] [--astar]
+        [--results out/time_budget.jsonl]
+
+The pairs are those of ``bench_nav2_protocol`` (Nav2's ``metrics.py`` protocol
+on Nav2's global costmap, 100 per map); ``--longest N`` keeps the N pairs with
+the longest straight-line distance over the maps. Every checkout in
+``--trees`` gets one worker process (its own ``.venv/bin/python`` when it has
+one, so each runs its own code), kept for the whole run, and the workers plan
+each pair in turn, the order alternating from pair to pair, so that the load of
+the shared machine falls on all of them alike. Each request runs with the
+default ``planning_timeout`` (5 s) as the node would. With ``--astar`` the
+first checkout's lattice A* plans the pair too (the length reference, and its
+own time). ``--busy-core`` keeps one core busy meanwhile. The table gives,
+per checkout: pairs reached, reached within the timeout, median, 90th
+percentile and maximum time, the maximum overrun of the timeout, and length
+against the A*.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import multiprocessing
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+WORKER = r"""
+import json, math, sys
+from dataclasses import replace
+sys.path.insert(0, sys.argv[1])
+sys.path.insert(0, sys.argv[1] + "/benchmarks")
+import bench_nav2_protocol as B
+from qlattice_planner.maps import load_map_yaml
+from qlattice_planner.mapplan import MapPlanError, Pose2D, plan_on_map
+from qlattice_planner.mapplan.astar import plan_astar_on_map
+maps = {}
+def setup(name):
+    if name not in maps:
+        md = load_map_yaml(B.SHARED / "nav2" / "planner_benchmarking" / f"{name}.yaml")
+        cost = B.nav2_costmap(md)
+        grid, opts, _ = B.setup(B.costmap_map(md, cost), True)
+        pairs, _ = B.nav2_pairs(cost, md.resolution_m, 100,
+                                lambda x, y, g=grid: B._usable(g, x, y))
+        maps[name] = (grid, opts, pairs)
+    return maps[name]
+print(json.dumps({"ready": True}), flush=True)
+for line in sys.stdin:
+    job = json.loads(line)
+    grid, opts, pairs = setup(job["map"])
+    if job.get("warm"):
+        print(json.dumps({"pairs": [[list(s), list(g)] for s, g in pairs]}), flush=True)
+        continue
+    s, g = pairs[job["pair"]]
+    fn = plan_astar_on_map if job["planner"] == "astar" else plan_on_map
+    try:
+        r = fn(grid, Pose2D(*s), Pose2D(*g), replace(opts, timeout_s=job["timeout"]))
+        row = {"reached": bool(r.reached), "status": r.status.value, "length_m": r.length_m,
+               "time_s": r.planning_time_s, "segments": len(r.segments),
+               "oracle_calls": r.accounting.oracle_calls if r.segments else 0,
+               "loops": B.loops(r.path) if r.reached else 0,
+               "emulated": sorted({x.accounting.fidelity for q in r.segments for x in q.runs})}
+    except MapPlanError as exc:
+        row = {"reached": False, "status": exc.code.name, "time_s": math.nan}
+    print(json.dumps(row), flush=True)
+"""
+
+
+def _burn() -> None:  # pragma: no cover - a busy core
+    while True:
+        pass
+
+
+class Worker:
+    """One checkout's planning process."""
+
+    def __init__(self, tree: Path) -> None:
+        python = tree / ".venv" / "bin" / "python"
+        self.tree = tree
+        self.proc = subprocess.Popen([str(python if python.is_file() else sys.executable), "-c",
+                                      WORKER, str(tree)], stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, text=True)
+        self.ask_line()
+
+    def ask_line(self, job: dict | None = None) -> dict:
+        assert self.proc.stdin is not None and self.proc.stdout is not None
+        if job is not None:
+            self.proc.stdin.write(json.dumps(job) + "\n")
+            self.proc.stdin.flush()
+        line = self.proc.stdout.readline()
+        if not line:
+            raise RuntimeError(f"the worker of {self.tree} ended")
+        return json.loads(line)
+
+    def close(self) -> None:
+        if self.proc.stdin is not None:
+            self.proc.stdin.close()
+        self.proc.wait(timeout=30)
+
+
+def choose_pairs(worker: Worker, maps: list[str], longest: int) -> list[tuple[str, int, float]]:
+    """(map, pair, distance m) of every pair, or the ``longest`` ones over all maps."""
+    out = []
+    for name in maps:
+        pairs = worker.ask_line({"map": name, "warm": True})["pairs"]
+        out += [(name, k, math.dist(s[:2], g[:2])) for k, (s, g) in enumerate(pairs)]
+    if longest:
+        out = sorted(out, key=lambda p: -p[2])[:longest]
+    return out
+
+
+def run(args) -> list[dict]:
+    trees = [Path(t).resolve() for t in args.trees.split(",") if t]
+    maps = [m for m in args.maps.split(",") if m]
+    rows: list[dict] = []
+    burner = None
+    if args.busy_core:
+        burner = multiprocessing.Process(target=_burn, daemon=True)
+        burner.start()
+    workers = [Worker(t) for t in trees]
+    try:
+        pairs = choose_pairs(workers[0], maps, args.longest)
+        for w in workers[1:]:
+            choose_pairs(w, maps, 0)          # every worker loads the maps before timing
+        out = Path(args.results)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        with out.open("a") as fh:
+            for n, (name, k, dist) in enumerate(pairs):
+                order = list(range(len(workers)))
+                if n % 2:
+                    order.reverse()
+                jobs = [(i, "grover") for i in order]
+                if args.astar:
+                    jobs.append((0, "astar"))
+                for i, planner in jobs:
+                    row = workers[i].ask_line({"map": name, "pair": k, "planner": planner,
+                                               "timeout": args.timeout})
+                    row.update(tree=str(trees[i]), planner=planner, map=name, pair=k,
+                               distance_m=dist, load_1min=os.getloadavg()[0],
+                               busy_core=bool(args.busy_core))
+                    rows.append(row)
+                    fh.write(json.dumps(row) + "\n")
+                    fh.flush()
+                    print(f"{name} #{k} {dist:.0f} m {trees[i].name} {planner}: {row['status']} "
+                          f"{row['time_s']:.2f} s (load {row['load_1min']:.1f})", flush=True)
+    finally:
+        for w in workers:
+            w.close()
+        if burner is not None:
+            burner.terminate()
+    return rows
+
+
+def _pct(values: list[float], q: float) -> float:
+    values = sorted(v for v in values if math.isfinite(v))
+    if not values:
+        return math.nan
+    return values[min(len(values) - 1, int(math.ceil(q * len(values))) - 1)]
+
+
+def report(rows: list[dict], timeout: float) -> str:
+    astar = {(r["map"], r["pair"]): r for r in rows if r["planner"] == "astar"}
+    lines = ["| checkout | planner | pairs | reached | within timeout | median s | p90 s | "
+             "max s | max overrun s | length / A* median | worst | loops | load 1 min |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    keys = sorted({(r["tree"], r["planner"]) for r in rows}, key=lambda k: (k[1], k[0]))
+    for tree, planner in keys:
+        rs = [r for r in rows if r["tree"] == tree and r["planner"] == planner]
+        ok = [r for r in rs if r["reached"]]
+        times = [r["time_s"] for r in rs]
+        within = sum(r["reached"] and r["time_s"] <= timeout for r in rs)
+        over = max((t - timeout for t in times if math.isfinite(t)), default=math.nan)
+        ratios = [r["length_m"] / astar[(r["map"], r["pair"])]["length_m"] for r in ok
+                  if planner != "astar" and astar.get((r["map"], r["pair"]), {}).get("reached")]
+        loads = [r["load_1min"] for r in rs]
+        lines.append(
+            f"| {Path(tree).name} | {planner} | {len(rs)} | {len(ok)} | {within} | "
+            f"{statistics.median(times):.2f} | {_pct(times, 0.9):.2f} | {max(times):.2f} | "
+            f"{max(over, 0.0):.2f} | "
+            f"{statistics.median(ratios) if ratios else math.nan:.3f} | "
+            f"{max(ratios) if ratios else math.nan:.3f} | "
+            f"{sum(r.get('loops', 0) > 0 for r in ok)} | {min(loads):.1f}-{max(loads):.1f} |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--trees", default=str(ROOT), help="checkouts, comma-separated")
+    ap.add_argument("--maps", default="100by100_10,100by100_15,100by100_20")
+    ap.add_argument("--longest", type=int, default=30, help="the N longest pairs (0: all)")
+    ap.add_argument("--timeout", type=float, default=None,
+                    help="planning timeout per pair (default: planning_timeout of planner.yaml)")
+    ap.add_argument("--busy-core", action="store_true", help="keep one core busy meanwhile")
+    ap.add_argument("--astar", action="store_true", help="the first checkout's lattice A* too")
+    ap.add_argument("--results", default=str(ROOT / "out" / "time_budget.jsonl"))
+    args = ap.parse_args(argv)
+    if args.timeout is None:
+        sys.path.insert(0, str(ROOT))
+        from qlattice_planner.params import default
+        args.timeout = float(default("planning_timeout"))
+    if not (Path(os.environ.get("QLATTICE_SHARED_DATA", ROOT.parent / "shared" / "data"))
+            / "nav2" / "planner_benchmarking").is_dir():
+        print("skipped: ../shared/data/nav2/planner_benchmarking absent")
+        return 0
+    t0 = time.perf_counter()
+    rows = run(args)
+    print(f"run: {time.perf_counter() - t0:.0f} s, busy core: {bool(args.busy_core)}")
+    print(report(rows, args.timeout))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
