@@ -156,3 +156,33 @@ def test_astar_map_plan_with_a_spent_budget_answers_timeout(smoothers):
     assert r.status is MapPlanStatus.TIMEOUT and not r.reached
     assert r.message.startswith("planning exceeded")
     assert math.isfinite(r.planning_time_s)
+
+
+# ------------------------------------------------------------------ the kept pass manager
+
+@pytest.mark.aer
+def test_kept_pass_manager_gives_what_transpile_gives():
+    """plain_block's kept pass manager against a fresh ``transpile`` call, on the paper's
+    scenarios and on two windows of a map segment: the same circuit."""
+    from qiskit import transpile
+
+    from qlattice_planner.backends.aer import _simulator, aer_options
+    from qlattice_planner.mapplan.segment import make_window
+    from qlattice_planner.quantum.grover import grover_iteration, plain_block
+    from qlattice_planner.quantum.oracle import build_oracle
+    scens = [load_scenario(config_dir() / "scenarios" / n) for n in ("paper.yaml",
+                                                                    "paper_depth2.yaml")]
+    grid = map_to_occupied(load_map_yaml(DATA / "maps" / "lse_arena" / "lse_arena.yaml"), 0.1)
+    prims = load_primitive_file(DIFF)
+    table = successor_table(grid, prims)
+    free = np.argwhere(~grid.occupied)
+    for y, x in (free[len(free) // 3], free[2 * len(free) // 3]):
+        win = make_window(grid, prims, Configuration(int(x), int(y), 3), 2, 0.0, "w", table)
+        scens.append(win.scenario)
+    for scen in scens:
+        oracle = build_oracle(scen)
+        sim = _simulator(**aer_options("statevector", oracle.num_qubits, "CPU"))
+        want = transpile(grover_iteration(oracle, native=True), sim, optimization_level=1,
+                         seed_transpiler=0, qubits_initially_zero=False)
+        for _ in range(2):   # built, then kept
+            assert plain_block(oracle, sim).body == want

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Collection
 from dataclasses import dataclass
+from typing import Any
 
 from qiskit import ClassicalRegister, QuantumCircuit, transpile
 from qiskit.circuit.library import MCXGate
@@ -121,14 +122,37 @@ class IterationBlock:
         return self.body.num_qubits
 
 
+#: Preset pass managers (optimization level 1, seed 0, ``qubits_initially_zero=False``)
+#: per noiseless simulator configuration. Building one reads the simulator's whole target,
+#: most of what a ``transpile`` call costs (~0.05-0.3 s per segment, 1 s and more the first
+#: time); running a kept one gives the same circuit (test_time_budget checks it).
+_PASS_MANAGERS: dict[str, Any] = {}
+
+
+def _pass_manager(simulator) -> Any:
+    """What ``transpile(body, simulator, optimization_level=1, seed_transpiler=0,
+    qubits_initially_zero=False)`` runs, kept per simulator configuration (not with a
+    noise model, whose target it would have to compare)."""
+    from qiskit.transpiler import generate_preset_pass_manager
+    options = simulator.options
+    key = (None if getattr(options, "noise_model", None) is not None
+           else f"{type(simulator).__name__}:{options!r}")
+    pm = _PASS_MANAGERS.get(key) if key is not None else None
+    if pm is None:
+        pm = generate_preset_pass_manager(1, backend=simulator, seed_transpiler=0,
+                                          qubits_initially_zero=False)
+        if key is not None:
+            _PASS_MANAGERS[key] = pm
+    return pm
+
+
 def plain_block(oracle: Oracle, simulator=None) -> IterationBlock:
     """The iteration on the oracle's own qubit order; transpiled once against
     ``simulator`` when given (``qubits_initially_zero=False``: transpiled on its
     own, synthesis must not take the |-> qubit or any other for a clean ancilla)."""
     body = grover_iteration(oracle, native=simulator is not None)
     if simulator is not None:
-        body = transpile(body, simulator, optimization_level=1, seed_transpiler=0,
-                         qubits_initially_zero=False)
+        body = _pass_manager(simulator).run(body)
         if body.layout is not None and body.layout.final_index_layout() != list(
                 range(body.num_qubits)):
             raise RuntimeError("transpiling the Grover iteration moved qubits")
