@@ -34,7 +34,10 @@ the same rule (seeded per map and band).
 Every planned pair is appended to ``--results`` (JSON lines), so an
 interrupted run resumes where it stopped, and ``--report`` prints the tables
 from what was recorded. With ``--busy-core`` a second process keeps one core
-busy for the whole run (the 2-core machine under load).
+busy for the whole run (the 2-core machine under load). Before the first pair
+the process warms up as the node's planning processes do (``server.process``:
+a tiny plan on aer-statevector and on ideal), so that no pair pays the one-time
+import of Qiskit's transpiler plugins (~1.4 s) that the node pays at start.
 """
 
 from __future__ import annotations
@@ -338,6 +341,8 @@ def run(args) -> None:
     done = load_results(out)
     baseline: list[dict] = []
     burner = None
+    from qlattice_planner.server.process import _warm_up
+    _warm_up()   # as the node's planning process before its first job (Qiskit's plugins)
     if args.busy_core:
         burner = multiprocessing.Process(target=_burn, daemon=True)
         burner.start()

@@ -14,7 +14,10 @@ each pair in turn, the order alternating from pair to pair, so that the load of
 the shared machine falls on all of them alike. Each request runs with the
 default ``planning_timeout`` (5 s) as the node would. With ``--astar`` the
 first checkout's lattice A* plans the pair too (the length reference, and its
-own time). ``--busy-core`` keeps one core busy meanwhile. The table gives,
+own time). Each worker first warms up as the node's planning processes do
+(``server.process``: a tiny plan on aer-statevector and on ideal, so the first
+pair does not pay Qiskit's transpiler plugins, ~1.4 s once per process).
+``--busy-core`` keeps one core busy meanwhile. The table gives,
 per checkout: pairs reached, reached within the timeout, median, 90th
 percentile and maximum time, the maximum overrun of the timeout, and length
 against the A*.
@@ -44,6 +47,11 @@ import bench_nav2_protocol as B
 from qlattice_planner.maps import load_map_yaml
 from qlattice_planner.mapplan import MapPlanError, Pose2D, plan_on_map
 from qlattice_planner.mapplan.astar import plan_astar_on_map
+try:   # warm up as the node's planning process does before its first job
+    from qlattice_planner.server.process import _warm_up
+    _warm_up()
+except ImportError:
+    pass
 maps = {}
 def setup(name):
     if name not in maps:
