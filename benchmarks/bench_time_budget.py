@@ -12,15 +12,15 @@ the longest straight-line distance over the maps. Every checkout in
 one, so each runs its own code), kept for the whole run, and the workers plan
 each pair in turn, the order alternating from pair to pair, so that the load of
 the shared machine falls on all of them alike. Each request runs with the
-default ``planning_timeout`` (5 s) as the node would. With ``--astar`` the
-first checkout's lattice A* plans the pair too (the length reference, and its
-own time). Each worker first warms up as the node's planning processes do
-(``server.process``: a tiny plan on aer-statevector and on ideal, so the first
-pair does not pay Qiskit's transpiler plugins, ~1.4 s once per process).
-``--busy-core`` keeps one core busy meanwhile. The table gives,
-per checkout: pairs reached, reached within the timeout, median, 90th
-percentile and maximum time, the maximum overrun of the timeout, and length
-against the A*.
+default ``planning_timeout`` (5 s) as the node would. With ``--astar`` each
+checkout's lattice A* plans the pair too (its time and overrun; the first
+checkout's A* is the length reference). Each worker first warms up as the
+node's planning processes do (``server.process``: a tiny plan on
+aer-statevector and on ideal, so the first pair does not pay Qiskit's
+transpiler plugins, ~1.4 s once per process). ``--busy-core`` keeps one core
+busy meanwhile. The table gives, per checkout and planner: pairs reached,
+reached within the timeout, median, 90th percentile and maximum time, the
+largest overrun of the timeout, and length against the A*.
 """
 
 from __future__ import annotations
@@ -149,7 +149,7 @@ def run(args) -> list[dict]:
                     order.reverse()
                 jobs = [(i, "grover") for i in order]
                 if args.astar:
-                    jobs.append((0, "astar"))
+                    jobs += [(i, "astar") for i in order]
                 for i, planner in jobs:
                     row = workers[i].ask_line({"map": name, "pair": k, "planner": planner,
                                                "timeout": args.timeout})
@@ -177,7 +177,9 @@ def _pct(values: list[float], q: float) -> float:
 
 
 def report(rows: list[dict], timeout: float) -> str:
-    astar = {(r["map"], r["pair"]): r for r in rows if r["planner"] == "astar"}
+    first = rows[0]["tree"] if rows else ""
+    astar = {(r["map"], r["pair"]): r for r in rows
+             if r["planner"] == "astar" and r["tree"] == first}
     lines = ["| checkout | planner | pairs | reached | within timeout | median s | p90 s | "
              "max s | max overrun s | length / A* median | worst | loops | load 1 min |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -209,7 +211,7 @@ def main(argv=None) -> int:
     ap.add_argument("--timeout", type=float, default=None,
                     help="planning timeout per pair (default: planning_timeout of planner.yaml)")
     ap.add_argument("--busy-core", action="store_true", help="keep one core busy meanwhile")
-    ap.add_argument("--astar", action="store_true", help="the first checkout's lattice A* too")
+    ap.add_argument("--astar", action="store_true", help="each checkout's lattice A* too")
     ap.add_argument("--results", default=str(ROOT / "out" / "time_budget.jsonl"))
     args = ap.parse_args(argv)
     if args.timeout is None:

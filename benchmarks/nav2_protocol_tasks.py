@@ -103,7 +103,7 @@ def prepared(yaml: str, costmap: bool) -> tuple[Any, Any, Any, Any]:
     process up as the node's planning processes are before their first job."""
     key = (yaml, costmap)
     if not _WARM:   # as the node's planning process before its first job: no pair pays
-        from qlattice_planner.server.process import _warm_up   # Qiskit's plugins (~1.4 s)
+        from qlattice_planner.server.process import _warm_up  # Qiskit's plugins (~1.4 s)
         _warm_up()
         _WARM.append(True)
     if key not in _PREPARED:

@@ -12,7 +12,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from qlattice_planner.classical.lattice_astar import FREE_S_PER_STATE, _stop_reason, lattice_astar
+from qlattice_planner.classical.lattice_astar import (
+    FREE_S_PER_STATE,
+    FREE_SHARE,
+    _stop_reason,
+    lattice_astar,
+)
 from qlattice_planner.lattice import Configuration, LatticeTables
 from qlattice_planner.mapplan import MapPlanOptions, MapPlanStatus, Pose2D
 from qlattice_planner.mapplan.astar import plan_astar_on_map
@@ -120,6 +125,8 @@ def test_stop_reason_counts_the_time_to_free_the_search():
     held = int(3600 / FREE_S_PER_STATE) + 1          # an hour to free: stop now
     assert _stop_reason(None, now + 3600, held) == "deadline"
     assert _stop_reason(lambda: True, now + 3600, 0) == "should_stop"
+    assert _stop_reason(None, now + 3600, 0, 7200.0 / FREE_SHARE) == "deadline"  # loaded
+    assert _stop_reason(None, now + 3600, 0, 1.0) == ""
 
 
 @pytest.fixture(scope="module")
@@ -186,3 +193,26 @@ def test_kept_pass_manager_gives_what_transpile_gives():
                          seed_transpiler=0, qubits_initially_zero=False)
         for _ in range(2):   # built, then kept
             assert plain_block(oracle, sim).body == want
+
+
+# ------------------------------------------------------------------ per-grid caches
+
+def test_per_grid_tables_are_kept_for_primitives_sent_again(smoothers):
+    """A planning process receives the primitives pickled with every job: the successor
+    table and the lattice graph built for an equal set are reused, not rebuilt."""
+    import pickle
+
+    from qlattice_planner.mapplan import costtogo
+    from qlattice_planner.mapplan.costtogo import grid_lattice_cost_to_go
+    prims = load_primitive_file(DIFF)
+    again = pickle.loads(pickle.dumps(prims))
+    assert again is not prims and again == prims
+    assert successor_table(smoothers, again) is successor_table(smoothers, prims)
+    goals = np.zeros((len(prims.classes), smoothers.height, smoothers.width), dtype=bool)
+    free = np.argwhere(~smoothers.occupied)
+    goals[:, free[0][0], free[0][1]] = True
+    first = grid_lattice_cost_to_go(smoothers.occupied, prims, None, 0.0, goals)
+    graphs = {k: id(v[1]) for k, v in costtogo._GRAPHS.items() if k[0] == "lattice"}
+    second = grid_lattice_cost_to_go(smoothers.occupied, again, None, 0.0, goals)
+    assert np.array_equal(first, second)
+    assert {k: id(v[1]) for k, v in costtogo._GRAPHS.items() if k[0] == "lattice"} == graphs

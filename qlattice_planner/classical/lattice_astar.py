@@ -203,10 +203,14 @@ def euclidean_to_goal(goal_cells: np.ndarray) -> np.ndarray:
 #: Expansions between two polls of ``should_stop`` and the deadline (a few milliseconds).
 STOP_POLL_EXPANSIONS = 200
 #: Seconds to free the search's bookkeeping, per state reached (its cost entry, parent
-#: and heap tuples): 0.5-0.6 us measured on the shared 2-core machine at load 3, with
-#: margin for a saturated core. A search with a deadline stops this long before it,
-#: so that the answer, freed memory included, comes within the deadline.
+#: and heap tuples): 0.2-0.6 us measured on the shared 2-core machine at load 3-5, with
+#: margin. A loaded machine slows freeing as much as searching, and freeing took
+#: 4-9 % of the search time so far: the margin is the larger of the two estimates,
+#: FREE_S_PER_STATE per state and FREE_SHARE of the search time. A search with a
+#: deadline stops that long before it, so that the answer, freed memory included,
+#: comes within the deadline.
 FREE_S_PER_STATE = 1.2e-6
+FREE_SHARE = 0.15
 
 
 def lattice_astar(occupied: np.ndarray | SuccessorTable, primitives: PrimitiveSet | None,
@@ -263,25 +267,30 @@ def lattice_astar(occupied: np.ndarray | SuccessorTable, primitives: PrimitiveSe
     gc.disable()
     try:
         return _search(table, start, goals, h_flat, n_cells, max_expansions,
-                       lambda held: _stop_reason(should_stop, deadline, held), t0)
+                       lambda held, searched_s: _stop_reason(should_stop, deadline, held,
+                                                             searched_s), t0)
     finally:
         if collecting:
             gc.enable()
 
 
 def _stop_reason(should_stop: Callable[[], bool] | None, deadline: float | None,
-                 held: int) -> str:
-    """Why to stop now ("" to go on), holding ``held`` states."""
+                 held: int, searched_s: float = 0.0) -> str:
+    """Why to stop now ("" to go on), holding ``held`` states after ``searched_s`` of
+    search (the time to free them counts, :data:`FREE_S_PER_STATE`)."""
     if should_stop is not None and should_stop():
         return "should_stop"
-    if deadline is not None and time.perf_counter() + held * FREE_S_PER_STATE > deadline:
-        return "deadline"
+    if deadline is not None:
+        freeing = max(held * FREE_S_PER_STATE, FREE_SHARE * searched_s)
+        if time.perf_counter() + freeing > deadline:
+            return "deadline"
     return ""
 
 
 def _search(table: SuccessorTable, start: Configuration, goals: set[int], h_flat: list[float],
-            n_cells: int, max_expansions: int, stop: Callable[[int], str],
+            n_cells: int, max_expansions: int, stop: Callable[[int, float], str],
             t0: float) -> LatticePath:
+    started = time.perf_counter()
     s0 = start.c * n_cells + table.index(start.x, start.y)
     best = {s0: 0.0}
     parent: dict[int, tuple[int, MotionPrimitive]] = {}
@@ -302,7 +311,7 @@ def _search(table: SuccessorTable, start: Configuration, goals: set[int], h_flat
             stopped = "max_expansions"
             break
         if expansions % STOP_POLL_EXPANSIONS == 0:
-            stopped = stop(len(best))
+            stopped = stop(len(best), time.perf_counter() - started)
             if stopped:
                 break
         c, i = divmod(s, n_cells)

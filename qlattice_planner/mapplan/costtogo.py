@@ -199,7 +199,8 @@ def grid_lattice_cost_to_go(occupied: np.ndarray, primitives, cell_cost: np.ndar
     """:func:`lattice_cost_to_go` of a whole grid, its reversed move graph built once per
     occupancy array (the reachability check and the final approach of every request
     on that map reuse it)."""
-    key = ("lattice", id(occupied), id(primitives), id(cell_cost), float(cost_weight))
+    # the primitives by content: a planning process receives them pickled with every job
+    key = ("lattice", id(occupied), primitives, id(cell_cost), float(cost_weight))
     hit = _GRAPHS.get(key)
     if hit is None or hit[0]() is not occupied:
         moves = MoveTable(occupied, primitives, cell_cost, cost_weight)

@@ -85,7 +85,8 @@ class MoveTable:
         return Move(code, prim, ok, cost)
 
 
-#: Successor tables per grid: (id of the occupancy array, primitives, weight) -> (ref, table).
+#: Successor tables per grid: (id of the occupancy array, primitives, weight, id of the cell
+#: costs) -> (weak reference to the occupancy array, table).
 _TABLES: dict[tuple, tuple[Any, SuccessorTable]] = {}
 
 
@@ -93,7 +94,9 @@ def successor_table(grid: LatticeGrid, primitives: PrimitiveSet,
                     cost_weight: float = 0.0) -> SuccessorTable:
     """The grid's :class:`SuccessorTable` for these primitives, built once per grid (the
     lattice A*, the segments' reach and window tables all read it)."""
-    key = (id(grid.occupied), id(primitives), float(cost_weight), id(grid.cell_cost))
+    # the primitives by content (a frozen dataclass): the node's planning process receives
+    # them pickled with every job, so an id would miss (and could be reused by another set)
+    key = (id(grid.occupied), primitives, float(cost_weight), id(grid.cell_cost))
     hit = _TABLES.get(key)
     if hit is not None and hit[0]() is grid.occupied:
         return hit[1]
