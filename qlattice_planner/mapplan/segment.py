@@ -247,14 +247,20 @@ def _goal_prefixes(scen: Scenario, traj: Trajectory) -> list[Trajectory]:
     set, shortest first, costed as :meth:`Scenario.follow` costs them (its tables'
     traversal costs included, as in every other comparison). A prefix of a valid
     sequence is valid, so it is cut from ``traj`` instead of followed again; with
-    moving obstacles (timed steps) each prefix is followed."""
+    moving obstacles each prefix of the timed steps (waits too) is followed."""
     confs = traj.configurations
+    if scen.moving_obstacles:
+        codes = traj.step_codes or traj.codes
+        out = []
+        for j in range(1, len(codes) + 1):
+            prefix = scen.follow(codes[:j])
+            if prefix is not None and prefix.codes and \
+                    scen.goal_mask[scen.lattice.index(prefix.configurations[-1])]:
+                out.append(prefix)
+        return out
     ends = [j for j in range(1, len(confs)) if scen.goal_mask[scen.lattice.index(confs[j])]]
     if not ends:
         return []
-    if scen.moving_obstacles:
-        out = [scen.follow(traj.codes[:j]) for j in ends]
-        return [t for t in out if t is not None]
     tables = scen.__dict__.get("static_tables")
     steps = ([float(tables.cost[code, scen.lattice.index(conf)])
               for code, conf in zip(traj.codes, confs[:-1])] if tables is not None

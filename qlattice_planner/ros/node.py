@@ -30,7 +30,6 @@ status (and one action result).
 
 from __future__ import annotations
 
-import functools
 import sys
 import threading
 import time
@@ -66,7 +65,8 @@ from .lifecycle import guard_change_state
 from .markers import MapMarkers
 from .parameters import PARAMETERS, Settings
 from .planners import Layout, ParameterState
-from .startup import descriptor, one_line, spin, unreadable_params_file, usage
+from .predicted import PredictionStore
+from .startup import descriptor, goal_subscriptions, one_line, spin, unreadable_params_file, usage
 
 #: GIL switch interval of the node process (Python's default is 5 ms).
 SWITCH_INTERVAL_S = 0.0005
@@ -109,6 +109,7 @@ class PlannerNode(LifecycleNode):
         self._start_frame: str | None = None
         self._maps: MapStore | None = None
         self._markers = MapMarkers()
+        self._predictions = PredictionStore()
         self._dispatcher: Dispatcher | None = None
         self._inputs: list = []  # our subscriptions (rclpy keeps its own _subscriptions)
         self._path_pub = self._status_pub = self._marker_pub = None
@@ -272,27 +273,15 @@ class PlannerNode(LifecycleNode):
                 callback_group=self._topics),
             sub(PoseStamped, "start_pose", self._on_start_pose, GOAL_QUEUE_DEPTH,
                 callback_group=self._topics)]
-        goal_topics = self._subscribe_goal_topics(s.values["goal_topic"])
+        self._inputs += self._predictions.subscribe(self, s.values["predicted_objects_topic"],
+                                                    self._topics)
+        subs, goal_topics = goal_subscriptions(self, s.values["goal_topic"], self._params.planners,
+                                               self._on_goal, GOAL_QUEUE_DEPTH, self._topics)
+        self._inputs += subs
         self._front.active = True
         self.get_logger().info(f"active: map on '{s.map_topic}', goals on "
                                + ", ".join(f"'{n}'" for n in goal_topics + self._front.available))
         return super().on_activate(state)
-
-    def _subscribe_goal_topics(self, goal_topic: str) -> list[str]:
-        """``goal_topic`` plans with the first planner, ``<goal_topic>/<planner_id>`` with
-        each planner (e.g. ``goal_pose/LatticeAStar``); returns the topics subscribed."""
-        if not goal_topic:
-            return []
-        topics = []
-        for topic, pid in [(goal_topic, "")] + [(f"{goal_topic}/{p}", p) for p in self._params.planners]:
-            try:
-                self._inputs.append(self.create_subscription(
-                    PoseStamped, topic, functools.partial(self._on_goal, planner_id=pid),
-                    GOAL_QUEUE_DEPTH, callback_group=self._topics))
-                topics.append(topic)
-            except Exception as exc:  # a planner id that is no valid topic name
-                self.get_logger().warning(f"no goal topic for planner '{pid}': {one_line(exc)}")
-        return topics
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._front.active = False
@@ -445,6 +434,9 @@ class PlannerNode(LifecycleNode):
         ticket.start = Pose2D(start_pose.x, start_pose.y, start_pose.yaw)
         poses = [Pose2D(g.x, g.y, g.yaw) for g in planar]
         ticket.goal, ticket.via = poses[-1], tuple(poses[:-1])
+        ticket.moving = self._predictions.snapshot(req.received_ns, s.values[
+            "predicted_objects_max_age"], s.map_frame)
+        req.warnings.extend(ticket.moving.notes)
         dispatcher = self._dispatcher
         if dispatcher is None:  # a goal still in flight while planning stops (shutdown)
             self._on_outcome(Outcome(ticket, ErrorCode.CANCELED, "the planner is shutting down"))
@@ -492,13 +484,15 @@ class PlannerNode(LifecycleNode):
         path, summary = None, None
         if outcome.code is ErrorCode.NONE and poses:
             speed = sum(s.primitives.speeds_mps) / len(s.primitives.speeds_mps)
-            path = poses_to_path(poses, s.map_frame, req.received_ns, speed)
+            path = poses_to_path(poses, s.map_frame, req.received_ns, speed,
+                                 outcome.result.path_times if outcome.result else None)
             summary = PathSummary(len(path.poses), poses[0], poses[-1],
                                   _stamp_s(path.poses[-1].header.stamp) - req.received_ns * 1e-9)
         status = status_document(outcome, req.interface, _stamp_s(req.goal.header.stamp),
                                  s.config.backend, s.config.policy.value, req.warnings, summary)
         status["planner_id"] = outcome.ticket.planner_id
         status["worker_pid"] = outcome.worker_pid
+        status["moving_obstacles"] = outcome.ticket.moving.summary()
         req.outcome = outcome
         if req.goal_handle is not None:  # the action result first: its client waits on nothing else
             with self._lock:
