@@ -381,10 +381,11 @@ def test_action_failure_codes(node, goal_kwargs, code, needle):
     assert len(result.path.poses) == 0
 
 
-#: A request that takes seconds whatever the seed: a 4 x 200 corridor whose goal 195 cells
-#: away takes at least 22 segments (no primitive moves more than 3 cells, depth 3), each
-#: at least one gate-level Grover search on aer-statevector (28-33 segments, 4-7 s idle).
-CORRIDOR_H = 200
+#: A request that takes seconds whatever the seed: a 4 x 1000 corridor whose goal 995 cells
+#: away takes at least 111 segments (no primitive moves more than 3 cells, depth 3), each
+#: at least one gate-level Grover search on aer-statevector (about 165 segments, 2.9 s at
+#: load 3; 200 cells took 2.4 s before plain_block kept its pass manager, 0.55 s since).
+CORRIDOR_H = 1000
 CORRIDOR_GOAL = (1, CORRIDOR_H - 5)
 SLOW = dict(backend="aer-statevector", depth=3, goal_tolerance=0.0)
 

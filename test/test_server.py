@@ -22,6 +22,9 @@ from qlattice_planner.server.status import plan_summary
 
 PRIMS = load_primitive_file(config_dir() / "primitives" / "paper_velocity.yaml")
 RES = 0.5
+#: A corridor this long plans for seconds gate-level (depth 3, aer-statevector: ~165
+#: segments, 2.9 s at load 3), whatever the seed.
+CORRIDOR_CELLS = 1000
 
 
 def _options(backend: str = "ideal") -> MapPlanOptions:
@@ -31,6 +34,10 @@ def _options(backend: str = "ideal") -> MapPlanOptions:
 
 def _centre(ix: int, iy: int) -> Pose2D:
     return Pose2D((ix + 0.5) * RES, (iy + 0.5) * RES)
+
+
+#: The far end of the corridor.
+FAR = _centre(1, CORRIDOR_CELLS - 5)
 
 
 # --------------------------------------------------------------------------- death reasons
@@ -115,8 +122,8 @@ def test_via_points_are_planned_in_order_and_joined_once():
 
 
 def test_a_timeout_names_the_limit_and_what_the_time_went_to():
-    grid = LatticeGrid(np.zeros((200, 4), dtype=bool), RES)
-    job = PlanJob(1, 1, 1, _centre(0, 0), _centre(1, 195), _options("aer-statevector"), 0.3,
+    grid = LatticeGrid(np.zeros((CORRIDOR_CELLS, 4), dtype=bool), RES)
+    job = PlanJob(1, 1, 1, _centre(0, 0), FAR, _options("aer-statevector"), 0.3,
                   limit_s=0.5)
     result = run_job(grid, job)
     assert result.code is ErrorCode.TIMEOUT
@@ -207,7 +214,7 @@ def test_pool_kill_9_busy_idle_and_timeouts(worker):
     w = worker
     _wait_both_ready(w)
     small = LatticeGrid(np.zeros((8, 4), dtype=bool), RES)
-    corridor = LatticeGrid(np.zeros((200, 4), dtype=bool), RES)
+    corridor = LatticeGrid(np.zeros((CORRIDOR_CELLS, 4), dtype=bool), RES)
     w.set_map(1, small)
     quick = PlanJob(1, 1, 1, _centre(0, 0), _centre(1, 5), _options(), 10.0)
     assert w.run(quick, time.monotonic() + 10.0).code is ErrorCode.NONE
@@ -217,7 +224,7 @@ def test_pool_kill_9_busy_idle_and_timeouts(worker):
     assert w.last.pid != idle
     # busy: killed from outside mid-plan
     w.set_map(2, corridor)
-    slow = PlanJob(2, 2, 1, _centre(0, 0), _centre(1, 195), _options("aer-statevector"), 60.0)
+    slow = PlanJob(2, 2, 1, _centre(0, 0), FAR, _options("aer-statevector"), 60.0)
     import threading
     box: dict = {}
 
@@ -237,7 +244,7 @@ def test_pool_kill_9_busy_idle_and_timeouts(worker):
     t0 = time.monotonic()
     limit = 1.0
     with pytest.raises(WorkerError) as caught:
-        w.run(PlanJob(3, 2, 1, _centre(0, 0), _centre(1, 195), _options("aer-statevector"),
+        w.run(PlanJob(3, 2, 1, _centre(0, 0), FAR, _options("aer-statevector"),
                       None), t0 + limit)   # no plan-side timeout: only the kill stops it
     assert caught.value.code is ErrorCode.TIMEOUT
     assert time.monotonic() - t0 <= limit + 0.25
