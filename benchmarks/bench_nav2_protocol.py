@@ -39,7 +39,10 @@ row is appended to ``--checkpoint`` (JSON lines, fsynced) as it arrives, so an i
 run resumes where it stopped; ``--report`` prints the tables from what was recorded, and
 ``--json`` prints the rows in job order without the measured times (the same output for
 any worker count). With ``--busy-core`` a second process keeps one core busy for the whole
-run (the 2-core machine under load).
+run (the 2-core machine under load). Each worker process first warms up as the node's
+planning processes do (``server.process``: a tiny plan on aer-statevector and on ideal),
+so that no pair pays the one-time import of Qiskit's transpiler plugins (~1.4 s) that the
+node pays at start.
 """
 
 from __future__ import annotations

@@ -93,12 +93,19 @@ ROW_CODEC: Codec[PairRow] = Codec(encode=PairRow.to_dict, decode=PairRow.from_di
 
 #: Maps prepared in this process: (yaml, costmap) -> (map, Nav2 costmap, grid, options).
 _PREPARED: dict[tuple[str, bool], tuple[Any, Any, Any, Any]] = {}
+#: Whether this process warmed up (server.process: a tiny aer-statevector and ideal plan).
+_WARM: list[bool] = []
 
 
 def prepared(yaml: str, costmap: bool) -> tuple[Any, Any, Any, Any]:
     """The map, its Nav2 global costmap, the lattice grid and the default plan options
-    (memoised per process: a worker builds each map once)."""
+    (memoised per process: a worker builds each map once); the first call warms the
+    process up as the node's planning processes are before their first job."""
     key = (yaml, costmap)
+    if not _WARM:   # as the node's planning process before its first job: no pair pays
+        from qlattice_planner.server.process import _warm_up  # Qiskit's plugins (~1.4 s)
+        _warm_up()
+        _WARM.append(True)
     if key not in _PREPARED:
         import bench_nav2_protocol as bench
 
