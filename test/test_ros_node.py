@@ -362,7 +362,7 @@ def test_action_second_planner_id_plans_with_the_lattice_astar(node):
     handle = c.send_action_goal(*xy(GOAL), planner_id="GridBased")
     c.action_result(handle)
     assert c.spin_until(lambda: bool(new_docs("grover-segments")), 5.0)
-    assert new_docs("grover-segments")[-1]["oracle_calls"] > 0
+    assert new_docs("grover-segments")[-1]["grover_searches"] > 0   # t = 0 may need no call
 
 
 @pytest.mark.parametrize("goal_kwargs, code, needle", [

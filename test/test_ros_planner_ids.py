@@ -89,8 +89,10 @@ def test_both_planner_ids_plan_the_same_request_and_say_what_ran(node):
         assert cells[0] == START and cells[-1] == GOAL
         assert all(cell is not None for cell in cells)
     assert g["planner"] == "grover-segments" and g["planner_id"] == "GridBased"
-    assert g["oracle_calls"] > 0 and g["circuit_qubits"] > 0 and g["backend"] != "classical", \
-        _what_ran(g)
+    # a Grover search ran; BBHT's first draw may be at t = 0 (a uniform guess, no oracle
+    # call) and succeed, so oracle_calls may be 0 with the default random seed
+    assert g["grover_searches"] > 0 and g["oracle_calls"] >= 0, _what_ran(g)
+    assert g["circuit_qubits"] > 0 and g["backend"] != "classical", _what_ran(g)
     assert a["planner"] == "lattice-astar" and a["planner_id"] == "LatticeAStar"
     assert a["backend"] == "classical" and a["backend_requested"] is None
     assert a["policy"] is None and a["circuit_qubits"] is None and a["qubits"] is None
@@ -182,7 +184,7 @@ def test_nav2_mode_with_both_plugins(tmp_path_factory, tmp_path):
         h.restore()
         _, g = _plan(c, "GridBased")
         _, a = _plan(c, "LatticeAStar")
-        assert g["planner"] == "grover-segments" and g["oracle_calls"] > 0, _what_ran(g)
+        assert g["planner"] == "grover-segments" and g["grover_searches"] > 0, _what_ran(g)
         assert a["planner"] == "lattice-astar" and a["backend"] == "classical"
         status, result = c.action_result(c.send_action_goal(*xy(GOAL), planner_id=""))
         assert status == GoalStatus.STATUS_ABORTED
