@@ -54,9 +54,14 @@ def test_points_are_pure_functions_of_their_spec():
 
 
 def _row(n: float, quantum: float, classical: float) -> AdvantageRow:
-    return AdvantageRow(f"n{n:g}", 4, 8, 3, n, 1, 8, 4.0, True, 10, 100, 1.0, 1.0, 10, True,
-                        float(n), 10, 0.1, 1000, 10, 1e-6, 1e-6, quantum, classical, classical,
-                        quantum / 10, {}, "")
+    return AdvantageRow(
+        label=f"n{n:g}", width=4, height=8, depth=3, search_space=n, num_solutions=1, b_max=8,
+        b_avg=4.0, circuit_qubits=10, iteration_cx=100, bbht_calls=1.0, known_m_calls=1.0,
+        astar_expansions=10, astar_found=True, random_guesses=float(n), oracle_states=10,
+        iteration_runtime_s=0.1, physical_qubits=1000, t_count_per_iteration=10,
+        assumptions={}, paper_condition=True, astar_s_per_expansion=1e-6,
+        check_s_per_guess=1e-6, quantum_s=quantum, astar_s=classical, random_s=classical,
+        break_even_s=quantum / 10, timing="")
 
 
 def test_crossover_is_measured_where_quantum_gets_faster_and_extrapolated_otherwise():

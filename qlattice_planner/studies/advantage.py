@@ -150,15 +150,9 @@ def _random_end(scenario: Scenario, rng: np.random.Generator) -> Configuration:
 
 
 @dataclass(frozen=True)
-class AdvantageRow:
-    """What one problem costs on each side, and who is faster.
-
-    Times are seconds. ``quantum_s`` = BBHT's expected calls x the fault-tolerant
-    runtime of one Grover iteration; ``astar_s`` = A* expansions x the measured time
-    per expansion; ``random_s`` = N / M x the measured time per classical check.
-    ``break_even_s`` = ``quantum_s`` / A* expansions (Babbush et al.): the time per
-    classical expansion at which A* and Grover take equally long.
-    """
+class PointCounts:
+    """What one problem costs in calls, gates and fault-tolerant time: a pure function of
+    the problem and the assumptions (the expensive part of a point, run as a task)."""
 
     label: str
     width: int
@@ -168,7 +162,6 @@ class AdvantageRow:
     num_solutions: int
     b_max: int
     b_avg: float
-    paper_condition: bool
     circuit_qubits: int
     iteration_cx: int
     bbht_calls: float | None
@@ -180,13 +173,37 @@ class AdvantageRow:
     iteration_runtime_s: float | None
     physical_qubits: int | None
     t_count_per_iteration: int | None
+    assumptions: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class ClassicalTimes:
+    """The two measured classical times of a point (seconds, this machine)."""
+
+    astar_s_per_expansion: float
+    check_s_per_guess: float
+    repeats: int
+
+
+@dataclass(frozen=True)
+class AdvantageRow(PointCounts):
+    """What one problem costs on each side, and who is faster: its :class:`PointCounts`
+    and what the measured classical times make of them.
+
+    Times are seconds. ``quantum_s`` = BBHT's expected calls x the fault-tolerant
+    runtime of one Grover iteration; ``astar_s`` = A* expansions x the measured time
+    per expansion; ``random_s`` = N / M x the measured time per classical check.
+    ``break_even_s`` = ``quantum_s`` / A* expansions (Babbush et al.): the time per
+    classical expansion at which A* and Grover take equally long.
+    """
+
+    paper_condition: bool
     astar_s_per_expansion: float
     check_s_per_guess: float
     quantum_s: float | None
     astar_s: float
     random_s: float | None
     break_even_s: float | None
-    assumptions: dict[str, Any]
     timing: str
 
     @property
@@ -232,42 +249,6 @@ def _check_time(scenario: Scenario, seed: int, guesses: int = 2000) -> float:
 def oracle_states(scenario: Scenario) -> int:
     """States the oracle's synthesis walks: those reachable before each step."""
     return int(sum(len(r) for r in reachable(plain_machine(scenario), scenario.depth)))
-
-
-@dataclass(frozen=True)
-class PointCounts:
-    """What one problem costs in calls, gates and fault-tolerant time: a pure function of
-    the problem and the assumptions (the expensive part of a point, run as a task)."""
-
-    label: str
-    width: int
-    height: int
-    depth: int
-    search_space: int
-    num_solutions: int
-    b_max: int
-    b_avg: float
-    circuit_qubits: int
-    iteration_cx: int
-    bbht_calls: float | None
-    known_m_calls: float | None
-    astar_expansions: int
-    astar_found: bool
-    random_guesses: float | None
-    oracle_states: int
-    iteration_runtime_s: float | None
-    physical_qubits: int | None
-    t_count_per_iteration: int | None
-    assumptions: dict[str, Any]
-
-
-@dataclass(frozen=True)
-class ClassicalTimes:
-    """The two measured classical times of a point (seconds, this machine)."""
-
-    astar_s_per_expansion: float
-    check_s_per_guess: float
-    repeats: int
 
 
 def _scenario_of(spec: ProblemSpec | Scenario) -> tuple[Scenario, int]:
@@ -323,14 +304,13 @@ def combine(c: PointCounts, times: ClassicalTimes) -> AdvantageRow:
     random_s = None if c.random_guesses is None else c.random_guesses * times.check_s_per_guess
     break_even = None if quantum_s is None else quantum_s / max(1, c.astar_expansions)
     return AdvantageRow(
-        c.label, c.width, c.height, c.depth, c.search_space, c.num_solutions, c.b_max, c.b_avg,
-        c.b_avg > math.sqrt(c.b_max), c.circuit_qubits, c.iteration_cx, c.bbht_calls,
-        c.known_m_calls, c.astar_expansions, c.astar_found, c.random_guesses, c.oracle_states,
-        runtime, c.physical_qubits, c.t_count_per_iteration, times.astar_s_per_expansion,
-        times.check_s_per_guess, quantum_s, astar_s, random_s, break_even, c.assumptions,
-        f"classical times measured here (Python, this machine): median of {times.repeats} A* "
-        "searches / expansions (its heuristic computed once beforehand, not timed), median "
-        "of 3 x 2000 checks of guessed sequences")
+        **asdict(c), paper_condition=c.b_avg > math.sqrt(c.b_max),
+        astar_s_per_expansion=times.astar_s_per_expansion,
+        check_s_per_guess=times.check_s_per_guess, quantum_s=quantum_s, astar_s=astar_s,
+        random_s=random_s, break_even_s=break_even,
+        timing=f"classical times measured here (Python, this machine): median of "
+               f"{times.repeats} A* searches / expansions (its heuristic computed once "
+               "beforehand, not timed), median of 3 x 2000 checks of guessed sequences")
 
 
 def evaluate(spec: ProblemSpec | Scenario, assumptions: ft.Assumptions | None = None,
