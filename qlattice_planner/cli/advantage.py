@@ -26,19 +26,16 @@ from ..studies.advantage import (
     default_specs,
     map_segment,
 )
-from .args import check_written, int_range, plot_file, positive_float, positive_int
+from .args import (
+    check_written,
+    int_range,
+    plot_file,
+    pose_values,
+    positive_float,
+    positive_int,
+)
 from .output import UsageError, print_json
 from .tasks import add_task_args, task_engine
-
-
-def _pose(text: str) -> tuple[float, ...]:
-    try:
-        values = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected X,Y[,YAW], got {text!r}") from None
-    if len(values) not in (2, 3) or not all(math.isfinite(v) for v in values):
-        raise argparse.ArgumentTypeError(f"expected X,Y[,YAW] with finite numbers, got {text!r}")
-    return values
 
 
 def _sizes(text: str) -> list[tuple[int, int]]:
@@ -68,8 +65,8 @@ def add_advantage_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--seed", type=int, default=0, help="seed of --curve's obstacles and goals")
     g.add_argument("--map", type=Path, default=None,
                    help="a map (map_server YAML or Moving AI .map): its first segment")
-    g.add_argument("--start", type=_pose, help="--map: X,Y[,YAW] in metres")
-    g.add_argument("--goal", type=_pose, help="--map: X,Y in metres")
+    g.add_argument("--start", type=pose_values, help="--map: X,Y[,YAW] in metres")
+    g.add_argument("--goal", type=pose_values, help="--map: X,Y in metres")
     g.add_argument("--depth", type=positive_int, default=4, help="--map: segment depth")
     g.add_argument("--resolution", type=positive_float, default=0.05,
                    help="--map: lattice cell size in metres")

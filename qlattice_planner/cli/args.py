@@ -140,6 +140,17 @@ def param_option(parser: argparse.ArgumentParser | argparse._ArgumentGroup, flag
     parser.add_argument(flag, **options)
 
 
+def pose_values(text: str) -> tuple[float, ...]:
+    """X,Y[,YAW]: two or three finite numbers (``--start``, ``--goal``)."""
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected X,Y[,YAW], got {text!r}") from None
+    if len(values) not in (2, 3) or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"expected X,Y[,YAW] with finite numbers, got {text!r}")
+    return values
+
+
 #: Options that take X,Y[,YAW] values, which often start with a minus sign.
 POSE_FLAGS = ("--start", "--goal")
 

@@ -37,7 +37,7 @@ from ..params import config_dir, default
 from ..planning import PlannerConfig
 from ..results import ErrorCode
 from ..scenario import load_primitive_file
-from .args import check_written, param_option, plot_file, positive_float
+from .args import check_written, param_option, plot_file, pose_values, positive_float
 from .config import planner_config
 from .output import UsageError, print_json
 
@@ -45,23 +45,13 @@ if TYPE_CHECKING:
     from tqdm import tqdm
 
 
-def _pose(text: str) -> tuple[float, ...]:
-    try:
-        values = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected X,Y[,YAW], got {text!r}") from None
-    if len(values) not in (2, 3) or not all(math.isfinite(v) for v in values):
-        raise argparse.ArgumentTypeError(f"expected X,Y[,YAW] with finite numbers, got {text!r}")
-    return values
-
-
 def add_map_plan_args(p: argparse.ArgumentParser) -> None:
     """Options of ``plan --map`` (defaults from config/planner.yaml)."""
     g = p.add_argument_group("whole-map planning (--map)")
     g.add_argument("--map", type=Path, default=None,
                    help="map_server yaml or Moving AI .map file: plan across the whole map")
-    g.add_argument("--start", type=_pose, help="X,Y[,YAW] (metres / Moving AI cells)")
-    g.add_argument("--goal", type=_pose, help="X,Y[,YAW] (metres / Moving AI cells)")
+    g.add_argument("--start", type=pose_values, help="X,Y[,YAW] (metres / Moving AI cells)")
+    g.add_argument("--goal", type=pose_values, help="X,Y[,YAW] (metres / Moving AI cells)")
     g.add_argument("--primitives", type=Path, default=None,
                    help=f"primitive file (default {default('primitives_file')})")
     g.add_argument("--lattice-resolution", type=positive_float, default=None,
