@@ -13,6 +13,8 @@
   ros__parameters:
     # lifecycle and interfaces
     autostart: true                   # configure and activate at start (false: lifecycle manager)
+    startup_timeout: 120.0            # s configure/activate wait for a warm planning process,
+                                      # then fail (active means ready)
     planner_id: GridBased             # ComputePathToPose planner_id of the Grover planner ("" also);
                                       # LatticeAStar: the classical lattice A* (same lattice)
     map_topic: map                    # OccupancyGrid: map_server map or global_costmap/costmap

@@ -132,6 +132,34 @@ def test_200_back_to_back_action_goals_are_all_answered_and_the_newest_planned(n
 # --------------------------------------------------------------------------- lifecycle
 
 
+@pytest.mark.parametrize("seed", [1, 2])
+def test_random_transition_sequences_with_goals_at_50_hz_on_both_actions(tmp_path_factory,
+                                                                         seed):
+    """Random deactivate / cleanup / configure / activate sequences while goals arrive at
+    50 Hz on ComputePathToPose and ComputePathThroughPoses (the crash this guards against:
+    an action server destroyed while the executor added it to its wait set): every
+    transition succeeds, every goal is answered (rejected while not active, else its
+    result), the node lives and plans the next goal."""
+    from qlattice_planner.ros.storm import lifecycle_storm
+    with node_process(tmp_path_factory, "-p", "backend:=ideal") as h:
+        c = h.client
+        assert c.wait_for_node(30.0) and c.wait_for_action(30.0)
+        assert c.wait_for_action(30.0, through_poses=True)
+        assert c.send_map(reference_map())
+        c.send_start(*xy(START))
+        report = lifecycle_storm(c, 3, xy(GOAL), [(*xy(GOAL), 0.0)], seed=seed)
+        assert h.alive(), h.log.read_text()[-3000:]
+        assert not report.failed_transitions, report
+        assert report.all_answered, report
+        assert report.accepted > 0 and report.rejected > 0, report
+        assert c.wait_for_node(30.0)
+        assert c.send_map(reference_map())
+        c.send_start(*xy(START))
+        status, _ = c.request(*xy(GOAL), timeout_s=60.0)
+        assert status["error_code"] == "NONE", status
+        assert "RCLError" not in h.log.read_text()
+
+
 def test_invalid_transitions_are_answered_false_and_the_node_lives(node):
     from lifecycle_msgs.msg import Transition
     c = node.client
@@ -221,12 +249,15 @@ def test_transitions_answer_the_goal_in_flight(tmp_path_factory, transition):
 # --------------------------------------------------------------------------- the planning processes
 
 
-def test_a_request_after_a_timeout_is_planned_by_the_warm_spare(node):
+def test_a_request_after_a_timeout_is_planned_by_the_same_warm_processes(node):
     """After a TIMEOUT (the corridor, 1 s), 5 requests sent at once one after the other,
-    each answered within its own limit (1 s + 0.25 s), by a process other than a killed
-    one. The follow-ups plan on the emulator, so that the check is the planning process's
-    availability, not the simulator's speed under load."""
+    each answered within its own limit (1 s + 0.25 s); three times. The timed-out plan
+    stops inside its planning process (its stop token), so no process is killed or
+    started: the same two pids plan every request. The follow-ups plan on the emulator,
+    so that the check is the planning process's availability, not the simulator's speed
+    under load."""
     c = node.client
+    pids: set[int] = set()
     try:
         assert c.send_map(corridor_map())
         node.set(planning_timeout=1.0, **SLOW)
@@ -234,14 +265,16 @@ def test_a_request_after_a_timeout_is_planned_by_the_warm_spare(node):
             node.set(backend="aer-statevector")
             status = node.expect_failure("TIMEOUT", goal=CORRIDOR_GOAL)
             assert status["planning_time_s"] <= 1.25, status
-            killed = status["worker_pid"] if "stopped mid-computation" in status["error_msg"] \
-                else None
+            pids.add(status["worker_pid"])
             node.set(backend="ideal")
             for _ in range(5):
                 status, _ = c.request(*xy((1, 5)), timeout_s=30.0)
                 assert status["error_code"] == "NONE", status
                 assert status["planning_time_s"] <= 1.25, status
-                assert status["worker_pid"] != killed
+                pids.add(status["worker_pid"])
+        workers, _ = _worker_pids(node.log)
+        assert pids <= set(workers), (pids, workers)
+        assert "did not stop" not in node.log.read_text()
     finally:
         node.set(backend="auto", depth=3, planning_timeout=5.0)
         node.restore()
@@ -310,12 +343,15 @@ def test_a_goal_right_after_set_parameters_sees_them_and_the_current_map(node):
 
 
 def test_a_change_that_cannot_change_the_plan_forces_no_replan(node):
+    """A change of the running planner's settings (a plan-relevant value, its
+    planning_timeout) re-plans the request in flight once, at once, with the new values;
+    one that cannot change the plan (the memory limit, the rate warning) does not."""
     c = node.client
     try:
         assert c.send_map(corridor_map())
         node.set(planning_timeout=60.0, **SLOW)
-        for values, replans in (({"planning_timeout": 61.0, "max_memory_mb": 0}, 0),
-                                ({"shots": 999}, 1)):
+        for values, replans in (({"max_memory_mb": 0, "expected_planner_frequency": 2.0}, 0),
+                                ({"planning_timeout": 61.0}, 1), ({"shots": 999}, 1)):
             n_status = len(c.statuses)
             c.send_goal(*xy(CORRIDOR_GOAL))
             c.spin_for(0.5)

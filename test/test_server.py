@@ -19,6 +19,7 @@ from qlattice_planner.scenario import config_dir, load_primitive_file
 from qlattice_planner.server.job import PlanJob, planning_window, run_job
 from qlattice_planner.server.process import death_reason
 from qlattice_planner.server.status import plan_summary
+from qlattice_planner.server.worker import RunInfo
 
 PRIMS = load_primitive_file(config_dir() / "primitives" / "paper_velocity.yaml")
 RES = 0.5
@@ -217,42 +218,81 @@ def test_pool_kill_9_busy_idle_and_timeouts(worker):
     corridor = LatticeGrid(np.zeros((CORRIDOR_CELLS, 4), dtype=bool), RES)
     w.set_map(1, small)
     quick = PlanJob(1, 1, 1, _centre(0, 0), _centre(1, 5), _options(), 10.0)
-    assert w.run(quick, time.monotonic() + 10.0).code is ErrorCode.NONE
-    idle = w.last.pid
+    times = RunInfo()
+    assert w.run(quick, time.monotonic() + 10.0, times=times).code is ErrorCode.NONE
+    idle = times.pid
     os.kill(idle, signal.SIGKILL)            # idle, and the next job comes at once
-    assert w.run(quick, time.monotonic() + 10.0).code is ErrorCode.NONE
-    assert w.last.pid != idle
+    times = RunInfo()
+    assert w.run(quick, time.monotonic() + 10.0, times=times).code is ErrorCode.NONE
+    assert times.pid != idle
     # busy: killed from outside mid-plan
     w.set_map(2, corridor)
     slow = PlanJob(2, 2, 1, _centre(0, 0), FAR, _options("aer-statevector"), 60.0)
     import threading
     box: dict = {}
+    times = RunInfo()
 
     def plan() -> None:
         try:
-            box["result"] = w.run(slow, time.monotonic() + 60.0)
+            box["result"] = w.run(slow, time.monotonic() + 60.0, times=times)
         except WorkerError as exc:
             box["error"] = exc
     t = threading.Thread(target=plan)
     t.start()
     time.sleep(1.0)
-    os.kill(w.last.pid, signal.SIGKILL)
+    os.kill(times.pid, signal.SIGKILL)
     t.join(10.0)
     assert box["error"].code is ErrorCode.UNKNOWN and "SIGKILL from outside" in box["error"].message
-    # a deadline kill answers within the limit + 0.25 s, and the spare plans next
+    # a deadline with no plan-side timeout: only the stop token stops it; the process
+    # stops in place (not killed) and serves again
     _wait_both_ready(w)
-    t0 = time.monotonic()
-    limit = 1.0
+    pids = sorted(w.pids)
     with pytest.raises(WorkerError) as caught:
         w.run(PlanJob(3, 2, 1, _centre(0, 0), FAR, _options("aer-statevector"),
-                      None), t0 + limit)   # no plan-side timeout: only the kill stops it
+                      None), time.monotonic() + 1.0)
     assert caught.value.code is ErrorCode.TIMEOUT
-    assert time.monotonic() - t0 <= limit + 0.25
+    assert "told to stop at the deadline" in caught.value.message
     w.set_map(3, small)
-    t0 = time.monotonic()
     assert w.run(PlanJob(4, 3, 1, _centre(0, 0), _centre(1, 5), _options(), 5.0),
-                 t0 + 5.0).code is ErrorCode.NONE
-    assert w.last.wait_process_s < 0.5, w.last
+                 time.monotonic() + 30.0).code is ErrorCode.NONE
+    _wait_stopped(w, 1)
+    assert sorted(w.pids) == pids and w.killed_after_grace == 0, w.events
+
+
+def _wait_stopped(w, n: int, timeout_s: float = 60.0) -> None:
+    """Until ``n`` stopped jobs ended in their processes (or one was killed)."""
+    end = time.monotonic() + timeout_s
+    while w.stopped_in_place < n and w.killed_after_grace == 0:
+        assert time.monotonic() < end, w.events
+        time.sleep(0.02)
+
+
+@pytest.mark.slow
+@pytest.mark.aer
+def test_timeouts_and_cancels_stop_inside_the_process_which_serves_the_next_job(worker):
+    """Ten jobs in a row stopped at their deadline or cancelled (the plan's own timeout
+    off: only the stop token ends them) and a normal job after them: no process is killed
+    or restarted, every stopped job ends in its process, and the normal job is planned
+    by one of the same two processes."""
+    from qlattice_planner.server.worker import WorkerError
+    w = worker
+    _wait_both_ready(w)
+    pids = sorted(w.pids)
+    corridor = LatticeGrid(np.zeros((CORRIDOR_CELLS, 4), dtype=bool), RES)
+    w.set_map(1, corridor)
+    for i in range(10):
+        job = PlanJob(10 + i, 1, 1, _centre(0, 0), FAR, _options("aer-statevector"), None)
+        asked = time.monotonic()
+        abort = (lambda t=asked: time.monotonic() > t + 0.3) if i % 2 else (lambda: False)
+        with pytest.raises(WorkerError) as caught:
+            w.run(job, time.monotonic() + 0.3 if i % 2 == 0 else None, abort=abort)
+        assert caught.value.code is (ErrorCode.TIMEOUT if i % 2 == 0 else ErrorCode.CANCELED)
+    times = RunInfo()
+    quick = PlanJob(30, 1, 1, _centre(0, 0), _centre(1, 5), _options(), 30.0)
+    assert w.run(quick, time.monotonic() + 30.0, times=times).code is ErrorCode.NONE
+    _wait_stopped(w, 10)
+    assert w.killed_after_grace == 0 and w.restarts == 0, w.events
+    assert sorted(w.pids) == pids and times.pid in pids
 
 
 @pytest.mark.slow
@@ -267,3 +307,94 @@ def test_memory_limit_changes_in_place(worker):
             soft = next(line.split()[3] for line in fh if line.startswith("Max address space"))
         base = w.info["base_vm_mb"]
         assert int(soft) == pytest.approx((base + 4096) * (1 << 20), rel=0.05)
+
+
+# --------------------------------------------------------------------------- the dispatcher
+
+
+class _Answers:
+    """The outcomes a dispatcher reported, by request id (waitable)."""
+
+    def __init__(self) -> None:
+        import threading
+        self.by_id: dict = {}
+        self._cond = threading.Condition()
+
+    def __call__(self, outcome) -> None:
+        with self._cond:
+            assert outcome.head.request_id not in self.by_id, "answered twice"
+            self.by_id[outcome.head.request_id] = outcome
+            self._cond.notify_all()
+
+    def wait(self, request_id: int, timeout_s: float = 120.0):
+        with self._cond:
+            assert self._cond.wait_for(lambda: request_id in self.by_id, timeout_s), self.by_id
+            return self.by_id[request_id]
+
+
+def _request(request_id: int, goal: Pose2D, planner_id: str = "GridBased"):
+    from qlattice_planner.mapplan import PlannerKind
+    from qlattice_planner.server.request import Interface, PlanRequest, RequestHead
+    return PlanRequest(RequestHead(request_id, Interface.ACTION, planner_id, PlannerKind.GROVER,
+                                   time.monotonic()), _centre(0, 0), goal)
+
+
+@pytest.fixture()
+def dispatcher(worker):
+    from qlattice_planner.server.dispatcher import Dispatcher
+    from qlattice_planner.server.mapstore import GridParameters, MapStore
+    from qlattice_planner.server.request import PlannerSettings
+    _wait_both_ready(worker)
+    maps = MapStore()
+    answers = _Answers()
+    d = Dispatcher(maps, {"GridBased": PlannerSettings(1, _options("aer-statevector"), 120.0)},
+                   answers, worker)
+    d.answers = answers
+    d.start()
+    from qlattice_planner.maps.model import MapData
+    corridor = MapData(np.zeros((CORRIDOR_CELLS, 4), dtype=np.int8), RES, (0.0, 0.0),
+                       "map")
+    maps.set_map(corridor, GridParameters(RES, 65, False, 0.0, "occupancy"))
+    yield d
+    d.stop()
+    maps.stop()
+
+
+@pytest.mark.slow
+@pytest.mark.aer
+def test_a_parameter_change_replans_the_running_request_with_the_new_values(dispatcher):
+    """shots changed while the corridor is planned: the plan is stopped and planned again
+    at once with the new settings (its result carries their version); a second change
+    that is only the timeout re-plans it too (the new limit reaches the running request)."""
+    from qlattice_planner.server.request import PlannerSettings
+    d = dispatcher
+    d.submit(_request(1, FAR))
+    time.sleep(1.0)
+    assert 1 not in d.answers.by_id
+    with d.maps.gate:
+        d.set_settings({"GridBased": PlannerSettings(2, _options("ideal"), 120.0)})
+    outcome = d.answers.wait(1)
+    assert outcome.code is ErrorCode.NONE, outcome.message
+    assert outcome.replans == 1 and outcome.result.settings_version == 2
+    assert outcome.result.plan.backend == "ideal"
+
+
+@pytest.mark.slow
+@pytest.mark.aer
+def test_a_request_waiting_for_a_planning_process_honours_supersede_and_drain(dispatcher):
+    """Both processes told to stop (two superseded plans) and a third request waiting:
+    superseded or drained, each is answered CANCELED with its reason, exactly once; the
+    last one is planned."""
+    d = dispatcher
+    for i in range(1, 6):
+        d.submit(_request(i, FAR))
+        time.sleep(0.05)
+    for i in range(1, 5):
+        outcome = d.answers.wait(i)
+        assert outcome.code is ErrorCode.CANCELED and f"superseded by request {i + 1}" in \
+            outcome.message, (i, outcome.message)
+    assert d.drain("drained for the test", 30.0)
+    outcome = d.answers.wait(5)
+    assert outcome.code is ErrorCode.CANCELED and outcome.message == "drained for the test"
+    d.submit(_request(6, _centre(1, 5)))
+    assert d.answers.wait(6).code is ErrorCode.NONE

@@ -177,6 +177,9 @@ _LIFECYCLE, _LATTICE, _GOAL, _QUANTUM = "lifecycle and interfaces", "the lattice
 PARAMETERS: dict[str, Param] = _params(
     Param("autostart", Kind.BOOL, "configure and activate at start (false: wait for the "
           "lifecycle manager)", group=_LIFECYCLE),
+    Param("startup_timeout", Kind.FLOAT, "seconds configure (and activate) wait for a warm "
+          "planning process before they fail: active means ready", low=1.0, high=3600.0,
+          group=_LIFECYCLE),
     Param("planner_id", Kind.STR, "the planner_id ComputePathToPose goals may name for the "
           "Grover planner (empty: any)", group=_LIFECYCLE),
     Param("map_topic", Kind.STR, "OccupancyGrid to plan on: a map_server map or a Nav2 costmap "

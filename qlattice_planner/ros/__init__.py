@@ -6,6 +6,7 @@ Importing this package does not import rclpy; the modules do:
 - :mod:`.parameters`   ROS descriptors of the parameter declarations, validated settings
 - :mod:`.node`         the ``qlattice_planner_node`` executable (a lifecycle planner server)
 - :mod:`.client`       a separate-process test and demo client
+- :mod:`.storm`        random lifecycle transitions with goals on both actions (test driver)
 - :mod:`.demo_client`  the ``qlattice_planner_demo`` executable (reference scenario over DDS)
 
 May import: results, params, lattice, maps, scenario, classical, quantum, noise, backends,

@@ -17,8 +17,11 @@ block one executor thread per running goal; here
   queued goal cancelled) is executed once rclpy has moved the goal to CANCELING, so
   it answers CANCELED;
 - goals arriving while the node is not active are rejected (as Nav2's servers do);
-  the servers live from configure to cleanup, so goals answered during deactivate
-  still deliver their results.
+  the servers live from the first configure to the node's end (destroyed only once
+  the executor no longer spins: an action server destroyed while the executor adds
+  it to its wait set raised ``RCLError: action server pointer is invalid`` out of
+  the spin and killed the node), so goals answered during deactivate still deliver
+  their results.
 """
 
 from __future__ import annotations
@@ -97,6 +100,9 @@ class ActionFront:
                                (THROUGH_POSES, ComputePathThroughPoses)) if t is not None]
 
     def create(self) -> None:
+        """The action servers, once (a later configure keeps them)."""
+        if self._servers:
+            return
         qos = QoSProfile(depth=ACTION_QUEUE_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
         for name, action_type in ((TO_POSE, ComputePathToPose),
                                   (THROUGH_POSES, ComputePathThroughPoses)):
@@ -110,6 +116,7 @@ class ActionFront:
                 result_service_qos_profile=qos, cancel_service_qos_profile=qos))
 
     def destroy(self) -> None:
+        """Call only when no executor spins the node (its end)."""
         for server in self._servers:
             server.destroy()
         self._servers = []

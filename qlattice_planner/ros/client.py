@@ -242,10 +242,10 @@ class PlannerClient:
             raise TimeoutError("the action server did not answer the goal")
         return future.result()
 
-    def send_through_poses(self, goals: list[tuple[float, float, float]], frame_id: str = "map",
+    def through_poses_goal(self, goals: list[tuple[float, float, float]], frame_id: str = "map",
                            start: tuple[float, float, float] | None = None,
-                           planner_id: str = "", timeout_s: float = 10.0):
-        """Send a ComputePathThroughPoses goal; returns its goal handle."""
+                           planner_id: str = ""):
+        """A ComputePathThroughPoses goal message."""
         from nav2_msgs.action import ComputePathThroughPoses
         goal = ComputePathThroughPoses.Goal()
         goal.goals = [self._pose(*g, frame_id) for g in goals]
@@ -253,6 +253,13 @@ class PlannerClient:
         if start is not None:
             goal.start = self._pose(*start, frame_id)
             goal.use_start = True
+        return goal
+
+    def send_through_poses(self, goals: list[tuple[float, float, float]], frame_id: str = "map",
+                           start: tuple[float, float, float] | None = None,
+                           planner_id: str = "", timeout_s: float = 10.0):
+        """Send a ComputePathThroughPoses goal; returns its goal handle."""
+        goal = self.through_poses_goal(goals, frame_id, start, planner_id)
         future = self.action_client(True).send_goal_async(goal)
         if not self.spin_until(future.done, timeout_s):
             raise TimeoutError("the action server did not answer the goal")
@@ -294,7 +301,6 @@ class PlannerClient:
         ``cleanup``, ``shutdown``) or by raw id, sent as an id like Nav2's lifecycle
         manager does; True when it succeeded."""
         from lifecycle_msgs.msg import Transition
-        from lifecycle_msgs.srv import ChangeState
         shutdown = {"unconfigured": Transition.TRANSITION_UNCONFIGURED_SHUTDOWN,
                     "inactive": Transition.TRANSITION_INACTIVE_SHUTDOWN,
                     "active": Transition.TRANSITION_ACTIVE_SHUTDOWN}
@@ -304,12 +310,19 @@ class PlannerClient:
                "cleanup": Transition.TRANSITION_CLEANUP}
         if transition == "shutdown":
             ids["shutdown"] = shutdown[self.lifecycle_state(timeout_s)]
+        future = self.change_state_async(transition if isinstance(transition, int)
+                                         else ids[transition], timeout_s)
+        return bool(self._wait_future(future, timeout_s).success)
+
+    def change_state_async(self, transition_id: int, timeout_s: float = 30.0):
+        """Ask for a transition by id; the future of the ChangeState response."""
+        from lifecycle_msgs.srv import ChangeState
         client = self._lifecycle_client("change_state", ChangeState)
         if not client.wait_for_service(timeout_sec=timeout_s):
             raise TimeoutError("change_state service not available")
         request = ChangeState.Request()
-        request.transition.id = transition if isinstance(transition, int) else ids[transition]
-        return bool(self._wait_future(client.call_async(request), timeout_s).success)
+        request.transition.id = transition_id
+        return client.call_async(request)
 
     # ------------------------------------------------------------------ clock
 

@@ -30,7 +30,6 @@ status (and one action result).
 
 from __future__ import annotations
 
-import sys
 import threading
 import time
 from dataclasses import dataclass, field
@@ -39,10 +38,8 @@ from typing import Any
 import rclpy
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid, Path
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.exceptions import ParameterException, ParameterUninitializedException
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -51,11 +48,13 @@ from visualization_msgs.msg import MarkerArray
 
 from ..backends.estimates import memory_limit_mb
 from ..mapplan import Pose2D
+from ..maps.map_server import MapError
+from ..maps.model import MapData
 from ..results import ErrorCode
-from ..server.dispatcher import Dispatcher, Outcome, Ticket
-from ..server.job import DEFAULT_PLUGIN
+from ..server.dispatcher import Dispatcher, Outcome
+from ..server.job import MovingInputs, PlannerKind
 from ..server.mapstore import GridParameters, MapStore
-from ..server.memory import fixed_mmap_threshold
+from ..server.request import Interface, PlannerSettings, PlanRequest, RequestHead
 from ..server.status import PathSummary, status_document, status_json
 from ..server.worker import PlannerWorker
 from . import NODE_NAME
@@ -64,12 +63,12 @@ from .conversions import PlanarPose, RequestError, occupancy_grid_to_map, pose_t
 from .lifecycle import guard_change_state
 from .markers import MapMarkers
 from .parameters import PARAMETERS, Settings
-from .planners import Layout, ParameterState
+from .planners import ParameterState
 from .predicted import PredictionStore
-from .startup import descriptor, goal_subscriptions, one_line, spin, unreadable_params_file, usage
+from .startup import declare_parameters, goal_subscriptions, run_node
 
-#: GIL switch interval of the node process (Python's default is 5 ms).
-SWITCH_INTERVAL_S = 0.0005
+__all__ = ["PARAMETERS", "PlannerNode", "Settings", "main"]
+
 #: Depth of the goal and start subscriptions: a burst of goals is queued, never dropped.
 GOAL_QUEUE_DEPTH = 1000
 #: Depth of the status publisher (reliable): every status of a burst reaches its readers.
@@ -82,15 +81,17 @@ RESULT_GRACE_S = 0.2
 
 @dataclass
 class Request:
-    """What the node knew when a goal arrived (the dispatcher ticket's context)."""
+    """What the node knew when a goal arrived, kept by the node until its outcome: how to
+    answer it (the action goal handle) and what its status says beside the outcome."""
 
     request_id: int
-    interface: str               # "topic", "action" or "through_poses"
+    interface: Interface
     goal: PoseStamped
     received_ns: int
     settings: Settings
     warnings: list = field(default_factory=list)
     goal_handle: Any = None
+    moving: MovingInputs = MovingInputs()
     outcome: Outcome | None = None
 
 
@@ -101,7 +102,10 @@ class PlannerNode(LifecycleNode):
         super().__init__(NODE_NAME, **kwargs)
         self._lock = threading.RLock()
         self._syncing = False
-        self._params = self._declare_parameters()  # ValueError: bad startup parameters
+        self._params = declare_parameters(self)  # ValueError: bad startup parameters
+        self._sync_ros_values(self._params)
+        if self._params.layout.nav2:
+            self.get_logger().info(f"Nav2 mode: planners {', '.join(self._params.planners)}")
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
         self._next_id = 0
@@ -115,7 +119,8 @@ class PlannerNode(LifecycleNode):
         self._path_pub = self._status_pub = self._marker_pub = None
         self._topics = MutuallyExclusiveCallbackGroup()
         self._front = ActionFront(self, self._on_action_goal, self._on_action_cancel)
-        self._requests: dict[bytes, Request] = {}
+        self._requests: dict[bytes, Request] = {}   # action goals not answered, by goal id
+        self._records: dict[int, Request] = {}      # every request not answered, by id
         self.finished = threading.Event()   # set after shutdown: main() returns
         guard_change_state(self)
         if self._params.first.settings.autostart:
@@ -126,36 +131,6 @@ class PlannerNode(LifecycleNode):
                                    "is false)")
 
     # ----------------------------------------------------------------- parameters
-
-    def _declare_parameters(self) -> ParameterState:
-        """planner_plugins decides the layout (flat or Nav2's); then every parameter."""
-        self.declare_parameter("planner_plugins", Parameter.Type.STRING_ARRAY, ParameterDescriptor(
-            name="planner_plugins", type=ParameterType.PARAMETER_STRING_ARRAY, read_only=True,
-            description="Nav2 mode: the planner ids, each with its parameters under its id "
-                        "(empty: the flat layout of config/planner.yaml)"))
-        try:
-            plugins_value = self.get_parameter("planner_plugins").value
-        except ParameterUninitializedException:  # not given: the flat layout
-            plugins_value = []
-        layout = Layout(tuple(plugins_value or ()))
-        values: dict[str, object] = {}
-        for d in layout.declarations():  # our names first: an alias defaults to its value
-            canonical = d.name if d.planner_id is None else f"{d.planner_id}.{d.name}"
-            start = values[canonical] if d.alias else layout.default(d.name)
-            value = self.declare_parameter(d.ros_name, start,
-                                           descriptor(PARAMETERS[d.name], d.ros_name
-                                                      if d.alias else None)).value
-            values[d.ros_name] = value
-        plugins = {}
-        for pid in layout.planner_ids:
-            plugins[pid] = self.declare_parameter(f"{pid}.plugin", DEFAULT_PLUGIN, ParameterDescriptor(
-                name=f"{pid}.plugin", read_only=True,
-                description=f"planner kind of {pid}")).value
-        state = ParameterState(layout, values, plugins)
-        self._sync_ros_values(state)
-        if layout.nav2:
-            self.get_logger().info(f"Nav2 mode: planners {', '.join(layout.planner_ids)}")
-        return state
 
     def _sync_ros_values(self, state: ParameterState) -> None:
         """Our names and their Nav2 twins hold the resolved values."""
@@ -188,6 +163,8 @@ class PlannerNode(LifecycleNode):
                 return SetParametersResult(successful=False, reason=reason)
             if grid and maps is not None:
                 maps.set_params(self._grid_parameters())
+            if self._dispatcher is not None:
+                self._dispatcher.set_settings(self._planner_settings())
         self.get_logger().info("parameters set: " + ", ".join(f"{n}={changes[n]!r}" for n in names))
         return SetParametersResult(successful=True)
 
@@ -216,31 +193,32 @@ class PlannerNode(LifecycleNode):
     def _grid_parameters(self) -> GridParameters:
         return GridParameters(*self._settings.grid_parameters)
 
-    def _job_settings(self, planner_id: str):
+    def _planner_settings(self) -> dict[str, PlannerSettings]:
+        """What the dispatcher plans each planner id with (pushed to it on every change)."""
         with self._lock:
-            planner = self._params.planners.get(planner_id) or self._params.first
-        s = planner.settings
-        return planner.version, s.job_settings(), memory_limit_mb(s.config.max_memory_mb)
+            planners = dict(self._params.planners)
+        return {pid: PlannerSettings(p.version, p.settings.job_settings(),
+                                     p.settings.planning_timeout or None,
+                                     memory_limit_mb(p.settings.config.max_memory_mb))
+                for pid, p in planners.items()}
 
     # ----------------------------------------------------------------- lifecycle
 
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self._path_pub = self.create_lifecycle_publisher(Path, "plan", 10)
-        self._status_pub = self.create_lifecycle_publisher(
-            String, "~/plan_status", QoSProfile(depth=STATUS_QUEUE_DEPTH,
-                                                reliability=ReliabilityPolicy.RELIABLE))
-        self._marker_pub = self.create_lifecycle_publisher(MarkerArray, "~/lattice_markers",
-                                                           latched)
+        """Start the map store, the dispatcher and the planning processes; SUCCESS only once
+        a planning process is warm (active means ready), FAILURE after ``startup_timeout``."""
+        self._create_publishers()
         self._maps = MapStore(self._on_map_built)
         s = self._settings
         worker = PlannerWorker(memory_limit_mb(s.config.max_memory_mb),
                                on_event=lambda line: self.get_logger().info(line))
-        self._dispatcher = Dispatcher(self._maps, self._job_settings, self._on_outcome, worker)
+        self._dispatcher = Dispatcher(self._maps, self._planner_settings(), self._on_outcome,
+                                      worker)
         self._dispatcher.start()
+        if not self._wait_ready("configure"):
+            self._stop_planning("the planner failed to configure")
+            return TransitionCallbackReturn.FAILURE
         self._front.create()
-        threading.Thread(target=self._announce_ready, name="qlattice-ready", daemon=True).start()
         frequency = s.values["expected_planner_frequency"]
         if frequency <= 0:  # Nav2 planner_server's warning, word for word
             self.get_logger().warning(
@@ -251,17 +229,47 @@ class PlannerNode(LifecycleNode):
                                f"{s.primitives_path}")
         return TransitionCallbackReturn.SUCCESS
 
-    def _announce_ready(self) -> None:
+    def _create_publishers(self) -> None:
+        """The publishers, once for the node's life (destroying entities while the executor
+        builds its wait set is the race that killed the node; lifecycle publishers publish
+        only while active anyway)."""
+        if self._path_pub is not None:
+            return
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self._path_pub = self.create_lifecycle_publisher(Path, "plan", 10)
+        self._status_pub = self.create_lifecycle_publisher(
+            String, "~/plan_status", QoSProfile(depth=STATUS_QUEUE_DEPTH,
+                                                reliability=ReliabilityPolicy.RELIABLE))
+        self._marker_pub = self.create_lifecycle_publisher(MarkerArray, "~/lattice_markers",
+                                                           latched)
+
+    def _wait_ready(self, transition: str) -> bool:
+        """True once a planning process is warm (logged); False, logged in one line, after
+        ``startup_timeout``."""
         dispatcher = self._dispatcher
-        if dispatcher is not None and dispatcher.worker.wait_ready():
-            info = dispatcher.worker.info
-            self.get_logger().info(
-                f"ready: planning processes {dispatcher.worker.pids} warm (forkserver "
-                f"{dispatcher.worker.forkserver_pid()}; memory limit "
-                f"{info.get('limit_vm_mb', 0):.0f} MB of address space each)")
+        if dispatcher is None:
+            return False
+        timeout_s = self._settings.startup_timeout_s
+        t0 = time.monotonic()
+        worker = dispatcher.worker
+        if not worker.wait_ready(timeout_s):
+            self.get_logger().error(
+                f"{transition} failed: no planning process was warm within startup_timeout "
+                f"{timeout_s:g} s ({worker.census()})")
+            return False
+        info = worker.info
+        self.get_logger().info(
+            f"ready: planning processes {worker.pids} warm after "
+            f"{time.monotonic() - t0:.1f} s (forkserver {worker.forkserver_pid()}; memory "
+            f"limit {info.get('limit_vm_mb', 0):.0f} MB of address space each)")
+        return True
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Open the subscriptions and the actions; SUCCESS only with a warm planning process."""
         s = self._settings
+        if not self._wait_ready("activate"):
+            return TransitionCallbackReturn.FAILURE
         map_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         sub = self.create_subscription
@@ -291,10 +299,6 @@ class PlannerNode(LifecycleNode):
 
     def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._stop_planning("the planner was cleaned up")
-        for pub in (self._path_pub, self._status_pub, self._marker_pub):
-            if pub is not None:
-                self.destroy_lifecycle_publisher(pub)
-        self._path_pub = self._status_pub = self._marker_pub = None
         with self._lock:
             self._start = self._start_frame = None
         return TransitionCallbackReturn.SUCCESS
@@ -326,7 +330,6 @@ class PlannerNode(LifecycleNode):
         self._drain(reason)
         if rclpy.ok(context=self.context) and self._dispatcher is not None:
             time.sleep(RESULT_GRACE_S)  # the last result responses go out from the executor
-        self._front.destroy()
         if self._dispatcher is not None:
             self._dispatcher.stop()
             self._dispatcher = None
@@ -338,16 +341,12 @@ class PlannerNode(LifecycleNode):
     # ----------------------------------------------------------------- map and start
 
     def _on_map(self, msg: OccupancyGrid) -> None:
+        """A new map version at once; converted and built on the map store's thread, so a
+        goal arriving meanwhile waits for it (never "no map received yet")."""
         maps = self._maps
         if maps is None:  # a map still in flight while the node is cleaned up
             return
-        params = self._grid_parameters()
-        try:
-            map_data = occupancy_grid_to_map(msg)
-        except RequestError as exc:
-            maps.set_map(None, params, error=exc.message)
-            return
-        maps.set_map(map_data, params)
+        maps.set_map(lambda: _map_of(msg), self._grid_parameters())
 
     def _on_map_built(self, state) -> None:
         """On the map thread: log, and publish the lattice (or clear it for a bad map)."""
@@ -377,7 +376,7 @@ class PlannerNode(LifecycleNode):
     def _on_goal(self, msg: PoseStamped, planner_id: str = "") -> None:
         with self._lock:
             start, frame = self._start, self._start_frame
-        self._request("topic", [msg], start, frame, planner_id=planner_id)
+        self._request(Interface.TOPIC, [msg], start, frame, planner_id=planner_id)
 
     def _on_action_goal(self, action: str, goal_handle) -> None:
         """An accepted action goal (arrival order, on the actions' callback group)."""
@@ -393,7 +392,7 @@ class PlannerNode(LifecycleNode):
         else:
             with self._lock:
                 start, start_frame = self._start, self._start_frame
-        interface = "through_poses" if action == THROUGH_POSES else "action"
+        interface = Interface.THROUGH_POSES if action == THROUGH_POSES else Interface.ACTION
         req = self._request(interface, goals, start, start_frame, goal_handle, goal.planner_id)
         with self._lock:  # for a cancel request; an answered goal needs none
             if req.outcome is None:
@@ -404,44 +403,45 @@ class PlannerNode(LifecycleNode):
         if req is not None and self._dispatcher is not None:
             self._dispatcher.cancel(req.request_id, "canceled by the action client")
 
-    def _request(self, interface: str, goals: list[PoseStamped], start, start_frame,
+    def _request(self, interface: Interface, goals: list[PoseStamped], start, start_frame,
                  goal_handle=None, planner_id: str = "") -> Request:
-        """Check a request and hand it to the dispatcher; failures are answered at once."""
+        """Check a request and hand it to the dispatcher as one complete
+        :class:`~qlattice_planner.server.request.PlanRequest`; failures are answered at once."""
         with self._lock:
             self._next_id += 1
             request_id = self._next_id
             params = self._params
-        goal = goals[-1] if goals else PoseStamped()
-        req = Request(request_id, interface, goal, self.get_clock().now().nanoseconds,
-                      params.first.settings, goal_handle=goal_handle)
         received = time.monotonic()
-        ticket = Ticket(request_id, Pose2D(0.0, 0.0), Pose2D(0.0, 0.0), received, None, req)
+        req = Request(request_id, interface, goals[-1] if goals else PoseStamped(),
+                      self.get_clock().now().nanoseconds, params.first.settings,
+                      goal_handle=goal_handle)
+        with self._lock:
+            self._records[request_id] = req
+        head = RequestHead(request_id, interface, planner_id, PlannerKind.GROVER, received)
         try:
             try:
                 planner = params.planner_for(planner_id)
             except ValueError as exc:
                 raise RequestError(ErrorCode.INVALID_PLANNER, str(exc)) from None
             s = req.settings = planner.settings
-            ticket.planner_id, ticket.kind = planner.planner_id, planner.kind
-            if s.planning_timeout > 0:
-                ticket.deadline, ticket.limit_s = received + s.planning_timeout, s.planning_timeout
+            head = RequestHead(request_id, interface, planner.planner_id, planner.kind, received)
             if not goals:
                 raise RequestError(ErrorCode.NO_VIAPOINTS_GIVEN, "no goals given")
             start_pose, planar = self._check(req, s, goals, start, start_frame)
         except RequestError as exc:
-            self._on_outcome(Outcome(ticket, exc.code, exc.message))
+            self._on_outcome(Outcome(head, exc.code, exc.message))
             return req
-        ticket.start = Pose2D(start_pose.x, start_pose.y, start_pose.yaw)
-        poses = [Pose2D(g.x, g.y, g.yaw) for g in planar]
-        ticket.goal, ticket.via = poses[-1], tuple(poses[:-1])
-        ticket.moving = self._predictions.snapshot(req.received_ns, s.values[
+        req.moving = self._predictions.snapshot(req.received_ns, s.values[
             "predicted_objects_max_age"], s.map_frame)
-        req.warnings.extend(ticket.moving.notes)
+        req.warnings.extend(req.moving.notes)
+        poses = [Pose2D(g.x, g.y, g.yaw) for g in planar]
+        request = PlanRequest(head, Pose2D(start_pose.x, start_pose.y, start_pose.yaw),
+                              poses[-1], tuple(poses[:-1]), req.moving)
         dispatcher = self._dispatcher
         if dispatcher is None:  # a goal still in flight while planning stops (shutdown)
-            self._on_outcome(Outcome(ticket, ErrorCode.CANCELED, "the planner is shutting down"))
+            self._on_outcome(Outcome(head, ErrorCode.CANCELED, "the planner is shutting down"))
             return req
-        dispatcher.submit(ticket)
+        dispatcher.submit(request)
         return req
 
     def _check(self, req: Request, s: Settings, goals: list[PoseStamped], start, start_frame):
@@ -478,7 +478,12 @@ class PlannerNode(LifecycleNode):
 
     def _on_outcome(self, outcome: Outcome) -> None:
         """Every request ends here exactly once: action result, status, Path, markers."""
-        req: Request = outcome.ticket.context
+        with self._lock:
+            req = self._records.pop(outcome.head.request_id, None)
+        if req is None:  # pragma: no cover - every request is recorded before it is handed on
+            self.get_logger().error(f"request {outcome.head.request_id}: an outcome without "
+                                    "a request")
+            return
         s = req.settings
         poses = None if outcome.result is None else outcome.result.path
         path, summary = None, None
@@ -488,18 +493,18 @@ class PlannerNode(LifecycleNode):
                                  outcome.result.path_times if outcome.result else None)
             summary = PathSummary(len(path.poses), poses[0], poses[-1],
                                   _stamp_s(path.poses[-1].header.stamp) - req.received_ns * 1e-9)
-        status = status_document(outcome, req.interface, _stamp_s(req.goal.header.stamp),
+        status = status_document(outcome, req.interface.value, _stamp_s(req.goal.header.stamp),
                                  s.config.backend, s.config.policy.value, req.warnings, summary)
-        status["planner_id"] = outcome.ticket.planner_id
+        status["planner_id"] = outcome.head.planner_id
         status["worker_pid"] = outcome.worker_pid
-        status["moving_obstacles"] = outcome.ticket.moving.summary()
+        status["moving_obstacles"] = req.moving.summary()
         req.outcome = outcome
         if req.goal_handle is not None:  # the action result first: its client waits on nothing else
             with self._lock:
                 self._requests.pop(bytes(req.goal_handle.goal_id.uuid), None)
             self._front.answer(req.goal_handle, Answer(
                 outcome.code, outcome.message,
-                outcome.finished - outcome.ticket.received, path))
+                outcome.finished - outcome.head.received, path))
             self._warn_rate(outcome, s)
         if path is not None:
             self._publish(self._path_pub, path)
@@ -509,7 +514,7 @@ class PlannerNode(LifecycleNode):
 
     def _warn_rate(self, outcome: Outcome, s: Settings) -> None:
         frequency = s.values["expected_planner_frequency"]
-        took = outcome.finished - outcome.ticket.received
+        took = outcome.finished - outcome.head.received
         if frequency > 0 and outcome.result is not None and took > 1.0 / frequency:
             self.get_logger().warning(  # Nav2 planner_server's warning, word for word
                 f"Planner loop missed its desired rate of {frequency:.4f} Hz. Current loop "
@@ -524,9 +529,9 @@ class PlannerNode(LifecycleNode):
                 self.get_logger().error(f"publishing failed: {exc!r}")
 
     def _publish_status(self, outcome: Outcome, status: dict, path: Path | None) -> None:
-        log, rid, code = self.get_logger(), outcome.ticket.request_id, outcome.code
+        log, rid, code = self.get_logger(), outcome.head.request_id, outcome.code
         if code is ErrorCode.NONE:
-            ms = 1e3 * (outcome.finished - outcome.ticket.received)
+            ms = 1e3 * (outcome.finished - outcome.head.received)
             log.info(f"request {rid}: path of {len(path.poses) if path else 0} poses, {ms:.1f} ms")
         elif code is ErrorCode.CANCELED:
             log.info(f"request {rid}: CANCELED ({outcome.message})")
@@ -537,10 +542,20 @@ class PlannerNode(LifecycleNode):
     # ----------------------------------------------------------------- shutdown
 
     def destroy_node(self) -> None:
+        """After the executor stopped spinning: the action servers go with the node."""
         self._front.active = False
         self._drop_inputs()
         self._stop_planning("the planner is shutting down")
+        self._front.destroy()
         super().destroy_node()
+
+
+def _map_of(msg: OccupancyGrid) -> MapData:
+    """The map of a message; MapError (the store's rejection) naming what is wrong."""
+    try:
+        return occupancy_grid_to_map(msg)
+    except RequestError as exc:
+        raise MapError(exc.message) from None
 
 
 def _stamp_s(stamp) -> float:
@@ -548,46 +563,8 @@ def _stamp_s(stamp) -> float:
 
 
 def main(args=None) -> int:
-    argv = list(sys.argv if args is None else args)
-    try:
-        user_args = rclpy.utilities.remove_ros_args(argv)[1:]
-    except Exception:
-        user_args = []
-    if "-h" in user_args or "--help" in user_args:
-        print(usage())
-        return 0
-    # Threads hand requests to each other (executor, dispatcher, map store): a short GIL
-    # switch interval lets the woken thread run within a fraction of a millisecond
-    # instead of up to 5 ms (measured by benchmarks/bench_ros.py).
-    sys.setswitchinterval(SWITCH_INTERVAL_S)
-    fixed_mmap_threshold()  # a big map's arrays go back to the system when it is replaced
-    bad_file = unreadable_params_file(argv)
-    if bad_file is not None:
-        print(f"qlattice_planner_node: error: {bad_file}", file=sys.stderr)
-        return 2
-    try:
-        rclpy.init(args=args)
-    except Exception as exc:  # e.g. a --params-file that rcl cannot parse
-        print(f"qlattice_planner_node: error: {one_line(exc)}", file=sys.stderr)
-        return 2
-    node = None
-    rc = 0
-    executor = MultiThreadedExecutor(num_threads=8)
-    try:
-        node = PlannerNode()
-        executor.add_node(node)
-        spin(executor, node.context, node.finished)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ValueError, ParameterException) as exc:  # invalid parameters at startup
-        print(f"qlattice_planner_node: error: invalid parameters: {exc}", file=sys.stderr)
-        rc = 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        executor.shutdown(timeout_sec=1.0)
-        rclpy.try_shutdown()
-    return rc
+    """The ``qlattice_planner_node`` executable (see :func:`.startup.run_node`)."""
+    return run_node(PlannerNode, args)
 
 
 if __name__ == "__main__":

@@ -90,6 +90,10 @@ class Settings:
         return self.values["autostart"]
 
     @property
+    def startup_timeout_s(self) -> float:
+        return self.values["startup_timeout"]
+
+    @property
     def grid_parameters(self) -> tuple[float, int, bool, float, str]:
         """lattice_resolution, occupied_threshold, allow_unknown, robot_radius, map_type."""
         v = self.values

@@ -32,7 +32,7 @@ from ..server.job import DEFAULT_PLUGIN, PLUGINS, PlannerKind
 from .parameters import Settings, normalize_value
 
 #: Parameters with one value per node (interfaces and the map's lattice grid).
-NODE_SCOPE = ("autostart", "planner_id", "map_topic", "map_frame", "goal_topic",
+NODE_SCOPE = ("autostart", "startup_timeout", "planner_id", "map_topic", "map_frame", "goal_topic",
               "expected_planner_frequency", "predicted_objects_topic",
               "predicted_objects_max_age") + GRID_PARAMETERS
 #: Changes that cannot change a plan: no re-plan of the request in flight.

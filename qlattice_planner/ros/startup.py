@@ -1,19 +1,30 @@
 """What the node executable does before and around its node: ``--help``, the check of
-``--params-file`` before rcl reads it, the ROS descriptors of the parameter
-declarations, and a spin loop that survives entities destroyed mid-wait."""
+``--params-file`` before rcl reads it, the ROS descriptors and declarations of the
+parameters, and a spin loop that survives entities destroyed mid-wait."""
 
 from __future__ import annotations
 
 import functools
+import sys
 import threading
+from collections.abc import Callable
+from typing import Any
 
+import rclpy
 import yaml
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-from rclpy.exceptions import InvalidHandle
-from rclpy.executors import Executor
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.exceptions import InvalidHandle, ParameterException, ParameterUninitializedException
+from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedExecutor
+from rclpy.parameter import Parameter
 
 from ..params import Kind, Param, default
+from ..server.job import DEFAULT_PLUGIN
+from ..server.memory import fixed_mmap_threshold
 from .parameters import ALIASES, PARAMETERS, constraints
+from .planners import Layout, ParameterState
+
+#: GIL switch interval of the node process (Python's default is 5 ms).
+SWITCH_INTERVAL_S = 0.0005
 
 
 def descriptor(param: Param, alias: str | None = None) -> ParameterDescriptor:
@@ -118,3 +129,75 @@ def goal_subscriptions(node, goal_topic: str, planner_ids, on_goal, depth: int,
         except Exception as exc:  # a planner id that is no valid topic name
             node.get_logger().warning(f"no goal topic for planner '{pid}': {one_line(exc)}")
     return subs, topics
+
+
+def declare_parameters(node) -> ParameterState:
+    """Declare the node's parameters: ``planner_plugins`` decides the layout (flat or
+    Nav2's), then every parameter of it (an alias defaults to our name's value); the
+    validated state (ValueError: bad startup parameters)."""
+    node.declare_parameter("planner_plugins", Parameter.Type.STRING_ARRAY, ParameterDescriptor(
+        name="planner_plugins", type=ParameterType.PARAMETER_STRING_ARRAY, read_only=True,
+        description="Nav2 mode: the planner ids, each with its parameters under its id "
+                    "(empty: the flat layout of config/planner.yaml)"))
+    try:
+        plugins_value = node.get_parameter("planner_plugins").value
+    except ParameterUninitializedException:  # not given: the flat layout
+        plugins_value = []
+    layout = Layout(tuple(plugins_value or ()))
+    values: dict[str, object] = {}
+    for d in layout.declarations():  # our names first: an alias defaults to its value
+        canonical = d.name if d.planner_id is None else f"{d.planner_id}.{d.name}"
+        start = values[canonical] if d.alias else layout.default(d.name)
+        values[d.ros_name] = node.declare_parameter(
+            d.ros_name, start, descriptor(PARAMETERS[d.name], d.ros_name if d.alias else None)
+        ).value
+    plugins = {pid: node.declare_parameter(f"{pid}.plugin", DEFAULT_PLUGIN, ParameterDescriptor(
+        name=f"{pid}.plugin", read_only=True, description=f"planner kind of {pid}")).value
+        for pid in layout.planner_ids}
+    return ParameterState(layout, values, plugins)
+
+
+def run_node(make_node: Callable[[], Any], args: list[str] | None = None) -> int:
+    """Run the node executable: ``--help``, the ``--params-file`` check, rcl, the node on a
+    multi-threaded executor until it is finalized or interrupted; the exit status (2: bad
+    arguments or parameters). The node is destroyed once the executor no longer spins."""
+    argv = list(sys.argv if args is None else args)
+    try:
+        user_args = rclpy.utilities.remove_ros_args(argv)[1:]
+    except Exception:
+        user_args = []
+    if "-h" in user_args or "--help" in user_args:
+        print(usage())
+        return 0
+    # Threads hand requests to each other (executor, dispatcher, map store): a short GIL
+    # switch interval lets the woken thread run within a fraction of a millisecond
+    # instead of up to 5 ms (measured by benchmarks/bench_ros.py).
+    sys.setswitchinterval(SWITCH_INTERVAL_S)
+    fixed_mmap_threshold()  # a big map's arrays go back to the system when it is replaced
+    bad_file = unreadable_params_file(argv)
+    if bad_file is not None:
+        print(f"qlattice_planner_node: error: {bad_file}", file=sys.stderr)
+        return 2
+    try:
+        rclpy.init(args=args)
+    except Exception as exc:  # e.g. a --params-file that rcl cannot parse
+        print(f"qlattice_planner_node: error: {one_line(exc)}", file=sys.stderr)
+        return 2
+    node = None
+    rc = 0
+    executor = MultiThreadedExecutor(num_threads=8)
+    try:
+        node = make_node()
+        executor.add_node(node)
+        spin(executor, node.context, node.finished)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ValueError, ParameterException) as exc:  # invalid parameters at startup
+        print(f"qlattice_planner_node: error: invalid parameters: {exc}", file=sys.stderr)
+        rc = 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        executor.shutdown(timeout_sec=1.0)
+        rclpy.try_shutdown()
+    return rc

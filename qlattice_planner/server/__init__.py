@@ -4,9 +4,11 @@
                       (:class:`JobResult`, typed), and :func:`run_job`, which plans it
 - :mod:`.process`     :class:`PlanningProcess`: one warm planning process, its memory
                       limit, its stderr, and why it died
-- :mod:`.worker`      :class:`PlannerWorker`: the pool (one plans, one waits warm), killed
-                      at a deadline, replaced in the background
+- :mod:`.worker`      :class:`PlannerWorker`: the pool; a stopped job stops inside its
+                      process (a stop token), which then serves the next one
 - :mod:`.mapstore`    the current map and its lattice grid, built off the caller's thread
+- :mod:`.request`     :class:`PlanRequest`: one request from the node, built complete, and
+                      the :class:`PlannerSettings` the node passes to the dispatcher
 - :mod:`.dispatcher`  latest wins, exactly one :class:`Outcome` per request
 - :mod:`.status`      the status document of an answered request
 

@@ -6,70 +6,49 @@ caller on receipt, so "latest" is arrival order. One dispatcher thread takes the
 newest request, waits for its map version's grid, runs it on the
 :class:`~.worker.PlannerWorker` and reports an :class:`Outcome` through
 ``on_done``. A request that a newer one supersedes gets ``CANCELED`` at once
-(queued) or as soon as the planning process stops (running).
+(queued, or waiting for a free planning process) or as soon as its planning
+process was told to stop (running: the process stops in the background).
+
+**Settings are passed in, never fetched**: the node calls
+:meth:`Dispatcher.set_settings` with every planner's :class:`~.request.PlannerSettings`
+whenever a parameter changes. A change that reaches the running request's planner
+(a plan-relevant value, ``planning_timeout``) stops its plan and plans it again
+with the new values at once.
 
 **Nothing is published from stale inputs.** A result planned on a map version or
 on plan settings that changed meanwhile is never reported: the request is
 planned again on the new ones, up to :data:`MAX_REPLANS` times, then answered
 ``CANCELED`` with the reason. The check and the report happen under the map
-store's gate, which a new map (and a plan-relevant parameter change) also takes:
-no map can slip in between. Settings that cannot change a plan (the timeout, the
-memory limit, ...) do not bump the settings version and force no re-plan.
+store's gate, which a new map (and a parameter change) also takes: no map can
+slip in between. Settings that cannot change a plan (the memory limit, ...) do not
+bump the settings version and force no re-plan.
 """
 
 from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable
-from dataclasses import dataclass, field
-from typing import Any
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, replace
 
-from ..mapplan import MapPlanOptions, Pose2D
 from ..results import ErrorCode
-from .job import JobResult, MovingInputs, PlanJob, PlannerKind
-from .mapstore import MapStore
+from .job import JobResult, PlanJob
+from .mapstore import MapState, MapStore
+from .request import PlannerSettings, PlanRequest, RequestHead
 from .worker import PlannerWorker, RunInfo, WorkerError
 
 #: Re-plans of one request when its map or parameters change while it is planned.
 MAX_REPLANS = 2
 #: Seconds before the deadline at which the plan's own timeout check fires (the process
-#: is killed only if it has not answered by the deadline).
+#: is told to stop at the deadline if it has not answered by then).
 PLAN_MARGIN_S = 0.03
 
-#: (settings version, plan options, memory limit in MB) of a planner id.
-SettingsOf = Callable[[str], tuple[int, MapPlanOptions, float]]
 
-
-@dataclass
-class Ticket:
-    """One request: poses in metres, when it arrived and must end (``time.monotonic()``),
-    which planner plans it, and the caller's own context (an action goal handle, ...).
-
-    ``via`` are goals before ``goal`` (ComputePathThroughPoses); ``limit_s`` is the
-    request's planning_timeout (None: no limit)."""
-
-    request_id: int
-    start: Pose2D
-    goal: Pose2D
-    received: float
-    deadline: float | None
-    context: Any = None
-    canceled: str | None = None
-    started: float | None = None
-    planner_id: str = ""
-    kind: PlannerKind = PlannerKind.GROVER   #: what the request's planner id plans with
-    via: tuple[Pose2D, ...] = ()
-    limit_s: float | None = None
-    answered: bool = False
-    moving: MovingInputs = field(default_factory=MovingInputs)
-
-
-@dataclass
+@dataclass(frozen=True)
 class Outcome:
-    """The one answer of a ticket."""
+    """The one answer of a request (``head``: which), when it was made (monotonic)."""
 
-    ticket: Ticket
+    head: RequestHead
     code: ErrorCode
     message: str
     result: JobResult | None = None
@@ -80,19 +59,30 @@ class Outcome:
 
 
 @dataclass
-class _Times:
-    """Where a request's time went, for TIMEOUT messages."""
+class _Run:
+    """The dispatcher's own state of one request (mutable, under the dispatcher's lock
+    or written by one thread): why it must stop, and where its time went."""
 
-    queued: float = 0.0
-    map_wait: float = 0.0
+    request: PlanRequest
+    canceled: str | None = None   #: superseded, cancelled, drained: answered CANCELED
+    replan: str | None = None     #: its planner's settings changed: planned again
+    started: float | None = None
+    answered: bool = False
+    replans: int = 0
+    queued_s: float = 0.0
+    map_wait_s: float = 0.0
     run: RunInfo = field(default_factory=RunInfo)
 
-    def text(self, ticket: Ticket) -> str:
-        limit = f"{ticket.limit_s:g} s" if ticket.limit_s is not None else "the limit"
-        spent = time.monotonic() - ticket.received
+    def stop_asked(self) -> bool:
+        return self.canceled is not None or self.replan is not None
+
+    def timeout_text(self, settings: PlannerSettings) -> str:
+        """Where this request's time went (its own figures, never an earlier request's)."""
+        limit = f"{settings.timeout_s:g} s" if settings.timeout_s is not None else "the limit"
+        spent = time.monotonic() - self.request.head.received
         r = self.run
-        return (f"planning_timeout {limit} reached after {spent:.2f} s: {self.queued:.2f} s "
-                f"queued, {self.map_wait:.2f} s waiting for the map's lattice, "
+        return (f"planning_timeout {limit} reached after {spent:.2f} s: {self.queued_s:.2f} s "
+                f"queued, {self.map_wait_s:.2f} s waiting for the map's lattice, "
                 f"{r.wait_process_s:.2f} s waiting for a planning process, {r.send_map_s:.2f} s "
                 f"sending the map, {r.run_s:.2f} s planning")
 
@@ -103,24 +93,24 @@ class Dispatcher:
     Parameters
     ----------
     maps : MapStore
-    settings : callable
-        ``settings(planner_id)`` -> (version, MapPlanOptions, memory limit in MB) of the
-        settings in force for that planner.
+    settings : mapping
+        planner id -> :class:`~.request.PlannerSettings` in force (replaced by
+        :meth:`set_settings`).
     on_done : callable
-        Receives every :class:`Outcome` (on the submitting thread for tickets
+        Receives every :class:`Outcome` (on the submitting thread for requests
         superseded while queued, else on the dispatcher thread).
     worker : PlannerWorker, optional
     """
 
-    def __init__(self, maps: MapStore, settings: SettingsOf, on_done: Callable[[Outcome], None],
-                 worker: PlannerWorker | None = None, memory_limit_mb: float = 0.0) -> None:
+    def __init__(self, maps: MapStore, settings: Mapping[str, PlannerSettings],
+                 on_done: Callable[[Outcome], None], worker: PlannerWorker | None = None) -> None:
         self.maps = maps
-        self._settings = settings
+        self._settings = dict(settings)
         self._on_done = on_done
-        self.worker = worker or PlannerWorker(memory_limit_mb)
+        self.worker = worker or PlannerWorker()
         self._cond = threading.Condition()
-        self._pending: Ticket | None = None
-        self._running: Ticket | None = None
+        self._pending: _Run | None = None
+        self._running: _Run | None = None
         self._stopping = False
         self._idle = threading.Event()
         self._idle.set()
@@ -130,35 +120,54 @@ class Dispatcher:
         self.worker.start()
         self._thread.start()
 
-    def submit(self, ticket: Ticket) -> None:
-        """Queue a request; the one it supersedes is answered CANCELED."""
+    def settings(self, planner_id: str) -> PlannerSettings:
         with self._cond:
-            superseded, self._pending = self._pending, ticket
+            return self._settings[planner_id]
+
+    def set_settings(self, settings: Mapping[str, PlannerSettings]) -> None:
+        """New settings (call under the map store's gate): a running request whose planner's
+        settings changed (version or timeout) is stopped and planned again with them."""
+        with self._cond:
+            old, self._settings = self._settings, dict(settings)
+            run = self._running
+            if run is None or run.canceled is not None:
+                return
+            pid = run.request.head.planner_id
+            before, after = old.get(pid), self._settings.get(pid)
+            if after is not None and (before is None or before.version != after.version
+                                      or before.timeout_s != after.timeout_s):
+                run.replan = "its planner's parameters changed"
+
+    def submit(self, request: PlanRequest) -> None:
+        """Queue a request; the one it supersedes is answered CANCELED."""
+        run = _Run(request)
+        reason = f"superseded by request {request.request_id}"
+        with self._cond:
+            superseded, self._pending = self._pending, run
             self._idle.clear()
             if self._running is not None and self._running.canceled is None:
-                self._running.canceled = f"superseded by request {ticket.request_id}"
+                self._running.canceled = reason
             self._cond.notify_all()
         if superseded is not None:
-            self._on_done(Outcome(superseded, ErrorCode.CANCELED,
-                                  f"superseded by request {ticket.request_id}"))
+            self._on_done(Outcome(superseded.request.head, ErrorCode.CANCELED, reason))
 
     def cancel(self, request_id: int, reason: str) -> None:
         """Cancel a queued or running request (no effect on one already answered)."""
         with self._cond:
             queued = self._pending if self._pending is not None and \
-                self._pending.request_id == request_id else None
+                self._pending.request.request_id == request_id else None
             if queued is not None:
                 self._pending = None
                 self._idle_if_done()
-            elif self._running is not None and self._running.request_id == request_id \
+            elif self._running is not None and self._running.request.request_id == request_id \
                     and self._running.canceled is None:
                 self._running.canceled = reason
         if queued is not None:
-            self._on_done(Outcome(queued, ErrorCode.CANCELED, reason))
+            self._on_done(Outcome(queued.request.head, ErrorCode.CANCELED, reason))
 
     def cancel_all(self, reason: str) -> None:
         with self._cond:
-            ids = [t.request_id for t in (self._pending, self._running) if t is not None]
+            ids = [r.request.request_id for r in (self._pending, self._running) if r is not None]
         for request_id in ids:
             self.cancel(request_id, reason)
 
@@ -190,100 +199,117 @@ class Dispatcher:
                     self._cond.wait()
                 if self._stopping:
                     return
-                ticket, self._pending = self._pending, None
-                assert ticket is not None  # the wait above ends with one unless stopping
-                self._running = ticket
-            ticket.started = time.monotonic()
+                run, self._pending = self._pending, None
+                assert run is not None  # the wait above ends with one unless stopping
+                self._running = run
+            run.started = time.monotonic()
+            run.queued_s = run.started - run.request.head.received
             try:
-                self._plan(ticket)
+                self._plan(run)
             except Exception as exc:  # never dies on a request
-                if not ticket.answered:
-                        self._finish(Outcome(ticket, ErrorCode.UNKNOWN, f"internal error: {exc!r}"))
+                if not run.answered:
+                    self._finish(run, Outcome(run.request.head, ErrorCode.UNKNOWN,
+                                              f"internal error: {exc!r}"))
             with self._cond:
                 self._running = None
                 self._idle_if_done()
 
-    def _finish(self, outcome: Outcome) -> None:
+    def _finish(self, run: _Run, outcome: Outcome) -> None:
         with self._cond:
             self._running = None
-        outcome.ticket.answered = True
+        run.answered = True
         self._on_done(outcome)
 
-    def _plan(self, ticket: Ticket) -> None:
-        replans = 0
-        times = _Times(queued=(ticket.started or time.monotonic()) - ticket.received)
+    def _end(self, run: _Run, code: ErrorCode, message: str, version: int = 0,
+             result: JobResult | None = None) -> None:
+        self._finish(run, Outcome(run.request.head, code, message, result, version,
+                                  run.replans, worker_pid=run.run.pid))
+
+    def _plan(self, run: _Run) -> None:
+        planner_id = run.request.head.planner_id
         while True:
-            if ticket.canceled is not None:
-                return self._finish(Outcome(ticket, ErrorCode.CANCELED, ticket.canceled,
-                                            replans=replans))
-            t_map = time.monotonic()
-            state = self.maps.wait(self.maps.current().version, ticket.deadline)
-            times.map_wait += time.monotonic() - t_map
-            if not state.ready:
-                if ticket.deadline is not None and time.monotonic() >= ticket.deadline:
-                    return self._finish(Outcome(ticket, ErrorCode.TIMEOUT, times.text(ticket),
-                                                map_version=state.version))
+            if run.canceled is not None:
+                return self._end(run, ErrorCode.CANCELED, run.canceled)
+            state = self._wait_map(run)
+            if state is None:
                 continue
-            if state.version == 0:
-                return self._finish(Outcome(ticket, ErrorCode.INVALID_MAP,
-                                            "no map received yet on the map topic"))
-            if state.error is not None:
-                return self._finish(Outcome(ticket, ErrorCode.INVALID_MAP,
-                                            f"the last map was rejected: {state.error}",
-                                            map_version=state.version))
-            assert state.grid is not None  # ready and no error: the grid is built
-            version, settings, memory_mb = self._settings(ticket.planner_id)
-            self.worker.set_memory_limit(memory_mb)
+            run.replan = None
+            settings = self.settings(planner_id)
+            deadline = settings.deadline(run.request.head.received)
+            if not self._map_usable(run, state, settings, deadline):
+                return None
+            assert state.grid is not None  # usable: the grid is built
+            self.worker.set_memory_limit(settings.memory_limit_mb)
             self.worker.set_map(state.version, state.grid)
-            left = None if ticket.deadline is None else ticket.deadline - time.monotonic()
+            left = None if deadline is None else deadline - time.monotonic()
             if left is not None and left <= PLAN_MARGIN_S:
-                return self._finish(Outcome(ticket, ErrorCode.TIMEOUT, times.text(ticket),
-                                            map_version=state.version, replans=replans))
-            job = PlanJob(ticket.request_id, state.version, version, ticket.start, ticket.goal,
-                          settings, None if left is None else left - PLAN_MARGIN_S, ticket.via,
-                          ticket.kind, ticket.limit_s, ticket.moving)
-            try:
-                result = self.worker.run(job, ticket.deadline,
-                                         abort=lambda: ticket.canceled is not None)
-            except WorkerError as exc:
-                times.run = self.worker.last
-                return self._finish(self._failed(ticket, exc, times, state.version, replans))
-            times.run = self.worker.last
-            pid = self.worker.last.pid
-            if result.code is ErrorCode.CANCELED and ticket.canceled is not None:
-                return self._finish(Outcome(ticket, ErrorCode.CANCELED, ticket.canceled, result,
-                                            state.version, replans, worker_pid=pid))
-            if result.code is ErrorCode.TIMEOUT:
-                result = _with_message(result, f"{times.text(ticket)}; {result.message}")
-            with self.maps.gate:  # no new map or plan setting between this check and the report
-                changed = []
-                if self.maps.current().version != state.version:
-                    changed.append("map")
-                if self._settings(ticket.planner_id)[0] != version:
-                    changed.append("parameters")
-                if not changed:
-                    return self._finish(Outcome(ticket, result.code, result.message, result,
-                                                state.version, replans, worker_pid=pid))
-            replans += 1
-            if replans > MAX_REPLANS:
-                return self._finish(Outcome(
-                    ticket, ErrorCode.CANCELED, f"the {' and '.join(changed)} changed "
-                    f"{replans} times while request {ticket.request_id} was planned",
-                    map_version=state.version, replans=replans))
+                return self._end(run, ErrorCode.TIMEOUT, run.timeout_text(settings),
+                                 state.version)
+            job = PlanJob(run.request.request_id, state.version, settings.version,
+                          run.request.start, run.request.goal, settings.options,
+                          None if left is None else left - PLAN_MARGIN_S, run.request.via,
+                          run.request.head.kind, settings.timeout_s, run.request.moving)
+            if self._run_job(run, job, deadline, settings, state.version):
+                return None
+            run.replans += 1
+            if run.replans > MAX_REPLANS:
+                return self._end(run, ErrorCode.CANCELED, f"the map or parameters changed "
+                                 f"{run.replans} times while request {run.request.request_id} "
+                                 "was planned", state.version)
 
-    @staticmethod
-    def _failed(ticket: Ticket, exc: WorkerError, times: _Times, version: int,
-                replans: int) -> Outcome:
-        if exc.code is ErrorCode.CANCELED and ticket.canceled:
-            message = ticket.canceled
-        elif exc.code is ErrorCode.TIMEOUT:
-            message = f"{times.text(ticket)}; {exc.message}"
+    def _wait_map(self, run: _Run) -> MapState | None:
+        """The current map version once built, or at the deadline or a cancel (None: a newer
+        version came meanwhile)."""
+        deadline = self.settings(run.request.head.planner_id).deadline(run.request.head.received)
+        t_map = time.monotonic()
+        state = self.maps.wait(self.maps.current().version, deadline,
+                               abort=lambda: run.canceled is not None)
+        run.map_wait_s += time.monotonic() - t_map
+        if state.ready or run.canceled is not None or \
+                (deadline is not None and time.monotonic() >= deadline):
+            return state
+        return None
+
+    def _map_usable(self, run: _Run, state: MapState, settings: PlannerSettings,
+                    deadline: float | None) -> bool:
+        """True when the request can be planned on ``state``; else it is answered here."""
+        if run.canceled is not None:
+            self._end(run, ErrorCode.CANCELED, run.canceled, state.version)
+        elif not state.ready:   # the deadline passed while the map's lattice was built
+            self._end(run, ErrorCode.TIMEOUT, run.timeout_text(settings), state.version)
+        elif state.version == 0:
+            self._end(run, ErrorCode.INVALID_MAP, "no map received yet on the map topic")
+        elif state.error is not None:
+            self._end(run, ErrorCode.INVALID_MAP, f"the last map was rejected: {state.error}",
+                      state.version)
         else:
-            message = exc.message
-        return Outcome(ticket, exc.code, message, map_version=version, replans=replans,
-                       worker_pid=times.run.pid)
+            return True
+        return False
 
-
-def _with_message(result: JobResult, message: str) -> JobResult:
-    from dataclasses import replace
-    return replace(result, message=message)
+    def _run_job(self, run: _Run, job: PlanJob, deadline: float | None,
+                 settings: PlannerSettings, version: int) -> bool:
+        """Plan one job; True when the request was answered, False to plan it again."""
+        try:
+            result = self.worker.run(job, deadline, abort=run.stop_asked, times=run.run)
+        except WorkerError as exc:
+            if run.canceled is None and exc.code is ErrorCode.CANCELED and run.replan:
+                return False
+            if run.canceled is not None:
+                self._end(run, ErrorCode.CANCELED, run.canceled, version)
+            else:
+                self._end(run, exc.code, f"{run.timeout_text(settings)}; {exc.message}"
+                          if exc.code is ErrorCode.TIMEOUT else exc.message, version)
+            return True
+        if result.code is ErrorCode.CANCELED and run.stop_asked():
+            if run.canceled is None:
+                return False   # stopped for a re-plan
+            self._end(run, ErrorCode.CANCELED, run.canceled, version, result)
+            return True
+        if result.code is ErrorCode.TIMEOUT:
+            result = replace(result, message=f"{run.timeout_text(settings)}; {result.message}")
+        with self.maps.gate:  # no new map or plan setting between this check and the report
+            if self.maps.current().version == version and \
+                    self.settings(run.request.head.planner_id).version == job.settings_version:
+                self._end(run, result.code, result.message, version, result)
+                return True
+        return False

@@ -20,6 +20,9 @@ from ..maps.lattice_builder import LatticeGrid, lattice_grid
 from ..maps.map_server import MapError
 from ..maps.model import MapData
 
+#: Seconds between two checks of a waiting request's ``abort()`` (cancel, supersede, drain).
+ABORT_POLL_S = 0.01
+
 
 @dataclass(frozen=True)
 class GridParameters:
@@ -34,7 +37,10 @@ class GridParameters:
 
 @dataclass(frozen=True)
 class MapState:
-    """One map version: the map, its grid (None while building or when invalid), why not."""
+    """One map version: the map, its grid (None while building or when invalid), why not.
+
+    ``source`` converts a received message into the map on the store's thread (the map is
+    None until then): a request that arrives meanwhile waits for this version."""
 
     version: int
     map_data: MapData | None
@@ -42,6 +48,7 @@ class MapState:
     grid: LatticeGrid | None = None
     error: str | None = None
     build_time_s: float = 0.0
+    source: Callable[[], MapData] | None = None
 
     @property
     def ready(self) -> bool:
@@ -75,12 +82,15 @@ class MapStore:
         with self._cond:
             return self._state
 
-    def set_map(self, map_data: MapData | None, params: GridParameters,
+    def set_map(self, map_data: MapData | Callable[[], MapData] | None, params: GridParameters,
                 error: str | None = None) -> int:
-        """A new map (or a rejected one, with ``error``); returns its version."""
+        """A new map (or a rejected one, with ``error``); returns its version. A callable
+        makes the map on the store's thread (MapError: rejected with its message)."""
+        source = map_data if callable(map_data) else None
+        data = None if callable(map_data) else map_data
         with self.gate, self._cond:
             version = self._state.version + 1
-            state = MapState(version, map_data, params, error=error)
+            state = MapState(version, data, params, error=error, source=source)
             self._state = state
             self._todo = None if error is not None else state
             self._cond.notify_all()
@@ -91,22 +101,25 @@ class MapStore:
     def set_params(self, params: GridParameters) -> int | None:
         """Rebuild the current map with other grid parameters; its new version (None: no map)."""
         with self._cond:
-            map_data = self._state.map_data
-            if map_data is None or self._state.params == params:
+            state = self._state
+            map_data = state.map_data if state.map_data is not None else state.source
+            if map_data is None or state.params == params:
                 return None
         return self.set_map(map_data, params)
 
-    def wait(self, version: int, deadline: float | None) -> MapState:
-        """The state once ``version`` is built (or superseded, or the deadline passed)."""
+    def wait(self, version: int, deadline: float | None,
+             abort: Callable[[], bool] = lambda: False) -> MapState:
+        """The state once ``version`` is built (or superseded, or the deadline passed, or
+        ``abort()`` turned true: polled every :data:`ABORT_POLL_S`)."""
         with self._cond:
             while True:
                 state = self._state
-                if state.version != version or state.ready:
+                if state.version != version or state.ready or abort():
                     return state
                 left = None if deadline is None else deadline - time.monotonic()
                 if left is not None and left <= 0:
                     return state
-                self._cond.wait(0.1 if left is None else min(left, 0.1))
+                self._cond.wait(ABORT_POLL_S if left is None else min(left, ABORT_POLL_S))
 
     def stop(self) -> None:
         with self._cond:
@@ -124,15 +137,19 @@ class MapStore:
                 todo, self._todo = self._todo, None
             assert todo is not None  # the wait above ends with one unless stopping
             t0 = time.perf_counter()
+            map_data = todo.map_data
             try:
                 # set_map schedules a build only for a map without an error
-                assert todo.map_data is not None and todo.params is not None
-                grid, error = build_grid(todo.map_data, todo.params), None
+                assert todo.params is not None
+                if map_data is None:
+                    assert todo.source is not None
+                    map_data = todo.source()
+                grid, error = build_grid(map_data, todo.params), None
             except MapError as exc:
                 grid, error = None, str(exc)
             except Exception as exc:  # never dies on a map
                 grid, error = None, f"internal error while building the lattice: {exc!r}"
-            built = MapState(todo.version, todo.map_data, todo.params, grid, error,
+            built = MapState(todo.version, map_data, todo.params, grid, error,
                              time.perf_counter() - t0)
             with self._cond:
                 if self._state.version == todo.version:

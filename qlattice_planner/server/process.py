@@ -39,6 +39,7 @@ class ProcessState(str, Enum):
     STARTING = "starting"
     READY = "ready"
     BUSY = "busy"
+    STOPPING = "stopping"   #: told to stop a job that was answered already; serves again once it has
     DEAD = "dead"
 
 
@@ -167,10 +168,14 @@ def death_reason(exitcode: int | None, stderr_tail: list[str], limit_mb: float,
 class PlanningProcess:
     """One child process (see the module docstring); the caller serialises its use."""
 
-    def __init__(self, ctx: Any, cancel, memory_limit_mb: float) -> None:
+    def __init__(self, ctx: Any, memory_limit_mb: float) -> None:
         parent, child = ctx.Pipe()
+        #: The stop token of this process: the id of the request it must stop (-1: none),
+        #: polled by the plan's stages through their ``should_stop``.
+        self.cancel = ctx.Value("q", -1, lock=False)
         err_read, err_write = ctx.Pipe(duplex=False)
-        self.proc: BaseProcess = ctx.Process(target=_worker_main, args=(child, err_write, cancel),
+        self.proc: BaseProcess = ctx.Process(target=_worker_main, args=(child, err_write,
+                                                                         self.cancel),
                                              name="qlattice-planner-worker", daemon=True)
         self.started_at = time.monotonic()
         self.proc.start()
@@ -182,6 +187,8 @@ class PlanningProcess:
         self.sent_version: int | None = None
         self.memory_limit_mb = float(memory_limit_mb)
         self.killed_by_us = False
+        self.stop_by: float | None = None   # STOPPING: killed if not stopped by then (monotonic)
+        self.stopping_request: int | None = None
         self.reported = False          # its death was answered by the job it ran
         self.lock = threading.Lock()   # one user of the job pipe at a time
         self._tail: collections.deque[str] = collections.deque(maxlen=STDERR_TAIL_LINES)
@@ -243,6 +250,22 @@ class PlanningProcess:
                     return True
         except (EOFError, OSError):
             self.state = ProcessState.DEAD
+        return False
+
+    def request_stop(self, request_id: int) -> None:
+        """Set the stop token: the job of ``request_id`` stops at its stages' next poll."""
+        self.cancel.value = request_id
+
+    def drain_stopped(self) -> bool:
+        """Read what a STOPPING child sent; True once the stopped job's result arrived
+        (the pipe is then clean for the next job)."""
+        try:
+            while self.conn.poll(0):
+                kind, _ = self.conn.recv()
+                if kind == "result":
+                    return True
+        except (EOFError, OSError):
+            return False
         return False
 
     def apply_memory_limit(self, memory_limit_mb: float) -> None:

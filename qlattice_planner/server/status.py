@@ -94,7 +94,7 @@ def status_document(outcome: Outcome, interface: str, goal_stamp_s: float,
     ``planner`` names what planned (``grover-segments`` or ``lattice-astar``); a
     classical lattice A* plan says ``backend: classical`` with no requested backend,
     policy, qubits or oracle calls (it ran none)."""
-    ticket, result = outcome.ticket, outcome.result
+    ticket, result = outcome.head, outcome.result
     plan = None if result is None else result.plan
     status: dict[str, Any] = {
         "request_id": ticket.request_id, "interface": interface,
