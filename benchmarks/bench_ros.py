@@ -20,10 +20,12 @@ Three measurements, each printed as a markdown table:
    node on aer-statevector: statuses answered / goals sent, and their codes.
 4. **The server in a real stack** (``ros_stack.py``, beside this tree's node the node of
    ``--baseline-src``, e.g. a checkout of main): a 200-goal action burst, transitions with
-   a plan in flight, requests after a timeout, map ingestion of 1, 4 and 25 M cells.
+   a plan in flight, requests after a timeout, map ingestion of 1, 4 and 25 M cells;
+   ``--busy-only``: deadline bursts, timeouts in a row and a lifecycle storm, idle and busy.
 
     python benchmarks/bench_ros.py [--goals 20] [--backends ideal emulated-oracle aer-statevector]
         [--baseline-src ../main] [--no-stack] [--quick-stack]
+    python benchmarks/bench_ros.py --busy-only [--baseline-src ../main] [--storm-sequences 100]
 """
 
 from __future__ import annotations
@@ -237,7 +239,20 @@ def main(argv=None) -> int:
     ap.add_argument("--stack-only", action="store_true", help="only the stack tables")
     ap.add_argument("--quick-stack", action="store_true",
                     help="stack tables without aer-mps and the 25 M-cell map")
+    ap.add_argument("--busy-only", action="store_true",
+                    help="only the busy-computer tables (deadline bursts, timeouts in a row, "
+                         "lifecycle storm), idle and with 4 busy processes")
+    ap.add_argument("--storm-sequences", type=int, default=100)
     args = ap.parse_args(argv)
+    if args.busy_only:
+        import ros_stack
+        env = ros_environment()
+        os.environ.update(env)
+        busy = ros_stack.run_busy(env, args.baseline_src, args.storm_sequences)
+        ros_stack.print_busy(busy)
+        if args.json:
+            print(ros_stack.main_json(busy))
+        return 0
     if args.stack_only:
         import ros_stack
         env = ros_environment()

@@ -17,6 +17,13 @@ e.g. a checkout of ``main``) started the same way:
    parameters): map published -> lattice markers received, per million cells; node RSS
    growth per million cells; the planning process's RSS after a 2 m plan; node RSS after
    a 4 x 8 map replaced it (against before the big map).
+5. **A busy computer** (:func:`run_busy`, issue 23), each idle and with
+   :data:`BUSY_PROCESSES` busy-looping processes beside it: 50- and 200-goal action bursts
+   (``ideal``, planning_timeout 5 s): every goal's answer time (the result's planning_time,
+   the node's own clock) against its limit + 0.25 s, and whether the newest SUCCEEDED;
+   ten TIMEOUTs in a row (the corridor on aer-statevector at 1 s), then normal goals: their
+   median time against the median of the same goals before the timeouts; random lifecycle
+   transition sequences with goals at 50 Hz on both actions (:mod:`qlattice_planner.ros.storm`).
 """
 
 from __future__ import annotations
@@ -328,6 +335,178 @@ def print_timeouts(rows: list[dict]) -> None:
         print(f"| {r['tree']} | {r['requests']} | {', '.join(r['codes'])} | {n[0]:.3f} / "
               f"{n[len(n) // 2]:.3f} / {n[-1]:.3f} | {r['within']} / {r['requests']} | "
               f"{t[len(t) // 2]:.3f} / {t[-1]:.3f} |")
+
+
+# --------------------------------------------------------------------------- 5. a busy computer
+
+#: Busy-looping processes beside the node (the issue's "4 busy processes on 2 cores").
+BUSY_PROCESSES = 4
+#: Storm sequences of the baseline tree (its node is expected to die within a few).
+BASELINE_STORM = 10
+#: Slack the answer of a request may take past its planning_timeout (README: limit + 0.25 s).
+ANSWER_SLACK_S = 0.25
+
+
+class Busy:
+    """``BUSY_PROCESSES`` ``python3 -c 'while 1: pass'`` processes, killed by pid on exit."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.procs: list[subprocess.Popen] = []
+
+    def __enter__(self) -> Busy:
+        self.procs = [subprocess.Popen([sys.executable, "-c", "while 1: pass"])
+                      for _ in range(self.n)]
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for p in self.procs:
+            p.kill()
+            p.wait()
+
+
+def _answer_s(result) -> float:
+    t = result.result.planning_time
+    return int(t.sec) + int(t.nanosec) * 1e-9
+
+
+def deadline_burst(src: Path, env: dict, goals: int, limit_s: float = 5.0) -> dict:
+    """``goals`` ComputePathToPose goals back to back on ``ideal`` at planning_timeout
+    ``limit_s``: how many are answered within limit + slack (node clock), the largest
+    answer, whether the newest SUCCEEDED."""
+    node = Node(src, env, extra=["-p", "backend:=ideal", "-p", f"planning_timeout:={limit_s}"])
+    try:
+        c = node.client
+        setup(c)
+        t0 = time.perf_counter()
+        futures = [c.action_client().send_goal_async(c.action_goal(*cell(1, 5)))
+                   for _ in range(goals)]
+        c.spin_until(lambda: all(f.done() for f in futures), 60.0)
+        accepted = [f.result() for f in futures if f.done() and f.result().accepted]
+        results = [h.get_result_async() for h in accepted]
+        c.spin_until(lambda: all(r.done() for r in results), 120.0)
+        done = [r.result() for r in results if r.done()]
+        answers = [_answer_s(r) for r in done]
+        newest = bool(results) and results[-1].done() and results[-1].result().status == 4
+        return dict(goals=goals, accepted=len(accepted), results=len(done),
+                    within=sum(a <= limit_s + ANSWER_SLACK_S for a in answers),
+                    max_answer_s=max(answers, default=float("nan")), newest_succeeded=newest,
+                    drain_s=time.perf_counter() - t0)
+    finally:
+        node.close()
+
+
+def _normal_times(c, n: int) -> list[float]:
+    times = []
+    for _ in range(n):
+        status, _ = c.request(*cell(1, 5), timeout_s=60.0)
+        if status["error_code"] == "NONE":
+            times.append(status["planning_time_s"])
+    return times
+
+
+def timeouts_in_a_row(src: Path, env: dict, timeouts: int = 10, normals: int = 5) -> dict:
+    """Normal goals (4x8, ``ideal``), ``timeouts`` corridor TIMEOUTs in a row
+    (aer-statevector, 1 s), normal goals again: medians before and after, and the ratio."""
+    node = Node(src, env)
+    c = node.client
+    try:
+        setup(c)
+        c.set_parameters({"backend": "ideal", "planning_timeout": 5.0})
+        before = _normal_times(c, normals)
+        setup(c, corridor=True)
+        c.set_parameters({"backend": "aer-statevector", "planning_timeout": 1.0})
+        codes, answers = [], []
+        for _ in range(timeouts):
+            status, _ = c.request(*cell(1, 195), timeout_s=30.0)
+            codes.append(status["error_code"])
+            answers.append(status["planning_time_s"])
+        setup(c)
+        c.set_parameters({"backend": "ideal", "planning_timeout": 5.0})
+        after = _normal_times(c, normals)
+        import statistics
+        b = statistics.median(before) if before else float("nan")
+        a = statistics.median(after) if after else float("nan")
+        return dict(timeouts=timeouts, codes=sorted(set(codes)),
+                    timeout_max_s=max(answers), before_s=b, after_s=a, ratio=a / b,
+                    normals_ok=f"{len(before)}+{len(after)} / {2 * normals}")
+    finally:
+        node.close()
+
+
+def storm(src: Path, env: dict, sequences: int) -> dict:
+    """:func:`~qlattice_planner.ros.storm.lifecycle_storm` on a node of ``src``."""
+    from qlattice_planner.ros.storm import lifecycle_storm
+    node = Node(src, env, extra=["-p", "backend:=ideal"])
+    c = node.client
+    try:
+        c.wait_for_action(60.0, through_poses=True)
+        setup(c)
+        report = lifecycle_storm(c, sequences, cell(1, 5), [(*cell(1, 5), 0.0)], seed=sequences)
+        alive = node.proc.poll() is None
+        return dict(sequences=report.sequences, transitions=report.transitions,
+                    failed=len(report.failed_transitions), sent=report.goals_sent,
+                    accepted=report.accepted, rejected=report.rejected, results=report.results,
+                    unanswered=report.unanswered, alive=alive, seconds=report.seconds)
+    finally:
+        node.close()
+
+
+def run_busy(env: dict, baseline: Path | None, storm_sequences: int = 100) -> dict:
+    """Section 5 on this tree (and ``baseline``), idle and busy."""
+    trees = [("branch", ROOT)] + ([("main", baseline)] if baseline else [])
+    out: dict = {"bursts": [], "timeouts": [], "storm": []}
+    for load, n in (("idle", 0), ("busy", BUSY_PROCESSES)):
+        with Busy(n):
+            for name, src in trees:
+                for goals in (50, 200):
+                    out["bursts"].append(dict(tree=name, load=load,
+                                              **deadline_burst(src, env, goals)))
+                out["timeouts"].append(dict(tree=name, load=load, **timeouts_in_a_row(src, env)))
+    with Busy(BUSY_PROCESSES):
+        for name, src in trees:   # the baseline: a few sequences show whether it survives
+            n = storm_sequences if name == "branch" else min(BASELINE_STORM, storm_sequences)
+            out["storm"].append(dict(tree=name, load="busy", **_guarded(storm, src, env, n)))
+    return out
+
+
+def _guarded(fn, *args) -> dict:
+    """A measurement whose node may die (the baseline's lifecycle crash): a row either way."""
+    try:
+        return fn(*args)
+    except (RuntimeError, AssertionError, TimeoutError) as exc:
+        return dict(error=" ".join(str(exc).split())[:120])
+
+
+def print_busy(out: dict) -> None:
+    print(f"\n### Bursts against their deadline (ComputePathToPose, 4x8, ideal, planning_timeout "
+          f"5 s; busy: {BUSY_PROCESSES} busy-looping processes beside the node)\n")
+    print("| tree | load | goals | results / accepted | answered within 5.25 s | largest answer (s) "
+          "| newest SUCCEEDED | drain (s) |")
+    print("|---|---|---:|---:|---:|---:|---|---:|")
+    for r in out["bursts"]:
+        print(f"| {r['tree']} | {r['load']} | {r['goals']} | {r['results']} / {r['accepted']} | "
+              f"{r['within']} / {r['goals']} | {r['max_answer_s']:.2f} | "
+              f"{'yes' if r['newest_succeeded'] else 'no'} | {r['drain_s']:.1f} |")
+    print("\n### Ten TIMEOUTs in a row, then normal goals (corridor on aer-statevector at 1 s; "
+          "normal: 4x8, ideal; medians of 5)\n")
+    print("| tree | load | timeout codes | largest timeout answer (s) | normal before (s) | "
+          "normal after (s) | after / before | normal goals NONE |")
+    print("|---|---|---|---:|---:|---:|---:|---|")
+    for r in out["timeouts"]:
+        print(f"| {r['tree']} | {r['load']} | {', '.join(r['codes'])} | {r['timeout_max_s']:.2f} | "
+              f"{r['before_s']:.3f} | {r['after_s']:.3f} | {r['ratio']:.2f} | {r['normals_ok']} |")
+    print("\n### Random lifecycle transition sequences, goals at 50 Hz on both actions (busy)\n")
+    print("| tree | sequences | transitions (failed) | goals sent | accepted / rejected | results "
+          "| unanswered | node alive | seconds |")
+    print("|---|---:|---:|---:|---|---:|---:|---|---:|")
+    for r in out["storm"]:
+        if "error" in r:
+            print(f"| {r['tree']} | - | - | - | - | - | - | {r['error']} | - |")
+            continue
+        print(f"| {r['tree']} | {r['sequences']} | {r['transitions']} ({r['failed']}) | {r['sent']} "
+              f"| {r['accepted']} / {r['rejected']} | {r['results']} | {r['unanswered']} | "
+              f"{'yes' if r['alive'] else 'NO'} | {r['seconds']:.0f} |")
 
 
 def main_json(out: dict) -> str:

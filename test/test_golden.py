@@ -93,11 +93,14 @@ def _job_result():
     from qlattice_planner.maps import load_map_yaml, map_to_occupied
     from qlattice_planner.planning import PlannerConfig
     from qlattice_planner.scenario import config_dir, load_primitive_file
-    from qlattice_planner.server.job import PlanJob, run_job
+    from qlattice_planner.server.job import PlanJob, PlannerKind, run_job
+    from qlattice_planner.server.request import Interface, PlanRequest, RequestHead
     grid = map_to_occupied(load_map_yaml(LSE), 0.1, 65, False, 0.1)
     prims = load_primitive_file(config_dir() / "primitives/nav2/5cm_resolution_0.5m_turning_radius_diff.json")
     options = MapPlanOptions(prims, depth=3, config=PlannerConfig(backend="ideal", seed=2))
-    job = PlanJob(7, 1, 1, Pose2D(0.5, 0.5, 0.0), Pose2D(3.4, 2.4, 1.57), options, None)
+    request = PlanRequest(RequestHead(7, Interface.ACTION, "GridBased", PlannerKind.GROVER, 0.0),
+                          Pose2D(0.5, 0.5, 0.0), Pose2D(3.4, 2.4, 1.57))
+    job = PlanJob(request, 1, 1, options, None)
     return run_job(grid, job)
 
 

@@ -150,7 +150,7 @@ def test_random_transition_sequences_with_goals_at_50_hz_on_both_actions(tmp_pat
         report = lifecycle_storm(c, 3, xy(GOAL), [(*xy(GOAL), 0.0)], seed=seed)
         assert h.alive(), h.log.read_text()[-3000:]
         assert not report.failed_transitions, report
-        assert report.all_answered, report
+        assert report.all_answered, (report, h.log.read_text()[-3000:])
         assert report.accepted > 0 and report.rejected > 0, report
         assert c.wait_for_node(30.0)
         assert c.send_map(reference_map())

@@ -41,6 +41,18 @@ def _centre(ix: int, iy: int) -> Pose2D:
 FAR = _centre(1, CORRIDOR_CELLS - 5)
 
 
+def _job(request_id: int, map_version: int, start: Pose2D, goal: Pose2D,
+         options: MapPlanOptions, timeout_s: float | None, via: tuple[Pose2D, ...] = (),
+         limit_s: float | None = None) -> PlanJob:
+    """A Grover job of a ComputePathToPose request received now."""
+    from qlattice_planner.mapplan import PlannerKind
+    from qlattice_planner.server.request import Interface, PlanRequest, RequestHead
+    head = RequestHead(request_id, Interface.ACTION, "GridBased", PlannerKind.GROVER,
+                       time.monotonic())
+    return PlanJob(PlanRequest(head, start, goal, via), map_version, 1, options, timeout_s,
+                   limit_s)
+
+
 # --------------------------------------------------------------------------- death reasons
 
 
@@ -81,7 +93,7 @@ def test_a_big_lattice_is_planned_on_a_window_and_the_window_grows_until_connect
     occ[350, 650:652] = False   # the only gap, 300 cells to the side
     occ[351:, 648:654] = False
     grid = LatticeGrid(occ, RES)
-    job = PlanJob(1, 1, 1, _centre(300, 340), _centre(301, 360), _options("ideal"), 60.0,
+    job = _job(1, 1, _centre(300, 340), _centre(301, 360), _options("ideal"), 60.0,
                   limit_s=60.0)
     result = run_job(grid, job)
     assert result.windows and "window" in result.windows[0], result.message
@@ -99,7 +111,7 @@ def test_a_big_lattice_is_planned_on_a_window_and_the_window_grows_until_connect
 def test_via_points_are_planned_in_order_and_joined_once():
     grid = LatticeGrid(np.zeros((20, 4), dtype=bool), RES)
     goals = (_centre(1, 4), _centre(0, 9), _centre(1, 15))
-    job = PlanJob(1, 1, 1, _centre(0, 0), goals[-1], _options(), 30.0, via=goals[:-1])
+    job = _job(1, 1, _centre(0, 0), goals[-1], _options(), 30.0, via=goals[:-1])
     result = run_job(grid, job)
     assert result.code is ErrorCode.NONE, result.message
     assert len(result.legs) == 3
@@ -124,7 +136,7 @@ def test_via_points_are_planned_in_order_and_joined_once():
 
 def test_a_timeout_names_the_limit_and_what_the_time_went_to():
     grid = LatticeGrid(np.zeros((CORRIDOR_CELLS, 4), dtype=bool), RES)
-    job = PlanJob(1, 1, 1, _centre(0, 0), FAR, _options("aer-statevector"), 0.3,
+    job = _job(1, 1, _centre(0, 0), FAR, _options("aer-statevector"), 0.3,
                   limit_s=0.5)
     result = run_job(grid, job)
     assert result.code is ErrorCode.TIMEOUT
@@ -217,7 +229,7 @@ def test_pool_kill_9_busy_idle_and_timeouts(worker):
     small = LatticeGrid(np.zeros((8, 4), dtype=bool), RES)
     corridor = LatticeGrid(np.zeros((CORRIDOR_CELLS, 4), dtype=bool), RES)
     w.set_map(1, small)
-    quick = PlanJob(1, 1, 1, _centre(0, 0), _centre(1, 5), _options(), 10.0)
+    quick = _job(1, 1, _centre(0, 0), _centre(1, 5), _options(), 10.0)
     times = RunInfo()
     assert w.run(quick, time.monotonic() + 10.0, times=times).code is ErrorCode.NONE
     idle = times.pid
@@ -227,7 +239,7 @@ def test_pool_kill_9_busy_idle_and_timeouts(worker):
     assert times.pid != idle
     # busy: killed from outside mid-plan
     w.set_map(2, corridor)
-    slow = PlanJob(2, 2, 1, _centre(0, 0), FAR, _options("aer-statevector"), 60.0)
+    slow = _job(2, 2, _centre(0, 0), FAR, _options("aer-statevector"), 60.0)
     import threading
     box: dict = {}
     times = RunInfo()
@@ -248,12 +260,12 @@ def test_pool_kill_9_busy_idle_and_timeouts(worker):
     _wait_both_ready(w)
     pids = sorted(w.pids)
     with pytest.raises(WorkerError) as caught:
-        w.run(PlanJob(3, 2, 1, _centre(0, 0), FAR, _options("aer-statevector"),
+        w.run(_job(3, 2, _centre(0, 0), FAR, _options("aer-statevector"),
                       None), time.monotonic() + 1.0)
     assert caught.value.code is ErrorCode.TIMEOUT
     assert "told to stop at the deadline" in caught.value.message
     w.set_map(3, small)
-    assert w.run(PlanJob(4, 3, 1, _centre(0, 0), _centre(1, 5), _options(), 5.0),
+    assert w.run(_job(4, 3, _centre(0, 0), _centre(1, 5), _options(), 5.0),
                  time.monotonic() + 30.0).code is ErrorCode.NONE
     _wait_stopped(w, 1)
     assert sorted(w.pids) == pids and w.killed_after_grace == 0, w.events
@@ -281,14 +293,14 @@ def test_timeouts_and_cancels_stop_inside_the_process_which_serves_the_next_job(
     corridor = LatticeGrid(np.zeros((CORRIDOR_CELLS, 4), dtype=bool), RES)
     w.set_map(1, corridor)
     for i in range(10):
-        job = PlanJob(10 + i, 1, 1, _centre(0, 0), FAR, _options("aer-statevector"), None)
+        job = _job(10 + i, 1, _centre(0, 0), FAR, _options("aer-statevector"), None)
         asked = time.monotonic()
         abort = (lambda t=asked: time.monotonic() > t + 0.3) if i % 2 else (lambda: False)
         with pytest.raises(WorkerError) as caught:
             w.run(job, time.monotonic() + 0.3 if i % 2 == 0 else None, abort=abort)
         assert caught.value.code is (ErrorCode.TIMEOUT if i % 2 == 0 else ErrorCode.CANCELED)
     times = RunInfo()
-    quick = PlanJob(30, 1, 1, _centre(0, 0), _centre(1, 5), _options(), 30.0)
+    quick = _job(30, 1, _centre(0, 0), _centre(1, 5), _options(), 30.0)
     assert w.run(quick, time.monotonic() + 30.0, times=times).code is ErrorCode.NONE
     _wait_stopped(w, 10)
     assert w.killed_after_grace == 0 and w.restarts == 0, w.events

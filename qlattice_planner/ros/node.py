@@ -52,9 +52,9 @@ from ..maps.map_server import MapError
 from ..maps.model import MapData
 from ..results import ErrorCode
 from ..server.dispatcher import Dispatcher, Outcome
-from ..server.job import MovingInputs, PlannerKind
+from ..server.job import PlannerKind
 from ..server.mapstore import GridParameters, MapStore
-from ..server.request import Interface, PlannerSettings, PlanRequest, RequestHead
+from ..server.request import Interface, MovingInputs, PlannerSettings, PlanRequest, RequestHead
 from ..server.status import PathSummary, status_document, status_json
 from ..server.worker import PlannerWorker
 from . import NODE_NAME
@@ -124,8 +124,8 @@ class PlannerNode(LifecycleNode):
         self.finished = threading.Event()   # set after shutdown: main() returns
         guard_change_state(self)
         if self._params.first.settings.autostart:
-            self.trigger_configure()
-            self.trigger_activate()
+            if self.trigger_configure() == TransitionCallbackReturn.SUCCESS:
+                self.trigger_activate()
         else:
             self.get_logger().info("unconfigured: waiting for the lifecycle manager (autostart "
                                    "is false)")
@@ -253,7 +253,7 @@ class PlannerNode(LifecycleNode):
         timeout_s = self._settings.startup_timeout_s
         t0 = time.monotonic()
         worker = dispatcher.worker
-        if not worker.wait_ready(timeout_s):
+        if not worker.wait_ready(timeout_s, abort=lambda: not rclpy.ok(context=self.context)):
             self.get_logger().error(
                 f"{transition} failed: no planning process was warm within startup_timeout "
                 f"{timeout_s:g} s ({worker.census()})")

@@ -31,6 +31,10 @@ TARGET_STATE = {"deactivate": "inactive", "activate": "active", "cleanup": "unco
                 "configure": "inactive"}
 #: Longest random dwell in a state before the next transition (s).
 MAX_DWELL_S = 0.3
+#: Goals awaiting their goal response beyond which no new pair is sent (flow control: the
+#: rate is ``rate_hz`` as long as the node and this client keep up; beyond, DDS queues of
+#: depth 1000 would drop requests, which is this driver's loss, not the node's).
+MAX_AWAITING = 200
 
 
 @dataclass(frozen=True)
@@ -39,6 +43,7 @@ class StormReport:
 
     sequences: int
     transitions: int
+    rate_hz: float                        #: goal pairs sent per second, achieved
     failed_transitions: tuple[str, ...]   #: "<transition> from <state>" of each that failed
     goals_sent: int
     accepted: int
@@ -68,6 +73,8 @@ class _Goals:
         self._asked: set[int] = set()
 
     def send(self) -> None:
+        if len(self.sent) - len(self._asked) >= MAX_AWAITING:
+            return
         self.sent.append(self.to_pose.send_goal_async(self.to_pose_goal))
         self.sent.append(self.through.send_goal_async(self.through_goal))
 
@@ -147,7 +154,8 @@ def lifecycle_storm(client: PlannerClient, sequences: int, goal: tuple[float, fl
                    and not f.result().accepted)
     results = [f for f in goals.results if f.done()]
     unanswered = sum(not f.done() for f in goals.sent) + sum(not f.done() for f in goals.results)
-    return StormReport(sequences, transitions, tuple(failed), len(goals.sent), accepted,
+    seconds = time.monotonic() - t0
+    return StormReport(sequences, transitions, len(goals.sent) / 2 / seconds, tuple(failed),
+                       len(goals.sent), accepted,
                        rejected, len(results), unanswered,
-                       dict(Counter(f.result().status for f in results)),
-                       time.monotonic() - t0)
+                       dict(Counter(f.result().status for f in results)), seconds)

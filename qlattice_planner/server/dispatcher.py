@@ -245,10 +245,8 @@ class Dispatcher:
             if left is not None and left <= PLAN_MARGIN_S:
                 return self._end(run, ErrorCode.TIMEOUT, run.timeout_text(settings),
                                  state.version)
-            job = PlanJob(run.request.request_id, state.version, settings.version,
-                          run.request.start, run.request.goal, settings.options,
-                          None if left is None else left - PLAN_MARGIN_S, run.request.via,
-                          run.request.head.kind, settings.timeout_s, run.request.moving)
+            job = PlanJob(run.request, state.version, settings.version, settings.options,
+                          None if left is None else left - PLAN_MARGIN_S, settings.timeout_s)
             if self._run_job(run, job, deadline, settings, state.version):
                 return None
             run.replans += 1

@@ -35,6 +35,7 @@ from ..mapplan.report import MapPlanStatus
 from ..maps.lattice_builder import LatticeGrid, window
 from ..maps.moving import MetricObstacle
 from ..results import Accounting, ErrorCode
+from .request import MovingInputs, PlanRequest
 
 #: Lattices of more cells than this are planned on windows around start and goal.
 WINDOW_MIN_CELLS = 250_000
@@ -49,25 +50,6 @@ MEMORY_FAILURE_MARKERS = ("std::bad_alloc", "MemoryError", "Cannot allocate memo
 WINDOW_GROWTH = 4
 
 
-@dataclass(frozen=True)
-class MovingInputs:
-    """The moving obstacles a request plans with (times in seconds from its plan start) and
-    what became of the predictions received (for the status)."""
-
-    obstacles: tuple[MetricObstacle, ...] = ()
-    topic: str = ""
-    received: int = 0       #: objects in the latest message
-    dropped: int = 0        #: of them not planned with (stale, wrong frame)
-    age_s: float | None = None
-    horizon_s: float = 0.0  #: how far ahead (s from the plan start) the predictions reach
-    notes: tuple[str, ...] = ()
-
-    def summary(self) -> dict:
-        return {"topic": self.topic, "received": self.received, "used": len(self.obstacles),
-                "dropped": self.dropped, "age_s": self.age_s,
-                "horizon_s": None if math.isinf(self.horizon_s) else self.horizon_s}
-
-
 #: Nav2 ``<planner_id>.plugin`` names of the kinds (Nav2's own plugins are not ours).
 PLUGINS: dict[str, PlannerKind] = {
     "qlattice_planner::GroverLatticePlanner": PlannerKind.GROVER,
@@ -79,28 +61,48 @@ DEFAULT_PLUGIN = "qlattice_planner::GroverLatticePlanner"
 
 @dataclass(frozen=True)
 class PlanJob:
-    """One request: start and goal in metres (map frame), what to plan with, and
-    which map version and settings version it was asked on.
+    """One request as a planning process plans it: the node's
+    :class:`~.request.PlanRequest` as it was handed on, and the map version, settings
+    (version and values) and time it is planned with.
 
-    ``via`` are the goals before ``goal`` (ComputePathThroughPoses), planned in order.
-    ``timeout_s`` is the time the process may use; ``limit_s`` the request's own
-    limit (``planning_timeout``) that messages name.
+    ``timeout_s`` is the time the process may use; ``limit_s`` the request's own limit
+    (``planning_timeout``) that messages name.
     """
 
-    request_id: int
+    request: PlanRequest
     map_version: int
     settings_version: int
-    start: Pose2D
-    goal: Pose2D
     settings: MapPlanOptions  #: without a timeout; ``timeout_s`` is this request's
     timeout_s: float | None
-    via: tuple[Pose2D, ...] = ()
-    planner: PlannerKind = PlannerKind.GROVER
     limit_s: float | None = None
-    moving: MovingInputs = MovingInputs()
+
+    @property
+    def request_id(self) -> int:
+        return self.request.request_id
+
+    @property
+    def start(self) -> Pose2D:
+        return self.request.start
+
+    @property
+    def goal(self) -> Pose2D:
+        return self.request.goal
+
+    @property
+    def via(self) -> tuple[Pose2D, ...]:
+        return self.request.via
+
+    @property
+    def planner(self) -> PlannerKind:
+        return self.request.head.kind
+
+    @property
+    def moving(self) -> MovingInputs:
+        return self.request.moving
 
     @property
     def goals(self) -> tuple[Pose2D, ...]:
+        """The goals in order (via-points, then the goal)."""
         return self.via + (self.goal,)
 
 

@@ -11,11 +11,12 @@ change that reaches a running request re-plans it with the new values.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from enum import Enum
 
 from ..mapplan import MapPlanOptions, PlannerKind, Pose2D
-from .job import MovingInputs
+from ..maps.moving import MetricObstacle
 
 
 class Interface(str, Enum):
@@ -24,6 +25,25 @@ class Interface(str, Enum):
     TOPIC = "topic"                   #: a PoseStamped on the goal topic
     ACTION = "action"                 #: ComputePathToPose
     THROUGH_POSES = "through_poses"   #: ComputePathThroughPoses
+
+
+@dataclass(frozen=True)
+class MovingInputs:
+    """The moving obstacles a request plans with (times in seconds from its plan start) and
+    what became of the predictions received (for the status)."""
+
+    obstacles: tuple[MetricObstacle, ...] = ()
+    topic: str = ""
+    received: int = 0       #: objects in the latest message
+    dropped: int = 0        #: of them not planned with (stale, wrong frame)
+    age_s: float | None = None
+    horizon_s: float = 0.0  #: how far ahead (s from the plan start) the predictions reach
+    notes: tuple[str, ...] = ()
+
+    def summary(self) -> dict:
+        return {"topic": self.topic, "received": self.received, "used": len(self.obstacles),
+                "dropped": self.dropped, "age_s": self.age_s,
+                "horizon_s": None if math.isinf(self.horizon_s) else self.horizon_s}
 
 
 @dataclass(frozen=True)

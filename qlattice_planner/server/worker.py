@@ -190,14 +190,15 @@ class PlannerWorker:
             p.state = ProcessState.STOPPING
             self._lock.notify_all()
 
-    def wait_ready(self, timeout_s: float = START_TIMEOUT_S) -> bool:
-        """True once a process is ready; False at the timeout."""
+    def wait_ready(self, timeout_s: float = START_TIMEOUT_S,
+                   abort: Callable[[], bool] = lambda: False) -> bool:
+        """True once a process is ready; False at the timeout or once ``abort()`` is true."""
         self.start()
         end = time.monotonic() + timeout_s
         with self._lock:
             while not any(p.state is ProcessState.READY for p in self._procs):
                 left = end - time.monotonic()
-                if left <= 0 or self._stopping:
+                if left <= 0 or self._stopping or abort():
                     return False
                 self._lock.wait(min(left, KEEPER_POLL_S))
         return True
