@@ -4,7 +4,7 @@
 Prints markdown tables and, with ``--write``, records them in docs/benchmarks.md
 between the ``bench_advantage`` markers; ``--plot`` writes the figure.
 
-    python benchmarks/bench_advantage.py [--depths 2-8] [--sizes 4x8,8x16,16x32]
+    python -m benchmarks.bench_advantage [--depths 2-8] [--sizes 4x8,8x16,16x32]
         [--density 0.15] [--seed 0] [--maps 3] [--plot out/advantage.png] [--quick] [--write]
 
 Points (``qlattice_planner.studies.advantage``, each an independent task): the
@@ -30,12 +30,10 @@ import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from qlattice_planner.quantum import fault_tolerant as ft  # noqa: E402
-from qlattice_planner.scenario import default_scenario_path, load_scenario  # noqa: E402
-from qlattice_planner.studies.advantage import (  # noqa: E402
+from benchmarks.common import ROOT, shared_data
+from qlattice_planner.quantum import fault_tolerant as ft
+from qlattice_planner.scenario import default_scenario_path, load_scenario
+from qlattice_planner.studies.advantage import (
     advantage_curve,
     default_specs,
     map_segment,
@@ -64,14 +62,6 @@ def map_point(path: Path):
     gx, gy = _free_point(grid, 0.7, 0.6)
     return map_segment(path, (sx, sy, 0.0), (gx, gy), 4)
 
-
-def shared_data() -> Path | None:
-    env = os.environ.get("QLATTICE_SHARED_DATA")
-    for c in ([Path(env)] if env else []) + [ROOT.parent / "shared" / "data",
-                                               ROOT.parent.parent / "shared" / "data"]:
-        if (c / "maps").is_dir():
-            return c
-    return None
 
 
 def _int_range(text: str) -> list[int]:
@@ -155,7 +145,7 @@ def main(argv: list[str] | None = None) -> int:
     text = render(curve, seconds, assumptions)
     print(text)
     if args.write:
-        from bench_grover import write_section
+        from benchmarks.common import write_section
         flags = " ".join(sys.argv[1:] if argv is None else argv)
         header = (f"Recorded {datetime.date.today().isoformat()} by "
                   f"`bench_advantage.py {flags}`.\n\n")

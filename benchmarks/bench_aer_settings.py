@@ -12,34 +12,25 @@ same run. The rules in ``qlattice_planner/backends/aer_settings.py`` are read
 off these tables; the last column compares the cost model of
 ``backends/estimates.py`` with the measurement.
 
-    python benchmarks/bench_aer_settings.py [--repeats 3] [--max-qubits 24]
+    python -m benchmarks.bench_aer_settings [--repeats 3] [--max-qubits 24]
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import os
-import statistics
-import subprocess
-import sys
-import time
-from pathlib import Path
 
 import numpy as np
+from qiskit import transpile
+from qiskit_aer import AerSimulator
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from qiskit import transpile  # noqa: E402
-from qiskit_aer import AerSimulator  # noqa: E402
-
-from qlattice_planner.backends.aer import AerStatevectorBackend  # noqa: E402
-from qlattice_planner.backends.aer_settings import aer_options  # noqa: E402
-from qlattice_planner.lattice import Lattice  # noqa: E402
-from qlattice_planner.quantum.grover import grover_circuit, plain_block, repeated_circuit  # noqa: E402
-from qlattice_planner.quantum.oracle import build_oracle  # noqa: E402
-from qlattice_planner.scenario import default_scenario_path, load_scenario  # noqa: E402
+from benchmarks.common import busy_cores, median_s
+from qlattice_planner.backends.aer import AerStatevectorBackend
+from qlattice_planner.backends.aer_settings import aer_options
+from qlattice_planner.lattice import Lattice
+from qlattice_planner.quantum.grover import grover_circuit, plain_block, repeated_circuit
+from qlattice_planner.quantum.oracle import build_oracle
+from qlattice_planner.scenario import default_scenario_path, load_scenario
 
 #: (width, height, depth) of the lattices, open (no obstacles), reference primitives.
 LADDER = [(4, 8, 3), (8, 8, 3), (8, 16, 4), (4, 16, 4), (16, 16, 4), (16, 32, 4)]
@@ -47,28 +38,6 @@ VARIANTS = [("fusion on, all threads", {}),
             ("fusion off, all threads", {"fusion_enable": False}),
             ("fusion on, 1 thread", {"max_parallel_threads": 1}),
             ("fusion off, 1 thread", {"fusion_enable": False, "max_parallel_threads": 1})]
-
-
-@contextlib.contextmanager
-def busy_cores(n: int):
-    """n busy-loop processes: a loaded machine."""
-    procs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(n)]
-    try:
-        time.sleep(1.0)
-        yield
-    finally:
-        for p in procs:
-            p.kill()
-            p.wait()
-
-
-def median_time(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def scenario_for(width: int, height: int, depth: int):
@@ -91,7 +60,7 @@ def width_table(max_qubits: int, repeats: int, iterations: int, loaded: bool) ->
             sim = AerSimulator(method="statevector", **opts)
             block = plain_block(oracle, sim)
             qc = repeated_circuit(block, iterations, measure=False, saves=[iterations])
-            row["times"][label] = median_time(lambda: sim.run(qc, shots=1).result(), repeats)
+            row["times"][label] = median_s(lambda: sim.run(qc, shots=1).result(), repeats)
         chosen = aer_options("statevector", backend.simulated_qubits)
         row["rule"] = ("fusion " + ("on" if chosen["fusion_enable"] else "off") + ", "
                        + ("1 thread" if chosen["max_parallel_threads"] == 1 else "all threads"))
@@ -110,8 +79,8 @@ def reference_sweep(repeats: int) -> dict:
     tuned_backend = AerStatevectorBackend(scenario, oracle)
     tuned_sim = tuned_backend.simulator
     tuned = repeated_circuit(tuned_backend.block, 7, measure=False, save_each=True)
-    t_old = median_time(lambda: old_sim.run(old, shots=1).result(), repeats)
-    t_tuned = median_time(lambda: tuned_sim.run(tuned, shots=1).result(), repeats)
+    t_old = median_s(lambda: old_sim.run(old, shots=1).result(), repeats)
+    t_tuned = median_s(lambda: tuned_sim.run(tuned, shots=1).result(), repeats)
     ops = (sum(old.count_ops().values()), sum(tuned.count_ops().values()))
     return {"old_s": t_old, "tuned_s": t_tuned, "ops": ops,
             "tuned_options": dict(tuned_backend.options)}
@@ -160,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
     text = render(sweeps, rows, args.iterations)
     print(text)
     if args.write:
-        from bench_grover import write_section
+        from benchmarks.common import write_section
         write_section(text, marker="bench_aer_settings")
     return 0
 

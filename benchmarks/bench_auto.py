@@ -12,7 +12,7 @@ goal cannot be reached (y = 0 is left by every primitive), where BBHT runs to
 its bound, and the backend's own estimate of BBHT's whole range (sqrt(N)
 simulated iterations) that ``auto`` compares with ``gate_level_max_seconds``.
 
-    python benchmarks/bench_auto.py [--seeds 5] [--budget 2.0]
+    python -m benchmarks.bench_auto [--seeds 5] [--budget 2.0]
 """
 
 from __future__ import annotations
@@ -20,21 +20,16 @@ from __future__ import annotations
 import argparse
 import math
 import statistics
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from qlattice_planner.backends.aer import AerStatevectorBackend  # noqa: E402
-from qlattice_planner.lattice import Lattice  # noqa: E402
-from qlattice_planner.params import default  # noqa: E402
-from qlattice_planner.planning import PlannerConfig, plan  # noqa: E402
-from qlattice_planner.quantum.oracle import build_oracle  # noqa: E402
-from qlattice_planner.scenario import Goal, default_scenario_path, load_scenario  # noqa: E402
+from qlattice_planner.backends.aer import AerStatevectorBackend
+from qlattice_planner.lattice import Lattice
+from qlattice_planner.params import default
+from qlattice_planner.planning import PlannerConfig, plan
+from qlattice_planner.quantum.oracle import build_oracle
+from qlattice_planner.scenario import Goal, default_scenario_path, load_scenario
 
 LATTICES = [(4, 8, 3), (8, 8, 3), (8, 16, 3), (4, 16, 4), (8, 16, 4), (16, 16, 4), (16, 32, 4)]
 

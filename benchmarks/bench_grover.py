@@ -5,7 +5,7 @@ Prints markdown tables and, with ``--write``, records them in docs/benchmarks.md
 between the ``bench_grover`` markers. All variants run in one process, one
 after the other, so their ratios are comparable on this shared machine.
 
-    python benchmarks/bench_grover.py [--repeats 3] [--ladder-timeout 60] [--write]
+    python -m benchmarks.bench_grover [--repeats 3] [--ladder-timeout 60] [--write]
 """
 
 from __future__ import annotations
@@ -14,21 +14,18 @@ import argparse
 import json
 import os
 import platform
-import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from qlattice_planner.backends import make_backend  # noqa: E402
-from qlattice_planner.classical import astar, enumerate_sequences  # noqa: E402
-from qlattice_planner.planning import PlannerConfig  # noqa: E402
-from qlattice_planner.quantum.oracle import build_oracle  # noqa: E402
-from qlattice_planner.scenario import default_scenario_path, load_scenario  # noqa: E402
+from benchmarks.common import ROOT, median_time, write_section
+from qlattice_planner.backends import make_backend
+from qlattice_planner.classical import astar, enumerate_sequences
+from qlattice_planner.planning import PlannerConfig
+from qlattice_planner.quantum.oracle import build_oracle
+from qlattice_planner.scenario import default_scenario_path, load_scenario
 
 BACKENDS = ["aer-statevector", "aer-mps", "emulated-oracle", "ideal"]
 TARGETS_S = {"aer-statevector": 30.0, "aer-mps": 120.0, "emulated-oracle": 1.0, "ideal": 0.05}
@@ -36,15 +33,6 @@ TS = list(range(1, 8))
 SHOTS = 1000
 #: Statevector needs 16 B per amplitude: refuse wider circuits on a 24 GiB machine.
 STATEVECTOR_MAX_QUBITS = 29
-
-
-def median_time(fn, repeats: int) -> tuple[float, object]:
-    times, out = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
 
 
 def reference_sweep(repeats: int) -> list[dict]:
@@ -135,8 +123,9 @@ def ladder(timeout_s: float) -> list[dict]:
                     break
                 try:
                     proc = subprocess.run(
-                        [sys.executable, __file__, "--one", str(path), backend],
-                        capture_output=True, text=True, timeout=timeout_s)
+                        [sys.executable, "-m", "benchmarks.bench_grover", "--one", str(path),
+                         backend],
+                        capture_output=True, text=True, timeout=timeout_s, cwd=ROOT)
                 except subprocess.TimeoutExpired:
                     rows.append({**row, "result": f"> {timeout_s:.0f} s"})
                     break
@@ -172,20 +161,6 @@ def render(sweep_rows: list[dict], ladder_rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_section(text: str, marker: str = "bench_grover") -> Path:
-    doc = ROOT / "docs" / "benchmarks.md"
-    begin, end = f"<!-- {marker}:begin -->", f"<!-- {marker}:end -->"
-    content = doc.read_text() if doc.exists() else "# Benchmarks\n"
-    block = f"{begin}\n{text}{end}"
-    if begin in content and end in content:
-        head, rest = content.split(begin, 1)
-        content = head + block + rest.split(end, 1)[1]
-    else:
-        content = content.rstrip() + "\n\n" + block + "\n"
-    doc.write_text(content)
-    return doc
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
@@ -202,7 +177,7 @@ def main(argv: list[str] | None = None) -> int:
     text = render(sweep_rows, ladder_rows)
     print(text)
     if args.write:
-        print(f"written to {write_section(text)}")
+        print(f"written to {write_section(text, 'bench_grover')}")
     return 0
 
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Whole-map plans on real maps: success, length vs lattice A* and Dijkstra, time, segments.
 
-    python benchmarks/bench_mapplan.py [--pairs 20] [--policies bbht,adaptive]
+    python -m benchmarks.bench_mapplan [--pairs 20] [--policies bbht,adaptive]
         [--auto-maps turtlebot3_world] [--quick] [--sweep] [--gate-level]
 
 For each map of ../shared/data/maps (and the Moving AI arena with its .scen
@@ -19,29 +19,24 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import statistics
-import sys
 import time
 import zlib
-from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from qlattice_planner.lattice import PrimitiveSet, make_primitive  # noqa: E402
-from qlattice_planner.mapplan import MapPlanOptions, Pose2D, plan_on_map  # noqa: E402
-from qlattice_planner.mapplan.astar import plan_astar_on_map  # noqa: E402
-from qlattice_planner.mapplan.costtogo import grid_cost_to_go  # noqa: E402
-from qlattice_planner.mapplan.goals import goal_region  # noqa: E402
-from qlattice_planner.maps import load_map_yaml, load_movingai_map, load_scenarios, map_to_occupied  # noqa: E402
-from qlattice_planner.planning import PlannerConfig  # noqa: E402
-from qlattice_planner.scenario import config_dir, load_primitive_file  # noqa: E402
+from benchmarks.common import ROOT, SHARED_DATA
+from qlattice_planner.lattice import PrimitiveSet, make_primitive
+from qlattice_planner.mapplan import MapPlanOptions, Pose2D, plan_on_map
+from qlattice_planner.mapplan.astar import plan_astar_on_map
+from qlattice_planner.mapplan.costtogo import grid_cost_to_go
+from qlattice_planner.mapplan.goals import goal_region
+from qlattice_planner.maps import load_map_yaml, load_movingai_map, load_scenarios, map_to_occupied
+from qlattice_planner.planning import PlannerConfig
+from qlattice_planner.scenario import config_dir, load_primitive_file
 
 #: ../shared/data beside the checkout (QLATTICE_SHARED_DATA overrides, e.g. for a worktree)
-SHARED = Path(os.environ.get("QLATTICE_SHARED_DATA", ROOT.parent / "shared" / "data"))
+SHARED = SHARED_DATA
 NAV2 = config_dir() / "primitives" / "nav2"
 SETS = {"diff": "5cm_resolution_0.5m_turning_radius_diff.json",
         "ackermann": "5cm_resolution_0.5m_turning_radius_ackermann.json",

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Where a whole-map plan's time goes, this checkout beside another (e.g. main), one run.
 
-    python benchmarks/bench_mapplan_profile.py [--baseline /work/main] [--repeats 3]
+    python -m benchmarks.bench_mapplan_profile [--baseline /work/main] [--repeats 3]
 
 For a ~10 m route on a real map (nav2_depot, from ../shared/data/maps; skipped when absent)
 each checkout plans with its own defaults (config/planner.yaml) in a fresh subprocess:
@@ -17,19 +17,16 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-SHARED = Path(os.environ.get("QLATTICE_SHARED_DATA", ROOT.parent / "shared" / "data"))
+from benchmarks.common import ROOT, SHARED_DATA, run_in_checkout
+
+SHARED = SHARED_DATA
 MAP = SHARED / "maps" / "nav2_depot" / "depot.yaml"
 START, GOAL = (3.0, 3.0, 0.0), (12.5, 5.0, 1.57)
 
 CHILD = r"""
 import cProfile, json, pstats, statistics, sys, time
-sys.path.insert(0, sys.argv[1])
 from qlattice_planner.maps import load_map_yaml, map_to_occupied
 from qlattice_planner.mapplan import MapPlanOptions, Pose2D, plan_on_map
 from qlattice_planner.params import config_dir, default
@@ -76,15 +73,12 @@ print(json.dumps(rows))
 
 
 def run(root: str, repeats: int) -> dict:
-    env = {**os.environ, "PYTHONPATH": root}
-    imp = subprocess.run([sys.executable, "-X", "importtime", "-c", "import qlattice_planner.cli"],
-                         capture_output=True, text=True, env=env, cwd=root)
+    imp = run_in_checkout(Path(root), ["-X", "importtime", "-c", "import qlattice_planner.cli"])
     lines = [ln for ln in imp.stderr.splitlines() if ln.startswith("import time:") and "self" not in ln]
     total = sum(int(ln.split("|")[0].split(":")[1]) for ln in lines) / 1e6
     qiskit = any(ln.split("|")[-1].strip() == "qiskit" for ln in lines)
-    out = subprocess.run([sys.executable, "-c", CHILD, root, str(MAP), json.dumps(START),
-                          json.dumps(GOAL), str(repeats)], capture_output=True, text=True,
-                         env=env, cwd=root, check=True)
+    out = run_in_checkout(Path(root), ["-c", CHILD, root, str(MAP), json.dumps(START),
+                                       json.dumps(GOAL), str(repeats)], check=True)
     return {"import_s": total, "qiskit": qiskit, "plans": json.loads(out.stdout)}
 
 

@@ -5,23 +5,19 @@ For each map: ``load_map_yaml`` and ``map_to_occupied`` (robot radius 0.2 m,
 lattice resolution 2x the map's), median of 5 runs each, printed as a markdown
 table. Skips with a note when the shared data set is absent.
 
-    python benchmarks/bench_maps.py [--runs N] [--radius M]
+    python -m benchmarks.bench_maps [--runs N] [--radius M]
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
-import sys
 import time
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from benchmarks.common import SHARED_DATA
+from qlattice_planner.maps import load_map_yaml, map_to_occupied
 
-from qlattice_planner.maps import load_map_yaml, map_to_occupied  # noqa: E402
-
-MAPS = ROOT.parent / "shared" / "data" / "maps"
+MAPS = SHARED_DATA / "maps"
 
 
 def median_ms(fn, runs: int) -> tuple[float, object]:

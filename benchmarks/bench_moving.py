@@ -15,7 +15,7 @@
 - **Map cases** (``--maps``, skipped when ../shared/data/maps is absent): whole-map plans
   among moving obstacles in metres, see :func:`map_rows`.
 
-    python benchmarks/bench_moving.py [--repeats 5] [--write]
+    python -m benchmarks.bench_moving [--repeats 5] [--write]
 """
 
 from __future__ import annotations
@@ -31,7 +31,8 @@ from dataclasses import replace
 from fractions import Fraction
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from benchmarks.common import ROOT, SHARED_DATA, run_in_checkout, suite_helper
+
 SCENARIOS = ROOT / "config" / "scenarios"
 PRIMITIVES = ROOT / "config" / "primitives" / "paper_velocity.yaml"
 
@@ -292,17 +293,13 @@ def baseline_rows(baseline: Path | None, repeats: int) -> list[dict]:
     """Static plans (the reference at gate level, lse_arena emulated) on this tree and on
     ``baseline`` (main), fresh subprocesses, alternately: what the spatiotemporal code
     costs when nothing moves."""
-    import os
-    import subprocess
     trees = [("branch", ROOT)] + ([("main", baseline)] if baseline is not None else [])
     code = _STATIC_SNIPPET.replace("REPEATS", str(repeats)).replace(
         "LSE", repr(str(ROOT / "test" / "data" / "maps" / "lse_arena" / "lse_arena.yaml")))
     results: dict[str, list[dict]] = {name: [] for name, _ in trees}
     for _ in range(3):
         for name, tree in trees:
-            env = dict(os.environ, PYTHONPATH=str(tree))
-            out = subprocess.run([sys.executable, "-c", code], env=env, cwd=tree,
-                                 capture_output=True, text=True, timeout=600)
+            out = run_in_checkout(tree, ["-c", code], timeout_s=600)
             if out.returncode == 0:
                 results[name].append(json.loads(out.stdout.strip().splitlines()[-1]))
     rows = []
@@ -357,7 +354,7 @@ def _fmt(v) -> str:
     return str(v)
 
 
-SHARED = ROOT.parent / "shared" / "data" / "maps"
+SHARED = SHARED_DATA / "maps"
 MAP = SHARED / "turtlebot3_world" / "map.yaml"
 
 
@@ -405,8 +402,7 @@ def map_rows(repeats: int, counts: tuple[int, ...] = (0, 1, 2, 4, 8)) -> list[di
     segment oracles with step-indexed V, BBHT) beside the spatiotemporal lattice A*."""
     if not MAP.is_file():
         return []
-    sys.path.insert(0, str(ROOT / "test"))
-    from helpers_metric import clearance
+    clearance = suite_helper("helpers_metric").clearance
 
     from qlattice_planner.cli.map_plan import default_grid, default_options
     from qlattice_planner.mapplan import Pose2D, plan_on_map

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Nav2's own planner benchmark protocol: the Grover planner beside our lattice A*.
 
-    python benchmarks/bench_nav2_protocol.py [--pairs 100] [--real-pairs 20]
+    python -m benchmarks.bench_nav2_protocol [--pairs 100] [--real-pairs 20]
         [--maps 100by100_10,100by100_15,100by100_20] [--real-maps ...]
         [--checkpoint out/nav2_protocol.jsonl] [--workers N | --cluster ADDRESS] [--seed 0]
         [--json] [--busy-core]
@@ -61,61 +61,28 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+from benchmarks.common import ROOT, SHARED_DATA, popen_in_checkout
+from benchmarks.nav2_protocol_metrics import (
+    MAX_COST,
+    MIN_DISTANCE,
+    SEED,
+    SIDE_BUFFER,
+    costmap_map,
+    loops,
+    nav2_costmap,
+    path_costs,
+    planners,
+    setup,
+)
+from benchmarks.nav2_protocol_tasks import ROW_CODEC, PairJob, PairRow, job_key, plan_pair
+from qlattice_planner.tasks import Checkpoint, EngineOptions, Task, TaskEngine, task_seed
 
-from nav2_protocol_tasks import ROW_CODEC, PairJob, PairRow, job_key, plan_pair  # noqa: E402
-
-from qlattice_planner.tasks import Checkpoint, EngineOptions, Task, TaskEngine, task_seed  # noqa: E402
-
-SHARED = Path(os.environ.get("QLATTICE_SHARED_DATA", ROOT.parent / "shared" / "data"))
+SHARED = SHARED_DATA
 NAV2_MAPS = ("100by100_10", "100by100_15", "100by100_20")
 REAL_MAPS = {"turtlebot3_world": "map.yaml", "nav2_smoothers_world": "smoothers_world.yaml",
              "nav2_depot": "depot.yaml", "nav2_warehouse": "warehouse.yaml",
              "lse_arena": "lse_arena.yaml"}
 BANDS = (("2 m", 2.0), ("5 m", 5.0), ("20 m", 20.0))
-#: nav2_bringup/params/nav2_params.yaml, global_costmap
-ROBOT_RADIUS, INFLATION_RADIUS, COST_SCALING = 0.22, 0.7, 3.0
-LETHAL, INSCRIBED = 254, 253
-#: metrics.py
-MAX_COST, SIDE_BUFFER, MIN_DISTANCE, SEED = 210, 100, 3.0, 33
-LOOP_RADIUS_M, LOOP_GAP_M = 0.15, 1.0
-
-
-# ------------------------------------------------------------------ Nav2's costmap
-
-def nav2_costmap(map_data) -> np.ndarray:
-    """Raw costs 0..255 of Nav2's global costmap (static + inflation layer) of a map."""
-    from scipy.ndimage import distance_transform_edt
-    occ = np.asarray(map_data.occupancy)
-    lethal = occ >= 65           # map_server's occupied_thresh 0.65 (trinary: 100)
-    unknown = occ < 0
-    dist_cells = distance_transform_edt(~lethal)
-    d = dist_cells * map_data.resolution_m
-    cost = np.zeros(occ.shape, dtype=np.int32)
-    cells = math.ceil(INFLATION_RADIUS / map_data.resolution_m - 1e-9)
-    near = (dist_cells <= cells) & ~lethal
-    inflated = np.floor((INSCRIBED - 1) * np.exp(-COST_SCALING * (d - ROBOT_RADIUS)))
-    cost[near] = inflated[near].astype(np.int32)
-    cost[near & (d <= ROBOT_RADIUS)] = INSCRIBED
-    cost[lethal] = LETHAL
-    cost[unknown & ~lethal] = 255
-    return cost
-
-
-def occupancy_grid_values(cost: np.ndarray) -> np.ndarray:
-    """The OccupancyGrid values Nav2 publishes for raw costs (Costmap2DPublisher)."""
-    table = np.zeros(256, dtype=np.int16)
-    table[1:253] = 1 + (97 * (np.arange(1, 253) - 1)) // 251
-    table[253], table[254], table[255] = 99, 100, -1
-    return table[cost].astype(np.int8)
-
-
-def costmap_map(map_data, cost: np.ndarray):
-    """The costmap as the map a planner receives (global_costmap/costmap)."""
-    from dataclasses import replace
-    return replace(map_data, occupancy=occupancy_grid_values(cost))
 
 
 # ------------------------------------------------------------------ pairs
@@ -167,52 +134,6 @@ def band_pairs(cost: np.ndarray, map_data, band_m: float, n: int, usable, seed: 
     return pairs
 
 
-# ------------------------------------------------------------------ metrics of a path
-
-def path_costs(path, cost: np.ndarray, map_data) -> tuple[float, float]:
-    """process_data.py: the raw cost under every pose, averaged and the maximum."""
-    res = map_data.resolution_m
-    ox, oy = map_data.origin_xy_m
-    vals = []
-    for x, y, *_ in path:
-        r, c = math.floor((y - oy) / res), math.floor((x - ox) / res)
-        if 0 <= r < cost.shape[0] and 0 <= c < cost.shape[1]:
-            vals.append(int(cost[r, c]))
-    return (sum(vals) / len(vals), float(max(vals))) if vals else (math.nan, math.nan)
-
-
-def loops(path) -> int:
-    """Revisits: a pose within LOOP_RADIUS_M of an earlier one the path left more than
-    LOOP_GAP_M (of travel) before."""
-    pts = np.asarray([p[:2] for p in path], dtype=float)
-    if len(pts) < 3:
-        return 0
-    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
-    count = 0
-    for j in range(len(pts)):
-        earlier = s < s[j] - LOOP_GAP_M
-        if earlier.any() and np.min(np.hypot(*(pts[earlier] - pts[j]).T)) < LOOP_RADIUS_M:
-            count += 1
-    return count
-
-
-def record(result, cost, map_data) -> dict:
-    avg, mx = path_costs(result.path, cost, map_data) if result.reached else (math.nan, math.nan)
-    acc = result.accounting
-    gate = sum(r.accounting.oracle_calls for s in result.segments for r in s.runs
-               if r.accounting.fidelity == "gate-level")
-    return {"reached": bool(result.reached), "status": result.status.value,
-            "length_m": result.length_m, "time_s": result.planning_time_s,
-            "cost_to_go_s": result.times.cost_to_go_s, "avg_cost": avg, "max_cost": mx,
-            "loops": loops(result.path) if result.reached else 0,
-            "segments": len(result.segments), "oracle_calls": acc.oracle_calls,
-            "gate_level_oracle_calls": gate,
-            "raw_length_m": (result.smoothing.length_before_m if result.smoothing
-                             else result.length_m),
-            "expansions": result.expansions, "message": result.message[:200],
-            "path": tuple(tuple(round(v, 3) for v in p) for p in result.path)}
-
-
 # ------------------------------------------------------------------ the runs
 
 def _burn() -> None:  # pragma: no cover - a busy core
@@ -224,19 +145,6 @@ def load_results(path: Path) -> dict[tuple[str, str, int, str], PairRow]:
     """The rows a run recorded in its checkpoint, by (map, band, pair, planner)."""
     rows = [ROW_CODEC.decode(v) for v in Checkpoint.stored_results(path).values()]
     return {(r.map, r.band, r.pair, r.planner): r for r in rows}
-
-
-def planners():
-    from qlattice_planner.mapplan import plan_on_map
-    from qlattice_planner.mapplan.astar import plan_astar_on_map
-    return {"grover": plan_on_map, "astar": plan_astar_on_map}
-
-
-def setup(map_data, is_costmap: bool):
-    """The lattice grid and plan options of the defaults (config/planner.yaml)."""
-    from qlattice_planner.cli.map_plan import default_grid, default_options
-    grid, notes = default_grid(map_data, map_type="costmap" if is_costmap else "auto")
-    return grid, default_options(), notes
 
 
 def map_jobs(name: str, band: str, yaml: Path, costmap: bool, pairs, timeout_s: float | None,
@@ -258,15 +166,13 @@ def _log(task, row: PairRow) -> None:
 
 BASELINE_CHILD = r"""
 import json, sys, time
-sys.path.insert(0, sys.argv[1])          # the baseline checkout's qlattice_planner, first
 from qlattice_planner.maps import load_map_yaml, map_to_occupied
 from qlattice_planner.mapplan import MapPlanError, MapPlanOptions, Pose2D, plan_on_map
 from qlattice_planner.params import config_dir, default
 from qlattice_planner.planning import PlannerConfig
 from qlattice_planner.scenario import load_primitive_file
-sys.path.insert(1, sys.argv[2])          # this benchmark's helpers (numpy/scipy only)
-import bench_nav2_protocol as B
-job = json.load(open(sys.argv[3]))
+from benchmarks import nav2_protocol_metrics as B   # numpy/scipy only
+job = json.load(open(sys.argv[1]))
 prims = load_primitive_file(config_dir() / default("primitives_file"))
 for item in job:
     m = load_map_yaml(item["yaml"])
@@ -306,8 +212,8 @@ def run_baseline(args, jobs: list[dict], checkpoint: Checkpoint) -> None:
         return
     with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as fh:
         json.dump(todo, fh)
-    proc = subprocess.Popen([sys.executable, "-c", BASELINE_CHILD, args.baseline,
-                             str(Path(__file__).parent), fh.name], stdout=subprocess.PIPE, text=True)
+    proc = popen_in_checkout(Path(args.baseline), ["-c", BASELINE_CHILD, fh.name], ROOT,
+                             stdout=subprocess.PIPE)
     maps = {}
     assert proc.stdout is not None
     for line in proc.stdout:

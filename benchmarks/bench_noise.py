@@ -4,7 +4,7 @@
 Prints markdown tables and, with ``--write``, records them in docs/benchmarks.md
 between the ``bench_noise`` markers.
 
-    python benchmarks/bench_noise.py [--ref-trajectories 32] [--small-trajectories 400]
+    python -m benchmarks.bench_noise [--ref-trajectories 32] [--small-trajectories 400]
                                      [--devices fake_sherbrooke,fake_torino] [--quick] [--write]
 
 Scenarios: the reference (depth 3, 6 primitives plus null per class, 13 qubits) and three
@@ -30,18 +30,12 @@ import platform
 import sys
 import time
 from dataclasses import replace
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-if "--old-worker" in sys.argv:   # the baseline's tree, not this one
-    sys.path.insert(0, sys.argv[sys.argv.index("--old-worker") + 1])
-else:
-    sys.path.insert(0, str(ROOT))
-
-from qlattice_planner.noise.spec import NoiseSpec  # noqa: E402
-from qlattice_planner.scenario import Goal, default_scenario_path, load_scenario  # noqa: E402
-from qlattice_planner.studies.noise_report import NoiseSweepReport, run_report  # noqa: E402
-from qlattice_planner.studies.noise_sweep import NoiseSweep, log_grid  # noqa: E402
+from benchmarks.common import ROOT, archived_tree, run_in_checkout
+from qlattice_planner.noise.spec import NoiseSpec
+from qlattice_planner.scenario import Goal, default_scenario_path, load_scenario
+from qlattice_planner.studies.noise_report import NoiseSweepReport, run_report
+from qlattice_planner.studies.noise_sweep import NoiseSweep, log_grid
 
 CURVE_P2 = (1e-4, 1e-3, 1e-2)
 
@@ -186,20 +180,11 @@ def baseline_threshold(k: int, seed: int, per_decade: int, commit: str) -> dict 
     """:func:`reference_threshold` with main's oracle: its tree from ``git archive`` in a
     temporary folder, run in a subprocess (nothing of it is kept)."""
     import json
-    import subprocess
-    import tarfile
-    import tempfile
-    from io import BytesIO
-    with tempfile.TemporaryDirectory() as tmp:
-        try:
-            blob = subprocess.run(["git", "-C", str(ROOT), "archive", commit, "qlattice_planner",
-                                   "config"], capture_output=True, check=True).stdout
-        except (OSError, subprocess.CalledProcessError):
+    with archived_tree(commit) as tree:
+        if tree is None:
             return None
-        with tarfile.open(fileobj=BytesIO(blob)) as tar:
-            tar.extractall(tmp, filter="data")
-        proc = subprocess.run([sys.executable, __file__, "--old-worker", tmp, str(k), str(seed),
-                               str(per_decade)], capture_output=True, text=True)
+        proc = run_in_checkout(tree, ["-m", "benchmarks.bench_noise", "--old-worker", str(tree),
+                                      str(k), str(seed), str(per_decade)], ROOT)
     if proc.returncode != 0:
         print(proc.stderr[-2000:], file=sys.stderr)
         return None
@@ -284,8 +269,7 @@ def main(argv: list[str] | None = None) -> int:
     out = "\n".join(text) + "\n"
     print(out)
     if args.write:
-        sys.path.insert(0, str(ROOT / "benchmarks"))
-        from bench_grover import write_section
+        from benchmarks.common import write_section
         stamp = datetime.date.today().isoformat()
         write_section(f"Recorded {stamp} by `benchmarks/bench_noise.py "
                       f"{' '.join(argv or sys.argv[1:])}`.\n\n{out}", marker="bench_noise")

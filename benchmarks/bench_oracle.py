@@ -4,7 +4,7 @@
 Prints markdown tables and, with ``--write``, records them in docs/benchmarks.md
 between the ``bench_oracle`` markers.
 
-    python benchmarks/bench_oracle.py [--repeats 3] [--windows 40] [--pairs 3] [--quick]
+    python -m benchmarks.bench_oracle [--repeats 3] [--windows 40] [--pairs 3] [--quick]
                                       [--baseline COMMIT] [--write]
 
 "new" is this tree; "old" is the oracle of ``--baseline`` (default
@@ -44,20 +44,12 @@ import platform
 import statistics
 import subprocess
 import sys
-import tarfile
-import tempfile
 import time
-from io import BytesIO
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-if "--old-worker" in sys.argv:
-    sys.path.insert(0, sys.argv[sys.argv.index("--old-worker") + 1])
-else:
-    sys.path.insert(0, str(ROOT))
-
-from qlattice_planner.lattice import Configuration, Lattice  # noqa: E402
-from qlattice_planner.scenario import (  # noqa: E402
+from benchmarks.common import ROOT, archived_tree, run_in_checkout, shared_data
+from qlattice_planner.lattice import Configuration, Lattice
+from qlattice_planner.scenario import (
     Goal,
     Scenario,
     default_scenario_path,
@@ -81,14 +73,6 @@ SURVEY_MAPS = ("turtlebot3_world/map.yaml", "nav2_depot/depot.yaml",
 #: Maps of the planner survey: none of them is used by the test suite.
 PLAN_MAPS = ("nav2_depot/depot.yaml", "nav2_warehouse/warehouse.yaml",
              "f1tenth_vegas/vegas.yaml")
-
-
-def shared_data() -> Path | None:
-    """The shared data set: $QLATTICE_SHARED_DATA, ../shared/data or ../../shared/data."""
-    env = os.environ.get("QLATTICE_SHARED_DATA")
-    candidates = [Path(env)] if env else []
-    candidates += [ROOT.parent / "shared" / "data", ROOT.parent.parent / "shared" / "data"]
-    return next((c for c in candidates if (c / MAP_YAML).is_file()), None)
 
 
 def _grid(path: Path, resolution_m: float = RESOLUTION_M):
@@ -252,25 +236,12 @@ def old_worker(tree: str, job: str) -> None:
     print(json.dumps(result))
 
 
-def baseline_tree(directory: Path, commit: str) -> Path | None:
-    """The baseline commit's package and config, extracted with git archive (None without git)."""
-    try:
-        blob = subprocess.run(["git", "-C", str(ROOT), "archive", commit, "qlattice_planner",
-                               "config"], capture_output=True, check=True).stdout
-    except (OSError, subprocess.CalledProcessError):
-        return None
-    with tarfile.open(fileobj=BytesIO(blob)) as tar:
-        tar.extractall(directory, filter="data")
-    return directory
-
-
 def run_old(tree: Path | None, job: dict, timeout_s: float) -> dict | None:
     if tree is None:
         return None
     try:
-        proc = subprocess.run([sys.executable, __file__, "--old-worker", str(tree),
-                               json.dumps(job)], capture_output=True, text=True,
-                              timeout=timeout_s)
+        proc = run_in_checkout(tree, ["-m", "benchmarks.bench_oracle", "--old-worker",
+                                      str(tree), json.dumps(job)], ROOT, timeout_s=timeout_s)
     except subprocess.TimeoutExpired:
         return {"error": f"> {timeout_s:.0f} s"}
     if proc.returncode != 0:
@@ -355,9 +326,8 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     repeats, n_windows, n_pairs = ((1, 5, 1) if args.quick
                                    else (args.repeats, args.windows, args.pairs))
-    data = shared_data()
-    with tempfile.TemporaryDirectory() as tmp:
-        tree = baseline_tree(Path(tmp), args.baseline)
+    data = shared_data(MAP_YAML)
+    with archived_tree(args.baseline) as tree:
         cases = []
         for name in case_names(data):
             new = measure_case(name, data, repeats, verify=True)
@@ -385,7 +355,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.write:
         import datetime
 
-        from bench_grover import write_section
+        from benchmarks.common import write_section
         flags = " ".join(sys.argv[1:] if argv is None else argv)
         header = f"Recorded {datetime.date.today().isoformat()} by `bench_oracle.py {flags}`.\n\n"
         print(f"written to {write_section(header + text, marker='bench_oracle')}")

@@ -18,7 +18,7 @@ The quantum rows run on the ``ideal`` emulator, whose output law is exactly
 the gate-level circuit's (the test suite checks this against aer-statevector);
 one row repeats the reference on aer-statevector, gate-level, as a check.
 
-    python benchmarks/bench_oracle_calls.py [--runs 200] [--gate-level-runs 40]
+    python -m benchmarks.bench_oracle_calls [--runs 200] [--gate-level-runs 40]
 """
 
 from __future__ import annotations
@@ -26,19 +26,14 @@ from __future__ import annotations
 import argparse
 import math
 import statistics
-import sys
-from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from qlattice_planner.backends import make_backend  # noqa: E402
-from qlattice_planner.classical import astar, enumerate_sequences  # noqa: E402
-from qlattice_planner.planning import PlannerConfig, plan  # noqa: E402
-from qlattice_planner.planning.bbht import bbht_expected_bound, bbht_expected_calls  # noqa: E402
-from qlattice_planner.scenario import default_scenario_path, load_scenario  # noqa: E402
+from qlattice_planner.backends import make_backend
+from qlattice_planner.classical import astar, enumerate_sequences
+from qlattice_planner.planning import PlannerConfig, plan
+from qlattice_planner.planning.bbht import bbht_expected_bound, bbht_expected_calls
+from qlattice_planner.scenario import default_scenario_path, load_scenario
 
 
 def scenarios(count: int, density: float = 0.2) -> list:

@@ -22,7 +22,7 @@ Three measurements, each printed as a markdown table:
    ``--baseline-src``, e.g. a checkout of main): a 200-goal action burst, transitions with
    a plan in flight, requests after a timeout, map ingestion of 1, 4 and 25 M cells.
 
-    python benchmarks/bench_ros.py [--goals 20] [--backends ideal emulated-oracle aer-statevector]
+    python -m benchmarks.bench_ros [--goals 20] [--backends ideal emulated-oracle aer-statevector]
         [--baseline-src ../main] [--no-stack] [--quick-stack]
 """
 
@@ -40,16 +40,12 @@ import threading
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+import numpy as np
 
-import numpy as np  # noqa: E402
-
-from qlattice_planner.demo import node_command, stop  # noqa: E402
-from qlattice_planner.ros.client import PlannerClient, cell_center, ros_environment  # noqa: E402
-from qlattice_planner.ros.conversions import map_to_occupancy_grid, occupied_to_map  # noqa: E402
-from qlattice_planner.scenario import config_dir  # noqa: E402
+from qlattice_planner.demo import node_command, stop
+from qlattice_planner.ros.client import PlannerClient, cell_center, ros_environment
+from qlattice_planner.ros.conversions import map_to_occupancy_grid, occupied_to_map
+from qlattice_planner.scenario import config_dir
 
 RES = 0.5
 WARMUP = 2
@@ -239,7 +235,7 @@ def main(argv=None) -> int:
                     help="stack tables without aer-mps and the 25 M-cell map")
     args = ap.parse_args(argv)
     if args.stack_only:
-        import ros_stack
+        from benchmarks import ros_stack
         env = ros_environment()
         os.environ.update(env)
         stack = ros_stack.run(env, args.baseline_src, args.quick_stack)
@@ -293,7 +289,7 @@ def main(argv=None) -> int:
           f"| {', '.join(f'{k}: {v}' for k, v in burst['codes'].items())} | {burst['seconds']:.2f} |")
     stack = None
     if not args.no_stack:
-        import ros_stack
+        from benchmarks import ros_stack
         stack = ros_stack.run(env, args.baseline_src, args.quick_stack)
         ros_stack.print_tables(stack)
     if args.json:

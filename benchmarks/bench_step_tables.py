@@ -10,7 +10,7 @@
   reference on another checkout (``main``) beside this one, each in fresh subprocesses
   of the same run, alternately.
 
-    python benchmarks/bench_step_tables.py [--repeats 5] [--baseline /work/main] [--write]
+    python -m benchmarks.bench_step_tables [--repeats 5] [--baseline /work/main] [--write]
 """
 
 from __future__ import annotations
@@ -19,22 +19,13 @@ import argparse
 import json
 import os
 import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from benchmarks.common import ROOT, median_s, run_in_checkout
+
 NAV2_DIFF = ROOT / "config" / "primitives" / "nav2" / "5cm_resolution_0.5m_turning_radius_diff.json"
-
-
-def median_s(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def classical_rows(repeats: int, moving: bool) -> dict:
@@ -136,11 +127,8 @@ def render(rows: list[dict], classical: dict, baseline: dict | None, load: str) 
 
 def static_in_subprocess(checkout: Path, repeats: int) -> dict:
     """:func:`classical_rows` of the static reference with another checkout's package."""
-    python = checkout / ".venv" / "bin" / "python"
-    env = {**os.environ, "PYTHONPATH": str(checkout)}
-    proc = subprocess.run([str(python if python.exists() else sys.executable), __file__,
-                           "--static-json", "--repeats", str(repeats)],
-                          capture_output=True, text=True, env=env, cwd=checkout, check=True)
+    proc = run_in_checkout(checkout, ["-m", "benchmarks.bench_step_tables", "--static-json",
+                                      "--repeats", str(repeats)], ROOT, check=True)
     return json.loads(proc.stdout)
 
 
@@ -165,7 +153,6 @@ def main(argv: list[str] | None = None) -> int:
     if args.static_json:  # run by --baseline in the other checkout's interpreter
         print(json.dumps(classical_rows(args.repeats, moving=False)))
         return 0
-    sys.path.insert(0, str(ROOT))
     baseline = None
     if args.baseline is not None:  # both checkouts in fresh subprocesses, alternately
         runs: dict[Path, list[dict]] = {ROOT: [], args.baseline: []}
@@ -179,8 +166,7 @@ def main(argv: list[str] | None = None) -> int:
                   baseline, load)
     print(text)
     if args.write:
-        sys.path.insert(0, str(ROOT / "benchmarks"))
-        from bench_grover import write_section
+        from benchmarks.common import write_section
         print(f"written to {write_section(text, 'bench_step_tables')}")
     return 0
 

@@ -14,7 +14,7 @@ medians of ``--repeats``):
 4. **Nav2 protocol** pairs (``bench_nav2_protocol`` on ``100by100_10``, both planners):
    1 and 2 workers, the rows compared.
 
-    python benchmarks/bench_tasks.py [--repeats 3] [--noop 200] [--spin 16] [--spin-s 0.5]
+    python -m benchmarks.bench_tasks [--repeats 3] [--noop 200] [--spin 16] [--spin-s 0.5]
         [--no-noise] [--no-protocol] [--protocol-pairs 8]
 """
 
@@ -28,12 +28,9 @@ import subprocess
 import sys
 import time
 from contextlib import redirect_stdout
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from qlattice_planner.tasks import Codec, EngineOptions, Task, run_tasks  # noqa: E402
+from benchmarks.common import ROOT, SHARED_DATA
+from qlattice_planner.tasks import Codec, EngineOptions, Task, run_tasks
 
 IDENTITY: Codec = Codec(encode=lambda v: v, decode=lambda v: v)
 
@@ -140,12 +137,13 @@ def protocol_row(repeats: int, pairs: int) -> dict | None:
     """Nav2's protocol on 100by100_10 (both planners, no timeout so no result depends on
     the load), each run from a fresh checkpoint."""
     script = ROOT / "benchmarks" / "bench_nav2_protocol.py"
-    shared = ROOT.parent / "shared" / "data" / "nav2" / "planner_benchmarking" / "100by100_10.yaml"
+    shared = SHARED_DATA / "nav2" / "planner_benchmarking" / "100by100_10.yaml"
     if not script.exists() or not shared.is_file():
         return None
 
     def cmd(workers: int, tmp: str) -> list[str]:
-        return [sys.executable, str(script), "--maps", "100by100_10", "--pairs", str(pairs),
+        return [sys.executable, "-m", "benchmarks.bench_nav2_protocol", "--maps", "100by100_10",
+                "--pairs", str(pairs),
                 "--real-maps", "", "--timeout", "0", "--workers", str(workers),
                 "--checkpoint", f"{tmp}/run.jsonl", "--json"]
     return alternate(f"Nav2 protocol, 100by100_10, {pairs} pairs x 2 planners", cmd, repeats)

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Nav2's time budget side by side: checkouts of the planner on the same Nav2-map pairs.
 
-    python benchmarks/bench_time_budget.py --trees /work/main,. [--longest 30]
+    python -m benchmarks.bench_time_budget --trees /work/main,. [--longest 30]
         [--maps 100by100_10,100by100_15,100by100_20] [--busy-core] [--astar]
         [--results out/time_budget.jsonl]
 
@@ -32,26 +32,22 @@ import multiprocessing
 import os
 import statistics
 import subprocess
-import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from benchmarks.common import ROOT, SHARED_DATA, popen_in_checkout
 
 WORKER = r"""
 import json, math, sys
 from dataclasses import replace
-sys.path.insert(0, sys.argv[1])
-sys.path.insert(0, sys.argv[1] + "/benchmarks")
-import bench_nav2_protocol as B
+from benchmarks import bench_nav2_protocol as B   # the tree's own (PYTHONPATH, cwd)
 from qlattice_planner.maps import load_map_yaml
 from qlattice_planner.mapplan import MapPlanError, Pose2D, plan_on_map
 from qlattice_planner.mapplan.astar import plan_astar_on_map
-try:   # warm up as the node's planning process does before its first job
-    from qlattice_planner.server.process import _warm_up
-    _warm_up()
-except ImportError:
-    pass
+import qlattice_planner.server.process as P
+# warm up as the node's planning process does before its first job (a tree from before
+# warm_up was public names it _warm_up)
+(getattr(P, "warm_up", None) or getattr(P, "_warm_up", lambda: None))()
 maps = {}
 def setup(name):
     if name not in maps:
@@ -93,11 +89,9 @@ class Worker:
     """One checkout's planning process."""
 
     def __init__(self, tree: Path) -> None:
-        python = tree / ".venv" / "bin" / "python"
         self.tree = tree
-        self.proc = subprocess.Popen([str(python if python.is_file() else sys.executable), "-c",
-                                      WORKER, str(tree)], stdin=subprocess.PIPE,
-                                     stdout=subprocess.PIPE, text=True)
+        self.proc = popen_in_checkout(tree, ["-c", WORKER], stdin=subprocess.PIPE,
+                                      stdout=subprocess.PIPE)
         self.ask_line()
 
     def ask_line(self, job: dict | None = None) -> dict:
@@ -215,11 +209,9 @@ def main(argv=None) -> int:
     ap.add_argument("--results", default=str(ROOT / "out" / "time_budget.jsonl"))
     args = ap.parse_args(argv)
     if args.timeout is None:
-        sys.path.insert(0, str(ROOT))
         from qlattice_planner.params import default
         args.timeout = float(default("planning_timeout"))
-    if not (Path(os.environ.get("QLATTICE_SHARED_DATA", ROOT.parent / "shared" / "data"))
-            / "nav2" / "planner_benchmarking").is_dir():
+    if not (SHARED_DATA / "nav2" / "planner_benchmarking").is_dir():
         print("skipped: ../shared/data/nav2/planner_benchmarking absent")
         return 0
     t0 = time.perf_counter()

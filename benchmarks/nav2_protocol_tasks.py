@@ -13,6 +13,7 @@ import math
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
+from benchmarks.nav2_protocol_metrics import costmap_map, nav2_costmap, planners, record, setup
 from qlattice_planner.tasks import Codec
 
 
@@ -103,16 +104,14 @@ def prepared(yaml: str, costmap: bool) -> tuple[Any, Any, Any, Any]:
     process up as the node's planning processes are before their first job."""
     key = (yaml, costmap)
     if not _WARM:   # as the node's planning process before its first job: no pair pays
-        from qlattice_planner.server.process import _warm_up  # Qiskit's plugins (~1.4 s)
-        _warm_up()
+        from qlattice_planner.server.process import warm_up  # Qiskit's plugins (~1.4 s)
+        warm_up()
         _WARM.append(True)
     if key not in _PREPARED:
-        import bench_nav2_protocol as bench
-
         from qlattice_planner.maps import load_map_yaml
         map_data = load_map_yaml(yaml)
-        cost = bench.nav2_costmap(map_data)
-        grid, options, _ = bench.setup(bench.costmap_map(map_data, cost) if costmap
+        cost = nav2_costmap(map_data)
+        grid, options, _ = setup(costmap_map(map_data, cost) if costmap
                                        else map_data, costmap)
         _PREPARED.clear()   # one map at a time: they are large
         _PREPARED[key] = (map_data, cost, grid, options)
@@ -121,8 +120,6 @@ def prepared(yaml: str, costmap: bool) -> tuple[Any, Any, Any, Any]:
 
 def plan_pair(job: PairJob) -> PairRow:
     """The task: plan ``job`` with its planner and measure the path as Nav2 does."""
-    import bench_nav2_protocol as bench
-
     from qlattice_planner.mapplan import MapPlanError, Pose2D
     map_data, cost, grid, options = prepared(job.yaml, job.costmap)
     opts = replace(options, timeout_s=job.timeout_s,
@@ -131,11 +128,11 @@ def plan_pair(job: PairJob) -> PairRow:
             "start": tuple(job.start), "goal": tuple(job.goal),
             "distance_m": math.dist(job.start[:2], job.goal[:2])}
     try:
-        result = bench.planners()[job.planner](grid, Pose2D(*job.start), Pose2D(*job.goal),
+        result = planners()[job.planner](grid, Pose2D(*job.start), Pose2D(*job.goal),
                                                opts)
     except MapPlanError as exc:
         return PairRow(**base, reached=False, status=exc.code.name, message=exc.message)
-    return PairRow(**base, **bench.record(result, cost, map_data))
+    return PairRow(**base, **record(result, cost, map_data))
 
 
 __all__ = ["MEASURED", "ROW_CODEC", "PairJob", "PairRow", "job_key", "plan_pair", "prepared"]

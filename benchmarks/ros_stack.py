@@ -31,7 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+from benchmarks.common import ROOT
+
 BURST_GOALS = 200
 RES = 0.5
 
@@ -126,22 +127,11 @@ def setup(c, corridor: bool = False) -> None:
 def burst(src: Path, env: dict, backend: str, wait_s: float) -> dict:
     node = Node(src, env, extra=["-p", f"backend:={backend}", "-p", "planning_timeout:=120.0"])
     try:
-        c = node.client
-        setup(c)
-        t0 = time.perf_counter()
-        futures = [c.action_client().send_goal_async(c.action_goal(*cell(1, 5)))
-                   for _ in range(BURST_GOALS)]
-        c.spin_until(lambda: all(f.done() for f in futures), 30.0)
-        handles = [f.result() for f in futures if f.done()]
-        accepted = [h for h in handles if h.accepted]
-        results = [h.get_result_async() for h in accepted]
-        c.spin_until(lambda: all(r.done() for r in results), wait_s)
-        drain = time.perf_counter() - t0
-        done = [r.result() for r in results if r.done()]
-        newest = bool(results) and results[-1].done() and results[-1].result().status == 4
-        return dict(sent=BURST_GOALS, answered=len(handles), accepted=len(accepted),
-                    results=len(done), newest_planned=newest, drain_s=drain,
-                    complete=len(done) == len(accepted) == BURST_GOALS)
+        from qlattice_planner.ros.burst import send_burst
+        setup(node.client)
+        b = send_burst(node.client, *cell(1, 5), BURST_GOALS, 30.0, wait_s)
+        return dict(sent=b.sent, answered=b.answered, accepted=b.accepted, results=b.finished,
+                    newest_planned=b.newest_succeeded, drain_s=b.drain_s, complete=b.complete)
     finally:
         node.close()
 

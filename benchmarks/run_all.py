@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Run every benchmark in one go and record their tables in docs/benchmarks.md.
 
-    python benchmarks/run_all.py [--quick]
+    python -m benchmarks.run_all [--quick]
 
 Each script prints a markdown table; this runs them one after the other (so
 that their figures share one machine state) and replaces each script's
@@ -14,12 +14,8 @@ import argparse
 import datetime
 import subprocess
 import sys
-from pathlib import Path
 
-HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
-
-from bench_grover import write_section  # noqa: E402
+from benchmarks.common import ROOT, write_section
 
 SCRIPTS = {
     "bench_grover": ["--repeats", "3"],
@@ -66,8 +62,8 @@ def main(argv: list[str] | None = None) -> int:
                      "bench_moving": ["--repeats", "1", "--quick"],
                      "bench_noise": ["--quick"], "bench_advantage": ["--quick"]}[name]
         print(f"== {name} {' '.join(extra)}", flush=True)
-        proc = subprocess.run([sys.executable, str(HERE / f"{name}.py"), *extra],
-                              capture_output=True, text=True)
+        proc = subprocess.run([sys.executable, "-m", f"benchmarks.{name}", *extra],
+                              capture_output=True, text=True, cwd=ROOT)
         print(proc.stdout, end="")
         if proc.returncode != 0:
             print(proc.stderr, file=sys.stderr)
@@ -75,8 +71,8 @@ def main(argv: list[str] | None = None) -> int:
             continue
         if not args.no_write:
             stamp = datetime.date.today().isoformat()
-            write_section(f"Recorded {stamp} by `benchmarks/run_all.py` "
-                          f"(`{name}.py {' '.join(extra)}`).\n\n{proc.stdout}", marker=name)
+            write_section(f"Recorded {stamp} by `python -m benchmarks.run_all` "
+                          f"(`benchmarks.{name} {' '.join(extra)}`).\n\n{proc.stdout}", marker=name)
     return status
 
 

@@ -13,12 +13,12 @@ from __future__ import annotations
 import hashlib
 import importlib.util
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from helpers_interfaces import check_regenerated
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE_DIR = ROOT / "interfaces" / "autoware_perception_msgs"
@@ -61,18 +61,6 @@ def parse_msg(text: str) -> tuple[list[tuple[str, str]], dict[str, int]]:
         else:
             fields.append((kind, rest.split()[0]))
     return fields, constants
-
-
-def rihs01(type_description_msg: dict) -> str:
-    """REP-2011 RIHS01: sha256 of the type description's compact JSON, defaults removed."""
-    def hashable(td: dict) -> dict:
-        return {"type_name": td["type_name"],
-                "fields": [{k: v for k, v in f.items() if k != "default_value"} for f in td["fields"]]}
-    content = {"type_description": hashable(type_description_msg["type_description"]),
-               "referenced_type_descriptions": [
-                   hashable(td) for td in type_description_msg["referenced_type_descriptions"]]}
-    text = json.dumps(content, ensure_ascii=True, separators=(", ", ": "))
-    return "RIHS01_" + hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def test_bundled_definitions_are_autowares_unchanged():
@@ -124,42 +112,11 @@ def test_messages_import_in_a_clean_environment(tmp_path):
     assert found["shape"] == [shape["BOUNDING_BOX"], shape["CYLINDER"], shape["POLYGON"]] == [0, 1, 2]
 
 
-def share_directory(package: str) -> Path:
-    prefixes = [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
-    for prefix in map(Path, prefixes + [sys.prefix]):
-        if (prefix / "share" / "ament_index" / "resource_index" / "packages" / package).is_file():
-            return prefix / "share" / package
-    raise LookupError(f"{package} is in no ament prefix")
-
-
 @pytest.mark.ros
 def test_type_hashes_derive_from_the_definitions(tmp_path):
     """Regenerate every type description with rosidl alone (no CMake), recompute the hashes."""
-    adapter = pytest.importorskip("rosidl_adapter.msg")
-    generator = pytest.importorskip("rosidl_generator_type_description")
-    idl_dir = tmp_path / "idl" / "msg"
-    idl_dir.mkdir(parents=True)
-    for name in AUTOWARE_SHA256:
-        adapter.convert_msg_to_idl(PACKAGE_DIR, "autoware_perception_msgs", Path(f"msg/{name}.msg"),
-                                   idl_dir)
-    deps = ["builtin_interfaces", "geometry_msgs", "std_msgs", "unique_identifier_msgs"]
-    arguments = {
-        "package_name": "autoware_perception_msgs",
-        "output_dir": str(tmp_path / "out"),
-        "idl_tuples": [f"{tmp_path / 'idl'}:msg/{name}.idl" for name in sorted(AUTOWARE_SHA256)],
-        "include_paths": [f"{d}:{share_directory(d)}" for d in deps],
-    }
-    (tmp_path / "args.json").write_text(json.dumps(arguments))
-    generator.generate_type_hash(str(tmp_path / "args.json"))
-    share = share_directory("autoware_perception_msgs")
-    for name in AUTOWARE_SHA256:
-        regenerated = json.loads((tmp_path / "out" / "msg" / f"{name}.json").read_text())
-        installed = json.loads((share / "msg" / f"{name}.json").read_text())
-        assert regenerated == installed, name
-        type_name = f"autoware_perception_msgs/msg/{name}"
-        assert regenerated["type_description_msg"]["type_description"]["type_name"] == type_name
-        expected = next(h["hash_string"] for h in installed["type_hashes"]
-                        if h["type_name"] == type_name)
-        assert rihs01(regenerated["type_description_msg"]) == expected
+    check_regenerated(PACKAGE_DIR, "autoware_perception_msgs", "msg", sorted(AUTOWARE_SHA256),
+                      ["builtin_interfaces", "geometry_msgs", "std_msgs", "unique_identifier_msgs"],
+                      tmp_path)
     from autoware_perception_msgs.msg import PredictedObjects
     assert PredictedObjects.__module__.startswith("autoware_perception_msgs.msg")

@@ -2,23 +2,21 @@
 (Nav2's metrics.py) and Nav2's costmap formulas, recomputed by brute force."""
 
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-import bench_nav2_protocol as bench  # noqa: E402
-
-from qlattice_planner.maps.model import MapData  # noqa: E402
+from benchmarks import bench_nav2_protocol as bench
+from benchmarks import nav2_protocol_metrics as metrics
+from qlattice_planner.maps.model import MapData
 
 
 def brute_costmap(occ: np.ndarray, res: float) -> np.ndarray:
     """nav2_costmap_2d's static + inflation layer, cell by cell (nav2_params.yaml values)."""
     out = np.zeros(occ.shape, dtype=np.int32)
     obst = np.argwhere(occ)
-    cells = math.ceil(bench.INFLATION_RADIUS / res - 1e-9)
+    cells = math.ceil(metrics.INFLATION_RADIUS / res - 1e-9)
     for y, x in np.ndindex(occ.shape):
         d_cells = float(np.min(np.hypot(obst[:, 0] - y, obst[:, 1] - x)))
         d = d_cells * res
@@ -26,10 +24,10 @@ def brute_costmap(occ: np.ndarray, res: float) -> np.ndarray:
             out[y, x] = 254
         elif d_cells > cells:
             out[y, x] = 0
-        elif d <= bench.ROBOT_RADIUS:
+        elif d <= metrics.ROBOT_RADIUS:
             out[y, x] = 253
         else:
-            out[y, x] = int(252 * math.exp(-bench.COST_SCALING * (d - bench.ROBOT_RADIUS)))
+            out[y, x] = int(252 * math.exp(-metrics.COST_SCALING * (d - metrics.ROBOT_RADIUS)))
     return out
 
 
@@ -38,9 +36,9 @@ def test_costmap_is_nav2s_inflation_and_published_values():
     occ = np.zeros((40, 40), dtype=bool)
     occ[rng.integers(0, 40, 12), rng.integers(0, 40, 12)] = True
     data = MapData(np.where(occ, 100, 0).astype(np.int8), 0.05)
-    cost = bench.nav2_costmap(data)
+    cost = metrics.nav2_costmap(data)
     assert np.array_equal(cost, brute_costmap(occ, 0.05))
-    values = bench.occupancy_grid_values(cost)
+    values = metrics.occupancy_grid_values(cost)
     assert set(np.unique(values[cost == 254])) == {100} and set(np.unique(values[cost == 253])) == {99}
     assert values[cost == 0].max(initial=0) == 0 and values[(cost > 0) & (cost < 253)].min() >= 1
 
@@ -48,7 +46,7 @@ def test_costmap_is_nav2s_inflation_and_published_values():
 def test_pairs_follow_metrics_py():
     occ = np.zeros((400, 400), dtype=bool)
     occ[150:250, 150:250] = True
-    cost = bench.nav2_costmap(MapData(np.where(occ, 100, 0).astype(np.int8), 0.05))
+    cost = metrics.nav2_costmap(MapData(np.where(occ, 100, 0).astype(np.int8), 0.05))
     pairs, redrawn = bench.nav2_pairs(cost, 0.05, 30, lambda x, y: True)
     again, _ = bench.nav2_pairs(cost, 0.05, 30, lambda x, y: True)
     assert pairs == again and redrawn == 0           # seed(33): the same pairs every run
@@ -65,12 +63,12 @@ def test_pairs_follow_metrics_py():
 
 def test_loops_and_path_costs():
     straight = [(0.1 * i, 0.0, 0.0) for i in range(40)]
-    assert bench.loops(straight) == 0
+    assert metrics.loops(straight) == 0
     circle = [(math.cos(t), math.sin(t), 0.0) for t in np.linspace(0, 2.2 * math.pi, 200)]
-    assert bench.loops(circle) > 0
+    assert metrics.loops(circle) > 0
     cost = np.zeros((10, 10), dtype=np.int32)
     cost[0, 3] = 200
-    avg, mx = bench.path_costs([(0.025 + 0.05 * i, 0.025, 0.0) for i in range(10)], cost,
+    avg, mx = metrics.path_costs([(0.025 + 0.05 * i, 0.025, 0.0) for i in range(10)], cost,
                                MapData(np.zeros((10, 10), dtype=np.int8), 0.05))
     assert mx == 200 and avg == pytest.approx(20.0)
 
@@ -81,14 +79,13 @@ def test_a_small_protocol_run_is_byte_identical_on_one_and_two_workers(tmp_path)
     order are the same JSON for 1 and 2 workers, and a cut checkpoint resumes to them."""
     import json
 
-    from nav2_protocol_tasks import ROW_CODEC, plan_pair
-
+    from benchmarks.nav2_protocol_tasks import ROW_CODEC, plan_pair
     from qlattice_planner.maps import load_map_yaml
     from qlattice_planner.tasks import Checkpoint, EngineOptions, Task, TaskEngine
     yaml = Path(__file__).resolve().parent / "data" / "maps" / "lse_arena" / "lse_arena.yaml"
     map_data = load_map_yaml(yaml)
-    cost = bench.nav2_costmap(map_data)
-    grid, _, _ = bench.setup(map_data, False)
+    cost = metrics.nav2_costmap(map_data)
+    grid, _, _ = metrics.setup(map_data, False)
     pairs = bench.band_pairs(cost, map_data, 2.0, 2, lambda x, y: bench._usable(grid, x, y),
                              "lse|2 m")
     jobs = bench.map_jobs("lse_arena", "2 m", yaml, False, pairs, None, 4)

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+from helpers_interfaces import check_regenerated, hash_of, installed_description, rihs01, share_directory
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE_DIR = ROOT / "interfaces" / "nav2_msgs"
@@ -40,6 +41,9 @@ JAZZY_ERROR_CODES = {"NONE": 0, "UNKNOWN": 200, "INVALID_PLANNER": 201, "TF_ERRO
                      "START_OUTSIDE_MAP": 203, "GOAL_OUTSIDE_MAP": 204, "START_OCCUPIED": 205,
                      "GOAL_OCCUPIED": 206, "TIMEOUT": 207, "NO_VALID_PATH": 208}
 ACTION_TYPE = "nav2_msgs/action/ComputePathToPose"
+#: The interface packages nav2_msgs' actions refer to.
+NAV2_DEPS = ("action_msgs", "builtin_interfaces", "geometry_msgs", "nav_msgs", "service_msgs",
+             "std_msgs", "unique_identifier_msgs")
 #: rosidl's Python name of an .action primitive type where it differs from the .action spelling.
 _PY_TYPE_NAMES = {"bool": "boolean", "byte": "octet", "char": "uint8"}
 
@@ -94,18 +98,6 @@ def parse_action(text: str) -> ActionText:
         constants.append(consts)
     assert not constants[0] and not constants[2], "only the result defines constants here"
     return ActionText(fields[0], fields[1], fields[2], constants[1])
-
-
-def rihs01(type_description_msg: dict) -> str:
-    """REP-2011 RIHS01 hash: sha256 of the type description's compact JSON, defaults removed."""
-    def hashable(td: dict) -> dict:
-        return {"type_name": td["type_name"],
-                "fields": [{k: v for k, v in f.items() if k != "default_value"} for f in td["fields"]]}
-    content = {"type_description": hashable(type_description_msg["type_description"]),
-               "referenced_type_descriptions": [
-                   hashable(td) for td in type_description_msg["referenced_type_descriptions"]]}
-    text = json.dumps(content, ensure_ascii=True, separators=(", ", ": "))
-    return "RIHS01_" + hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 @pytest.fixture(scope="module")
@@ -204,25 +196,9 @@ def test_a_nav2_msgs_outside_the_venv_is_used_instead_of_building(tmp_path, monk
 
 # ------------------------------------------------------------------ type hashes
 
-def share_directory(package: str) -> Path:
-    """``share/<package>`` of the first prefix (AMENT_PREFIX_PATH, then this venv) indexing it.
-
-    A sourced ROS install sets AMENT_PREFIX_PATH; the PyPI venv is a prefix of its own without it.
-    """
-    prefixes = [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
-    for prefix in map(Path, prefixes + [sys.prefix]):
-        if (prefix / "share" / "ament_index" / "resource_index" / "packages" / package).is_file():
-            return prefix / "share" / package
-    raise LookupError(f"{package} is in no ament prefix ({prefixes + [sys.prefix]})")
-
-
 def _installed_description() -> tuple[Path, dict]:
-    share = share_directory("nav2_msgs")
-    return share, json.loads((share / "action" / "ComputePathToPose.json").read_text())
-
-
-def _hash_of(description: dict, type_name: str) -> str:
-    return next(h["hash_string"] for h in description["type_hashes"] if h["type_name"] == type_name)
+    return share_directory("nav2_msgs"), installed_description("nav2_msgs", "action",
+                                                               "ComputePathToPose")
 
 
 def test_type_hash_is_nav2_jazzys():
@@ -232,7 +208,7 @@ def test_type_hash_is_nav2_jazzys():
     msg = description["type_description_msg"]
     assert msg["type_description"]["type_name"] == ACTION_TYPE
     full = rihs01(msg)
-    assert full == _hash_of(description, ACTION_TYPE)
+    assert full == hash_of(description, ACTION_TYPE)
     assert full.startswith(JAZZY_HASH_PREFIX) and full.endswith(JAZZY_HASH_SUFFIX), full
     assert len(full) == len("RIHS01_") + 64
 
@@ -240,27 +216,7 @@ def test_type_hash_is_nav2_jazzys():
 @pytest.mark.ros
 def test_type_hash_derives_from_the_bundled_definition(tmp_path):
     """Regenerate the type description from interfaces/nav2_msgs with rosidl alone (no CMake)."""
-    adapter = pytest.importorskip("rosidl_adapter.action")
-    generator = pytest.importorskip("rosidl_generator_type_description")
-    idl_dir = tmp_path / "idl" / "action"
-    idl_dir.mkdir(parents=True)
-    adapter.convert_action_to_idl(PACKAGE_DIR, "nav2_msgs", Path("action/ComputePathToPose.action"),
-                                  idl_dir)
-    deps = ["action_msgs", "builtin_interfaces", "geometry_msgs", "nav_msgs", "service_msgs",
-            "std_msgs", "unique_identifier_msgs"]
-    arguments = {
-        "package_name": "nav2_msgs",
-        "output_dir": str(tmp_path / "out"),
-        "idl_tuples": [f"{tmp_path / 'idl'}:action/ComputePathToPose.idl"],
-        "include_paths": [f"{d}:{share_directory(d)}" for d in deps],
-    }
-    args_file = tmp_path / "args.json"
-    args_file.write_text(json.dumps(arguments))
-    generator.generate_type_hash(str(args_file))
-    regenerated = json.loads((tmp_path / "out" / "action" / "ComputePathToPose.json").read_text())
-    _, installed = _installed_description()
-    assert regenerated == installed
-    assert rihs01(regenerated["type_description_msg"]) == _hash_of(installed, ACTION_TYPE)
+    check_regenerated(PACKAGE_DIR, "nav2_msgs", "action", ["ComputePathToPose"], NAV2_DEPS, tmp_path)
 
 
 # ------------------------------------------------------------------ an action across two processes
@@ -344,7 +300,7 @@ def test_goal_and_result_between_two_processes(tmp_path):
         feedback_topic = f"{action_name}/_action/feedback"
         assert _wait(lambda: node.get_publishers_info_by_topic(feedback_topic), 10)
         _, description = _installed_description()
-        expected = _hash_of(description, f"{ACTION_TYPE}_FeedbackMessage")
+        expected = hash_of(description, f"{ACTION_TYPE}_FeedbackMessage")
         assert [str(i.topic_type_hash) for i in node.get_publishers_info_by_topic(feedback_topic)] \
             == [expected]
     finally:
@@ -445,27 +401,10 @@ def test_through_poses_type_hash_is_recomputed_from_its_description():
     msg = description["type_description_msg"]
     name = "nav2_msgs/action/ComputePathThroughPoses"
     assert msg["type_description"]["type_name"] == name
-    assert rihs01(msg) == _hash_of(description, name)
+    assert rihs01(msg) == hash_of(description, name)
 
 
 @pytest.mark.ros
 def test_through_poses_type_hash_derives_from_the_bundled_definition(tmp_path):
-    adapter = pytest.importorskip("rosidl_adapter.action")
-    generator = pytest.importorskip("rosidl_generator_type_description")
-    idl_dir = tmp_path / "idl" / "action"
-    idl_dir.mkdir(parents=True)
-    adapter.convert_action_to_idl(PACKAGE_DIR, "nav2_msgs",
-                                  Path("action/ComputePathThroughPoses.action"), idl_dir)
-    deps = ["action_msgs", "builtin_interfaces", "geometry_msgs", "nav_msgs", "service_msgs",
-            "std_msgs", "unique_identifier_msgs"]
-    arguments = {"package_name": "nav2_msgs", "output_dir": str(tmp_path / "out"),
-                 "idl_tuples": [f"{tmp_path / 'idl'}:action/ComputePathThroughPoses.idl"],
-                 "include_paths": [f"{d}:{share_directory(d)}" for d in deps]}
-    args_file = tmp_path / "args.json"
-    args_file.write_text(json.dumps(arguments))
-    generator.generate_type_hash(str(args_file))
-    regenerated = json.loads((tmp_path / "out" / "action" / "ComputePathThroughPoses.json")
-                             .read_text())
-    share = share_directory("nav2_msgs")
-    installed = json.loads((share / "action" / "ComputePathThroughPoses.json").read_text())
-    assert regenerated == installed
+    check_regenerated(PACKAGE_DIR, "nav2_msgs", "action", ["ComputePathThroughPoses"], NAV2_DEPS,
+                      tmp_path)

@@ -41,6 +41,7 @@ from test_ros_node import (  # noqa: E402
 )
 
 from qlattice_planner.maps.lattice_builder import LatticeGrid  # noqa: E402
+from qlattice_planner.ros.burst import send_burst  # noqa: E402
 
 BURST = 200
 
@@ -105,25 +106,19 @@ def test_200_back_to_back_action_goals_are_all_answered_and_the_newest_planned(n
     c = node.client
     try:
         node.set(backend=backend, planning_timeout=120.0)
-        futures = [c.action_client().send_goal_async(c.action_goal(*xy(GOAL)))
-                   for _ in range(BURST)]
-        assert c.spin_until(lambda: all(f.done() for f in futures), 60.0), \
-            f"{sum(f.done() for f in futures)} of {BURST} goals answered"
-        handles = [f.result() for f in futures]
-        assert all(h.accepted for h in handles)
-        results = [h.get_result_async() for h in handles]
-        assert c.spin_until(lambda: all(r.done() for r in results), 180.0), \
-            f"{sum(r.done() for r in results)} of {BURST} results"
-        statuses = [r.result().status for r in results]
-        assert statuses[-1] == GoalStatus.STATUS_SUCCEEDED, results[-1].result().result.error_msg
+        burst = send_burst(c, *xy(GOAL), BURST, answer_wait_s=60.0, result_wait_s=180.0)
+        assert burst.answered == BURST, f"{burst.answered} of {BURST} goals answered"
+        assert burst.accepted == BURST
+        assert burst.complete, f"{burst.finished} of {BURST} results"
+        statuses, results = burst.statuses, [r.result for r in burst.results if r is not None]
+        assert statuses[-1] == GoalStatus.STATUS_SUCCEEDED, results[-1].error_msg
         done_first = [i for i, s in enumerate(statuses[:-1]) if s == GoalStatus.STATUS_SUCCEEDED]
         superseded = [i for i, s in enumerate(statuses[:-1]) if s == GoalStatus.STATUS_ABORTED]
         assert sorted(done_first + superseded) == list(range(BURST - 1)), statuses
-        assert all("superseded" in results[i].result().result.error_msg for i in superseded)
-        assert all(results[i].result().result.error_code == ComputePathToPose.Result.NONE
-                   for i in done_first)
+        assert all("superseded" in results[i].error_msg for i in superseded)
+        assert all(results[i].error_code == ComputePathToPose.Result.NONE for i in done_first)
         assert len(superseded) >= 1        # the burst did overtake plans
-        assert results[-1].result().result.error_code == ComputePathToPose.Result.NONE
+        assert results[-1].error_code == ComputePathToPose.Result.NONE
     finally:
         node.set(backend="auto", planning_timeout=5.0)
     assert node.alive()

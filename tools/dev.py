@@ -140,7 +140,7 @@ def main(argv: list[str]) -> int:
     if job == "demo":
         return run([py, "-m", "qlattice_planner.demo", *rest])
     if job == "bench":
-        return run([py, "benchmarks/run_all.py", *rest])
+        return run([py, "-m", "benchmarks.run_all", *rest])
     return run([py, "-m", "pytest", "-q", *rest])
 
 

@@ -62,7 +62,7 @@ def _vm_size_mb() -> float:
     return 0.0
 
 
-def _warm_up() -> None:
+def warm_up() -> None:
     """Plan a tiny problem once so the first job does not pay for imports and caches."""
     import numpy as np
 
@@ -89,7 +89,7 @@ def _worker_main(conn, err, cancel) -> None:
     from .memory import trim  # no pinned mmap threshold here: it slows Aer's allocations
     info: dict = {"pid": os.getpid()}
     try:
-        _warm_up()
+        warm_up()
     except Exception as exc:  # answered by every job instead of a hang
         info["warm_up_error"] = repr(exc)
     info["base_vm_mb"] = _vm_size_mb()
