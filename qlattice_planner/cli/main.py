@@ -8,35 +8,70 @@ Every subcommand takes a scenario file (default: the embedded reference scenario
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import sys
 import warnings
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
-from ..backends import BudgetError
 from ..params import DeprecatedNameWarning
-from ..scenario import Scenario, ScenarioError, default_scenario_path, load_scenario
-from .advantage import add_advantage_args, cmd_advantage
 from .args import join_negative_values
-from .noise_sweep import add_noise_sweep_args, cmd_noise_sweep
 from .output import EXIT_USAGE, UsageError
-from .scenario import COMMANDS as SCENARIO_COMMANDS
 
-Command = tuple[Callable[[Scenario, argparse.Namespace], int], str,
-                Callable[[argparse.ArgumentParser], None] | None]
 
-#: Every subcommand: name -> (run, help, options).
+@dataclass(frozen=True)
+class Command:
+    """One subcommand, named by where its code lives, so that a command imports only
+    what it runs (``--help`` and ``plan --map`` load no Qiskit).
+
+    Attributes
+    ----------
+    help : str
+        One line for ``--help``.
+    module : str
+        The module of this package (``qlattice_planner.cli.<module>``) holding both
+        functions below.
+    run : str
+        ``run(scenario, args) -> exit status``.
+    options : str or None
+        ``options(parser)`` adding the command's options.
+    """
+
+    help: str
+    module: str
+    run: str
+    options: str | None = None
+
+    def function(self, name: str) -> Callable[..., Any]:
+        """The function ``name`` of :attr:`module` (imported now, not before)."""
+        module = importlib.import_module(f"{__package__}.{self.module}")
+        return getattr(module, name)
+
+
+#: Every subcommand.
 COMMANDS: dict[str, Command] = {
-    **SCENARIO_COMMANDS,
-    "noise-sweep": (cmd_noise_sweep,
-                    "P(valid) under noise vs t, P2 and fake devices; the threshold P2",
-                    add_noise_sweep_args),
-    "advantage": (cmd_advantage,
-                  "Grover vs A* and random sampling: oracle calls, fault-tolerant time, the "
-                  "break-even per classical expansion; --curve over growing problems",
-                  add_advantage_args),
+    "solutions": Command("enumerate every valid code sequence (classical reference)",
+                         "scenario", "cmd_solutions"),
+    "astar": Command("cheapest trajectory by A* within the depth (classical reference); "
+                     "with --map: the classical lattice A* across a whole map",
+                     "scenario", "cmd_astar", "astar_options"),
+    "plan": Command("plan a trajectory by Grover search", "scenario", "cmd_plan",
+                    "plan_options"),
+    "sweep": Command("valid shots per Grover iteration count, against the sin^2 law",
+                     "scenario", "cmd_sweep", "sweep_options"),
+    "resources": Command("qubits, transpiled gate counts and the fault-tolerant estimate of "
+                         "the oracle and of the expected search", "scenario", "cmd_resources",
+                         "resources_options"),
+    "verify": Command("bit-level check of the oracle against the classical reference",
+                      "scenario", "cmd_verify"),
+    "noise-sweep": Command("P(valid) under noise vs t, P2 and fake devices; the threshold P2",
+                           "noise_sweep", "cmd_noise_sweep", "add_noise_sweep_args"),
+    "advantage": Command("Grover vs A* and random sampling: oracle calls, fault-tolerant time, "
+                         "the break-even per classical expansion; --curve over growing problems",
+                         "advantage", "cmd_advantage", "add_advantage_args"),
 }
 
 
@@ -45,16 +80,21 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message}")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The parser of ``qlattice-plan``: every command's options, or with ``argv`` only
+    those of the command it names (the others' modules are not imported)."""
     parser = _Parser(prog="qlattice-plan", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for name, (_, help_text, options) in COMMANDS.items():
-        p = sub.add_parser(name, help=help_text, description=help_text)
+    chosen = None if argv is None else next((a for a in argv if not a.startswith("-")), "")
+    for name, command in COMMANDS.items():
+        p = sub.add_parser(name, help=command.help, description=command.help)
+        if chosen is not None and name != chosen:
+            continue
         p.add_argument("scenario", nargs="?", type=Path, default=None,
                        help="scenario YAML file (default: the embedded reference scenario)")
         p.add_argument("--json", action="store_true", help="print one JSON object")
-        if options is not None:
-            options(p)
+        if command.options is not None:
+            command.function(command.options)(p)
     return parser
 
 
@@ -78,13 +118,9 @@ def main(argv: list[str] | None = None) -> int:
 
 def _main(argv: list[str]) -> int:
     try:
-        args = build_parser().parse_args(argv)
-        if args.command in ("plan", "astar") and args.map is not None:
-            from .map_plan import cmd_plan_map
-            return cmd_plan_map(args)
-        scenario = load_scenario(args.scenario or default_scenario_path())
-        return COMMANDS[args.command][0](scenario, args)
-    except (ScenarioError, UsageError, BudgetError, ValueError) as exc:
+        args = build_parser(argv).parse_args(argv)
+        return _run(args)
+    except (UsageError, ValueError) as exc:  # ScenarioError, BudgetError are ValueErrors
         print(f"qlattice-plan: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except BrokenPipeError:  # e.g. piped into head: stop quietly, like other tools
@@ -94,3 +130,14 @@ def _main(argv: list[str]) -> int:
         print(f"qlattice-plan: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "),
               file=sys.stderr)
         return EXIT_USAGE
+
+
+def _run(args: argparse.Namespace) -> int:
+    """Run the parsed command (its module imported only now)."""
+    if args.command in ("plan", "astar") and args.map is not None:
+        from .map_plan import cmd_plan_map
+        return cmd_plan_map(args)
+    from ..scenario import default_scenario_path, load_scenario
+    scenario = load_scenario(args.scenario or default_scenario_path())
+    command = COMMANDS[args.command]
+    return int(command.function(command.run)(scenario, args))

@@ -7,7 +7,6 @@ readable text, or one JSON object with ``--json``.
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
 from pathlib import Path
 
 from ..classical import astar, enumerate_sequences
@@ -288,22 +287,3 @@ def sweep_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plot", type=plot_file, default=None,
                    help="write the bar chart to this picture file (.png, .svg, .pdf)")
     p.set_defaults(policy="fixed", iterations=1, schedule=[1], max_attempts=1)
-
-
-#: The scenario commands: name -> (run, help, options).
-COMMANDS: dict[str, tuple[Callable[[Scenario, argparse.Namespace], int], str,
-                          Callable[[argparse.ArgumentParser], None] | None]] = {
-    "solutions": (cmd_solutions, "enumerate every valid code sequence (classical reference)",
-                  None),
-    "astar": (cmd_astar, "cheapest trajectory by A* within the depth (classical reference); "
-              "with --map: the classical lattice A* across a whole map", astar_options),
-    "plan": (cmd_plan, "plan a trajectory by Grover search", plan_options),
-    "sweep": (cmd_sweep, "valid shots per Grover iteration count, against the sin^2 law",
-              sweep_options),
-    "resources": (cmd_resources, "qubits, transpiled gate counts and the fault-tolerant "
-                  "estimate of the oracle and of the expected search", resources_options),
-    "verify": (cmd_verify, "bit-level check of the oracle against the classical reference",
-               None),
-}
-
-__all__ = ["COMMANDS"]

@@ -1,0 +1,152 @@
+#!/usr/bin/env python3
+"""Cold start of ``qlattice-plan``: ``--help`` wall time, and the CPU a cold ``plan --map`` /
+``astar --map`` spends before it starts planning, side by side with another checkout.
+
+Prints a markdown table and, with ``--write``, records it in docs/benchmarks.md between the
+``bench_cold_start`` markers.
+
+    python benchmarks/bench_cold_start.py [--repeats 9] [--baseline ../main] [--write]
+
+Every sample is a fresh interpreter (``python -c``) with ``PYTHONPATH`` naming the tree
+measured, so the two trees never share one process; the samples of both trees alternate,
+so a change of the machine's load hits both alike. ``--help`` is the wall time of the whole
+process (the target: <= 0.3 s on an idle machine). "CPU before planning" is the process's
+CPU time (``time.process_time``: interpreter start, imports, map loading, lattice building)
+at the moment the planner function is called, and whether Qiskit was imported by then.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+LSE = ROOT / "test" / "data" / "maps" / "lse_arena" / "lse_arena.yaml"
+MAP_ARGS = ["--map", str(LSE), "--start", "0.5,0.5,0", "--goal", "3.4,2.4,1.57",
+            "--robot-radius", "0.1", "--json"]
+
+#: Runs ``qlattice-plan argv...`` and prints, as the last stdout line, the CPU time and the
+#: Qiskit modules at the moment the map planner was called.
+PROBE = """
+import json, sys, time
+import qlattice_planner.cli.map_plan as mp
+import qlattice_planner.mapplan.astar as ma
+seen = {}
+def hook(fn):
+    def run(*a, **k):
+        seen.setdefault('cpu_s', time.process_time())
+        seen.setdefault('qiskit', any(m.split('.')[0] == 'qiskit' for m in sys.modules))
+        return fn(*a, **k)
+    return run
+mp.plan_on_map = hook(mp.plan_on_map)
+ma.plan_astar_on_map = hook(ma.plan_astar_on_map)
+from qlattice_planner.cli import main
+rc = main(sys.argv[1:])
+print(json.dumps({'rc': rc, **seen}))
+"""
+
+COMMANDS = {
+    "plan --map": ["plan", *MAP_ARGS, "--backend", "ideal", "--shots", "8", "--seed", "2"],
+    "astar --map": ["astar", *MAP_ARGS],
+}
+
+
+def _env(tree: Path) -> dict[str, str]:
+    return dict(os.environ, PYTHONPATH=str(tree))
+
+
+def help_wall_s(tree: Path) -> float:
+    """Wall time of one fresh ``python -m qlattice_planner --help``."""
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "qlattice_planner", "--help"], env=_env(tree),
+                   cwd=tree, capture_output=True, check=True)
+    return time.perf_counter() - t0
+
+
+def before_planning(tree: Path, argv: list[str]) -> tuple[float, bool]:
+    """CPU seconds of a fresh ``qlattice-plan argv`` before planning, and whether Qiskit
+    was imported by then."""
+    done = subprocess.run([sys.executable, "-c", PROBE, *argv], env=_env(tree), cwd=tree,
+                          capture_output=True, text=True, check=True)
+    probe = json.loads(done.stdout.strip().splitlines()[-1])
+    if probe["rc"] != 0 or "cpu_s" not in probe:
+        raise RuntimeError(f"{tree}: {' '.join(argv[:2])} did not plan: {done.stderr[-300:]}")
+    return float(probe["cpu_s"]), bool(probe["qiskit"])
+
+
+def _spread(values: list[float]) -> str:
+    q = statistics.quantiles(values, n=4) if len(values) > 1 else [values[0]] * 3
+    return f"{statistics.median(values):.3f} ({q[0]:.3f}-{q[2]:.3f})"
+
+
+def measure(trees: dict[str, Path], repeats: int) -> list[list[str]]:
+    """Rows: what, then per tree the median (interquartile range) of ``repeats`` samples."""
+    rows = []
+    helps: dict[str, list[float]] = {name: [] for name in trees}
+    for _ in range(repeats):
+        for name, tree in trees.items():
+            helps[name].append(help_wall_s(tree))
+    rows.append(["`--help`, wall s"] + [_spread(helps[n]) for n in trees])
+    for label, argv in COMMANDS.items():
+        cpu: dict[str, list[float]] = {name: [] for name in trees}
+        qiskit: dict[str, bool] = {}
+        for _ in range(repeats):
+            for name, tree in trees.items():
+                s, q = before_planning(tree, argv)
+                cpu[name].append(s)
+                qiskit[name] = qiskit.get(name, False) or q
+        rows.append([f"`{label}`, CPU s before planning"] + [
+            f"{_spread(cpu[n])}, Qiskit {'imported' if qiskit[n] else 'not imported'}"
+            for n in trees])
+    return rows
+
+
+def table(trees: dict[str, Path], rows: list[list[str]], repeats: int) -> str:
+    load = os.getloadavg()
+    head = "| | " + " | ".join(trees) + " |\n|---|" + "---|" * len(trees) + "\n"
+    body = "".join("| " + " | ".join(r) + " |\n" for r in rows)
+    return (f"Median (interquartile range) of {repeats} fresh processes per cell, the trees "
+            f"alternating; load average at the end {load[0]:.1f} / {load[1]:.1f} on "
+            f"{os.cpu_count()} cores.\n\n" + head + body)
+
+
+def write_section(text: str, marker: str = "bench_cold_start") -> Path:
+    """Replace (or append) the section between the marker comments of docs/benchmarks.md."""
+    doc = ROOT / "docs" / "benchmarks.md"
+    begin, end = f"<!-- {marker}:begin -->", f"<!-- {marker}:end -->"
+    content = doc.read_text()
+    block = f"{begin}\n## Cold start of the command line (bench_cold_start)\n\n{text}{end}"
+    if begin in content and end in content:
+        head, rest = content.split(begin, 1)
+        content = head + block + rest.split(end, 1)[1]
+    else:
+        content = content.rstrip() + "\n\n" + block + "\n"
+    doc.write_text(content)
+    return doc
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=9)
+    parser.add_argument("--baseline", type=Path, default=None,
+                        help="another checkout measured side by side (e.g. ../main)")
+    parser.add_argument("--write", action="store_true", help="update docs/benchmarks.md")
+    args = parser.parse_args(argv)
+    trees = {"this tree": ROOT}
+    if args.baseline is not None:
+        trees[f"baseline ({args.baseline.name})"] = args.baseline.resolve()
+    text = table(trees, measure(trees, args.repeats), args.repeats)
+    print(text)
+    if args.write:
+        print(f"written to {write_section(text)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
