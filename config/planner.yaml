@@ -47,6 +47,14 @@
     max_segments: 400                 # segments before a plan gives up
     planning_timeout: 5.0             # seconds per request, end to end, 0.0: no limit
     smooth_path: true                 # Nav2-like smoother on the path, never into an obstacle
+    lattice_fallback: true            # no segment lowers the grid cost-to-go: switch to the exact
+                                      # lattice cost-to-go (classical, reported) instead of failing
+    reachability_check_max_configs: 250000
+                                      # maps up to this many free (cell, class) configurations:
+                                      # exact lattice cost-to-go first, unreachable goal at once
+    final_approach: 1.5               # within this (m) of the goal: descend the exact lattice
+                                      # cost-to-go of a box around it (classical); 0.0: never
+    resolution_policy: rescale        # primitives made for another cell size: rescale | refuse
     # the quantum search
     backend: auto                     # auto | aer-statevector | aer-mps | emulated-oracle | ideal
     auto_emulator: ideal              # auto beyond gate level: ideal (marked set from the V/P
@@ -56,6 +64,8 @@
     iteration_policy: bbht            # bbht | counting | adaptive | fixed | optimal | schedule
     iterations: 1                     # Grover iterations of the 'fixed' policy
     schedule: [1, 2, 4]               # iterations per attempt of the 'schedule' policy
+    bbht_lambda: 1.2                  # growth factor of BBHT's iteration range (> 1)
+    candidate_shots: 32               # map plans, bbht: shots at the successful iteration count
     max_attempts: 5                   # attempts before giving up when no sample is valid
     shots: 1000                       # measurements per attempt of fixed, optimal, schedule
                                       # (bbht, counting, adaptive: one per round)

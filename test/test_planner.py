@@ -197,5 +197,5 @@ def test_defaults_come_from_planner_yaml():
     assert cfg.gate_level_max_qubits == params["gate_level_max_qubits"]
     assert cfg.counting_qubits == params["counting_qubits"]
     args = build_parser().parse_args(["plan"])
-    assert (args.backend, args.policy, args.shots) == (params["backend"],
+    assert (args.backend, args.iteration_policy, args.shots) == (params["backend"],
                                                        params["iteration_policy"], params["shots"])

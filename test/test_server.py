@@ -160,7 +160,7 @@ def test_flat_and_nav2_parameter_layouts():
     values["Fast.depth"] = 2
     state = ParameterState(nav2, values)
     assert state.planners["Fast"].settings.depth == 2 and state.planners["GridBased"].settings.depth == 4
-    assert state.planners["GridBased"].settings.values["goal_topic"] == ""   # off in Nav2 mode
+    assert state.planners["GridBased"].settings.goal_topic == ""   # off in Nav2 mode
     with pytest.raises(ValueError, match="not a planner of this node"):
         state.planner_for("")   # two planners: the goal must name one (Nav2's rule)
     # a plan-neutral change bumps no version, a planner's change only its own

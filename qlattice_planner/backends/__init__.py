@@ -11,7 +11,6 @@ May import: results, params, lattice, scenario, classical, quantum, noise
 """
 
 from .auto import (
-    AUTO_EMULATOR,
     BACKEND_NAMES,
     BackendLimits,
     aer_installed,
@@ -32,7 +31,7 @@ from .base import (
 )
 from .emulated import AerCompiledBackend, EmulatedOracleBackend, IdealBackend, success_probability
 
-__all__ = ["AUTO_EMULATOR", "BACKEND_NAMES", "AerCompiledBackend", "Backend", "BackendLimits",
+__all__ = ["BACKEND_NAMES", "AerCompiledBackend", "Backend", "BackendLimits",
            "EmulatedOracleBackend",
            "BudgetError", "Counts", "IdealBackend", "MemoryBudgetError", "QubitBudgetError",
            "ResourceEstimate", "TimeBudgetError", "aer_installed", "budgeted_backend",

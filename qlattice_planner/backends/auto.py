@@ -20,11 +20,10 @@ from __future__ import annotations
 import importlib.util
 import math
 from dataclasses import dataclass
-from functools import cached_property
 from typing import TYPE_CHECKING
 
 from ..noise.spec import NoiseSpec, parse_noise_cached
-from ..params import BackendName, canonical_backend
+from ..params import BackendName, Target, canonical_backend, check_fields, field_default
 from ..scenario import Scenario
 from .base import Backend, BudgetError, MemoryBudgetError, QubitBudgetError, ResourceEstimate, TimeBudgetError
 from .emulated import EmulatedOracleBackend, IdealBackend
@@ -35,21 +34,26 @@ if TYPE_CHECKING:
 
 #: Registry names; ``auto`` picks one of the others per problem.
 BACKEND_NAMES = BackendName.values()
-#: What ``auto`` runs by default when the gate-level circuit is too wide (or too slow) for
-#: gate level (``BackendLimits.emulator``; the ``auto_emulator`` parameter).
-AUTO_EMULATOR = BackendName.IDEAL.value
 #: The emulators ``auto`` may fall back to, and what each says it did.
 AUTO_EMULATORS = {
-    BackendName.IDEAL.value: "the marked set from the lattice's V/P tables, the circuit "
+    BackendName.IDEAL: "the marked set from the lattice's V/P tables, the circuit "
                              "width from its register layout, nothing synthesised",
-    BackendName.EMULATED_ORACLE.value: "the synthesised oracle circuit run bit by bit on "
+    BackendName.EMULATED_ORACLE: "the synthesised oracle circuit run bit by bit on "
                                        "every input",
 }
+
+
+_limit = field_default(Target.LIMITS)
 
 
 @dataclass(frozen=True)
 class BackendLimits:
     """What bounds a backend and steers ``auto`` (the planner's settings that concern it).
+
+    Every field is a parameter (:mod:`qlattice_planner.params.schema`, target
+    ``BackendLimits``): default from ``config/planner.yaml``, checked by its declaration.
+    :class:`~qlattice_planner.planning.PlannerConfig` derives from this class, so a plan's
+    config is its limits too.
 
     Attributes
     ----------
@@ -65,26 +69,32 @@ class BackendLimits:
         Aer device of the statevector backend (``CPU``, ``GPU``, ``auto``).
     noise_model : str
         Noise of the gate-level simulation (:mod:`qlattice_planner.noise.spec`).
-    trajectories : int
-        Noise trajectories of a noisy backend (the request's shots).
-    emulator : str
+    shots : int
+        Measurements per attempt; a noisy backend's noise trajectories.
+    auto_emulator : BackendName
         What ``auto`` runs when gate level is out of reach: ``ideal`` (the exact
         Grover statistics of the marked set taken from the V/P tables; the
         circuit's width from its layout) or ``emulated-oracle`` (the synthesised
         oracle run bit by bit). Both are emulations and say so.
     """
 
-    max_qubits: int = 36
-    gate_level_max_qubits: int = 20
-    gate_level_max_seconds: float = 2.0
-    max_memory_mb: float = 0.0
-    device: str = "CPU"
-    noise_model: str = ""
-    trajectories: int = 1000
-    emulator: str = AUTO_EMULATOR
+    max_qubits: int = _limit("max_qubits")
+    gate_level_max_qubits: int = _limit("gate_level_max_qubits")
+    gate_level_max_seconds: float = _limit("gate_level_max_seconds")
+    max_memory_mb: float = _limit("max_memory_mb")
+    device: str = _limit("device")
+    noise_model: str = _limit("noise_model")
+    shots: int = _limit("shots")
+    auto_emulator: BackendName = _limit("auto_emulator")
 
-    @cached_property
+    def __post_init__(self) -> None:
+        problems = check_fields(self, Target.LIMITS)
+        if problems:
+            raise ValueError("; ".join(problems))
+
+    @property
     def noise(self) -> NoiseSpec | None:
+        """The parsed :attr:`noise_model` (None: no noise)."""
         return parse_noise_cached(self.noise_model)
 
 
@@ -98,7 +108,7 @@ def choose_backend(circuit_qubits: int, limits: BackendLimits) -> tuple[str, str
     ``gate_level_max_qubits`` (and qiskit-aer is installed), else the emulator;
     returns (backend name, reason)."""
     limit = limits.gate_level_max_qubits
-    emulator = limits.emulator
+    emulator = limits.auto_emulator
     emulated = f"emulated ({emulator}: {AUTO_EMULATORS[emulator]})"
     if circuit_qubits <= limit and not aer_installed():
         return emulator, (f"the {circuit_qubits}-qubit circuit fits gate_level_max_qubits "
@@ -176,7 +186,7 @@ def _noisy_backend(name: str, scenario: Scenario, limits: BackendLimits, spec: N
         reason = f"noise model {spec.text}: gate-level statevector ({width} qubits)"
     device = resolve_device(limits.device) if chosen == "aer-statevector" else "CPU"
     backend = make_noisy_backend(chosen, scenario, spec, device, oracle,
-                                 trajectories=limits.trajectories)
+                                 trajectories=limits.shots)
     backend.requested = name
     backend.reason = reason
     return backend
@@ -239,7 +249,7 @@ def budgeted_backend(backend: Backend, limits: BackendLimits, iterations: int | 
     except BudgetError as exc:
         if not may_emulate:
             raise
-        emulator = limits.emulator
+        emulator = limits.auto_emulator
         fallback = make_backend(emulator, backend.scenario, limits,
                                 getattr(backend, "oracle", None))
         fallback.requested = "auto"

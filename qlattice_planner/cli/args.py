@@ -125,9 +125,11 @@ def param_type(name: str) -> Callable[[str], Any]:
 def param_option(parser: argparse.ArgumentParser | argparse._ArgumentGroup, flag: str,
                  name: str, **kwargs: Any) -> None:
     """An option for the node parameter ``name``: type, choices, default (from
-    ``config/planner.yaml``) and help from its declaration; ``kwargs`` override."""
+    ``config/planner.yaml``) and help from its declaration, its value stored under the
+    parameter's name (:func:`~.config.parameter_values`); ``kwargs`` override."""
     param = PARAMETERS[name]
-    options: dict[str, Any] = {"default": param.default, "help": param.description}
+    options: dict[str, Any] = {"default": param.default, "help": param.description,
+                               "dest": name}
     if param.kind is Kind.BOOL:
         options["action"] = "store_true"
     elif param.choices:

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
-from ..params import default
+from ..params import PARAMETERS, Target, default, fields_of
 from ..planning import PlannerConfig
 from .args import param_option
 from .output import UsageError
@@ -20,17 +21,26 @@ def _noise_model(args: argparse.Namespace) -> str:
     return "" if spec is None else spec.text
 
 
+def parameter_values(args: argparse.Namespace) -> dict[str, Any]:
+    """Every parameter's value for this command line: an option made from a parameter
+    (:func:`~.args.param_option`, ``dest`` = the parameter's name) where the command has
+    one and it was given a value, the flags that turn a parameter off, ``--noise``;
+    else the parameter's default from config/planner.yaml."""
+    values = {name: param.default for name, param in PARAMETERS.items()}
+    values.update({name: getattr(args, name) for name in PARAMETERS
+                   if getattr(args, name, None) is not None})
+    if hasattr(args, "noise"):
+        values["noise_model"] = _noise_model(args)
+    for flag, name in (("no_smooth", "smooth_path"), ("no_lattice_fallback", "lattice_fallback")):
+        if getattr(args, flag, False):
+            values[name] = False
+    return values
+
+
 def planner_config(args: argparse.Namespace) -> PlannerConfig:
-    """The PlannerConfig of ``plan`` and ``sweep`` options."""
-    return PlannerConfig(backend=args.backend, auto_emulator=args.auto_emulator,
-                         policy=args.policy, iterations=args.iterations,
-                         schedule=tuple(args.schedule), shots=args.shots,
-                         seed=None if args.seed is None or args.seed < 0 else args.seed,
-                         max_attempts=args.max_attempts, max_qubits=args.max_qubits,
-                         gate_level_max_qubits=args.gate_level_max_qubits,
-                         gate_level_max_seconds=args.gate_level_max_seconds,
-                         max_memory_mb=args.max_memory_mb, counting_qubits=args.counting_qubits,
-                         device=args.device, noise_model=_noise_model(args))
+    """The PlannerConfig of ``plan`` and ``sweep`` options (:func:`parameter_values`)."""
+    values = parameter_values(args)
+    return PlannerConfig(**fields_of(Target.LIMITS, values), **fields_of(Target.PLANNER, values))
 
 
 def backend_options(p: argparse.ArgumentParser) -> None:

@@ -22,7 +22,14 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..mapplan import MapPlanError, MapPlanOptions, MapPlanResult, Pose2D, ResolutionPolicy, plan_on_map
+from ..mapplan import (
+    MapPlanError,
+    MapPlanOptions,
+    MapPlanResult,
+    Pose2D,
+    options_from_parameters,
+    plan_on_map,
+)
 from ..maps import (
     MapError,
     MovingObstacleError,
@@ -38,7 +45,7 @@ from ..planning import PlannerConfig
 from ..results import ErrorCode
 from ..scenario import load_primitive_file
 from .args import check_written, param_option, plot_file, pose_values, positive_float
-from .config import planner_config
+from .config import parameter_values
 from .output import UsageError, print_json
 
 if TYPE_CHECKING:
@@ -68,9 +75,7 @@ def add_map_plan_args(p: argparse.ArgumentParser) -> None:
     param_option(g, "--cost-weight", "cost_weight")
     g.add_argument("--no-smooth", action="store_true",
                    help="keep the primitives' own poses (smooth_path: false)")
-    g.add_argument("--resolution-policy", choices=[r.value for r in ResolutionPolicy],
-                   default=ResolutionPolicy.RESCALE.value,
-                   help="a Nav2 file made for another cell size: rescale (warn) or refuse")
+    param_option(g, "--resolution-policy", "resolution_policy")
     g.add_argument("--no-lattice-fallback", action="store_true",
                    help="fail instead of switching to the exact lattice cost-to-go")
     g.add_argument("--moving-obstacles", type=Path, default=None, metavar="FILE.yaml",
@@ -168,20 +173,9 @@ def _request(args: argparse.Namespace):
                                    robot_radius=args.robot_radius, map_type=args.map_type)
         start = _to_pose(args.start, movingai, map_data.height)
         goal = _to_pose(args.goal, movingai, map_data.height)
-        timeout = args.timeout or None   # --timeout (planning_timeout), 0: none
-        config = planner_config(args) if args.command == "plan" else PlannerConfig()
-        options = MapPlanOptions(prims, depth=args.depth, config=config,
-                                 goal_tolerance_m=args.goal_tolerance,
-                                 goal_yaw_tolerance_rad=args.goal_yaw_tolerance,
-                                 max_segments=args.max_segments, timeout_s=timeout,
-                                 cost_weight=args.cost_weight,
-                                 lattice_fallback=not args.no_lattice_fallback,
-                                 resolution_policy=args.resolution_policy,
-                                 smooth=not args.no_smooth,
-                                 moving_obstacles=_moving(args.moving_obstacles),
-                                 step_duration_s=args.step_duration,
-                                 robot_radius_m=float(args.robot_radius if args.robot_radius
-                                                      is not None else default("robot_radius")))
+        timeout = args.planning_timeout or None   # --timeout (planning_timeout), 0: none
+        options = options_from_parameters(parameter_values(args), prims, timeout_s=timeout,
+                                          moving_obstacles=_moving(args.moving_obstacles))
     except MovingObstacleError as exc:
         raise UsageError(str(exc)) from None
     except MapError as exc:

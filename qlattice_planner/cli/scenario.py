@@ -93,7 +93,7 @@ def cmd_astar(scenario: Scenario, args) -> int:
 
 
 def cmd_plan(scenario: Scenario, args: argparse.Namespace) -> int:
-    result = plan(scenario, planner_config(args), timeout_s=args.timeout or None)
+    result = plan(scenario, planner_config(args), timeout_s=args.planning_timeout or None)
     if args.json:
         print_json(result.to_dict())
         return 0 if result.status is PlanStatus.FOUND else 1
@@ -264,7 +264,7 @@ def cmd_verify(scenario: Scenario, args) -> int:
 
 def plan_options(p: argparse.ArgumentParser) -> None:
     backend_options(p)
-    param_option(p, "--policy", "iteration_policy", dest="policy")
+    param_option(p, "--policy", "iteration_policy")
     param_option(p, "--iterations", "iterations", help="Grover iterations for --policy fixed")
     param_option(p, "--schedule", "schedule",
                  help="iterations per attempt for --policy schedule, e.g. 1,2,4")
@@ -286,4 +286,4 @@ def sweep_options(p: argparse.ArgumentParser) -> None:
                    default=list(range(1, 8)), help="iteration counts, e.g. 1-7 or 1,2,4")
     p.add_argument("--plot", type=plot_file, default=None,
                    help="write the bar chart to this picture file (.png, .svg, .pdf)")
-    p.set_defaults(policy="fixed", iterations=1, schedule=[1], max_attempts=1)
+    p.set_defaults(iteration_policy="fixed", iterations=1, schedule=[1], max_attempts=1)

@@ -17,7 +17,15 @@ May import: results, params, lattice, maps, scenario, classical, quantum, noise,
 """
 
 from .geometry import path_length_m, path_poses, trajectory_poses
-from .options import MapPlanError, MapPlanOptions, PlannerKind, Pose2D, ProgressInfo, ResolutionPolicy
+from .options import (
+    MapPlanError,
+    MapPlanOptions,
+    PlannerKind,
+    Pose2D,
+    ProgressInfo,
+    ResolutionPolicy,
+    options_from_parameters,
+)
 from .planner import plan_on_map
 from .report import (
     Fallback,
@@ -32,4 +40,4 @@ from .report import (
 __all__ = ["Fallback", "MapPlanError", "MapPlanOptions", "MapPlanResult", "MapPlanStatus",
            "MapPlanTimes", "PlannerKind", "Pose2D", "ProgressInfo", "ReachabilityCheck", "ResolutionPolicy",
            "RunReport", "SegmentReport", "path_length_m", "path_poses", "plan_on_map",
-           "trajectory_poses"]
+           "options_from_parameters", "trajectory_poses"]

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import ClassVar
+from typing import Any
 
 from ..lattice import PrimitiveSet
-from ..params import check, default
+from ..params import ResolutionPolicy, Target, check_fields, field_default, fields_of
 from ..planning import PlannerConfig
 from ..results import ErrorCode
 
@@ -34,16 +35,18 @@ class PlannerKind(str, Enum):
     LATTICE_ASTAR = "lattice-astar"  #: the classical lattice A* (:func:`plan_astar_on_map`)
 
 
-class ResolutionPolicy(str, Enum):
-    """What to do when a primitive file was made for another cell size than the lattice's."""
-
-    RESCALE = "rescale"   #: keep the cells, scale the metric geometry, and warn
-    REFUSE = "refuse"     #: raise MapPlanError INVALID_PARAMETER
+_default = field_default(Target.MAP_PLAN)
 
 
 @dataclass(frozen=True)
 class MapPlanOptions:
-    """Settings of one whole-map plan; defaults from ``config/planner.yaml``.
+    """Settings of one whole-map plan.
+
+    Every field but ``primitives``, ``config``, ``timeout_s``, ``start_class`` and
+    ``moving_obstacles`` (a request's own) is a parameter
+    (:mod:`qlattice_planner.params.schema`, target ``MapPlanOptions``): its default from
+    ``config/planner.yaml``, checked by its declaration. A whole set of parameter
+    values becomes options by :func:`options_from_parameters`.
 
     Attributes
     ----------
@@ -99,54 +102,49 @@ class MapPlanOptions:
     """
 
     primitives: PrimitiveSet
-    depth: int = field(default_factory=lambda: default("depth"))
+    depth: int = _default("depth")
     config: PlannerConfig = field(default_factory=PlannerConfig)
-    goal_tolerance_m: float = field(default_factory=lambda: default("goal_tolerance"))
-    goal_yaw_tolerance_rad: float = field(default_factory=lambda: default("goal_yaw_tolerance"))
-    max_segments: int = field(default_factory=lambda: default("max_segments"))
+    goal_tolerance_m: float = _default("goal_tolerance_m")
+    goal_yaw_tolerance_rad: float = _default("goal_yaw_tolerance_rad")
+    max_segments: int = _default("max_segments")
     timeout_s: float | None = None
-    cost_weight: float = field(default_factory=lambda: default("cost_weight"))
-    lattice_fallback: bool = True
-    resolution_policy: ResolutionPolicy = ResolutionPolicy.RESCALE
+    cost_weight: float = _default("cost_weight")
+    lattice_fallback: bool = _default("lattice_fallback")
+    resolution_policy: ResolutionPolicy = _default("resolution_policy")
     start_class: int | None = None
-    candidate_shots: int = 32
-    reachability_check_max_configs: int = 250_000
-    smooth: bool = field(default_factory=lambda: default("smooth_path"))
-    final_approach_m: float = 1.5
+    candidate_shots: int = _default("candidate_shots")
+    reachability_check_max_configs: int = _default("reachability_check_max_configs")
+    smooth: bool = _default("smooth")
+    final_approach_m: float = _default("final_approach_m")
     #: Moving obstacles in metres, times in seconds from the plan start
     #: (:mod:`qlattice_planner.maps.moving`); the segments search in space-time.
     moving_obstacles: tuple = ()
     #: Seconds of every primitive step, waits included (``step_duration``).
-    step_duration_s: float = field(default_factory=lambda: default("step_duration"))
+    step_duration_s: float = _default("step_duration_s")
     #: The vehicle's radius the moving obstacles are rasterised with (``robot_radius``).
-    robot_radius_m: float = 0.0
-
-    #: Fields checked by the node parameter they come from.
-    PARAMETER_OF: ClassVar[dict[str, str]] = {
-        "depth": "depth", "goal_tolerance_m": "goal_tolerance",
-        "goal_yaw_tolerance_rad": "goal_yaw_tolerance", "max_segments": "max_segments",
-        "cost_weight": "cost_weight"}
+    robot_radius_m: float = _default("robot_radius_m")
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "resolution_policy", ResolutionPolicy(self.resolution_policy))
-        problems = []
-        for name, param in self.PARAMETER_OF.items():
-            try:
-                check(param, getattr(self, name))
-            except ValueError as exc:
-                problems.append(str(exc))
+        problems = check_fields(self, Target.MAP_PLAN)
         if self.timeout_s is not None and not (self.timeout_s > 0 and math.isfinite(self.timeout_s)):
             problems.append(f"timeout_s must be > 0 (or None), got {self.timeout_s!r}")
-        for name, low in (("candidate_shots", 1), ("reachability_check_max_configs", 0)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                problems.append(f"{name} must be an integer >= {low}, got {value!r}")
-        if not (self.step_duration_s > 0 and math.isfinite(self.step_duration_s)):
-            problems.append(f"step_duration_s must be > 0, got {self.step_duration_s!r}")
         if self.start_class is not None and not 0 <= self.start_class < len(self.primitives.classes):
             problems.append(f"start_class {self.start_class} is not a class of the primitives")
         if problems:
             raise ValueError("; ".join(problems))
+
+
+def options_from_parameters(values: Mapping[str, Any], primitives: PrimitiveSet,
+                            **request: Any) -> MapPlanOptions:
+    """The one place parameter values become settings: :class:`PlannerConfig` (its
+    :class:`~qlattice_planner.backends.BackendLimits` fields included) and
+    :class:`MapPlanOptions`, every field that a parameter sets taken from ``values``
+    (parameter name -> value, each checked by its declaration); ``request``: the
+    fields that are no parameter (``timeout_s``, ``start_class``, ``moving_obstacles``).
+    ValueError (one line naming the parameter) for a bad value."""
+    config = PlannerConfig(**fields_of(Target.LIMITS, values), **fields_of(Target.PLANNER, values))
+    return MapPlanOptions(primitives, config=config, **fields_of(Target.MAP_PLAN, values),
+                          **request)
 
 
 @dataclass(frozen=True)

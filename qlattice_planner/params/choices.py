@@ -7,6 +7,11 @@ from enum import Enum
 
 
 class _Choice(str, Enum):
+    """A closed set of strings: a member is its value, as text, in JSON and as a dict key
+    (``hash`` of the value, so a table keyed by the strings finds the member too)."""
+
+    __hash__ = str.__hash__
+
     def __str__(self) -> str:
         return self.value
 
@@ -75,5 +80,13 @@ class MapType(_Choice):
     COSTMAP = "costmap"      #: a Nav2 costmap: inflated already, >= 99 (inscribed) blocks
 
 
+class ResolutionPolicy(_Choice):
+    """What a whole-map plan does when a primitive file was made for another cell size than
+    the lattice's."""
+
+    RESCALE = "rescale"   #: keep the cells, scale the metric geometry, and warn
+    REFUSE = "refuse"     #: refuse the request (INVALID_PARAMETER)
+
+
 __all__ = ["DEPRECATED_BACKENDS", "BackendName", "DeprecatedNameWarning", "Device",
-           "IterationPolicy", "MapType", "canonical_backend"]
+           "IterationPolicy", "MapType", "ResolutionPolicy", "canonical_backend"]

@@ -1,24 +1,60 @@
-"""Every planner parameter, declared once: name, type, range or choices, description.
+"""Every planner parameter, declared once: name, type, range or choices, description, and
+the one field it sets.
 
 The default of each is read from ``config/planner.yaml`` (:func:`.files.default`).
-Everything that takes a parameter derives from this table: the node's descriptors
-and its validation of changes, the command-line options of ``qlattice-plan`` and
-the checks of :class:`~qlattice_planner.planning.PlannerConfig` and
-:class:`~qlattice_planner.mapplan.MapPlanOptions`. A bad value is refused with one
-line that names the parameter (:meth:`Param.check`).
+Everything that takes a parameter derives from this table: the node's descriptors and
+its validation of changes, the command-line options of ``qlattice-plan``, the fields and
+checks of :class:`~qlattice_planner.backends.BackendLimits`,
+:class:`~qlattice_planner.planning.PlannerConfig` and
+:class:`~qlattice_planner.mapplan.MapPlanOptions` (built from parameter values by
+:func:`~qlattice_planner.mapplan.options_from_parameters`, each field by
+:func:`fields_of`), and the node's
+:class:`~qlattice_planner.ros.parameters.Settings`. A bad value is refused with one line
+that names the parameter (:meth:`Param.check`). Adding a parameter of an existing field
+means one :class:`Param` here and its default in ``config/planner.yaml``; the docs'
+table comes from :func:`parameter_table`.
 """
 
 from __future__ import annotations
 
 import array
+import dataclasses
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from enum import Enum
 from typing import Any
 
-from .choices import BackendName, Device, IterationPolicy, MapType, canonical_backend
+from .choices import (
+    BackendName,
+    Device,
+    IterationPolicy,
+    MapType,
+    ResolutionPolicy,
+    canonical_backend,
+)
 from .files import default
+
+
+class Target(Enum):
+    """The settings object whose field a parameter sets (by its class name).
+
+    ``PlannerConfig`` derives from ``BackendLimits``, so a ``LIMITS`` field is a field
+    of both: one value, declared once.
+    """
+
+    LIMITS = "BackendLimits"      #: :class:`qlattice_planner.backends.BackendLimits`
+    PLANNER = "PlannerConfig"     #: :class:`qlattice_planner.planning.PlannerConfig`
+    MAP_PLAN = "MapPlanOptions"   #: :class:`qlattice_planner.mapplan.MapPlanOptions`
+    NODE = "Settings"             #: :class:`qlattice_planner.ros.parameters.Settings`
+
+
+class FieldForm(Enum):
+    """How a parameter's value becomes its field's value (and back, for the check)."""
+
+    SAME = "same"                          #: the value itself
+    TUPLE = "tuple"                        #: a list parameter, a tuple field
+    NONE_IF_NEGATIVE = "none if negative"  #: -1 (e.g. "random seed") is the field's None
 
 
 class Kind(Enum):
@@ -53,6 +89,14 @@ class Param:
     rename : callable or None
         Maps a deprecated value to its new one (with a warning), e.g. an old backend
         name; other values pass unchanged.
+    target : Target
+        The settings object the value goes to.
+    field : str
+        The field of :attr:`target` it sets ("" : the parameter's own name).
+    form : FieldForm
+        How the value becomes the field's value.
+    enum : type or None
+        The Enum a field of a closed set holds (its values are :attr:`choices`).
     """
 
     name: str
@@ -65,10 +109,41 @@ class Param:
     alias: str | None = None
     group: str = ""
     rename: Callable[[str], str] | None = None
+    target: Target = Target.NODE
+    field: str = ""
+    form: FieldForm = FieldForm.SAME
+    enum: type[Enum] | None = None
 
     @property
     def default(self) -> Any:
         return default(self.name)
+
+    @property
+    def field_name(self) -> str:
+        """The field of :attr:`target` this parameter sets."""
+        return self.field or self.name
+
+    def to_field(self, value: Any) -> Any:
+        """A checked value as the field holds it (an Enum member, a tuple, None)."""
+        if self.enum is not None:
+            return self.enum(value)
+        if self.form is FieldForm.TUPLE:
+            return tuple(value)
+        if self.form is FieldForm.NONE_IF_NEGATIVE:
+            return None if value < 0 else value
+        return value
+
+    def from_field(self, value: Any) -> Any:
+        """A field's value as this parameter's value (for :meth:`check`)."""
+        if self.enum is not None and isinstance(value, Enum):
+            return value.value
+        if self.form is FieldForm.TUPLE and isinstance(value, tuple):
+            return list(value)
+        if self.form is FieldForm.NONE_IF_NEGATIVE and value is None:
+            return -1
+        if self.kind is Kind.INT and isinstance(value, float) and value.is_integer():
+            return int(value)
+        return value
 
     @property
     def requirement(self) -> str:
@@ -199,74 +274,107 @@ PARAMETERS: dict[str, Param] = _params(
           "relative path is resolved against the package's config folder", non_empty=True,
           alias="lattice_filepath", group=_LATTICE),
     Param("depth", Kind.INT, "primitive steps d of each Grover search (one segment)",
-          low=1, high=16, group=_LATTICE),
+          low=1, high=16, group=_LATTICE, target=Target.MAP_PLAN),
     Param("lattice_resolution", Kind.FLOAT, "lattice cell size in metres; the map resolution "
           "when that is coarser (0: the map resolution)", low=0.0, high=1000.0, group=_LATTICE),
     Param("occupied_threshold", Kind.INT, "map values >= this are occupied (0..100); lower "
           "positive values are traversal costs", low=0, high=100, group=_LATTICE),
     Param("allow_unknown", Kind.BOOL, "treat unknown map cells (-1) as free", group=_LATTICE),
     Param("robot_radius", Kind.FLOAT, "inflate obstacles by this radius, metres (a Nav2 "
-          "costmap is inflated already: see map_type)", low=0.0, high=100.0, group=_LATTICE),
+          "costmap is inflated already: see map_type)", low=0.0, high=100.0, group=_LATTICE,
+          target=Target.MAP_PLAN, field="robot_radius_m"),
     Param("map_type", Kind.STR, "how map values are read: occupancy (threshold, inflate by "
           "robot_radius), costmap (a Nav2 costmap: >= 99 blocks, no second inflation), auto "
           "(costmap when the values 99 and 1..98 occur)", choices=MapType.values(),
           group=_LATTICE),
     Param("step_duration", Kind.FLOAT, "seconds of every primitive step, the null one "
           "(a wait) included: Path poses are stamped plan start + step x this, moving "
-          "obstacles are rasterised per step", low=1e-3, high=3600.0, group=_LATTICE),
+          "obstacles are rasterised per step", low=1e-3, high=3600.0, group=_LATTICE,
+          target=Target.MAP_PLAN, field="step_duration_s"),
     Param("cost_weight", Kind.FLOAT, "weight of map costs (1..occupied_threshold-1) in "
-          "primitive and path costs (0: ignored)", low=0.0, high=1000.0, group=_LATTICE),
+          "primitive and path costs (0: ignored)", low=0.0, high=1000.0, group=_LATTICE,
+          target=Target.MAP_PLAN),
     Param("start_class", Kind.STR, "class of the start configuration (empty: the heading class "
-          "nearest the start yaw for heading lattices, else the first class)", group=_LATTICE),
+          "nearest the start yaw for heading lattices, else the first class)", group=_LATTICE,
+          target=Target.NODE, field="start_class_name"),
     Param("goal_tolerance", Kind.FLOAT, "goal position tolerance, metres (0: the goal cell)",
-          low=0.0, high=1000.0, alias="tolerance", group=_GOAL),
+          low=0.0, high=1000.0, alias="tolerance", group=_GOAL,
+          target=Target.MAP_PLAN, field="goal_tolerance_m"),
     Param("goal_yaw_tolerance", Kind.FLOAT, "heading lattices: goal classes within this angle "
-          "(rad) of the goal yaw, always the nearest one", low=0.0, high=3.1416, group=_GOAL),
+          "(rad) of the goal yaw, always the nearest one", low=0.0, high=3.1416, group=_GOAL,
+          target=Target.MAP_PLAN, field="goal_yaw_tolerance_rad"),
     Param("max_segments", Kind.INT, "Grover segments before a plan gives up", low=1,
-          high=100000, group=_GOAL),
+          high=100000, group=_GOAL, target=Target.MAP_PLAN),
     Param("planning_timeout", Kind.FLOAT, "seconds per request, end to end (0: no limit)",
           low=0.0, high=3600.0, alias="max_planning_time", group=_GOAL),
     Param("smooth_path", Kind.BOOL, "smooth the path like Nav2's smoother, never into an "
-          "obstacle (turns in place and the end poses stay)", group=_GOAL),
+          "obstacle (turns in place and the end poses stay)", group=_GOAL,
+          target=Target.MAP_PLAN, field="smooth"),
+    Param("lattice_fallback", Kind.BOOL, "when no segment lowers the grid cost-to-go (a "
+          "kinematic dead end of the 8-connected estimate), switch to the exact (x, y, "
+          "heading) cost-to-go over the primitives (classical, reported) instead of failing",
+          group=_GOAL, target=Target.MAP_PLAN),
+    Param("reachability_check_max_configs", Kind.INT, "with lattice_fallback, maps of at "
+          "most this many free (cell, class) configurations get the exact lattice "
+          "cost-to-go before the first segment, so an unreachable goal is answered at once "
+          "(classical, reported; 0: never)", low=0, high=1_000_000_000, group=_GOAL,
+          target=Target.MAP_PLAN),
+    Param("final_approach", Kind.FLOAT, "within this grid distance (m) of the goal the "
+          "segments descend the exact lattice cost-to-go of a box around the goal "
+          "(classical, reported), so they arrive at the goal heading (0: never)", low=0.0,
+          high=1000.0, group=_GOAL, target=Target.MAP_PLAN, field="final_approach_m"),
+    Param("resolution_policy", Kind.STR, "a primitive file made for another cell size than "
+          "the lattice's: rescale (keep the cells, scale the geometry, warn) or refuse",
+          choices=ResolutionPolicy.values(), group=_GOAL, target=Target.MAP_PLAN,
+          enum=ResolutionPolicy),
     Param("backend", Kind.STR, "simulation backend (auto: gate-level statevector up to "
           "gate_level_max_qubits, else the emulator auto_emulator; the old name "
           "aer-compiled is accepted, with a warning)",
-          choices=BackendName.values(), group=_QUANTUM, rename=canonical_backend),
+          choices=BackendName.values(), group=_QUANTUM, rename=canonical_backend,
+          target=Target.PLANNER, enum=BackendName),
     Param("auto_emulator", Kind.STR, "what auto runs beyond gate level: ideal (exact Grover "
           "statistics of the marked set from the V/P tables, width from the register layout) "
           "or emulated-oracle (the synthesised oracle run bit by bit; aer-compiled is "
           "accepted, with a warning); both emulated",
           choices=(BackendName.IDEAL.value, BackendName.EMULATED_ORACLE.value), group=_QUANTUM,
-          rename=canonical_backend),
+          rename=canonical_backend, target=Target.LIMITS, enum=BackendName),
     Param("device", Kind.STR, "Aer device of the statevector backend (auto: GPU when the "
-          "installed Aer has one)", choices=Device.values(), group=_QUANTUM),
+          "installed Aer has one)", choices=Device.values(), group=_QUANTUM, target=Target.LIMITS),
     Param("iteration_policy", Kind.STR, "Grover iterations per attempt",
-          choices=IterationPolicy.values(), group=_QUANTUM),
+          choices=IterationPolicy.values(), group=_QUANTUM,
+          target=Target.PLANNER, field="policy", enum=IterationPolicy),
     Param("iterations", Kind.INT, "Grover iterations of the 'fixed' policy", low=0,
-          high=100000, group=_QUANTUM),
+          high=100000, group=_QUANTUM, target=Target.PLANNER),
     Param("schedule", Kind.INT_LIST, "iterations per attempt of the 'schedule' policy "
-          "(non-empty with policy 'schedule')", low=0, group=_QUANTUM),
+          "(non-empty with policy 'schedule')", low=0, group=_QUANTUM,
+          target=Target.PLANNER, form=FieldForm.TUPLE),
+    Param("bbht_lambda", Kind.FLOAT, "growth factor of BBHT's iteration range (> 1; "
+          "Boyer et al.: 6/5)", low=1.0, high=4.0, group=_QUANTUM, target=Target.PLANNER),
+    Param("candidate_shots", Kind.INT, "whole-map plans with policy bbht: measurements of "
+          "the circuit at the iteration count where BBHT succeeded (its own one included); "
+          "the segment is the best valid one", low=1, high=1_000_000, group=_QUANTUM,
+          target=Target.MAP_PLAN),
     Param("max_attempts", Kind.INT, "attempts before giving up when no sampled sequence is "
-          "valid", low=1, high=1000, group=_QUANTUM),
+          "valid", low=1, high=1000, group=_QUANTUM, target=Target.PLANNER),
     Param("shots", Kind.INT, "measurements per attempt of fixed, optimal and schedule", low=1,
-          high=10_000_000, group=_QUANTUM),
+          high=10_000_000, group=_QUANTUM, target=Target.LIMITS),
     Param("seed", Kind.INT, "seed of the sampling (-1: random)", low=-1, high=2**31 - 1,
-          group=_QUANTUM),
+          group=_QUANTUM, target=Target.PLANNER, form=FieldForm.NONE_IF_NEGATIVE),
     Param("max_qubits", Kind.INT, "widest full gate-level circuit planned, on every backend",
-          low=1, high=1024, group=_QUANTUM),
+          low=1, high=1024, group=_QUANTUM, target=Target.LIMITS),
     Param("gate_level_max_qubits", Kind.INT, "widest circuit the auto backend simulates "
-          "gate-level", low=0, high=1024, group=_QUANTUM),
+          "gate-level", low=0, high=1024, group=_QUANTUM, target=Target.LIMITS),
     Param("gate_level_max_seconds", Kind.FLOAT, "auto: gate-level only when the run's time "
           "estimate is within this (s; 0: the width alone decides)", low=0.0, high=3600.0,
-          group=_QUANTUM),
+          group=_QUANTUM, target=Target.LIMITS),
     Param("max_memory_mb", Kind.INT, "memory limit of the planning process and of every "
           "simulation estimate (MB; 0: 75 % of the free memory)", low=0, high=1 << 30,
-          group=_QUANTUM),
+          group=_QUANTUM, target=Target.LIMITS),
     Param("counting_qubits", Kind.INT, "phase bits of the counting policy (0: ceil(log2 sqrt N) "
-          "+ 2)", low=0, high=16, group=_QUANTUM),
+          "+ 2)", low=0, high=16, group=_QUANTUM, target=Target.PLANNER),
     Param("noise_model", Kind.STR, "noise of the gate-level simulation (\"\": none); terms "
           "joined by ';': depolarizing:P1,P2, readout:P, device:NAME (offline fake IBM device)",
-          group=_QUANTUM),
+          group=_QUANTUM, target=Target.LIMITS),
 )
 
 #: Nav2 (Smac planner) parameter names accepted as aliases of ours.
@@ -280,3 +388,60 @@ GRID_PARAMETERS = ("lattice_resolution", "occupied_threshold", "allow_unknown", 
 def check(name: str, value: Any) -> Any:
     """:meth:`Param.check` of the parameter ``name``."""
     return PARAMETERS[name].check(value)
+
+
+def fields_of(target: Target, values: Mapping[str, Any]) -> dict[str, Any]:
+    """The fields of ``target`` that parameters set, from parameter values (checked, then
+    in the field's form): ``target``'s keyword arguments, no list written by hand."""
+    return {p.field_name: p.to_field(p.check(values[p.name])) for p in PARAMETERS.values()
+            if p.target is target}
+
+
+def check_fields(obj: Any, *targets: Target) -> list[str]:
+    """Check the fields of the settings object ``obj`` that the parameters of ``targets``
+    set, by those parameters; each field is set to its canonical form (an Enum member,
+    a deprecated name's new one). Returns the one-line problems (empty: valid)."""
+    problems = []
+    for p in PARAMETERS.values():
+        if p.target not in targets:
+            continue
+        try:
+            value = p.to_field(p.check(p.from_field(getattr(obj, p.field_name))))
+        except ValueError as exc:
+            problems.append(str(exc))
+            continue
+        object.__setattr__(obj, p.field_name, value)
+    return problems
+
+
+def field_default(target: Target) -> Callable[[str], Any]:
+    """``default(field)``: a dataclass field of ``target`` whose default is its
+    parameter's, from ``config/planner.yaml`` (in the field's form)."""
+    by_field = {p.field_name: p for p in PARAMETERS.values() if p.target is target}
+
+    def make(field_name: str) -> Any:
+        param = by_field[field_name]
+        return dataclasses.field(default_factory=lambda: param.to_field(param.default))
+    return make
+
+
+@dataclass(frozen=True)
+class ParameterRow:
+    """One parameter as the docs' table shows it (:func:`parameter_table`)."""
+
+    name: str
+    kind: Kind
+    default: Any
+    requirement: str   #: the valid values in words (range or choices)
+    description: str
+    alias: str | None  #: Nav2's name, accepted too
+    group: str         #: the section of ``config/planner.yaml``
+    sets: str          #: the field set, e.g. ``MapPlanOptions.goal_tolerance_m``
+
+
+def parameter_table() -> list[ParameterRow]:
+    """Every parameter, in the order of ``config/planner.yaml``, as typed rows."""
+    return [ParameterRow(p.name, p.kind, p.default, p.requirement, p.description, p.alias,
+                         p.group, f"{p.target.value}.{p.field_name}")
+            for p in PARAMETERS.values()]
+

@@ -241,7 +241,7 @@ class PlannerNode(LifecycleNode):
         self._dispatcher.start()
         self._front.create()
         threading.Thread(target=self._announce_ready, name="qlattice-ready", daemon=True).start()
-        frequency = s.values["expected_planner_frequency"]
+        frequency = s.expected_planner_frequency
         if frequency <= 0:  # Nav2 planner_server's warning, word for word
             self.get_logger().warning(
                 f"The expected planner frequency parameter is {frequency:.4f} Hz. The value "
@@ -273,9 +273,9 @@ class PlannerNode(LifecycleNode):
                 callback_group=self._topics),
             sub(PoseStamped, "start_pose", self._on_start_pose, GOAL_QUEUE_DEPTH,
                 callback_group=self._topics)]
-        self._inputs += self._predictions.subscribe(self, s.values["predicted_objects_topic"],
+        self._inputs += self._predictions.subscribe(self, s.predicted_objects_topic,
                                                     self._topics)
-        subs, goal_topics = goal_subscriptions(self, s.values["goal_topic"], self._params.planners,
+        subs, goal_topics = goal_subscriptions(self, s.goal_topic, self._params.planners,
                                                self._on_goal, GOAL_QUEUE_DEPTH, self._topics)
         self._inputs += subs
         self._front.active = True
@@ -434,8 +434,7 @@ class PlannerNode(LifecycleNode):
         ticket.start = Pose2D(start_pose.x, start_pose.y, start_pose.yaw)
         poses = [Pose2D(g.x, g.y, g.yaw) for g in planar]
         ticket.goal, ticket.via = poses[-1], tuple(poses[:-1])
-        ticket.moving = self._predictions.snapshot(req.received_ns, s.values[
-            "predicted_objects_max_age"], s.map_frame)
+        ticket.moving = self._predictions.snapshot(req.received_ns, s.predicted_objects_max_age, s.map_frame)
         req.warnings.extend(ticket.moving.notes)
         dispatcher = self._dispatcher
         if dispatcher is None:  # a goal still in flight while planning stops (shutdown)
@@ -508,7 +507,7 @@ class PlannerNode(LifecycleNode):
         self._publish_status(outcome, status, path)
 
     def _warn_rate(self, outcome: Outcome, s: Settings) -> None:
-        frequency = s.values["expected_planner_frequency"]
+        frequency = s.expected_planner_frequency
         took = outcome.finished - outcome.ticket.received
         if frequency > 0 and outcome.result is not None and took > 1.0 / frequency:
             self.get_logger().warning(  # Nav2 planner_server's warning, word for word

@@ -9,18 +9,19 @@ accepted as aliases of ours (:data:`ALIASES`): setting either sets both.
 from __future__ import annotations
 
 import array
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
 from ..backends.auto import aer_installed
 from ..lattice import PrimitiveSet
-from ..mapplan import MapPlanOptions
-from ..params import ALIASES, GRID_PARAMETERS, PARAMETERS, Param, config_dir
+from ..mapplan import MapPlanOptions, options_from_parameters
+from ..params import ALIASES, GRID_PARAMETERS, PARAMETERS, BackendName, Param, Target, config_dir, fields_of
 from ..planning import PlannerConfig
 from ..scenario import ScenarioError, load_primitive_file
 
-__all__ = ["ALIASES", "GRID_PARAMETERS", "PARAMETERS", "Settings", "constraints",
+__all__ = ["ALIASES", "GRID_PARAMETERS", "PARAMETERS", "NodeParameters", "Settings", "constraints",
            "normalize_value", "resolve_primitives_path"]
 
 
@@ -48,91 +49,98 @@ def normalize_value(value: Any) -> Any:
 
 
 @dataclass(frozen=True)
-class Settings:
-    """Validated parameter values, as the node and its worker use them."""
+class NodeParameters:
+    """The node's own parameters (schema target ``Settings``): interfaces, the map's
+    lattice grid, the primitive file, the start class, the request timeout. Each field
+    is a parameter (:mod:`qlattice_planner.params.schema`) and set from it by name."""
 
-    values: dict = field(repr=False)
-    config: PlannerConfig
-    primitives: PrimitiveSet
+    autostart: bool
+    planner_id: str
+    map_topic: str
+    map_frame: str
+    goal_topic: str
+    predicted_objects_topic: str
+    predicted_objects_max_age: float
+    expected_planner_frequency: float
+    primitives_file: str
+    lattice_resolution: float
+    occupied_threshold: int
+    allow_unknown: bool
+    map_type: str
+    start_class_name: str
+    planning_timeout: float
+
+
+@dataclass(frozen=True)
+class Settings(NodeParameters):
+    """Validated parameter values, as the node and its worker use them: the node's own
+    (:class:`NodeParameters`) and the whole-map plan options every request starts from
+    (:attr:`options`, its timeout set per request), both built from the same values by
+    :meth:`from_values`."""
+
+    options: MapPlanOptions
     primitives_path: Path
-    start_class: int | None
+
+    @property
+    def config(self) -> PlannerConfig:
+        """The planner config of every request (``options.config``)."""
+        return self.options.config
+
+    @property
+    def primitives(self) -> PrimitiveSet:
+        return self.options.primitives
+
+    @property
+    def start_class(self) -> int | None:
+        """The class index of :attr:`start_class_name` (None: by the start's yaw)."""
+        return self.options.start_class
 
     @property
     def depth(self) -> int:
-        return self.values["depth"]
-
-    @property
-    def lattice_resolution(self) -> float:
-        return self.values["lattice_resolution"]
+        return self.options.depth
 
     @property
     def goal_tolerance(self) -> float:
-        return self.values["goal_tolerance"]
-
-    @property
-    def map_frame(self) -> str:
-        return self.values["map_frame"]
-
-    @property
-    def map_topic(self) -> str:
-        return self.values["map_topic"]
-
-    @property
-    def planner_id(self) -> str:
-        return self.values["planner_id"]
-
-    @property
-    def planning_timeout(self) -> float:
-        return self.values["planning_timeout"]
-
-    @property
-    def autostart(self) -> bool:
-        return self.values["autostart"]
+        return self.options.goal_tolerance_m
 
     @property
     def grid_parameters(self) -> tuple[float, int, bool, float, str]:
         """lattice_resolution, occupied_threshold, allow_unknown, robot_radius, map_type."""
-        v = self.values
-        return (v["lattice_resolution"], v["occupied_threshold"], v["allow_unknown"],
-                v["robot_radius"], v["map_type"])
+        return (self.lattice_resolution, self.occupied_threshold, self.allow_unknown,
+                self.options.robot_radius_m, self.map_type)
 
     @staticmethod
-    def from_values(values: dict) -> Settings:
-        """Validate parameter values; ValueError (one line) when any is invalid."""
-        v = {name: PARAMETERS[name].check(normalize_value(values[name])) for name in PARAMETERS}
-        config = PlannerConfig(
-            backend=v["backend"], auto_emulator=v["auto_emulator"], policy=v["iteration_policy"],
-            iterations=v["iterations"],
-            schedule=tuple(v["schedule"]), shots=v["shots"],
-            seed=None if v["seed"] < 0 else v["seed"], max_attempts=v["max_attempts"],
-            max_qubits=v["max_qubits"], gate_level_max_qubits=v["gate_level_max_qubits"],
-            gate_level_max_seconds=v["gate_level_max_seconds"], max_memory_mb=v["max_memory_mb"],
-            counting_qubits=v["counting_qubits"], device=v["device"],
-            noise_model=v["noise_model"])
-        if config.backend == "aer-statevector" or (config.backend == "auto" and aer_installed()):
-            from ..backends.aer import DeviceError, resolve_device
-            try:
-                resolve_device(config.device)
-            except DeviceError as exc:
-                raise ValueError(str(exc)) from None
-        path, primitives = _primitives(v["primitives_file"])
-        name = v["start_class"]
+    def from_values(values: Mapping[str, Any]) -> Settings:
+        """Validate parameter values (name -> value, every parameter); ValueError (one
+        line) when any is invalid."""
+        node = NodeParameters(**fields_of(Target.NODE, values))
+        path, primitives = _primitives(node.primitives_file)
+        name = node.start_class_name
         if name and name not in primitives.classes:
             raise ValueError(f"start_class {name!r} is not a class of {path.name} (classes: "
                              f"{', '.join(primitives.classes)})")
-        return Settings(v, config, primitives, path,
-                        primitives.classes.index(name) if name else None)
+        options = options_from_parameters(values, primitives,
+                                          start_class=primitives.classes.index(name)
+                                          if name else None)
+        _check_device(options.config)
+        return Settings(**{f.name: getattr(node, f.name) for f in fields(NodeParameters)},
+                        options=options, primitives_path=path)
 
     def job_settings(self) -> MapPlanOptions:
         """The whole-map plan options of a request (its timeout is set per request)."""
-        v = self.values
-        return MapPlanOptions(self.primitives, depth=v["depth"], config=self.config,
-                              goal_tolerance_m=v["goal_tolerance"],
-                              goal_yaw_tolerance_rad=v["goal_yaw_tolerance"],
-                              max_segments=v["max_segments"], cost_weight=v["cost_weight"],
-                              start_class=self.start_class, smooth=v["smooth_path"],
-                              step_duration_s=v["step_duration"],
-                              robot_radius_m=v["robot_radius"])
+        return self.options
+
+
+def _check_device(config: PlannerConfig) -> None:
+    """A device that this Aer cannot run is refused at once (one line), when the backend
+    may run gate level."""
+    if config.backend == BackendName.STATEVECTOR or (config.backend == BackendName.AUTO
+                                                     and aer_installed()):
+        from ..backends.aer import DeviceError, resolve_device
+        try:
+            resolve_device(config.device)
+        except DeviceError as exc:
+            raise ValueError(str(exc)) from None
 
 
 def _primitives(raw_path: str) -> tuple[Path, PrimitiveSet]:

@@ -67,12 +67,13 @@ def _warm_up() -> None:
     import numpy as np
 
     from ..lattice import Configuration, Lattice, MotionPrimitive, PrimitiveSet
+    from ..params import BackendName
     from ..planning import PlannerConfig, plan
     from ..scenario import Goal, Scenario
     prims = PrimitiveSet(("default",), ((MotionPrimitive(1, 0, 0, 0, ((1, 0),), 1.0),),))
     scenario = Scenario(Lattice(2, 1), prims, Configuration(0, 0, 0), (Goal(1, 0),), 1,
                         np.zeros((1, 2), dtype=bool), "warm-up")
-    for backend in ("aer-statevector", "ideal"):
+    for backend in (BackendName.STATEVECTOR, BackendName.IDEAL):
         plan(scenario, PlannerConfig(backend=backend, device="CPU", seed=0))
 
 
