@@ -83,7 +83,7 @@ def run_pair(grid, prims, s, g, options, with_astar: bool) -> dict:
            "classical": r.classical_time_s, "simulation": r.simulation_time_s,
            "segments": len(r.segments), "oracle": r.oracle_calls,
            "qubits": max((seg.circuit_qubits for seg in r.segments), default=0),
-           "fallbacks": len(r.fallbacks), "status": r.status.value}
+           "fallbacks": len(r.fallbacks), "status": r.status_name}
     tol = options.goal_tolerance_m
     if r.reached:
         hdr = prims.class_headings_rad
@@ -272,7 +272,7 @@ def gate_level() -> None:
     el = time.perf_counter() - t
     runs = [x for s in r.segments for x in s.runs]
     print(f"\nGate-level plan (aer-statevector, every segment): lse_arena, 4-connected moves, "
-          f"lattice 0.25 m, depth 2: {r.status.value}, {len(r.segments)} segments, "
+          f"lattice 0.25 m, depth 2: {r.status_name}, {len(r.segments)} segments, "
           f"{len(runs)} Grover runs, circuit qubits max {max(x.circuit_qubits for x in runs)}, "
           f"fidelity {sorted({x.fidelity for x in runs})}, {r.length_m:.2f} m, {el:.2f} s "
           f"(simulation {r.simulation_time_s:.2f} s).")

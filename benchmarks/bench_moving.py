@@ -125,7 +125,7 @@ def _positions(scenario, codes) -> list[tuple[int, int]]:
 
 def lattice_rows(repeats: int, tmp: Path) -> list[dict]:
     from qlattice_planner.classical import astar, enumerate_sequences
-    from qlattice_planner.planning import PlannerConfig, PlanStatus, plan
+    from qlattice_planner.planning import PlannerConfig, plan
     from qlattice_planner.quantum.resources import circuit_resources
     rows = []
     for name, data in lattice_cases():
@@ -143,7 +143,7 @@ def lattice_rows(repeats: int, tmp: Path) -> list[dict]:
                                                            policy="bbht", seed=seed))
             times.append(time.perf_counter() - t0)
             calls.append(result.oracle_calls)
-            if result.status is PlanStatus.FOUND:
+            if result.found:
                 ok += 1
                 codes = list(result.trajectory.step_codes or result.trajectory.codes)
                 free += collision_free(data, _positions(sc, codes))
@@ -167,7 +167,7 @@ def lattice_rows(repeats: int, tmp: Path) -> list[dict]:
 def obstacle_rows(counts: list[int], repeats: int, tmp: Path, seed: int = 7) -> list[dict]:
     """Planning cost against the number of random cars on a 6x12 lattice, depth 3."""
     from qlattice_planner.classical import astar, enumerate_sequences
-    from qlattice_planner.planning import PlannerConfig, PlanStatus, plan
+    from qlattice_planner.planning import PlannerConfig, plan
     from qlattice_planner.quantum.oracle import build_oracle
     from qlattice_planner.quantum.resources import circuit_resources
     rng = random.Random(seed)
@@ -196,7 +196,7 @@ def obstacle_rows(counts: list[int], repeats: int, tmp: Path, seed: int = 7) -> 
             r = plan(sc.with_changes(), PlannerConfig(backend="aer-statevector", policy="bbht",
                                                       seed=s))
             times.append(time.perf_counter() - t0)
-            found += r.status is PlanStatus.FOUND
+            found += r.found
         rows.append({"obstacles": n, "M": enum.num_solutions, "N": enum.search_space,
                      "qubits": res["qubits"], "oracle_cx": res["oracle"]["cx"], "build_s": build_s,
                      "plan_s_median": statistics.median(times), "found": f"{found}/{repeats}",

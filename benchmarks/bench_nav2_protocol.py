@@ -201,7 +201,7 @@ def record(result, cost, map_data) -> dict:
     acc = result.accounting
     gate = sum(r.accounting.oracle_calls for s in result.segments for r in s.runs
                if r.accounting.fidelity == "gate-level")
-    return {"reached": bool(result.reached), "status": result.status.value,
+    return {"reached": bool(result.reached), "status": result.status_name,
             "length_m": result.length_m, "time_s": result.planning_time_s,
             "cost_to_go_s": result.times.cost_to_go_s, "avg_cost": avg, "max_cost": mx,
             "loops": loops(result.path) if result.reached else 0,
@@ -277,7 +277,7 @@ for item in job:
     for k, (s, g) in item["pairs"]:
         try:
             r = plan_on_map(grid, Pose2D(*s), Pose2D(*g), opts)
-            row = {"reached": bool(r.reached), "status": r.status.value, "length_m": r.length_m,
+            row = {"reached": bool(r.reached), "status": r.status_name, "length_m": r.length_m,
                    "time_s": r.planning_time_s, "segments": len(r.segments),
                    "oracle_calls": r.oracle_calls, "path": r.path,
                    "gate_level_oracle_calls": sum(x.accounting.oracle_calls for q in r.segments

@@ -65,7 +65,7 @@ def mean_calls(scenario, backend: str, policy: str, runs: int,
         res = plan(scenario, PlannerConfig(backend=backend, policy=policy, seed=seed),
                    backend=runner)
         calls.append(res.oracle_calls)
-        found += res.status.value == "FOUND"
+        found += res.found
     mean = statistics.mean(calls)
     if with_error:
         return mean, statistics.stdev(calls) / math.sqrt(runs), found / runs

@@ -73,7 +73,7 @@ for line in sys.stdin:
     fn = plan_astar_on_map if job["planner"] == "astar" else plan_on_map
     try:
         r = fn(grid, Pose2D(*s), Pose2D(*g), replace(opts, timeout_s=job["timeout"]))
-        row = {"reached": bool(r.reached), "status": r.status.value, "length_m": r.length_m,
+        row = {"reached": bool(r.reached), "status": r.status_name, "length_m": r.length_m,
                "time_s": r.planning_time_s, "segments": len(r.segments),
                "oracle_calls": r.accounting.oracle_calls if r.segments else 0,
                "loops": B.loops(r.path) if r.reached else 0,

@@ -19,10 +19,11 @@ from qlattice_planner.backends import (
 from qlattice_planner.backends.aer import AerMPSBackend, AerStatevectorBackend, available_devices
 from qlattice_planner.backends.emulated import success_probability
 from qlattice_planner.classical import enumerate_sequences
-from qlattice_planner.planning import PlannerConfig, PlanStatus, plan
+from qlattice_planner.planning import PlannerConfig, plan
 from qlattice_planner.planning.bbht import BBHT_CAPPED_ROUNDS, bbht_bound, bbht_expected_bound, bbht_ranges
 from qlattice_planner.quantum.counting import counting_distribution, precision_bound
 from qlattice_planner.quantum.oracle import build_oracle, oracle_layout
+from qlattice_planner.results import ErrorCode
 from qlattice_planner.scenario import Goal
 
 pytestmark = pytest.mark.aer
@@ -47,7 +48,7 @@ def test_reference_fields_on_every_backend(paper, name):
 @pytest.mark.parametrize("name", ["aer-statevector", "emulated-oracle", "ideal"])
 def test_bbht_takes_nothing_classical_and_adaptive_reports_its_width(paper, name):
     res = plan(paper, PlannerConfig(backend=name, policy="bbht", seed=1))
-    assert res.status is PlanStatus.FOUND
+    assert res.code is ErrorCode.NONE
     gate_level = name == "aer-statevector"
     assert (res.classical_inputs == []) == gate_level
     if name != "aer-statevector":  # the gate-level adaptive run takes half a minute
@@ -199,7 +200,7 @@ def test_bbht_over_200_seeds_matches_its_exact_law(paper):
     (9/2) sqrt(N/M) and within statistics of BBHT's exact expectation; the share of
     runs that succeed without any Grover iteration (only t = 0 rounds) as theory says."""
     runs = [plan(paper, PlannerConfig(backend="ideal", policy="bbht", seed=s)) for s in range(200)]
-    assert all(r.status is PlanStatus.FOUND for r in runs)
+    assert all(r.code is ErrorCode.NONE for r in runs)
     calls = np.array([r.oracle_calls for r in runs], dtype=float)
     dist, p_zero = bbht_exact(16, 512)
     assert dist.sum() == pytest.approx(1.0, abs=1e-9)
@@ -291,7 +292,7 @@ def test_gate_level_counting_circuit_has_the_exact_distribution(paper):
 
 def test_counting_policy_reports_its_circuit_and_estimate(paper):
     res = plan(paper, PlannerConfig(backend="ideal", policy="counting", counting_qubits=7, seed=4))
-    assert res.status is PlanStatus.FOUND
+    assert res.code is ErrorCode.NONE
     assert res.counting.oracle_calls == 127 and res.counting.circuit_qubits == 14
     assert res.circuit_qubits == 14 and res.estimated_solutions == res.counting.estimate
     assert res.oracle_calls == 127 + sum(res.iterations_used)

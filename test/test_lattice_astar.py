@@ -27,6 +27,7 @@ from qlattice_planner.mapplan.segment import make_window
 from qlattice_planner.maps import load_map_yaml, map_to_occupied
 from qlattice_planner.maps.model import MapData
 from qlattice_planner.planning import PlannerConfig
+from qlattice_planner.results import ErrorCode
 from qlattice_planner.scenario import Goal, config_dir, load_primitive_file
 
 DATA = Path(__file__).parent / "data"
@@ -190,4 +191,4 @@ def test_astar_on_map_answers_like_the_grover_planner(diff, smoothers):
     walled = map_to_occupied(data, 0.1)
     r = plan_astar_on_map(walled, Pose2D(1.0, 2.0, 0.0), Pose2D(3.5, 2.0, 0.0),
                           replace(options, primitives=ack))
-    assert r.status.value == "NO_VALID_PATH" and not r.reached
+    assert r.code is ErrorCode.NO_VALID_PATH and not r.reached

@@ -13,7 +13,6 @@ from qlattice_planner.lattice import Configuration, PrimitiveSet, make_primitive
 from qlattice_planner.mapplan import (
     MapPlanError,
     MapPlanOptions,
-    MapPlanStatus,
     Pose2D,
     plan_on_map,
     trajectory_poses,
@@ -21,6 +20,7 @@ from qlattice_planner.mapplan import (
 from qlattice_planner.mapplan.goals import goal_region
 from qlattice_planner.maps import load_map_yaml, load_movingai_map, map_to_occupied
 from qlattice_planner.planning import PlannerConfig
+from qlattice_planner.results import ErrorCode, Limit
 from qlattice_planner.scenario import config_dir, load_primitive_file
 
 DATA = Path(__file__).parent / "data"
@@ -43,7 +43,7 @@ def four_connected() -> PrimitiveSet:
 def check_plan(result, map_data, start: Pose2D, goal: Pose2D, tol_m: float, radius_m: float,
                prims, yaw_tol_rad: float | None = None) -> None:
     """Independent facts every successful plan must satisfy."""
-    assert result.status is MapPlanStatus.FOUND and result.reached, result.message
+    assert result.code is ErrorCode.NONE and result.reached, result.message
     path = result.path
     assert path[0][0] == pytest.approx(start.x_m) and path[0][1] == pytest.approx(start.y_m)
     if start.yaw_rad is not None:
@@ -183,9 +183,10 @@ def test_max_segments_and_cancel_stop_the_plan(diff):
     grid = map_to_occupied(map_data, 0.1, robot_radius_m=RADIUS)
     s, g = Pose2D(1.0, 1.0, 0.0), Pose2D(13.0, 13.0, 1.57)
     r = plan_on_map(grid, s, g, MapPlanOptions(diff, config=IDEAL, max_segments=2))
-    assert r.status is MapPlanStatus.MAX_SEGMENTS and len(r.segments) == 2 and not r.reached
+    assert r.code is ErrorCode.NO_VALID_PATH and r.limit is Limit.SEGMENTS and r.status_name == "MAX_SEGMENTS"
+    assert len(r.segments) == 2 and not r.reached
     r = plan_on_map(grid, s, g, MapPlanOptions(diff, config=IDEAL), should_cancel=lambda: True)
-    assert r.status is MapPlanStatus.CANCELED and not r.segments
+    assert r.code is ErrorCode.CANCELED and not r.segments
     seen = []
     plan_on_map(grid, s, g, MapPlanOptions(diff, config=IDEAL), progress=seen.append)
     assert seen and seen[-1].distance_left_m <= 0.25 + 1e-9
@@ -203,7 +204,7 @@ def test_kinematically_unreachable_goal_answers_before_any_segment():
     config = PlannerConfig(backend="aer-statevector", policy="bbht", shots=4, seed=1)
     result = plan_on_map(grid, Pose2D(3.1, 0.6), Pose2D(0.6, 0.6),
                          MapPlanOptions(prims, depth=2, config=config))
-    assert result.status is MapPlanStatus.NO_VALID_PATH and not result.reached
+    assert result.code is ErrorCode.NO_VALID_PATH and not result.reached
     assert "reachability check" in result.message
     assert not result.segments and result.oracle_calls == 0
     assert result.reachability_check.reachable is False
@@ -213,7 +214,7 @@ def test_kinematically_unreachable_goal_answers_before_any_segment():
     slow = plan_on_map(grid, Pose2D(3.1, 0.6), Pose2D(0.6, 0.6),
                        MapPlanOptions(prims, depth=2, config=replace(config, backend="ideal"),
                                       reachability_check_max_configs=0))
-    assert slow.status is MapPlanStatus.NO_VALID_PATH and slow.reachability_check is None
+    assert slow.code is ErrorCode.NO_VALID_PATH and slow.reachability_check is None
     assert "lattice cost-to-go is infinite" in slow.message and slow.fallbacks
 
 

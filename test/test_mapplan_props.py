@@ -16,11 +16,12 @@ from qlattice_planner.lattice import (
     make_primitive,
     polyline_cells,
 )
-from qlattice_planner.mapplan import MapPlanOptions, MapPlanStatus, Pose2D, plan_on_map
+from qlattice_planner.mapplan import MapPlanOptions, Pose2D, plan_on_map
 from qlattice_planner.mapplan.goals import goal_region
 from qlattice_planner.maps import map_to_occupied
 from qlattice_planner.maps.model import MapData
 from qlattice_planner.planning import PlannerConfig
+from qlattice_planner.results import ErrorCode
 
 HEADINGS = (0.0, math.pi / 2, math.pi, 3 * math.pi / 2)
 
@@ -73,7 +74,7 @@ def test_planner_reaches_whenever_lattice_astar_does_and_is_never_cheaper(proble
                          Configuration(start[0], start[1], prims.nearest_heading_class(start[2])),
                          region.configurations(4))
     if best.found:
-        assert result.status is MapPlanStatus.FOUND and result.reached, result.message
+        assert result.code is ErrorCode.NONE and result.reached, result.message
         cost = sum(seg.cost for seg in result.segments)
         assert cost >= best.cost - 1e-9
         last = result.path[-1]

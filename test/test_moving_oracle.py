@@ -23,6 +23,7 @@ from qlattice_planner.cli import main
 from qlattice_planner.quantum.bitsim import run_oracle
 from qlattice_planner.quantum.oracle import build_oracle, oracle_layout
 from qlattice_planner.quantum.resources import verify_oracle
+from qlattice_planner.results import ErrorCode
 from qlattice_planner.scenario import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "config" / "scenarios"
@@ -141,12 +142,12 @@ def test_crossing_amplifies_as_the_sin2_law_says_at_gate_level(crossing):
                                      "auto"])
 @pytest.mark.parametrize("policy", ["bbht", "adaptive", "counting", "optimal"])
 def test_every_backend_and_policy_plans_the_crossing(crossing, backend, policy):
-    from qlattice_planner.planning import PlannerConfig, PlanStatus, plan
+    from qlattice_planner.planning import PlannerConfig, plan
     if (backend, policy) == ("aer-mps", "counting"):
         pytest.skip("counting on MPS (a 25-qubit controlled circuit) takes ~45 s; "
                     "aer-statevector covers its gate-level counting")
     result = plan(crossing, PlannerConfig(backend=backend, policy=policy, seed=5, shots=200))
-    assert result.status is PlanStatus.FOUND, result.message
+    assert result.code is ErrorCode.NONE, result.message
     codes = tuple(result.trajectory.step_codes)
     assert codes in CROSSING_SOLUTIONS, codes
     if policy == "adaptive":  # the cheapest timed trajectories: [4, 3] with a wait

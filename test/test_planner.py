@@ -9,8 +9,9 @@ from helpers_lattice import is_goal, load_paper_spec, naive_walk
 from qlattice_planner.backends import EmulatedOracleBackend, IdealBackend, QubitBudgetError
 from qlattice_planner.backends.aer import AerStatevectorBackend
 from qlattice_planner.classical import enumerate_sequences, unpack_codes
-from qlattice_planner.planning import PlannerConfig, PlanStatus, bbht_bound, optimal_iterations, plan
+from qlattice_planner.planning import PlannerConfig, bbht_bound, optimal_iterations, plan
 from qlattice_planner.planning.bbht import BBHT_CAPPED_ROUNDS, bbht_ranges
+from qlattice_planner.results import ErrorCode
 from qlattice_planner.scenario import Goal, config_dir
 
 
@@ -40,7 +41,7 @@ def test_every_policy_returns_a_valid_goal_trajectory(paper, paper_spec, policy)
     cfg = PlannerConfig(backend="emulated-oracle", policy=policy, iterations=4, schedule=(1, 2, 4),
                         shots=64, seed=7)
     res = plan(paper, cfg)
-    assert res.status is PlanStatus.FOUND
+    assert res.code is ErrorCode.NONE
     traj = res.trajectory
     walk = naive_walk(paper_spec, traj.codes)
     assert walk is not None and is_goal(paper_spec, walk[0][-1])
@@ -67,27 +68,27 @@ def test_invalid_results_trigger_retries_up_to_max_attempts(paper):
                         max_attempts=6)
     res = plan(paper, cfg)
     assert 1 <= res.attempts <= 6 and res.iterations_used == [0] * res.attempts
-    if res.status is PlanStatus.FOUND:
+    if res.code is ErrorCode.NONE:
         assert paper.is_solution(res.samples[0].codes)
     else:
         assert res.attempts == 6 and res.trajectory is None
     retried = [plan(paper, PlannerConfig(backend="ideal", policy="fixed", iterations=0, shots=1,
                                          seed=s, max_attempts=4)) for s in range(40)]
     assert any(r.attempts > 1 for r in retried)
-    assert all(r.attempts == 4 for r in retried if r.status is not PlanStatus.FOUND)
+    assert all(r.attempts == 4 for r in retried if r.code is not ErrorCode.NONE)
 
 
 def test_schedule_stops_at_first_success(paper):
     res = plan(paper, PlannerConfig(backend="ideal", policy="schedule", schedule=(4, 1, 2),
                                     shots=100, seed=0))
-    assert res.iterations_used == [4] and res.status is PlanStatus.FOUND
+    assert res.iterations_used == [4] and res.code is ErrorCode.NONE
 
 
 def test_bbht_reports_no_valid_trajectory_within_bound(paper):
     far = paper.with_changes(goals=(Goal(3, 7),), depth=2)
     assert enumerate_sequences(far).num_solutions == 0
     res = plan(far, PlannerConfig(backend="emulated-oracle", policy="bbht", seed=1))
-    assert res.status is PlanStatus.NO_VALID_PATH
+    assert res.code is ErrorCode.NO_VALID_PATH
     assert "no valid trajectory within depth 2" in res.message
     assert res.oracle_calls == sum(res.iterations_used) <= bbht_bound(far.search_space)
     assert res.shots == res.attempts == len(res.iterations_used)
@@ -100,7 +101,7 @@ def test_bbht_reports_no_valid_trajectory_within_bound(paper):
 def test_bbht_finds_solutions_with_single_shots(paper):
     found = [plan(paper, PlannerConfig(backend="ideal", policy="bbht", seed=s))
              for s in range(30)]
-    assert all(r.status is PlanStatus.FOUND for r in found)
+    assert all(r.code is ErrorCode.NONE for r in found)
     assert all(r.shots == r.attempts for r in found)
     assert np.median([r.oracle_calls for r in found]) <= 4.5 * math.sqrt(512 / 16)
 
@@ -108,14 +109,14 @@ def test_bbht_finds_solutions_with_single_shots(paper):
 def test_optimal_with_no_solution_runs_nothing(paper):
     far = paper.with_changes(goals=(Goal(3, 7),), depth=1)
     res = plan(far, PlannerConfig(backend="ideal", policy="optimal"))
-    assert res.status is PlanStatus.NO_VALID_PATH and res.attempts == 0 and res.num_solutions == 0
+    assert res.code is ErrorCode.NO_VALID_PATH and res.attempts == 0 and res.num_solutions == 0
 
 
 def test_timeout_and_cancel(paper):
     res = plan(paper, PlannerConfig(backend="ideal"), timeout_s=0.0)
-    assert res.status is PlanStatus.TIMEOUT and res.trajectory is None
+    assert res.code is ErrorCode.TIMEOUT and res.trajectory is None
     res = plan(paper, PlannerConfig(backend="ideal"), should_cancel=lambda: True)
-    assert res.status is PlanStatus.CANCELED
+    assert res.code is ErrorCode.CANCELED
 
 
 def test_qubit_budget(paper):
@@ -174,7 +175,7 @@ def test_adaptive_search_reaches_the_astar_optimum(paper, backend):
     best = astar(paper)
     for seed in range(3):
         res = plan(paper, PlannerConfig(backend=backend, policy="adaptive", seed=seed))
-        assert res.status is PlanStatus.FOUND
+        assert res.code is ErrorCode.NONE
         assert math.isclose(res.trajectory.cost, best.cost)
         assert list(res.cost_history) == sorted(res.cost_history, reverse=True)
         assert math.isclose(res.cost_history[-1], best.cost)

@@ -19,13 +19,14 @@ from qlattice_planner.classical.lattice_astar import (
     lattice_astar,
 )
 from qlattice_planner.lattice import Configuration, LatticeTables
-from qlattice_planner.mapplan import MapPlanOptions, MapPlanStatus, Pose2D
+from qlattice_planner.mapplan import MapPlanOptions, Pose2D
 from qlattice_planner.mapplan.astar import plan_astar_on_map
 from qlattice_planner.mapplan.motions import successor_table
 from qlattice_planner.mapplan.segment import _goal_prefixes
 from qlattice_planner.maps import load_map_yaml, map_to_occupied
 from qlattice_planner.planning import PlannerConfig
 from qlattice_planner.quantum.oracle.order import _collision_constraints, feasible_orders
+from qlattice_planner.results import ErrorCode
 from qlattice_planner.scenario import config_dir, load_primitive_file, load_scenario
 
 DATA = Path(__file__).parent / "data"
@@ -160,7 +161,7 @@ def test_astar_map_plan_with_a_spent_budget_answers_timeout(smoothers):
     start = Pose2D(*smoothers.cell_center(int(sx), int(sy)), 0.0)
     goal = Pose2D(*smoothers.cell_center(int(gx), int(gy)), 0.0)
     r = plan_astar_on_map(smoothers, start, goal, opts)
-    assert r.status is MapPlanStatus.TIMEOUT and not r.reached
+    assert r.code is ErrorCode.TIMEOUT and not r.reached
     assert r.message.startswith("planning exceeded")
     assert math.isfinite(r.planning_time_s)
 

@@ -21,20 +21,23 @@ from .auto import (
     make_backend,
 )
 from .base import (
+    MEMORY_FAILURE_MARKERS,
     Backend,
     BudgetError,
     Counts,
     MemoryBudgetError,
+    OutOfMemoryError,
     QubitBudgetError,
     ResourceEstimate,
     TimeBudgetError,
     sample_probabilities,
+    typed_memory_failures,
 )
 from .emulated import AerCompiledBackend, EmulatedOracleBackend, IdealBackend, success_probability
 
-__all__ = ["AUTO_EMULATOR", "BACKEND_NAMES", "AerCompiledBackend", "Backend", "BackendLimits",
-           "EmulatedOracleBackend",
-           "BudgetError", "Counts", "IdealBackend", "MemoryBudgetError", "QubitBudgetError",
+__all__ = ["AUTO_EMULATOR", "BACKEND_NAMES", "MEMORY_FAILURE_MARKERS", "AerCompiledBackend",
+           "Backend", "BackendLimits", "BudgetError", "Counts", "EmulatedOracleBackend",
+           "IdealBackend", "MemoryBudgetError", "OutOfMemoryError", "QubitBudgetError",
            "ResourceEstimate", "TimeBudgetError", "aer_installed", "budgeted_backend",
            "check_budget", "choose_backend", "make_backend", "sample_probabilities",
-           "success_probability"]
+           "success_probability", "typed_memory_failures"]

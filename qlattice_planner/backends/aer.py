@@ -27,15 +27,17 @@ from qiskit import QuantumCircuit, transpile
 from ..quantum.counting import CountingResult, bit_reversed_outcome, counting_circuit, counting_result
 from ..quantum.grover import IterationBlock, grover_circuit, line_routed_block, plain_block, repeated_circuit
 from ..quantum.oracle import Oracle, build_oracle
-from ..results import Fidelity
+from ..results import ErrorCode, Fidelity, FixedCodeError
 from ..scenario import Scenario
 from . import estimates
 from .aer_settings import aer_options, describe
 from .base import Backend, Counts, ResourceEstimate, sample_probabilities
 
 
-class DeviceError(ValueError):
+class DeviceError(FixedCodeError, ValueError):
     """The requested simulation device is not available (one line)."""
+
+    CODE = ErrorCode.INVALID_PARAMETER
 
 
 def _simulator(**options):

@@ -18,13 +18,14 @@ honestly what it is:
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..results import Fidelity
+from ..results import ErrorCode, Fidelity, FixedCodeError, Limit, PlanningError
 from ..scenario import Scenario
 
 if TYPE_CHECKING:
@@ -34,25 +35,32 @@ if TYPE_CHECKING:
 Counts = dict[int, int]
 
 
-class BudgetError(ValueError):
+class BudgetError(FixedCodeError, ValueError):
     """A request would exceed a resource limit; refused before anything is allocated.
 
     The message is one line naming the estimate and the limit. The node
-    answers it with status ``QUBIT_BUDGET`` (``TIMEOUT`` for :class:`TimeBudgetError`).
+    answers it with status ``QUBIT_BUDGET`` (``TIMEOUT`` for :class:`TimeBudgetError`);
+    :attr:`limit` says which limit.
     """
+
+    CODE = ErrorCode.QUBIT_BUDGET
 
 
 class QubitBudgetError(BudgetError):
     """The gate-level circuit needs more qubits than ``max_qubits``."""
 
-    def __init__(self, needed: int, limit: int, what: str = "circuit") -> None:
+    LIMIT = Limit.QUBITS
+
+    def __init__(self, needed: int, max_qubits: int, what: str = "circuit") -> None:
         self.needed = needed
-        self.limit = limit
-        super().__init__(f"{what} needs {needed} qubits, more than max_qubits = {limit}")
+        self.max_qubits = max_qubits
+        super().__init__(f"{what} needs {needed} qubits, more than max_qubits = {max_qubits}")
 
 
 class MemoryBudgetError(BudgetError):
     """The simulation's estimated memory exceeds ``max_memory_mb``."""
+
+    LIMIT = Limit.MEMORY
 
     def __init__(self, estimate: ResourceEstimate, limit_mb: float) -> None:
         self.estimate = estimate
@@ -64,6 +72,9 @@ class MemoryBudgetError(BudgetError):
 class TimeBudgetError(BudgetError):
     """The simulation's estimated time exceeds the request's time limit."""
 
+    CODE = ErrorCode.TIMEOUT
+    LIMIT = Limit.ESTIMATED_TIME
+
     def __init__(self, estimate: ResourceEstimate, limit_s: float,
                  limit_name: str = "the time limit") -> None:
         self.estimate = estimate
@@ -71,6 +82,37 @@ class TimeBudgetError(BudgetError):
         super().__init__(f"{estimate.backend} would take about {estimate.time_s:,.3g} s "
                          f"({estimate.basis}), more than {limit_name} of {limit_s:g} s; "
                          "refused before running")
+
+
+#: What a C/C++ or Python allocation failure says (an exception's text, a dying process's output).
+MEMORY_FAILURE_MARKERS = ("std::bad_alloc", "MemoryError", "Cannot allocate memory",
+                          "out of memory", "Insufficient memory")
+
+
+class OutOfMemoryError(FixedCodeError, MemoryError):
+    """A simulation ran out of the process's memory (``max_memory_mb``, RLIMIT_AS)."""
+
+    CODE = ErrorCode.QUBIT_BUDGET
+    LIMIT = Limit.MEMORY
+
+
+@contextmanager
+def typed_memory_failures() -> Iterator[None]:
+    """Turn a simulator's allocation failure into :class:`OutOfMemoryError`.
+
+    Aer reports a failed allocation as a generic error whose text says so (e.g.
+    ``posix_memalign``, ``std::bad_alloc``); this is the one place that text is read,
+    where the simulator is called, so that every caller decides on the typed error.
+    """
+    try:
+        yield
+    except PlanningError:
+        raise
+    except Exception as exc:
+        if any(m in str(exc) for m in MEMORY_FAILURE_MARKERS):
+            raise OutOfMemoryError(f"the planning process ran out of its memory limit "
+                                   f"(max_memory_mb): {exc}") from exc
+        raise
 
 
 @dataclass(frozen=True)

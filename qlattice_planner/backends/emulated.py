@@ -34,13 +34,13 @@ from ..quantum.oracle import oracle_layout
 
 if TYPE_CHECKING:  # aer-compiled builds and runs the circuit; ideal needs no Qiskit
     from ..quantum.oracle import Oracle
-from ..results import Fidelity
+from ..results import Fidelity, FixedCodeError
 from ..scenario import Scenario
 from . import estimates
 from .base import Backend, Counts, ResourceEstimate
 
 
-class OracleVerificationError(RuntimeError):
+class OracleVerificationError(FixedCodeError, RuntimeError):
     """The gate-level oracle does not leave its work qubits clean."""
 
 

@@ -223,14 +223,14 @@ def cmd_plan_map(args: argparse.Namespace) -> int:
     if args.plot is not None and options.moving_obstacles:
         from .map_spacetime import plot_map_spacetime
         plot_map_spacetime(grid, result, options, args.plot,
-                           f"{args.map.name}: {result.planner.value} {result.status.value} among "
+                           f"{args.map.name}: {result.planner.value} {result.status_name} among "
                            f"{len(options.moving_obstacles)} moving obstacles")
         check_written(args.plot)
     elif args.plot is not None:
         from ..plots.map_plan import plot_map_plan
         plot_map_plan(map_data, grid, result, args.plot, start=(start.x_m, start.y_m),
                       goal=(goal.x_m, goal.y_m),
-                      title=f"{args.map.name}: {result.planner.value} {result.status.value}, "
+                      title=f"{args.map.name}: {result.planner.value} {result.status_name}, "
                             f"{len(result.segments)} segments, {result.length_m:.2f} m")
         check_written(args.plot)
     if args.json:
@@ -245,7 +245,7 @@ def cmd_plan_map(args: argparse.Namespace) -> int:
 def _print_plan(result: MapPlanResult) -> None:
     acc, t = result.accounting, result.times
     widths = [s.circuit_qubits for s in result.segments]
-    print(f"{result.status.value}: {result.message}")
+    print(f"{result.status_name}: {result.message}")
     if result.expansions is not None:
         print(f"  lattice A* (classical): path {result.length_m:.2f} m ({len(result.path)} "
               f"poses), cost {result.cost:.2f} cells, {result.expansions} expansions, "

@@ -5,14 +5,16 @@ from __future__ import annotations
 import json
 from typing import Any
 
-from ..results import Accounting
+from ..results import Accounting, ErrorCode, FixedCodeError
 
 #: Exit status of a bad command line or input (one line on stderr).
 EXIT_USAGE = 2
 
 
-class UsageError(Exception):
+class UsageError(FixedCodeError):
     """Bad command-line value; printed as one line, exit status 2."""
+
+    CODE = ErrorCode.INVALID_PARAMETER
 
 
 def print_json(obj: Any) -> None:

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from ..classical import astar, enumerate_sequences
 from ..lattice import configuration_lists
-from ..planning import PlanStatus, plan
+from ..planning import plan
 from ..scenario import Scenario
 from .args import check_written, int_range, param_option, plot_file
 from .config import backend_options, planner_config
@@ -97,7 +97,7 @@ def cmd_plan(scenario: Scenario, args: argparse.Namespace) -> int:
     result = plan(scenario, planner_config(args), timeout_s=args.timeout or None)
     if args.json:
         print_json(result.to_dict())
-        return 0 if result.status is PlanStatus.FOUND else 1
+        return 0 if result.found else 1
     print_accounting(result.accounting, result.backend_reason, result.noise)
     if result.counting is not None:
         cnt = result.counting
@@ -124,7 +124,7 @@ def cmd_plan(scenario: Scenario, args: argparse.Namespace) -> int:
                             f"{scenario.name}: {result.accounting.backend}, codes per step "
                             f"{list(codes)}")
             print(f"space-time figure written to {args.plot}")
-    return 0 if result.status is PlanStatus.FOUND else 1
+    return 0 if result.found else 1
 
 
 def write_spacetime(scenario: Scenario, step_codes, path, title: str = "") -> None:

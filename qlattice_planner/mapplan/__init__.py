@@ -22,14 +22,13 @@ from .planner import plan_on_map
 from .report import (
     Fallback,
     MapPlanResult,
-    MapPlanStatus,
     MapPlanTimes,
     ReachabilityCheck,
     RunReport,
     SegmentReport,
 )
 
-__all__ = ["Fallback", "MapPlanError", "MapPlanOptions", "MapPlanResult", "MapPlanStatus",
+__all__ = ["Fallback", "MapPlanError", "MapPlanOptions", "MapPlanResult",
            "MapPlanTimes", "PlannerKind", "Pose2D", "ProgressInfo", "ReachabilityCheck", "ResolutionPolicy",
            "RunReport", "SegmentReport", "path_length_m", "path_poses", "plan_on_map",
            "trajectory_poses"]

@@ -27,13 +27,13 @@ from ..classical.spacetime_astar import spacetime_lattice_astar
 from ..lattice import Configuration
 from ..maps.lattice_builder import LatticeGrid
 from ..maps.moving import rasterise
-from ..results import ErrorCode
+from ..results import ErrorCode, Limit
 from .costtogo import request_cost_to_go
 from .geometry import path_length_m, spread_times, timed_path_poses
 from .goals import cell_of, goal_region, start_class
 from .motions import successor_table
 from .options import MapPlanError, MapPlanOptions, PlannerKind, Pose2D, ResolutionPolicy
-from .report import MapPlanResult, MapPlanStatus, MapPlanTimes
+from .report import MapPlanResult, MapPlanTimes
 from .smoother import smooth_path
 
 
@@ -68,7 +68,8 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
     if assumed:
         warnings.append(assumed)
     deadline = None if options.timeout_s is None else t0 + options.timeout_s
-    status, message = MapPlanStatus.FOUND, ""
+    code, message = ErrorCode.NONE, ""
+    ended_by: Limit | None = None   # the limit that ended the search, if one did
 
     def should_stop() -> bool:
         return bool((should_cancel is not None and should_cancel())
@@ -78,13 +79,14 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
     found = None
     if should_stop():   # the cost-to-go took the time (a detour, a loaded machine)
         canceled = should_cancel is not None and should_cancel()
-        status = MapPlanStatus.CANCELED if canceled else MapPlanStatus.TIMEOUT
+        code, ended_by = ((ErrorCode.CANCELED, None) if canceled
+                          else (ErrorCode.TIMEOUT, Limit.TIME))
         message = ("request canceled" if canceled else
                    f"planning exceeded {options.timeout_s:g} s (in the grid cost-to-go)")
     elif not math.isfinite(h0):
-        status, message = (MapPlanStatus.NO_VALID_PATH,
-                           "the goal region is not connected to the start on the inflated "
-                           "lattice grid")
+        code, message = (ErrorCode.NO_VALID_PATH,
+                         "the goal region is not connected to the start on the inflated "
+                         "lattice grid")
     elif options.moving_obstacles:
         found = _spacetime(grid, options, Configuration(sx, sy, c0), region,
                            np.minimum(h, limit), should_stop)
@@ -102,14 +104,15 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
                       f"{found.cost:.3f} cells, {found.expansions} expansions"
         elif found.stopped in ("should_stop", "deadline"):
             canceled = should_cancel is not None and should_cancel()
-            status = MapPlanStatus.CANCELED if canceled else MapPlanStatus.TIMEOUT
+            code, ended_by = ((ErrorCode.CANCELED, None) if canceled
+                              else (ErrorCode.TIMEOUT, Limit.TIME))
             message = ("request canceled" if canceled else
                        f"planning exceeded {options.timeout_s:g} s ({found.expansions} "
                        f"expansions)")
         else:
-            status, message = (MapPlanStatus.NO_VALID_PATH,
-                               f"no primitive sequence leads from the start to the goal region "
-                               f"({found.expansions} expansions{', limit' if found.stopped else ''})")
+            code, message = (ErrorCode.NO_VALID_PATH,
+                             f"no primitive sequence leads from the start to the goal region "
+                             f"({found.expansions} expansions{', limit' if found.stopped else ''})")
     steps = found.steps if found is not None and found.found else []
     origin = Configuration(sx, sy, c0)
     end = found.end if found is not None and found.found and found.end is not None else origin
@@ -123,7 +126,7 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
     ex, ey = grid.cell_center(end.x, end.y)
     total = time.perf_counter() - t0
     return MapPlanResult(
-        status, reached=bool(found is not None and found.found),
+        code, limit=ended_by, reached=bool(found is not None and found.found),
         path=[list(p) for p in poses], length_m=path_length_m(poses),
         start_configuration=_conf(prims, origin), goal_cell=list(region.goal_cell),
         goal_classes=[prims.classes[c] for c in region.classes],

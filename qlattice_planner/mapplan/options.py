@@ -10,7 +10,7 @@ from typing import ClassVar
 from ..lattice import PrimitiveSet
 from ..params import check, default
 from ..planning import PlannerConfig
-from ..results import ErrorCode
+from ..results import PlanningError
 
 
 @dataclass(frozen=True)
@@ -160,11 +160,6 @@ class ProgressInfo:
     elapsed_s: float
 
 
-class MapPlanError(ValueError):
+class MapPlanError(PlanningError, ValueError):
     """A request that cannot be planned at all; ``code`` is its answer (START_OUTSIDE_MAP,
-    GOAL_OUTSIDE_MAP, START_OCCUPIED, GOAL_OCCUPIED, INVALID_PARAMETER)."""
-
-    def __init__(self, code: ErrorCode, message: str) -> None:
-        super().__init__(message)
-        self.code = code
-        self.message = message
+    GOAL_OUTSIDE_MAP, START_OCCUPIED, GOAL_OCCUPIED, INVALID_POSE, INVALID_PARAMETER)."""

@@ -41,7 +41,7 @@ from ..classical.lattice_astar import cost_per_cell
 from ..lattice import Configuration, MotionPrimitive, PrimitiveSet, Trajectory
 from ..maps.lattice_builder import LatticeGrid
 from ..planning import IterationPolicy
-from ..results import ErrorCode
+from ..results import ErrorCode, Limit
 from .costtogo import grid_lattice_cost_to_go, request_cost_to_go
 from .geometry import path_length_m, path_poses, spread_times, timed_path_poses
 from .goals import GoalRegion, cell_of, goal_region, start_class
@@ -51,7 +51,6 @@ from .potential import LocalCostToGo, Potential, approach_cost_to_go, terminal_c
 from .report import (
     Fallback,
     MapPlanResult,
-    MapPlanStatus,
     MapPlanTimes,
     ReachabilityCheck,
     RunReport,
@@ -165,13 +164,17 @@ def _route_goal_sets(planner: _MapPlanner, win: Window, terminal: np.ndarray, t_
 CAR_APPROACH_STEPS = 3
 
 
-class _PlanEndError(Exception):
-    """The plan ends with this status and message."""
+@dataclass(frozen=True)
+class PlanEnd:
+    """How the segment loop ended: the answer's code, its message, the limit reached."""
 
-    def __init__(self, status: MapPlanStatus, message: str) -> None:
-        super().__init__(message)
-        self.status = status
-        self.message = message
+    code: ErrorCode
+    message: str
+    limit: Limit | None = None
+
+
+def _no_path(message: str) -> PlanEnd:
+    return PlanEnd(ErrorCode.NO_VALID_PATH, message)
 
 
 @dataclass(frozen=True)
@@ -275,47 +278,53 @@ class _MapPlanner:
             self.fallbacks.append(Fallback(0, self.reachability.time_s,
                                            "reachability check before the first segment"))
 
-    def initial_failure(self) -> None:
-        """Raise _PlanEndError when no segment needs to be searched to know the answer."""
+    def initial_failure(self) -> PlanEnd | None:
+        """The answer when no segment needs to be searched to know it, else None."""
         if not math.isfinite(self.fixed.h0):
-            raise _PlanEndError(MapPlanStatus.NO_VALID_PATH, "the goal region is not connected to "
-                            "the start on the inflated lattice grid")
+            return _no_path("the goal region is not connected to the start on the inflated "
+                            "lattice grid")
         cur = self.cur
         if self.exact_h is not None and not math.isfinite(self.exact_h[cur.c, cur.y, cur.x]):
-            raise _PlanEndError(MapPlanStatus.NO_VALID_PATH,
-                            f"no primitive sequence leads from {self.conf(cur)} to the goal "
+            return _no_path(f"no primitive sequence leads from {self.conf(cur)} to the goal "
                             f"region (exact lattice cost-to-go, classical reachability check; "
                             f"no segment was searched)")
+        return None
 
     # ----------------------------------------------------------------- the segment loop
 
     def conf(self, conf: Configuration) -> list:
         return _conf_list(self.prims, conf)
 
-    def check_stop(self) -> None:
-        """Raise _PlanEndError at the goal, a cancel, the timeout or max_segments."""
+    def check_stop(self) -> PlanEnd | None:
+        """The end at the goal, a cancel, the timeout or max_segments; None: go on."""
         cur, options = self.cur, self.options
         if self.fixed.region.contains(cur.x, cur.y, cur.c):
-            raise _PlanEndError(MapPlanStatus.FOUND,
-                            f"goal region reached in {len(self.segments)} segments")
+            return PlanEnd(ErrorCode.NONE, f"goal region reached in {len(self.segments)} segments")
         if self.should_cancel is not None and self.should_cancel():
-            raise _PlanEndError(MapPlanStatus.CANCELED, "request canceled")
+            return PlanEnd(ErrorCode.CANCELED, "request canceled")
         if self.deadline is not None and time.perf_counter() > self.deadline:
-            raise _PlanEndError(MapPlanStatus.TIMEOUT, f"planning exceeded {options.timeout_s:g} s")
+            return PlanEnd(ErrorCode.TIMEOUT, f"planning exceeded {options.timeout_s:g} s",
+                           Limit.TIME)
         if len(self.segments) >= options.max_segments:
-            raise _PlanEndError(MapPlanStatus.MAX_SEGMENTS,
-                            f"goal not reached within max_segments = {options.max_segments}")
+            return PlanEnd(ErrorCode.NO_VALID_PATH,
+                           f"goal not reached within max_segments = {options.max_segments}",
+                           Limit.SEGMENTS)
+        return None
 
-    def step(self) -> None:
+    def step(self) -> PlanEnd | None:
         """Search one segment from the current configuration and execute it (or fall
-        back to the exact cost-to-go, or finish)."""
-        self.check_stop()
+        back to the exact cost-to-go); the end of the plan, or None to go on."""
+        if (end := self.check_stop()) is not None:
+            return end
         ts = time.perf_counter()
         h_cur = self.potential.at(self.cur)
         self.maybe_approach()
         orienting = bool(self.fixed.region.cells[self.cur.y, self.cur.x]) \
             and self.potential.kind == "grid"
-        win, outcome, seg_depth = self.search(orienting)
+        searched = self.search(orienting)
+        if isinstance(searched, PlanEnd):
+            return searched
+        win, outcome, seg_depth = searched
         self.sim_time += outcome.simulation_time_s
         for kind, width, _ in outcome.refused:
             self.warnings.append(f"segment {len(self.segments)}: a {kind} goal set needs "
@@ -323,9 +332,8 @@ class _MapPlanner:
                                  f"{self.config.max_qubits}: skipped")
         if outcome.trajectory is None or not outcome.trajectory.codes:
             self.unused_runs.extend(outcome.runs)
-            self.no_segment(orienting, seg_depth)
-            return
-        self.execute(win, outcome, h_cur, ts)
+            return self.no_segment(orienting, seg_depth)
+        return self.execute(win, outcome, h_cur, ts)
 
     def maybe_approach(self) -> None:
         """Within ``final_approach_m`` of the goal (grid estimate), switch once to the exact
@@ -353,8 +361,8 @@ class _MapPlanner:
             self.visited = {self.cur}  # a new potential: its descent starts afresh
             self.level = 0
 
-    def search(self, orienting: bool) -> tuple[Window, SearchOutcome, int]:
-        """The segment's Grover search; one step shallower when this window's oracle
+    def search(self, orienting: bool) -> tuple[Window, SearchOutcome, int] | PlanEnd:
+        """The segment's Grover search (or the end it met); one step shallower when this window's oracle
         needs out-of-place registers that the register formula did not count."""
         options, config = self.options, self.config
         seg_depth = options.depth
@@ -367,7 +375,7 @@ class _MapPlanner:
                                          options.candidate_shots, self.potential.at(self.cur))
                 return win, outcome, seg_depth
             except SegmentStopError as stop:
-                if stop.status is MapPlanStatus.QUBIT_BUDGET and seg_depth == options.depth > 1 \
+                if stop.code is ErrorCode.QUBIT_BUDGET and seg_depth == options.depth > 1 \
                         and register_formula_qubits(win.scenario) <= config.max_qubits:
                     self.warnings.append(
                         f"segment {len(self.segments)}: the depth-{seg_depth} circuit needs "
@@ -376,7 +384,7 @@ class _MapPlanner:
                     seg_depth -= 1
                     continue
                 self.refused_circuit_qubits = stop.circuit_qubits
-                raise _PlanEndError(stop.status, stop.message) from None
+                return PlanEnd(stop.code, stop.message, stop.limit)
 
     def revisits(self, win: Window) -> Callable[[Trajectory], int]:
         visited = self.visited
@@ -393,7 +401,7 @@ class _MapPlanner:
             return n
         return count
 
-    def no_segment(self, orienting: bool, seg_depth: int) -> None:
+    def no_segment(self, orienting: bool, seg_depth: int) -> PlanEnd | None:
         """Every goal set failed: at a goal cell with the wrong heading, or a dead end of
         the grid estimate (switch to the exact cost-to-go once), else no path."""
         prims, cur = self.prims, self.cur
@@ -404,16 +412,14 @@ class _MapPlanner:
             self.warnings.append(f"goal position reached with heading {prims.classes[cur.c]}, "
                                  f"{gap:.1f} deg from the goal yaw: no segment of depth "
                                  f"{seg_depth} turns closer")
-            raise _PlanEndError(MapPlanStatus.NO_VALID_PATH, "goal cell reached but not the goal heading")
+            return _no_path("goal cell reached but not the goal heading")
         if fallback:
-            self.switch_to_lattice(orienting, seg_depth)
-            return
-        raise _PlanEndError(MapPlanStatus.NO_VALID_PATH,
-                        f"no segment of depth {seg_depth} from {self.conf(cur)} reaches the goal "
+            return self.switch_to_lattice(orienting, seg_depth)
+        return _no_path(f"no segment of depth {seg_depth} from {self.conf(cur)} reaches the goal "
                         f"region or lowers the {self.potential.kind} cost-to-go (BBHT bound "
                         f"reached for every goal set)")
 
-    def switch_to_lattice(self, orienting: bool, seg_depth: int) -> None:
+    def switch_to_lattice(self, orienting: bool, seg_depth: int) -> PlanEnd | None:
         """The exact (x, y, heading) cost-to-go replaces the grid estimate; from a kinematic
         dead end the plan restarts at the start."""
         tf = time.perf_counter()
@@ -448,14 +454,15 @@ class _MapPlanner:
         self.fallbacks.append(Fallback(len(self.segments) if restarted is None else restarted,
                                        spent, reason, restarted))
         if not math.isfinite(self.potential.at(self.cur)):
-            raise _PlanEndError(MapPlanStatus.NO_VALID_PATH,
-                            f"no primitive sequence leads from {self.conf(self.cur)} to the goal "
+            return _no_path(f"no primitive sequence leads from {self.conf(self.cur)} to the goal "
                             f"region (lattice cost-to-go is infinite)")
         self.level = 0
         self.visited = {self.cur}  # a new potential: its descent starts afresh (never loops)
+        return None
 
-    def execute(self, win: Window, outcome: SearchOutcome, h_cur: float, ts: float) -> None:
-        """Append the measured segment; finish when its end was reached before."""
+    def execute(self, win: Window, outcome: SearchOutcome, h_cur: float,
+                ts: float) -> PlanEnd | None:
+        """Append the measured segment; the end when its end was reached before."""
         assert outcome.goal_set is not None and outcome.trajectory is not None
         if outcome.goal_set.kind == "progress":
             self.level = outcome.goal_set.level
@@ -483,19 +490,20 @@ class _MapPlanner:
         if outcome.goal_set.kind == "hold":   # time passed: not a loop, but bounded
             self.holds += 1
             if self.holds > MAX_HOLD_SEGMENTS:
-                raise _PlanEndError(MapPlanStatus.NO_VALID_PATH, f"waited {MAX_HOLD_SEGMENTS} "
-                                    "segments for moving obstacles without progress")
-            return
+                return _no_path(f"waited {MAX_HOLD_SEGMENTS} segments for moving obstacles "
+                                "without progress")
+            return None
         self.holds = 0
         if repeated:
-            raise _PlanEndError(MapPlanStatus.NO_VALID_PATH, f"segment end {self.conf(end)} "
-                            f"reached twice: stopped instead of looping")
+            return _no_path(f"segment end {self.conf(end)} reached twice: stopped instead of "
+                            f"looping")
         self.visited.add(end)
         if self.progress is not None:
             left = self.potential.at(self.cur)
             self.progress(ProgressInfo(len(self.segments), self.options.max_segments,
                                        left * self.res if math.isfinite(left) else math.inf,
                                        self.fixed.h0 * self.res, time.perf_counter() - self.t0))
+        return None
 
     def timing(self, traj: Trajectory) -> dict:
         """A segment's absolute time among moving obstacles (SegmentReport fields)."""
@@ -506,7 +514,7 @@ class _MapPlanner:
 
     # ----------------------------------------------------------------- the answer
 
-    def finish(self, status: MapPlanStatus, message: str) -> MapPlanResult:
+    def finish(self, end: PlanEnd) -> MapPlanResult:
         grid, prims, cur, goal, start = self.grid, self.prims, self.cur, self.goal, self.start_pose
         region = self.fixed.region
         moving = len(self.options.moving_obstacles)
@@ -524,7 +532,8 @@ class _MapPlanner:
         total = time.perf_counter() - self.t0
         h0 = self.fixed.h0
         return MapPlanResult(
-            status, reached=region.contains(cur.x, cur.y, cur.c), path=[list(p) for p in poses],
+            end.code, limit=end.limit, reached=region.contains(cur.x, cur.y, cur.c),
+            path=[list(p) for p in poses],
             length_m=path_length_m(poses), segments=tuple(self.segments),
             start_configuration=self.conf(self.fixed.configuration),
             goal_cell=list(region.goal_cell), goal_classes=[prims.classes[c] for c in region.classes],
@@ -536,7 +545,7 @@ class _MapPlanner:
                                  if goal.yaw_rad is not None and prims.has_headings else None),
             refused_circuit_qubits=self.refused_circuit_qubits, lattice_resolution_m=self.res,
             cost_to_go=self.potential.grid_h, depth=self.options.depth,
-            backend=self.config.backend, policy=self.config.policy.value, message=message,
+            backend=self.config.backend, policy=self.config.policy.value, message=end.message,
             warnings=tuple(self.warnings), discarded_segments=tuple(self.discarded),
             reachability_check=self.reachability, unused_runs=tuple(self.unused_runs),
             smoothing=smoothing, classical_inputs=self.classical_inputs(),
@@ -570,9 +579,7 @@ def plan_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: MapPlan
     """
     planner = _MapPlanner(grid, start, goal, options, should_cancel, progress)
     planner.prepare()
-    try:
-        planner.initial_failure()
-        while True:
-            planner.step()
-    except _PlanEndError as done:
-        return planner.finish(done.status, done.message)
+    end = planner.initial_failure()
+    while end is None:
+        end = planner.step()
+    return planner.finish(end)

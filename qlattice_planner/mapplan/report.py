@@ -10,39 +10,13 @@ from __future__ import annotations
 
 import statistics
 from dataclasses import dataclass, field
-from enum import Enum
 from typing import Any
 
 import numpy as np
 
-from ..results import Accounting, ErrorCode, Fidelity
+from ..results import Accounting, ErrorCode, Fidelity, Limit, status_name
 from .options import PlannerKind
 from .smoother import SmoothingReport
-
-
-class MapPlanStatus(str, Enum):
-    FOUND = "FOUND"                  #: ends in the goal region
-    NO_VALID_PATH = "NO_VALID_PATH"  #: no segment makes progress (the message says why)
-    MAX_SEGMENTS = "MAX_SEGMENTS"    #: max_segments used up before the goal
-    TIMEOUT = "TIMEOUT"
-    CANCELED = "CANCELED"
-    QUBIT_BUDGET = "QUBIT_BUDGET"    #: a segment's circuit does not fit max_qubits
-
-    @property
-    def error_code(self) -> ErrorCode:
-        """The answer of a request that ended so (FOUND answers NONE when the goal
-        region was reached)."""
-        return _ERROR_CODES[self]
-
-
-_ERROR_CODES = {
-    MapPlanStatus.FOUND: ErrorCode.NONE,
-    MapPlanStatus.NO_VALID_PATH: ErrorCode.NO_VALID_PATH,
-    MapPlanStatus.MAX_SEGMENTS: ErrorCode.NO_VALID_PATH,
-    MapPlanStatus.TIMEOUT: ErrorCode.TIMEOUT,
-    MapPlanStatus.CANCELED: ErrorCode.CANCELED,
-    MapPlanStatus.QUBIT_BUDGET: ErrorCode.QUBIT_BUDGET,
-}
 
 
 @dataclass(frozen=True)
@@ -221,7 +195,14 @@ class MapPlanResult:
 
     Attributes
     ----------
-    status : MapPlanStatus
+    code : ErrorCode
+        The request's answer: ``NONE`` (the goal region was reached), ``NO_VALID_PATH``
+        (no segment makes progress, the message says why; or ``limit`` SEGMENTS:
+        ``max_segments`` used up), ``TIMEOUT`` (``limit`` TIME, or ESTIMATED_TIME when a
+        segment's estimate exceeded the time left), ``CANCELED``, ``QUBIT_BUDGET``
+        (``limit`` QUBITS or MEMORY: a segment's circuit does not fit).
+    limit : Limit or None
+        The limit that ended the plan, if one did.
     reached : bool
         The last configuration lies in the goal region (position and heading).
     path : list of [x, y, yaw]
@@ -242,7 +223,8 @@ class MapPlanResult:
     final_position_error_m, final_yaw_error_rad : float or None
     """
 
-    status: MapPlanStatus
+    code: ErrorCode
+    limit: Limit | None = None
     reached: bool = False
     path: list[list[float]] = field(default_factory=list)
     length_m: float = 0.0
@@ -301,10 +283,9 @@ class MapPlanResult:
                                   + [r.accounting for r in self.unused_runs])
 
     @property
-    def error_code(self) -> ErrorCode:
-        """The request's answer: NONE only when the goal region was reached."""
-        code = self.status.error_code
-        return ErrorCode.NO_VALID_PATH if code is ErrorCode.NONE and not self.reached else code
+    def status_name(self) -> str:
+        """The output's ``status`` word (``FOUND``, ``MAX_SEGMENTS``, ``TIMEOUT``, ...)."""
+        return status_name(self.code, self.limit)
 
     @property
     def oracle_calls(self) -> int:
@@ -366,7 +347,7 @@ class MapPlanResult:
         acc = self.accounting
         return {
             "planner": self.planner.value,
-            "status": self.status.value, "reached": self.reached, "path": self.path,
+            "status": self.status_name, "reached": self.reached, "path": self.path,
             "length_m": self.length_m, "message": self.message, "warnings": list(self.warnings),
             "backend": acc.backend or self.backend, "backend_requested": self.backend,
             "policy": self.policy, "depth": self.depth,

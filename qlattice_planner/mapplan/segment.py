@@ -37,16 +37,17 @@ from functools import cached_property
 
 import numpy as np
 
-from ..backends import Backend, BudgetError, IdealBackend, QubitBudgetError, TimeBudgetError
+from ..backends import Backend, BudgetError, IdealBackend, QubitBudgetError
 from ..backends.auto import choose_backend
 from ..classical.lattice_astar import SuccessorTable
 from ..lattice import Configuration, Lattice, LatticeTables, PrimitiveSet, Trajectory, build_tables
 from ..maps.lattice_builder import LatticeGrid, reach_box, window
 from ..params import BackendName
-from ..planning import IterationPolicy, PlannerConfig, PlanResult, PlanStatus, plan
+from ..planning import IterationPolicy, PlannerConfig, PlanResult, plan
+from ..results import ErrorCode, Limit, PlanningError
 from ..scenario import Goal, Scenario
 from .motions import reach, reach_tables
-from .report import MapPlanStatus, RunReport
+from .report import RunReport
 
 #: Progress margins, as fractions of d x the median primitive length, most ambitious first.
 MARGIN_LADDER = (0.75, 0.55, 0.4, 0.25, 0.1, 0.0)
@@ -60,15 +61,14 @@ ROUTE_LADDER = ((0.75, 1.0), (0.55, 1.0), (0.4, 1.0), (0.25, 1.0), (0.1, 1.0), (
 #: The smallest decrease of the cost-to-go that counts as progress (cells).
 MIN_PROGRESS = 1e-6
 
-class SegmentStopError(Exception):
-    """A Grover run ended the plan (timeout, cancel, qubit budget)."""
+class SegmentStopError(PlanningError):
+    """A Grover run ended the plan (timeout, cancel, qubit budget); ``circuit_qubits``
+    is the width that was refused, if any."""
 
-    def __init__(self, status: MapPlanStatus, message: str,
+    def __init__(self, code: ErrorCode, message: str, limit: Limit | None = None,
                  circuit_qubits: int | None = None) -> None:
-        super().__init__(message)
-        self.status = status
-        self.message = message
-        self.circuit_qubits = circuit_qubits   # the width that was refused, if any
+        super().__init__(code, message, limit)
+        self.circuit_qubits = circuit_qubits
 
 
 def median_step_cells(primitives: PrimitiveSet) -> float:
@@ -198,25 +198,23 @@ def _run(win: Window, goal_set: GoalSet, config: PlannerConfig, deadline: float 
     if deadline is not None:
         remaining = deadline - t0
         if remaining <= 0:
-            raise SegmentStopError(MapPlanStatus.TIMEOUT, "planning timeout reached")
+            raise SegmentStopError(ErrorCode.TIMEOUT, "planning timeout reached", Limit.TIME)
     try:
         result = plan(scen, config, backend=_emulator(win, scen, config),
                       timeout_s=remaining, should_cancel=should_cancel,
                       candidate_shots=candidate_shots)
     except QubitBudgetError as exc:
-        raise SegmentStopError(MapPlanStatus.QUBIT_BUDGET, f"segment circuit: {exc}",
+        raise SegmentStopError(exc.code, f"segment circuit: {exc}", exc.limit,
                                exc.needed) from None
-    except TimeBudgetError as exc:
-        raise SegmentStopError(MapPlanStatus.TIMEOUT, f"segment: {exc}") from None
-    except BudgetError as exc:
-        raise SegmentStopError(MapPlanStatus.QUBIT_BUDGET, f"segment: {exc}") from None
+    except BudgetError as exc:   # memory (QUBIT_BUDGET) or time (TIMEOUT) estimates
+        raise SegmentStopError(exc.code, f"segment: {exc}", exc.limit) from None
     elapsed = time.perf_counter() - t0
-    if result.status in (PlanStatus.TIMEOUT, PlanStatus.CANCELED):
-        raise SegmentStopError(MapPlanStatus(result.status.value), result.message)
+    if result.code in (ErrorCode.TIMEOUT, ErrorCode.CANCELED):
+        raise SegmentStopError(result.code, result.message, result.limit)
     report = RunReport(
         goal_set=goal_set.kind, margin_cells=goal_set.margin_cells,
         goal_configurations=int(np.count_nonzero(scen.goal_mask)),
-        found=result.status is PlanStatus.FOUND, policy=result.policy,
+        found=result.found, policy=result.policy,
         accounting=result.accounting, time_s=elapsed, message=result.message,
         cost_history=result.cost_history, backend_reason=result.backend_reason)
     return report, result, scen, elapsed
@@ -355,13 +353,13 @@ def search_segment(win: Window, goal_sets: list[GoalSet], config: PlannerConfig,
             report, result, scen, elapsed = _run(win, goal_set, config, deadline, should_cancel,
                                                  terminal if adaptive else None, candidate_shots)
         except SegmentStopError as stop:
-            if stop.status is not MapPlanStatus.QUBIT_BUDGET:
+            if stop.code is not ErrorCode.QUBIT_BUDGET:
                 raise
             refused.append((goal_set.kind, stop.circuit_qubits, stop.message))
             continue
         runs.append(report)
         sim += elapsed
-        if result.status is not PlanStatus.FOUND:
+        if not result.found:
             continue
         best = result.trajectory if adaptive else _best(scen, result, value, revisits)
         if best is None:
@@ -378,7 +376,7 @@ def search_segment(win: Window, goal_sets: list[GoalSet], config: PlannerConfig,
         return SearchOutcome(traj, goal_set, runs, sim, refused)
     if refused and not runs:
         kind, width, message = max(refused, key=lambda r: r[1] or 0)
-        raise SegmentStopError(MapPlanStatus.QUBIT_BUDGET, message, width)
+        raise SegmentStopError(ErrorCode.QUBIT_BUDGET, message, Limit.QUBITS, width)
     return SearchOutcome(None, None, runs, sim, refused)
 
 

@@ -10,7 +10,7 @@ and the map -> lattice rules (inflation, downsampling, windows). ROS-free.
 - :mod:`.lattice_builder`  LatticeGrid: C_obs and cell costs at the lattice resolution
 - :mod:`.moving`           moving obstacles in metres, rasterised per time step
 
-May import: nothing
+May import: results
 """
 
 from .lattice_builder import (

@@ -34,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..results import ErrorCode, FixedCodeError
 from .model import UNKNOWN, MapData
 
 __all__ = ["MapError", "MAP_MODES", "load_map_yaml", "load_map_image", "read_image_quantums",
@@ -46,8 +47,10 @@ MAP_MODES = ("trinary", "scale", "raw")
 MAX_QUANTUM = 65535
 
 
-class MapError(ValueError):
+class MapError(FixedCodeError, ValueError):
     """A map file or map parameter that cannot be used; the message is one line."""
+
+    CODE = ErrorCode.INVALID_MAP
 
 
 def _one_line(text: object) -> str:

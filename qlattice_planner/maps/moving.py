@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..results import ErrorCode, FixedCodeError
 from .lattice_builder import LatticeGrid
 
 #: Largest number of footprint samples one obstacle may take within one step.
@@ -48,8 +49,10 @@ _KEYS_SHAPE = {"shape", "size", "radius", "footprint"}
 _KEYS = _KEYS_VELOCITY | _KEYS_PATH | _KEYS_SHAPE | {"name"}
 
 
-class MovingObstacleError(ValueError):
+class MovingObstacleError(FixedCodeError, ValueError):
     """A malformed moving obstacle; the message is one line naming the key."""
+
+    CODE = ErrorCode.INVALID_PARAMETER
 
 
 @dataclass(frozen=True)

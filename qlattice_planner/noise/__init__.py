@@ -11,7 +11,7 @@
 The noisy backends themselves live in :mod:`qlattice_planner.backends.noisy`, the
 noise sweep in :mod:`qlattice_planner.studies.noise_sweep`.
 
-May import: lattice, scenario, classical, quantum
+May import: results, lattice, scenario, classical, quantum
 """
 
 from .spec import NoiseSpec, NoiseSpecError, parse_noise

@@ -2,7 +2,7 @@
 
 - :mod:`.config`   :class:`PlannerConfig` (checked by the parameter declarations)
 - :mod:`.bbht`     optimal iteration counts and BBHT's schedule
-- :mod:`.result`   :class:`PlanResult`, :class:`PlanStatus`, :class:`Sample`
+- :mod:`.result`   :class:`PlanResult`, :class:`Sample`
 - :mod:`.planner`  :func:`plan`: sample, check classically, retry, per policy
 
 May import: results, params, lattice, scenario, classical, quantum, noise, backends
@@ -11,7 +11,7 @@ May import: results, params, lattice, scenario, classical, quantum, noise, backe
 from .bbht import bbht_bound, optimal_iterations
 from .config import BACKENDS, IterationPolicy, PlannerConfig
 from .planner import check_counts, plan
-from .result import PlanResult, PlanStatus, Sample
+from .result import PlanResult, Sample
 
-__all__ = ["BACKENDS", "IterationPolicy", "PlanResult", "PlanStatus", "PlannerConfig", "Sample",
+__all__ = ["BACKENDS", "IterationPolicy", "PlanResult", "PlannerConfig", "Sample",
            "bbht_bound", "check_counts", "optimal_iterations", "plan"]

@@ -41,15 +41,16 @@ from ..backends import (
     budgeted_backend,
     check_budget,
     make_backend,
+    typed_memory_failures,
 )
 from ..classical import enumerate_sequences, unpack_codes
 from ..lattice import Trajectory
 from ..quantum.counting import CountingResult, default_counting_qubits
-from ..results import Accounting
+from ..results import Accounting, ErrorCode, Limit, PlanningError
 from ..scenario import Scenario
 from .bbht import BBHT_MISS_PROBABILITY, optimal_iterations, run_bbht
 from .config import IterationPolicy, PlannerConfig
-from .result import PlanResult, PlanStatus, Sample
+from .result import PlanResult, Sample
 
 #: Costs closer than this are equal (float sums of primitive costs).
 _COST_EPS = 1e-9
@@ -93,10 +94,8 @@ def planned_iterations(config: PlannerConfig, space: int, num_solutions: int | N
     return None
 
 
-class _StopError(Exception):
-    def __init__(self, status: PlanStatus, message: str) -> None:
-        self.status = status
-        self.message = message
+class _StopError(PlanningError):
+    """The request was canceled or its time limit passed between two attempts."""
 
 
 class _Search:
@@ -109,7 +108,8 @@ class _Search:
         self.deadline, self.timeout_s, self.should_cancel = deadline, timeout_s, should_cancel
         self.rng = np.random.default_rng(config.seed)
         self.space = scenario.search_space
-        self.status = PlanStatus.NO_VALID_PATH
+        self.code = ErrorCode.NO_VALID_PATH
+        self.limit: Limit | None = None
         self.message = ""
         self.iterations: list[int] = []
         self.oracle_calls = self.shots = 0
@@ -137,9 +137,10 @@ class _Search:
 
     def check_stop(self) -> None:
         if self.should_cancel is not None and self.should_cancel():
-            raise _StopError(PlanStatus.CANCELED, "request superseded or canceled")
+            raise _StopError(ErrorCode.CANCELED, "request superseded or canceled")
         if self.deadline is not None and time.perf_counter() > self.deadline:
-            raise _StopError(PlanStatus.TIMEOUT, f"planning exceeded {self.timeout_s:.3g} s")
+            raise _StopError(ErrorCode.TIMEOUT, f"planning exceeded {self.timeout_s:.3g} s",
+                             Limit.TIME)
 
     def record(self, iterations: int, shots: int, runs: int = 1) -> None:
         """``runs`` circuit executions of ``shots`` measurements after ``iterations``."""
@@ -161,7 +162,7 @@ class _Search:
                             and self.scenario.total_cost(best) >= cost_below - _COST_EPS):
             return False
         self.trajectory = best
-        self.status = PlanStatus.FOUND
+        self.code = ErrorCode.NONE
         return True
 
     def bbht(self, attempt: Callable[[int, int], bool] | None = None) -> bool:
@@ -194,13 +195,26 @@ class _Search:
             classical_inputs=tuple(classical + b.classical_inputs),
             simulation_time_s=time.perf_counter() - t0)
         return PlanResult(
-            self.status, accounting, self.config.policy.value, num_solutions,
+            self.code, accounting, self.config.policy.value, num_solutions, limit=self.limit,
             backend_requested=b.requested or b.name, backend_reason=b.reason,
             simulation=b.description, estimate=estimate, valid_shots=self.valid_shots,
             samples=tuple(self.samples), trajectory=self.trajectory,
             planning_time_s=accounting.simulation_time_s, message=self.message,
             cost_history=tuple(self.cost_history), counting=self.counting, noise=b.noise,
             class_names=self.scenario.json_class_names)
+
+
+def _run_policy(search: _Search, num_solutions: int | None, candidate_shots: int) -> None:
+    """Run the request's iteration policy; raises _StopError on cancel or timeout."""
+    policy = search.config.policy
+    if policy is IterationPolicy.OPTIMAL and num_solutions == 0:
+        search.message = search.no_path + " (classical enumeration found none, nothing was run)"
+    elif policy in (IterationPolicy.BBHT, IterationPolicy.ADAPTIVE):
+        _bbht(search, candidate_shots)
+    elif policy is IterationPolicy.COUNTING:
+        _count_then_search(search)
+    else:
+        _known_iterations(search, num_solutions)
 
 
 def _known_iterations(search: _Search, num_solutions: int | None) -> None:
@@ -341,14 +355,8 @@ def plan(scenario: Scenario, config: PlannerConfig | None = None,
                                          timeout_s, counting)
     search = _Search(scenario, config, backend, deadline, timeout_s, should_cancel)
     try:
-        if policy is IterationPolicy.OPTIMAL and num_solutions == 0:
-            search.message = search.no_path + " (classical enumeration found none, nothing was run)"
-        elif policy in (IterationPolicy.BBHT, IterationPolicy.ADAPTIVE):
-            _bbht(search, candidate_shots)
-        elif policy is IterationPolicy.COUNTING:
-            _count_then_search(search)
-        else:
-            _known_iterations(search, num_solutions)
+        with typed_memory_failures():
+            _run_policy(search, num_solutions, candidate_shots)
     except _StopError as stop:
-        search.status, search.message = stop.status, stop.message
+        search.code, search.message, search.limit = stop.code, stop.message, stop.limit
     return search.result(num_solutions, classical, estimate, t0)

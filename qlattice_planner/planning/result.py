@@ -1,22 +1,14 @@
-"""What one Grover planning request answers: status, trajectory, samples, what ran."""
+"""What one Grover planning request answers: its code, trajectory, samples, what ran."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from enum import Enum
 from typing import Any
 
 from ..backends import ResourceEstimate
 from ..lattice import Trajectory
 from ..quantum.counting import CountingResult
-from ..results import Accounting
-
-
-class PlanStatus(str, Enum):
-    FOUND = "FOUND"
-    NO_VALID_PATH = "NO_VALID_PATH"
-    TIMEOUT = "TIMEOUT"
-    CANCELED = "CANCELED"
+from ..results import Accounting, ErrorCode, Limit, status_name
 
 
 @dataclass(frozen=True)
@@ -32,6 +24,8 @@ class Sample:
 class PlanResult:
     """Outcome of :func:`~qlattice_planner.planning.plan`; ``to_dict`` gives the CLI's JSON.
 
+    ``code`` is the outcome: ``NONE`` (a valid trajectory was measured),
+    ``NO_VALID_PATH``, ``TIMEOUT`` (``limit`` TIME) or ``CANCELED``.
     ``accounting`` says what ran: the backend, ``circuit_qubits`` (the full
     gate-level circuit, what a quantum computer would need), ``simulated_qubits``
     (what the backend's state held), the fidelity (gate-level or emulated), the
@@ -39,7 +33,7 @@ class PlanResult:
     line on how it was run and ``estimate`` the resource estimate checked before.
     """
 
-    status: PlanStatus
+    code: ErrorCode
     accounting: Accounting
     policy: str
     num_solutions: int | None
@@ -58,6 +52,18 @@ class PlanResult:
     noise: dict | None = None
     #: Class names for JSON output (see ``Scenario.json_class_names``).
     class_names: tuple = ()
+    #: The limit that ended the request (TIME for a TIMEOUT), None otherwise.
+    limit: Limit | None = None
+
+    @property
+    def found(self) -> bool:
+        """A valid trajectory was measured."""
+        return self.code is ErrorCode.NONE
+
+    @property
+    def status_name(self) -> str:
+        """The output's ``status`` word (``FOUND``, ``NO_VALID_PATH``, ...)."""
+        return status_name(self.code, self.limit)
 
     @property
     def backend(self) -> str:
@@ -123,7 +129,7 @@ class PlanResult:
                 traj["codes"] = list(self.trajectory.step_codes)
         acc = self.accounting
         return {
-            "status": self.status.value, "backend": acc.backend,
+            "status": self.status_name, "backend": acc.backend,
             "backend_requested": self.backend_requested, "backend_reason": self.backend_reason,
             "qubits": acc.circuit_qubits, "circuit_qubits": acc.circuit_qubits,
             "simulated_qubits": acc.simulated_qubits, "fidelity": acc.fidelity,

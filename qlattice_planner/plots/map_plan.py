@@ -84,7 +84,7 @@ def plot_map_plan(map_data: MapData, grid: LatticeGrid, result: MapPlanResult,
         ax.plot(goal[0], goal[1], "*", color="red", mec="k", ms=12, label="goal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_title(title or f"{result.status.value}: {len(result.segments)} segments, "
+    ax.set_title(title or f"{result.status_name}: {len(result.segments)} segments, "
                  f"{result.length_m:.2f} m")
     ax.legend(loc="upper right", fontsize=8)
     return save_figure(fig, path)

@@ -17,5 +17,5 @@ The package owns
 It imports no simulator (Qiskit only, no Qiskit Aer) and no backend: backends,
 noise and planning build on it.
 
-May import: lattice, scenario, classical
+May import: results, lattice, scenario, classical
 """

@@ -38,6 +38,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..results import FixedCodeError
+
 #: Estimated CX count of an X gate with k controls, when idle qubits can
 #: serve as dirty ancillas (Qiskit's MCX synthesis; see the Aer notes).
 _MCX_CX = {0: 0, 1: 1, 2: 6, 3: 14, 4: 20, 5: 28}
@@ -172,7 +174,7 @@ def _tuple_cost(cubes) -> int:
     return sum(mcx_cost(len(c)) for c in cubes)
 
 
-class ConflictingSamplesError(ValueError):
+class ConflictingSamplesError(FixedCodeError, ValueError):
     """Two samples give the same input different values: no function fits them."""
 
 

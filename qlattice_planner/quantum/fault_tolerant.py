@@ -38,6 +38,8 @@ from typing import Any
 
 from qiskit import QuantumCircuit, transpile
 
+from ..results import ErrorCode, FixedCodeError
+
 #: The estimator's predefined physical qubit models (gate- or Majorana-based,
 #: ns or us gate times, 1e-3 / 1e-4 / 1e-6 error rates).
 QUBIT_MODELS = ("qubit_gate_ns_e3", "qubit_gate_ns_e4", "qubit_gate_us_e3",
@@ -50,8 +52,10 @@ CLIFFORD_T = ["h", "s", "sdg", "t", "tdg", "x", "y", "z", "cx", "ccx"]
 _NS = 1e-9
 
 
-class EstimatorUnavailableError(RuntimeError):
+class EstimatorUnavailableError(FixedCodeError, RuntimeError):
     """The resource estimator (``qdk``) is not installed."""
+
+    CODE = ErrorCode.INVALID_PARAMETER
 
 
 def available() -> bool:

@@ -1,6 +1,9 @@
 """Typed results every layer shares: error codes and what ran (the quantum accounting).
 
-- :mod:`.codes`       :class:`ErrorCode`, every answer a request can get, with its Nav2 code
+- :mod:`.codes`       :class:`ErrorCode`, every answer a request can get, with its Nav2 code;
+                      :class:`Limit`, which limit ended a request
+- :mod:`.errors`      :class:`PlanningError`, the root of every project exception (a code,
+                      a one-line message, a limit)
 - :mod:`.accounting`  :class:`Fidelity` and :class:`Accounting`: backends, circuit and
                       simulated width, oracle calls, shots, iterations, classical inputs,
                       summed and maximised from single runs up to whole-map plans
@@ -9,6 +12,8 @@ May import: nothing
 """
 
 from .accounting import Accounting, Fidelity
-from .codes import ErrorCode
+from .codes import ErrorCode, Limit, status_name
+from .errors import FixedCodeError, PlanningError
 
-__all__ = ["Accounting", "ErrorCode", "Fidelity"]
+__all__ = ["Accounting", "ErrorCode", "Fidelity", "FixedCodeError", "Limit", "PlanningError",
+           "status_name"]

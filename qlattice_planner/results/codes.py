@@ -42,3 +42,29 @@ class ErrorCode(str, Enum):
 
     def __str__(self) -> str:
         return self.value
+
+
+class Limit(str, Enum):
+    """Which limit ended a request (a detail of its :class:`ErrorCode`)."""
+
+    TIME = "time"                      #: the request's time limit passed while planning
+    ESTIMATED_TIME = "estimated_time"  #: a run's time estimate exceeded the time left
+    SEGMENTS = "segments"              #: ``max_segments`` were used up before the goal
+    QUBITS = "qubits"                  #: a circuit is wider than ``max_qubits``
+    MEMORY = "memory"                  #: the estimated or actual memory over ``max_memory_mb``
+
+    def __str__(self) -> str:
+        return self.value
+
+
+def status_name(code: ErrorCode, limit: Limit | None = None) -> str:
+    """The ``status`` word of the command line's JSON and text for an outcome.
+
+    ``FOUND`` for a path (code NONE), ``MAX_SEGMENTS`` for NO_VALID_PATH at the
+    segment limit, otherwise the code's name: the words the output has always used.
+    """
+    if code is ErrorCode.NONE:
+        return "FOUND"
+    if code is ErrorCode.NO_VALID_PATH and limit is Limit.SEGMENTS:
+        return "MAX_SEGMENTS"
+    return code.value

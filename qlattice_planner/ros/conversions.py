@@ -27,7 +27,7 @@ from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ..maps.model import MapData
-from ..results import ErrorCode
+from ..results import ErrorCode, PlanningError
 
 #: A quaternion whose norm is at most this is "zero" and cannot be normalised.
 QUATERNION_ZERO_NORM = 1e-6
@@ -39,13 +39,8 @@ MAP_YAW_TOLERANCE = 1e-6
 MAX_POINT_MARKERS = 50_000
 
 
-class RequestError(Exception):
+class RequestError(PlanningError):
     """A planning request fails with a status ``code`` and a message."""
-
-    def __init__(self, code: ErrorCode, message: str) -> None:
-        super().__init__(message)
-        self.code = code
-        self.message = message
 
 
 # --------------------------------------------------------------------------- time

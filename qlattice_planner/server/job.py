@@ -28,13 +28,12 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
-from ..backends import BudgetError, TimeBudgetError
+from ..backends import MEMORY_FAILURE_MARKERS
 from ..mapplan import MapPlanError, MapPlanOptions, MapPlanResult, PlannerKind, Pose2D, plan_on_map
 from ..mapplan.astar import plan_astar_on_map
-from ..mapplan.report import MapPlanStatus
 from ..maps.lattice_builder import LatticeGrid, window
 from ..maps.moving import MetricObstacle
-from ..results import Accounting, ErrorCode
+from ..results import Accounting, ErrorCode, Limit, PlanningError
 
 #: Lattices of more cells than this are planned on windows around start and goal.
 WINDOW_MIN_CELLS = 250_000
@@ -42,9 +41,7 @@ WINDOW_MIN_CELLS = 250_000
 #: of the start-goal distance.
 WINDOW_MARGIN_CELLS = 64
 WINDOW_MARGIN_FRACTION = 0.5
-#: What a C/C++ or Python allocation failure says (an exception's text, a dying process's output).
-MEMORY_FAILURE_MARKERS = ("std::bad_alloc", "MemoryError", "Cannot allocate memory",
-                          "out of memory", "Insufficient memory")
+__all__ = ["MEMORY_FAILURE_MARKERS", "JobResult", "MovingInputs", "PlanJob", "run_job"]
 #: Side factor by which a window grows when the goal is not connected inside it.
 WINDOW_GROWTH = 4
 
@@ -216,7 +213,7 @@ def _plan_leg(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: MapPlanOp
         result = plan(sub, start, goal, replace(options, timeout_s=left),
                       should_cancel=should_cancel)
         connected = result.cost_to_go_start_m is not None
-        if connected or result.status is not MapPlanStatus.NO_VALID_PATH:
+        if connected or result.code is not ErrorCode.NO_VALID_PATH:
             windows.append(f"a {sub.width}x{sub.height} window at cell ({ox}, {oy}) of the "
                            f"{grid.width}x{grid.height} lattice")
             return result
@@ -268,13 +265,11 @@ def run_job(grid: LatticeGrid, job: PlanJob,
                               moving_obstacles=_shifted(job.moving.obstacles, elapsed_s))
             result = _plan_leg(grid, start, goal, options, job.planner, should_cancel, windows)
             legs.append(result)
-            code = result.error_code
+            code = result.code
             if code is not ErrorCode.NONE:
                 where = f"leg {i + 1} of {len(job.goals)}: " if len(job.goals) > 1 else ""
-                message = result.message
-                if code is ErrorCode.TIMEOUT and (message.startswith("planning exceeded")
-                                                  or message == "planning timeout reached"):
-                    message = ""  # names the time that was left, not the limit
+                # the deadline's own message names the time that was left, not the limit
+                message = "" if result.limit is Limit.TIME else result.message
                 return answer(code, message if code is ErrorCode.TIMEOUT else where + message)
             x, y, yaw = result.path[-1]
             start = Pose2D(float(x), float(y), float(yaw))
@@ -284,16 +279,11 @@ def run_job(grid: LatticeGrid, job: PlanJob,
     except MapPlanError as exc:
         where = f"leg {len(legs) + 1} of {len(job.goals)}: " if len(job.goals) > 1 else ""
         return answer(exc.code, where + exc.message)
-    except TimeBudgetError as exc:
-        return answer(ErrorCode.TIMEOUT, str(exc))
-    except BudgetError as exc:
-        return answer(ErrorCode.QUBIT_BUDGET, str(exc))
+    except PlanningError as exc:   # budgets (QUBIT_BUDGET, TIMEOUT), Aer's memory, bad input
+        return answer(exc.code, exc.message)
     except MemoryError as exc:
         return answer(ErrorCode.QUBIT_BUDGET, f"the planning process ran out of its memory "
                                               f"limit (max_memory_mb): {exc or 'MemoryError'}")
     except Exception as exc:  # a bug or an unforeseen input: answered, never fatal
-        if any(m in str(exc) for m in MEMORY_FAILURE_MARKERS):  # e.g. Aer's posix_memalign
-            return answer(ErrorCode.QUBIT_BUDGET, f"the planning process ran out of its memory "
-                                                  f"limit (max_memory_mb): {exc}")
         return answer(ErrorCode.UNKNOWN, f"internal error while planning: {exc!r}")
     return answer(ErrorCode.NONE, "")

@@ -29,7 +29,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from ..maps.lattice_builder import LatticeGrid
-from ..results import ErrorCode
+from ..results import ErrorCode, PlanningError
 from .job import JobResult, PlanJob
 from .process import PlanningProcess, ProcessState
 
@@ -49,13 +49,8 @@ POLL_S = 0.01
 KEEPER_POLL_S = 0.05
 
 
-class WorkerError(RuntimeError):
+class WorkerError(PlanningError, RuntimeError):
     """A job ended without a result from a process; ``code`` is the status to answer."""
-
-    def __init__(self, code: ErrorCode, message: str) -> None:
-        super().__init__(message)
-        self.code = code
-        self.message = message
 
 
 class _DiedIdleError(WorkerError):

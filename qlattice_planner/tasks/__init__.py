@@ -14,7 +14,7 @@ order**, so the output is identical for 1, 2 or N workers and any completion ord
 - :mod:`.engine`      :func:`run_tasks` and :class:`TaskEngine` (one engine for several
                       batches): in-process or Dask distributed, progress, threads
 
-May import: params
+May import: results, params
 """
 
 from .checkpoint import Checkpoint, CheckpointError

@@ -19,11 +19,15 @@ import os
 from pathlib import Path
 from typing import Any
 
+from ..results import ErrorCode, FixedCodeError
+
 FORMAT_VERSION = 1
 
 
-class CheckpointError(ValueError):
+class CheckpointError(FixedCodeError, ValueError):
     """A checkpoint that does not belong to this study or these arguments (one line)."""
+
+    CODE = ErrorCode.INVALID_PARAMETER
 
 
 def _canonical(value: Any) -> Any:

@@ -16,6 +16,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ...results import FixedCodeError
+
 #: Distinctness tests (one per candidate set of updated bits) the order search
 #: of one in-place update may run before it gives up and goes out of place.
 _ORDER_CHECKS = 2048
@@ -23,7 +25,7 @@ _ORDER_CHECKS = 2048
 _MAX_CONSTRAINT_SAMPLES = 8192
 
 
-class _OutOfChecksError(Exception):
+class _OutOfChecksError(FixedCodeError):
     """The order search used up its budget of distinctness tests."""
 
 
