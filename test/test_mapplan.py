@@ -7,6 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from helpers_mapplan import blocked_map_cells, path_collisions, yaw_gap
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 
 from qlattice_planner.classical.lattice_astar import lattice_astar
 from qlattice_planner.lattice import Configuration, PrimitiveSet, make_primitive
@@ -17,11 +19,13 @@ from qlattice_planner.mapplan import (
     plan_on_map,
     trajectory_poses,
 )
+from qlattice_planner.mapplan.astar import plan_astar_on_map
 from qlattice_planner.mapplan.goals import goal_region
 from qlattice_planner.maps import load_map_yaml, load_movingai_map, map_to_occupied
 from qlattice_planner.planning import PlannerConfig
 from qlattice_planner.results import ErrorCode, Limit
 from qlattice_planner.scenario import config_dir, load_primitive_file
+from qlattice_planner.server.job import PlanJob, run_job
 
 DATA = Path(__file__).parent / "data"
 DIFF = config_dir() / "primitives" / "nav2" / "5cm_resolution_0.5m_turning_radius_diff.json"
@@ -176,6 +180,38 @@ def test_bad_requests_raise_named_errors(diff):
     with pytest.raises(MapPlanError) as err:
         plan_on_map(grid, Pose2D(0.5, 0.5), Pose2D(1, 1), refuse)
     assert err.value.code == "INVALID_PARAMETER" and "0.05 m" in str(err.value)
+
+
+@given(x=st.floats(allow_nan=True, allow_infinity=True), y=st.floats(allow_infinity=True),
+       role=st.sampled_from(["start", "goal"]), astar=st.booleans())
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+def test_out_of_range_or_non_finite_poses_are_invalid_pose(lse_grid, diff, x, y, role, astar):
+    """Coordinates beyond +-1e6 m or non-finite answer INVALID_POSE in one line (a goal at
+    (1e308, -1e308) gave an OverflowError); poses within range are never refused so."""
+    assume(not (math.isfinite(x) and math.isfinite(y)) or max(abs(x), abs(y)) > 1e6)
+    options = MapPlanOptions(diff, config=IDEAL)
+    inside = (0.5, 0.5, 0.0)
+    with pytest.raises(MapPlanError) as err:
+        pose = Pose2D(x, y, 0.0)
+        start, goal = (pose, Pose2D(*inside)) if role == "start" else (Pose2D(*inside), pose)
+        (plan_astar_on_map if astar else plan_on_map)(lse_grid, start, goal, options)
+    assert err.value.code is ErrorCode.INVALID_POSE and "\n" not in err.value.message
+    assert isinstance(err.value, ValueError)
+
+
+def test_the_overflowing_goal_is_answered_invalid_pose_by_a_job(lse_grid, diff):
+    job = PlanJob(1, 1, 1, Pose2D(0.5, 0.5, 0.0), Pose2D(1e308, -1e308),
+                  MapPlanOptions(diff, config=IDEAL), None)
+    result = run_job(lse_grid, job)
+    assert result.code is ErrorCode.INVALID_POSE and "1e+308" in result.message
+    near = run_job(lse_grid, replace(job, goal=Pose2D(-1e6, 1e6)))   # in range, off the map
+    assert near.code is ErrorCode.GOAL_OUTSIDE_MAP
+
+
+@pytest.fixture(scope="module")
+def lse_grid():
+    return map_to_occupied(load_map_yaml(DATA / "maps" / "lse_arena" / "lse_arena.yaml"), 0.1,
+                           robot_radius_m=RADIUS)
 
 
 def test_max_segments_and_cancel_stop_the_plan(diff):

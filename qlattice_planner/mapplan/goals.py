@@ -19,6 +19,10 @@ from ..maps.lattice_builder import LatticeGrid
 from ..results import ErrorCode
 from .options import MapPlanError, Pose2D
 
+#: The largest |x| or |y| (m) of a pose the planner takes: beyond it a cell index
+#: overflows or loses its metre (float64 resolution), so such poses are refused.
+MAX_POSE_COORDINATE_M = 1e6
+
 
 @dataclass(frozen=True)
 class GoalRegion:
@@ -51,8 +55,23 @@ class GoalRegion:
         return out
 
 
+def check_pose(pose: Pose2D, what: str) -> None:
+    """MapPlanError ``INVALID_POSE`` for a pose with a non-finite coordinate or one
+    beyond :data:`MAX_POSE_COORDINATE_M`: where poses enter the map planners."""
+    values = (pose.x_m, pose.y_m) + (() if pose.yaw_rad is None else (pose.yaw_rad,))
+    if not all(math.isfinite(v) for v in values):
+        raise MapPlanError(ErrorCode.INVALID_POSE, f"{what} pose ({pose.x_m:.6g}, {pose.y_m:.6g}, "
+                                                   f"yaw {pose.yaw_rad}) is not finite")
+    if max(abs(pose.x_m), abs(pose.y_m)) > MAX_POSE_COORDINATE_M:
+        raise MapPlanError(ErrorCode.INVALID_POSE,
+                           f"{what} pose rejected: position ({pose.x_m:.6g}, {pose.y_m:.6g}) m "
+                           f"lies beyond the planner's range of +-{MAX_POSE_COORDINATE_M:g} m")
+
+
 def cell_of(grid: LatticeGrid, pose: Pose2D, what: str) -> tuple[int, int]:
-    """Lattice cell of a pose; MapPlanError ``<WHAT>_OUTSIDE_MAP`` when none."""
+    """Lattice cell of a pose; MapPlanError ``<WHAT>_OUTSIDE_MAP`` when none, or
+    ``INVALID_POSE`` (:func:`check_pose`)."""
+    check_pose(pose, what)
     cell = grid.world_to_cell(pose.x_m, pose.y_m)
     if cell is None:
         ox, oy = grid.origin_xy_m

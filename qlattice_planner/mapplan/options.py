@@ -10,7 +10,7 @@ from typing import ClassVar
 from ..lattice import PrimitiveSet
 from ..params import check, default
 from ..planning import PlannerConfig
-from ..results import PlanningError
+from ..results import ErrorCode, PlanningError
 
 
 @dataclass(frozen=True)
@@ -24,7 +24,7 @@ class Pose2D:
     def __post_init__(self) -> None:
         values = (self.x_m, self.y_m) + (() if self.yaw_rad is None else (self.yaw_rad,))
         if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in values):
-            raise ValueError(f"pose must hold finite numbers, got {self}")
+            raise MapPlanError(ErrorCode.INVALID_POSE, f"pose must hold finite numbers, got {self}")
 
 
 class PlannerKind(str, Enum):
