@@ -17,9 +17,11 @@ from qlattice_planner.lattice import (
     polyline_cells,
 )
 from qlattice_planner.mapplan import MapPlanOptions, Pose2D, plan_on_map
+from qlattice_planner.mapplan.astar import plan_astar_on_map
 from qlattice_planner.mapplan.goals import goal_region
 from qlattice_planner.maps import map_to_occupied
 from qlattice_planner.maps.model import MapData
+from qlattice_planner.maps.moving import Footprint, MetricObstacle
 from qlattice_planner.planning import PlannerConfig
 from qlattice_planner.results import ErrorCode
 
@@ -120,3 +122,50 @@ def test_costmap_values_below_the_threshold_become_cell_costs():
     assert grid.occupied[1, 2] and grid.cell_cost[1, 0] == 0.0
     trinary = map_to_occupied(MapData(np.where(occ > 50, 100, 0).astype(np.int8), 0.5), 1.0)
     assert trinary.cell_cost is None
+
+
+def _repeats(path) -> list[int]:
+    """Indices i where pose i + 1 equals pose i (position and yaw)."""
+    return [i for i, (a, b) in enumerate(zip(path, path[1:]))
+            if math.hypot(a[0] - b[0], a[1] - b[1]) < 1e-9
+            and abs(math.remainder(a[2] - b[2], 2 * math.pi)) < 1e-9]
+
+
+def _check_path_shape(result, step_s: float) -> None:
+    """No consecutive duplicate poses but for waits (the later one stamped at a step's end),
+    one time per pose, strictly increasing but in a plan of no step."""
+    times = result.path_times_s
+    assert len(times) == len(result.path) and times[0] == 0.0
+    repeats = _repeats(result.path)
+    if not result.moving_obstacles:
+        assert repeats == [], repeats
+    for i in repeats:
+        k = times[i + 1] / step_s
+        assert abs(k - round(k)) < 1e-9, (i, times[i], times[i + 1])
+    if result.path_steps:
+        assert all(b > a for a, b in zip(times, times[1:])), times
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(problems(), st.floats(0.05, 0.95), st.floats(0.05, 0.95), st.booleans(), st.booleans(),
+       st.booleans())
+def test_paths_repeat_a_pose_only_for_a_wait_with_increasing_stamps(problem, fx, fy, smooth,
+                                                                    astar, moving):
+    """Static plans have no consecutive duplicate poses; timed plans (moving obstacles)
+    repeat one only for a wait; stamps increase strictly (issue 23.10). The start pose lies
+    anywhere in its cell, not only at its centre."""
+    occ, start, goal, seed = problem
+    prims = four_heading_diff()
+    grid = map_to_occupied(MapData(np.where(occ, 100, 0).astype(np.int8), 1.0), 1.0)
+    s = Pose2D(start[0] + fx, start[1] + fy, start[2])
+    g = Pose2D(goal[0] + 0.5, goal[1] + 0.5, goal[2])
+    far = MetricObstacle("far", Footprint.disc(0.3), np.array([[0.5, 0.5, 0.0]]),
+                         velocity_mps=(0.0, 0.0))
+    blocked = bool(occ[0, 0]) or (start[0], start[1]) == (0, 0) or (goal[0], goal[1]) == (0, 0)
+    obstacles = (far,) if moving and not blocked else ()
+    options = MapPlanOptions(prims, depth=3, goal_tolerance_m=0.0, max_segments=300,
+                             smooth=smooth, moving_obstacles=obstacles, step_duration_s=0.5,
+                             config=PlannerConfig(backend="ideal", policy="bbht", shots=4,
+                                                  seed=seed))
+    result = (plan_astar_on_map if astar else plan_on_map)(grid, s, g, options)
+    _check_path_shape(result, 0.5)

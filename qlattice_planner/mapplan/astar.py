@@ -29,7 +29,7 @@ from ..maps.lattice_builder import LatticeGrid
 from ..maps.moving import rasterise
 from ..results import ErrorCode, Limit
 from .costtogo import request_cost_to_go
-from .geometry import path_length_m, spread_times, timed_path_poses
+from .geometry import path_length_m, timed_path_poses
 from .goals import cell_of, goal_region, start_class
 from .motions import successor_table
 from .options import MapPlanError, MapPlanOptions, PlannerKind, Pose2D, ResolutionPolicy
@@ -121,8 +121,8 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
     smoothing = None
     moving = len(options.moving_obstacles)
     if options.smooth and steps and not moving:
+        # the smoother moves the poses one for one: each keeps its planned time
         poses, smoothing = smooth_path(poses, grid, prims.has_headings)
-        times = spread_times(poses, len(steps) * options.step_duration_s)
     ex, ey = grid.cell_center(end.x, end.y)
     total = time.perf_counter() - t0
     return MapPlanResult(

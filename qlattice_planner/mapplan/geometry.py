@@ -18,6 +18,8 @@ from collections.abc import Sequence
 from ..lattice import Configuration, MotionPrimitive, PrimitiveSet, Trajectory
 
 PathPose = tuple[float, float, float]
+#: In the timing of a step's poses a quarter turn weighs as much as one cell of travel.
+QUARTER_TURN_RAD = math.pi / 2
 
 
 def _start_yaw(primitives: PrimitiveSet, conf: Configuration,
@@ -104,10 +106,14 @@ def timed_path_poses(steps: Sequence[tuple[Configuration, MotionPrimitive]], sta
     """:func:`path_poses` with the planned time of every pose (seconds from the plan start).
 
     ``steps`` holds every step, waits (null primitives) included: step k lasts from
-    k x ``step_duration_s`` to (k + 1) x ``step_duration_s``; the start pose and the start
-    configuration are at 0, a primitive's poses are spread over its step by the distance
-    along them (by their index when it turns in place), and a wait repeats the pose it
-    waits at with the step's end time. Poses at the same place and time are merged.
+    k x ``step_duration_s`` to (k + 1) x ``step_duration_s``; the path's first pose is at
+    0, a primitive's poses are spread over its step by the way along them (the distance,
+    plus one cell per quarter turn: :data:`QUARTER_TURN_RAD`), and a wait repeats the pose it waits at with the
+    step's end time. A start pose off its cell's centre is at 0 and the centre belongs to
+    the first step (the way to it is travelled then; the cell is the same). So a pose
+    repeats only for a wait and the times increase strictly, but for a plan of no step
+    (the start pose, then its cell's centre, both at 0). Poses at the same place and
+    time are merged.
     """
     ox, oy = origin_xy_m
     moving = [s for s in steps if not s[1].is_null]
@@ -115,23 +121,29 @@ def timed_path_poses(steps: Sequence[tuple[Configuration, MotionPrimitive]], sta
     yaw0 = _start_yaw(primitives, start, first)
     out: list[PathPose] = []
     times: list[float] = []
+    centre = (ox + (start.x + 0.5) * resolution_m, oy + (start.y + 0.5) * resolution_m, yaw0)
     if start_pose is not None:
         out.append((float(start_pose[0]), float(start_pose[1]),
                     yaw0 if start_pose[2] is None else float(start_pose[2])))
         times.append(0.0)
-    out.append((ox + (start.x + 0.5) * resolution_m, oy + (start.y + 0.5) * resolution_m, yaw0))
-    times.append(0.0)
+    lead = [centre] if out and steps and not _same(out[0], centre) else []
+    if not lead:
+        out.append(centre)
+        times.append(0.0)
     for k, (conf, prim) in enumerate(steps):
         t0, t1 = k * step_duration_s, (k + 1) * step_duration_s
         if prim.is_null:
-            out.append(out[-1])
-            times.append(t1)
-            continue
-        part = path_poses([(conf, prim)], conf, primitives, resolution_m, origin_xy_m)[1:]
+            part = lead or [out[-1]]
+        else:
+            part = lead + path_poses([(conf, prim)], conf, primitives, resolution_m,
+                                     origin_xy_m)[1:]
+        lead = []
         prev = out[-1]
         lengths = []
-        for pose in part:
-            lengths.append(math.hypot(pose[0] - prev[0], pose[1] - prev[1]))
+        for pose in part:   # how far each pose is from the one before: travel and turning
+            turn = abs(math.remainder(pose[2] - prev[2], 2 * math.pi))
+            lengths.append(math.hypot(pose[0] - prev[0], pose[1] - prev[1])
+                           + turn * resolution_m / QUARTER_TURN_RAD)
             prev = pose
         total = sum(lengths)
         done = 0.0
@@ -147,14 +159,3 @@ def timed_path_poses(steps: Sequence[tuple[Configuration, MotionPrimitive]], sta
         merged_poses.append(pose)
         merged_times.append(t)
     return merged_poses, merged_times
-
-
-def spread_times(poses: Sequence[PathPose], duration_s: float) -> list[float]:
-    """Times of poses spread over ``duration_s`` by the distance along them (a smoothed path,
-    whose poses are no longer the primitives' own)."""
-    total = path_length_m(poses)
-    out, done = [0.0], 0.0
-    for a, b in zip(poses, poses[1:]):
-        done += math.hypot(b[0] - a[0], b[1] - a[1])
-        out.append(duration_s * done / total if total > 0 else duration_s)
-    return out

@@ -43,7 +43,7 @@ from ..maps.lattice_builder import LatticeGrid
 from ..planning import IterationPolicy
 from ..results import ErrorCode, Limit
 from .costtogo import grid_lattice_cost_to_go, request_cost_to_go
-from .geometry import path_length_m, path_poses, spread_times, timed_path_poses
+from .geometry import path_length_m, path_poses, timed_path_poses
 from .goals import GoalRegion, cell_of, goal_region, start_class
 from .motions import successor_table
 from .options import MapPlanError, MapPlanOptions, Pose2D, ProgressInfo, ResolutionPolicy
@@ -523,8 +523,8 @@ class _MapPlanner:
                                         (start.x_m, start.y_m, start.yaw_rad))
         smoothing = None
         if self.options.smooth and self.steps and not moving:
+            # the smoother moves the poses one for one: each keeps its planned time
             poses, smoothing = smooth_path(poses, grid, prims.has_headings)
-            times = spread_times(poses, self.steps_done * self.options.step_duration_s)
         elif self.options.smooth and moving:
             self.warnings.append("path not smoothed: with moving obstacles it keeps the "
                                  "checked cells and times of its steps")
