@@ -3,14 +3,15 @@
     python test/helpers_predicted_publisher.py TOPIC SPEC_JSON
 
 ``SPEC_JSON``: ``{"t0_ns": ..., "rate_hz": 10, "horizon_s": 8, "time_step_s": 0.5,
-"frame_id": "map", "cars": [{"x": .., "y": .., "vx": .., "vy": .., "length": .., "width": ..}]}``:
+"frame_id": "map", "stamp_ahead_s": 0, "cars": [{"x": .., "y": .., "vx": .., "vy": .., "length": ..,
+"width": ..}]}``:
 each car's centre is at (x, y) at the absolute time t0_ns (ROS time, ns) and moves at (vx, vy)
 m/s, so at time T it is at (x + vx (T - t0), y + vy (T - t0)), heading along its velocity. Every
-message is stamped with the publishing time and carries one predicted path per car (confidence
-1) of poses every time_step_s from that stamp over horizon_s, plus a second, less confident
-path standing still (the node must take the most confident one), with a BOUNDING_BOX shape.
-Prints ``ready`` after the first message and stops on SIGINT/SIGTERM. Not a perception stack:
-the node test's peer in another process.
+message is stamped with the publishing time (plus ``stamp_ahead_s``) and carries one predicted
+path per car (confidence 1) of poses every time_step_s from that stamp over horizon_s, plus a
+second, less confident path standing still (the node must take the most confident one), with
+a BOUNDING_BOX shape. Prints ``ready`` after the first message and stops on SIGINT/SIGTERM.
+Not a perception stack: the node test's peer in another process.
 """
 
 from __future__ import annotations
@@ -35,7 +36,8 @@ def _pose(x: float, y: float, yaw: float) -> Pose:
 def message(spec: dict, now_ns: int) -> PredictedObjects:
     msg = PredictedObjects()
     msg.header.frame_id = spec.get("frame_id", "map")
-    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(now_ns, 1_000_000_000)
+    stamp_ns = now_ns + int(float(spec.get("stamp_ahead_s", 0.0)) * 1e9)  # a clock fault
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
     dt = float(spec["time_step_s"])
     n = int(round(float(spec["horizon_s"]) / dt)) + 1
     for i, car in enumerate(spec["cars"]):

@@ -13,11 +13,15 @@ from hypothesis import strategies as st
 
 from qlattice_planner.maps import LatticeGrid
 from qlattice_planner.maps.moving import (
+    MAX_SAMPLES_PER_STEP,
+    Footprint,
+    MetricObstacle,
     MovingObstacleError,
     horizon_s,
     inflation_m,
     parse_moving_obstacles,
     rasterise,
+    unrasterisable,
 )
 
 RES = 0.5
@@ -170,3 +174,38 @@ def test_reference_clearance_of_a_timed_path():
     entry = {"radius": 0.5, "position": [0.0, 0.0], "velocity": [1.0, 0.0]}
     best, when = clearance([entry], [(0.0, 3.0, 0.0), (2.0, 3.0, 0.0)], samples_per_s=100)
     assert best == pytest.approx(0.5) and when == pytest.approx(2.0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(0.0, 40.0 * MAX_SAMPLES_PER_STEP * RES / 4), st.floats(0.0, 20.0),
+       st.floats(0.05, 2.0), st.sampled_from(["box", "disc"]))
+def test_unrasterisable_says_exactly_when_rasterise_refuses(speed, turn, dt, shape):
+    """The screen a receiver of predictions drops obstacles by agrees with the rasteriser:
+    an obstacle it passes is rasterised, one it refuses makes rasterise raise (so dropping
+    it is what keeps a request alive); the reason names the speed."""
+    footprint = Footprint.box(1.0, 0.5) if shape == "box" else Footprint.disc(0.4)
+    poses = np.array([[0.0, 0.0, 0.0], [speed * dt, 0.0, turn * dt]])
+    obstacle = MetricObstacle("fast", footprint, poses, 0.0, dt, None)
+    reason = unrasterisable(obstacle, GRID.lattice_resolution_m, dt)
+    try:
+        rasterise(GRID, [obstacle], 0.1, dt, 1)
+        refused = ""
+    except MovingObstacleError as exc:
+        refused = str(exc)
+    assert bool(reason) == bool(refused), (reason, refused)
+    assert not reason or "samples per" in reason
+
+
+@pytest.mark.parametrize("obstacle, needle", [
+    (MetricObstacle("big", Footprint.box(1e30, 1e30), np.zeros((1, 3))), "footprint reaching"),
+    (MetricObstacle("far", Footprint.disc(0.5), np.array([[2e6, 0.0, 0.0]])), "beyond 1e+06 m"),
+    (MetricObstacle("nan", Footprint.disc(0.5), np.array([[np.nan, 0.0, 0.0]])), "not finite"),
+])
+def test_unrasterisable_poses_and_footprints(obstacle, needle):
+    assert needle in unrasterisable(obstacle, None, None)
+    assert needle in unrasterisable(obstacle, RES, 1.0)
+
+
+def test_a_fine_obstacle_passes_the_screen():
+    ok = MetricObstacle("car", Footprint.box(4.5, 1.8), np.array([[0, 0, 0], [15.0, 0, 0]]), 0.0, 1.0)
+    assert unrasterisable(ok, 0.05, 1.0) == "" and unrasterisable(ok, None, None) == ""

@@ -107,6 +107,8 @@ def test_coarser_lattice_on_non_square_map():
     (lambda m: setattr(m.info, "resolution", float("inf")), "resolution"),
     (lambda m: setattr(m.info, "width", 0) or setattr(m, "data", []), "empty"),
     (lambda m: setattr(m.info.origin.position, "x", float("nan")), "origin"),
+    (lambda m: setattr(m.info.origin.position, "y", -1e308), "beyond the planner's range"),
+    (lambda m: setattr(m.info.origin.position, "x", 1e6 - 1.0), "beyond the planner's range"),
     (lambda m: setattr(m.info.origin, "orientation", quaternion_from_yaw(0.5)), "rotated"),
 ])
 def test_invalid_maps_are_rejected(mutate, needle):
@@ -185,6 +187,19 @@ def test_pose_validation_codes_and_messages():
         with pytest.raises(RequestError) as err:
             pose_to_planar(pose(0.0, 0.0, (0, 0, float("nan"), 1)), "map", what)
         assert "non-finite" in err.value.message and err.value.code == "INVALID_POSE"
+
+
+@pytest.mark.parametrize("x, y", [(1e308, -1e308), (1e6 + 1.0, 0.0), (0.0, -2e6), (-1e300, 5.0)])
+@pytest.mark.parametrize("what", ["start", "goal"])
+def test_out_of_range_positions_are_refused_as_invalid_pose(x, y, what):
+    """Finite but absurd coordinates (1e308 overflowed the cell arithmetic into an internal
+    error) are refused at the conversion, naming the bound; the bound itself is accepted."""
+    with pytest.raises(RequestError) as err:
+        pose_to_planar(pose(x, y), "map", what)
+    assert err.value.code == "INVALID_POSE"
+    assert err.value.message.startswith(f"{what} pose rejected") and "1e+06 m" in err.value.message
+    edge = pose_to_planar(pose(-1e6, 1e6), "map", what)
+    assert (edge.x, edge.y) == (-1e6, 1e6)
 
 
 # ------------------------------------------------------------------ planned poses -> Path

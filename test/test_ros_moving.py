@@ -8,7 +8,9 @@ and checks the answer with the independent reference of ``helpers_metric``: the 
 centre, moving along the Path between its stamps, stays more than ``robot_radius`` away from
 the car's box at every moment (the car's motion taken from the publisher's definition, not
 from the node); the stamps increase; the status says how many moving obstacles were used and
-how far ahead they reach. Stale predictions are dropped and said so.
+how far ahead they reach. Stale predictions are dropped and said so; so are objects that
+cannot be planned with (too fast, too big) and messages stamped in the future, while the plan
+goes on; a goal at (1e308, -1e308) is refused as INVALID_POSE.
 """
 
 from __future__ import annotations
@@ -124,3 +126,54 @@ def test_stale_predictions_are_dropped_and_said_so(moving_node, tmp_path):
     moving = status["moving_obstacles"]
     assert moving["used"] == 0 and moving["dropped"] == 1 and moving["age_s"] > 1.0, moving
     assert any("predicted_objects_max_age" in w for w in status["warnings"]), status["warnings"]
+
+
+def _with_publisher(c, spec: dict, log: Path, within_s: float = 60.0) -> tuple[dict, object]:
+    """The answer to a goal once the node has the publisher's predictions (goals are repeated
+    until a status counts its cars: discovery takes its time on a busy machine)."""
+    pub = _publisher(c.namespace + "/objects", spec, log)
+    try:
+        deadline = time.monotonic() + within_s
+        while "ready" not in log.read_text() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert pub.poll() is None, log.read_text()
+        while True:
+            status, path = c.request(*xy(GOAL), timeout_s=120.0)
+            if status["moving_obstacles"]["received"] == len(spec["cars"]) \
+                    or time.monotonic() > deadline:
+                return status, path
+            c.spin_for(0.5)
+    finally:
+        _stop(pub)
+
+
+def test_unplannable_predictions_are_dropped_with_a_warning_and_the_plan_goes_on(moving_node,
+                                                                                tmp_path):
+    """A car at 1e5 m/s (800000 samples per step; one at 1e10 m/s once failed the whole
+    request) and a 1e30 m box are dropped by name, the plan succeeds; a message stamped 10 s ahead is dropped
+    whole (once planned with: horizon 1e6 s)."""
+    c = moving_node.client
+    far_car = dict(CAR, y=50.0)  # nowhere near the route: the plan itself is the static one
+    fast = dict(far_car, vx=1e5)
+    huge = dict(far_car, length=1e30, width=1e30)
+    spec = {"t0_ns": c.now_ns(), "rate_hz": 10, "horizon_s": 4.0, "time_step_s": 0.5,
+            "cars": [far_car, fast, huge]}
+    status, path = _with_publisher(c, spec, tmp_path / "publisher.log")
+    assert status["error_code"] == "NONE" and path is not None, status
+    moving = status["moving_obstacles"]
+    assert moving["received"] == 3 and moving["used"] == 1 and moving["dropped"] == 2, moving
+    warnings = "\n".join(status["warnings"])
+    assert "(02020202" in warnings and "samples per" in warnings, warnings
+    assert "(03030303" in warnings and "footprint reaching" in warnings, warnings
+    ahead = dict(spec, stamp_ahead_s=10.0, cars=[far_car])
+    status, path = _with_publisher(c, ahead, tmp_path / "publisher_ahead.log")
+    assert status["error_code"] == "NONE" and path is not None, status
+    assert status["moving_obstacles"]["used"] == 0 and status["moving_obstacles"]["dropped"] == 1
+    assert any("after the request time" in w for w in status["warnings"]), status["warnings"]
+
+
+def test_an_absurd_goal_is_an_invalid_pose_not_an_internal_error(moving_node):
+    c = moving_node.client
+    status, path = c.request(1e308, -1e308, timeout_s=120.0)
+    assert status["error_code"] == "INVALID_POSE" and path is None, status
+    assert "beyond the planner's range" in status["error_msg"], status

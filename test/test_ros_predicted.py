@@ -85,3 +85,49 @@ def test_snapshot_times_from_the_request_and_staleness():
     assert foreign.obstacles == () and "frame 'map' is not the map frame 'odom'" in foreign.notes[-1]
     store.clear()
     assert store.snapshot(int(100.1 * S), 0.5, "map").summary()["received"] == 0
+
+
+def _fast(conf=1.0, dx=1e4):
+    """A box whose most confident path jumps ``dx`` metres in 0.5 s."""
+    return _object(msgs.Shape.BOUNDING_BOX, paths=[(conf, [(0, 0), (dx, 0)])])
+
+
+def test_unplannable_objects_are_dropped_by_name_and_the_others_kept():
+    """Too fast for the lattice, too big, too far, NaN confidence: each dropped with a note
+    naming it and why, the good object planned with, nothing raised."""
+    good = _object(msgs.Shape.BOUNDING_BOX, paths=[(1.0, [(0, 0), (1, 0)])])
+    huge = _object(msgs.Shape.BOUNDING_BOX, dims=(1e30, 1e30))
+    far = _object(msgs.Shape.CYLINDER, dims=(1.0, 1.0), paths=[(1.0, [(3e6, 0)])])
+    nan = _object(msgs.Shape.BOUNDING_BOX, paths=[(float("nan"), [(0, 0)]), (0.5, [(1, 1)])])
+    objects = [good, _fast(), huge, far, nan]
+    for i, obj in enumerate(objects):
+        obj.object_id.uuid = [i + 1] * 16
+    store = PredictionStore()
+    store.on_message(_message(objects, stamp_s=100.0))
+    got = store.snapshot(int(100.1 * S), 1.0, "map", lattice_resolution_m=0.05, step_duration_s=1.0)
+    assert [o.name for o in got.obstacles] == ["object 0 (01010101)"]
+    assert got.received == 5 and got.dropped == 4 and len(got.notes) == 4
+    notes = "\n".join(got.notes)
+    for i, needle in [(1, "samples per 1 s step of the 0.05 m lattice"), (2, "footprint reaching"),
+                      (3, "beyond 1e+06 m"), (4, "non-finite confidence")]:
+        assert any(f"object {i} (0{i + 1}0{i + 1}" in n and needle in n for n in got.notes), notes
+    # without the lattice known yet only the speed is not screened
+    early = store.snapshot(int(100.1 * S), 1.0, "map")
+    assert len(early.obstacles) == 2 and early.dropped == 3
+
+
+def test_a_message_from_the_future_or_without_a_frame_is_dropped():
+    obj = _object(msgs.Shape.BOUNDING_BOX, paths=[(1.0, [(0, 0), (1, 0), (2, 0)])])
+    store = PredictionStore()
+    for ahead_s in (10.0, 1e6):
+        store.on_message(_message([obj], stamp_s=100.0 + ahead_s))
+        got = store.snapshot(100 * S, 1.0, "map", 0.05, 1.0)
+        assert got.obstacles == () and got.dropped == 1 and got.horizon_s == 0.0
+        assert f"stamped {ahead_s:.3g} s after the request time" in got.notes[-1]
+        assert "1 objects dropped" in got.notes[-1]
+    store.on_message(_message([obj], stamp_s=100.5))  # within MAX_STAMP_AHEAD_S: clock skew
+    skewed = store.snapshot(100 * S, 1.0, "map", 0.05, 1.0)
+    assert len(skewed.obstacles) == 1 and skewed.obstacles[0].start_time_s == pytest.approx(0.5)
+    store.on_message(_message([obj], stamp_s=100.0, frame=""))
+    empty = store.snapshot(100 * S, 1.0, "map", 0.05, 1.0)
+    assert empty.obstacles == () and "empty frame_id" in empty.notes[-1]

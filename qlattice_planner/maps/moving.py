@@ -39,6 +39,14 @@ from .lattice_builder import LatticeGrid
 
 #: Largest number of footprint samples one obstacle may take within one step.
 MAX_SAMPLES_PER_STEP = 4096
+#: Sample spacing (see :func:`sample_spacing_m`) in lattice cells.
+SAMPLE_SPACING_CELLS = 0.25
+#: Largest reach (m, farthest footprint point from its origin) of an obstacle that is
+#: rasterised: road vehicles reach under 15 m (a 25 m articulated truck), so an object beyond
+#: this is a perception fault; marking it would cover the grid at every sample.
+MAX_FOOTPRINT_REACH_M = 50.0
+#: Largest |x|, |y| (m) of an obstacle pose that is rasterised (the node's pose bound too).
+MAX_COORDINATE_M = 1e6
 #: Most (steps x cells) entries one rasterisation may produce (2^28 booleans, 256 MiB).
 MAX_RASTER_ENTRIES = 1 << 28
 #: The keys of an entry: the velocity form, the predicted-path form, the footprint.
@@ -313,15 +321,55 @@ def inflation_m(grid: LatticeGrid, robot_radius_m: float) -> float:
 
 
 def sample_spacing_m(grid: LatticeGrid) -> float:
-    return grid.lattice_resolution_m / 4.0
+    """Largest distance a footprint point moves between two samples (a quarter cell)."""
+    return grid.lattice_resolution_m * SAMPLE_SPACING_CELLS
+
+
+def _sweep_rate_mps(obstacle: MetricObstacle) -> float:
+    """Fastest motion of any point of the footprint: translation plus the farthest vertex's arc."""
+    return obstacle.max_speed_mps() + obstacle.footprint.reach_m * obstacle.max_turn_rate()
+
+
+def samples_per_step(obstacle: MetricObstacle, duration_s: float, spacing_m: float) -> int:
+    """Footprint samples :func:`step_sample_times` takes over ``duration_s`` (at least 1;
+    very large, not an overflow, for an absurd speed)."""
+    n = _sweep_rate_mps(obstacle) * duration_s / spacing_m - 1e-12
+    return max(1, math.ceil(n)) if math.isfinite(n) else MAX_SAMPLES_PER_STEP + 1
+
+
+def unrasterisable(obstacle: MetricObstacle, lattice_resolution_m: float | None,
+                   step_duration_s: float | None) -> str:
+    """Why :func:`rasterise` cannot take ``obstacle`` on a lattice of this resolution and
+    step ("" when it can): a pose beyond :data:`MAX_COORDINATE_M` or not finite, a footprint
+    reaching beyond :data:`MAX_FOOTPRINT_REACH_M`, or a motion needing more than
+    :data:`MAX_SAMPLES_PER_STEP` samples per step (not checked when the resolution or the
+    step is None: not known yet). A receiver of untrusted predictions drops such an
+    obstacle with this reason instead of failing the whole request."""
+    if not np.isfinite(obstacle.poses).all():
+        return "a pose is not finite"
+    far = float(np.abs(obstacle.poses[:, :2]).max(initial=0.0))
+    if far > MAX_COORDINATE_M:
+        return f"a pose {far:.3g} m from the origin, beyond {MAX_COORDINATE_M:g} m"
+    reach = obstacle.footprint.reach_m
+    if not reach <= MAX_FOOTPRINT_REACH_M:
+        return f"footprint reaching {reach:.3g} m, more than {MAX_FOOTPRINT_REACH_M:g} m"
+    if lattice_resolution_m is None or step_duration_s is None:
+        return ""
+    spacing = lattice_resolution_m * SAMPLE_SPACING_CELLS
+    n = samples_per_step(obstacle, step_duration_s, spacing)
+    if n > MAX_SAMPLES_PER_STEP:
+        return (f"moves {_sweep_rate_mps(obstacle):.3g} m/s: {n:.3g} samples per "
+                f"{step_duration_s:g} s step of the {lattice_resolution_m:g} m lattice, more "
+                f"than {MAX_SAMPLES_PER_STEP}")
+    return ""
 
 
 def step_sample_times(obstacle: MetricObstacle, t0_s: float, t1_s: float,
                       spacing_m: float) -> np.ndarray:
     """Times in [t0, t1] (both included) spaced so that no footprint point moves more than
     ``spacing_m`` between two of them."""
-    rate = obstacle.max_speed_mps() + obstacle.footprint.reach_m * obstacle.max_turn_rate()
-    n = max(1, math.ceil(rate * (t1_s - t0_s) / spacing_m - 1e-12))
+    rate = _sweep_rate_mps(obstacle)
+    n = samples_per_step(obstacle, t1_s - t0_s, spacing_m)
     if n > MAX_SAMPLES_PER_STEP:
         raise MovingObstacleError(f"moving obstacle {obstacle.name!r} moves {rate:.3g} m/s: "
                                   f"{n} samples per step of the lattice, more than "

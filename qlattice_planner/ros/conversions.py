@@ -27,6 +27,7 @@ from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ..maps.model import MapData
+from ..maps.moving import MAX_COORDINATE_M
 from ..results import ErrorCode
 
 #: A quaternion whose norm is at most this is "zero" and cannot be normalised.
@@ -79,7 +80,8 @@ def occupancy_grid_to_map(msg: OccupancyGrid) -> MapData:
 
     Checked: width and height >= 1, ``len(data) == width * height``, values in
     -1..100 (101..127 and -2..-128 are no occupancy, so rejected rather than read as
-    occupied), finite resolution > 0, finite origin, unrotated origin (no tf2 here).
+    occupied), finite resolution > 0, finite origin, the map within +-1e6 m, unrotated
+    origin (no tf2 here).
     """
     info = msg.info
     w, h = int(info.width), int(info.height)
@@ -94,6 +96,10 @@ def occupancy_grid_to_map(msg: OccupancyGrid) -> MapData:
     ox, oy = float(info.origin.position.x), float(info.origin.position.y)
     if not (math.isfinite(ox) and math.isfinite(oy)):
         raise RequestError(ErrorCode.INVALID_MAP, f"map origin must be finite, got ({ox}, {oy})")
+    if max(abs(ox), abs(oy), abs(ox + w * res), abs(oy + h * res)) > MAX_COORDINATE_M:
+        raise RequestError(ErrorCode.INVALID_MAP, f"map origin ({ox:.6g}, {oy:.6g}) m with "
+                           f"{w}x{h} cells of {res:g} m reaches beyond the planner's range of "
+                           f"+-{MAX_COORDINATE_M:g} m")
     q = info.origin.orientation
     comps = (q.x, q.y, q.z, q.w)
     if not all(math.isfinite(c) for c in comps):
@@ -186,13 +192,19 @@ def pose_to_planar(pose: Pose, frame_id: str, what: str = "goal") -> PlanarPose:
     """Validate a pose: finite position, normalisable quaternion.
 
     ``what`` is ``start`` or ``goal``; a non-finite position raises RequestError
-    ``START_OUTSIDE_MAP`` / ``GOAL_OUTSIDE_MAP`` (it lies in no cell of the map), a
-    zero or non-finite quaternion ``INVALID_POSE``, with the reason.
+    ``START_OUTSIDE_MAP`` / ``GOAL_OUTSIDE_MAP`` (it lies in no cell of the map), an x or
+    y beyond :data:`~qlattice_planner.maps.moving.MAX_COORDINATE_M` (1e6 m, where cell
+    arithmetic stops being exact and no map reaches) or a zero or non-finite quaternion
+    ``INVALID_POSE``, with the reason.
     """
     code = ErrorCode.START_OUTSIDE_MAP if what == "start" else ErrorCode.GOAL_OUTSIDE_MAP
     p = pose.position
     if not all(math.isfinite(v) for v in (p.x, p.y, p.z)):
         raise RequestError(code, f"{what} pose rejected: position ({p.x}, {p.y}, {p.z}) is not finite")
+    if max(abs(p.x), abs(p.y)) > MAX_COORDINATE_M:
+        raise RequestError(ErrorCode.INVALID_POSE, f"{what} pose rejected: position ({p.x:.6g}, "
+                           f"{p.y:.6g}) m lies beyond the planner's range of +-{MAX_COORDINATE_M:g}"
+                           " m from the map frame's origin")
     q = pose.orientation
     try:
         unit, note = normalize_quaternion(q.x, q.y, q.z, q.w)

@@ -65,7 +65,7 @@ from .lifecycle import guard_change_state
 from .markers import MapMarkers
 from .parameters import PARAMETERS, Settings
 from .planners import Layout, ParameterState
-from .predicted import PredictionStore
+from .predicted import PredictionStore, lattice_resolution_bound
 from .startup import descriptor, goal_subscriptions, one_line, spin, unreadable_params_file, usage
 
 #: GIL switch interval of the node process (Python's default is 5 ms).
@@ -434,8 +434,10 @@ class PlannerNode(LifecycleNode):
         ticket.start = Pose2D(start_pose.x, start_pose.y, start_pose.yaw)
         poses = [Pose2D(g.x, g.y, g.yaw) for g in planar]
         ticket.goal, ticket.via = poses[-1], tuple(poses[:-1])
-        ticket.moving = self._predictions.snapshot(req.received_ns, s.values[
-            "predicted_objects_max_age"], s.map_frame)
+        ticket.moving = self._predictions.snapshot(
+            req.received_ns, s.values["predicted_objects_max_age"], s.map_frame,
+            lattice_resolution_bound(self._maps.current() if self._maps else None,
+                                     s.lattice_resolution), s.values["step_duration"])
         req.warnings.extend(ticket.moving.notes)
         dispatcher = self._dispatcher
         if dispatcher is None:  # a goal still in flight while planning stops (shutdown)

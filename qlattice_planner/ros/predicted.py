@@ -12,9 +12,16 @@ install). Each object becomes a :class:`~qlattice_planner.maps.moving.MetricObst
 
 At a request the latest message is taken as it was received: its times become seconds
 from the request time (the plan start, step boundary 0). A message older than
-``predicted_objects_max_age`` at the request, or in a frame other than the map frame
-(this node has no tf2), is not planned with: its objects are dropped and the status says
-how many and why. Importing this module does not import rclpy.
+``predicted_objects_max_age`` at the request, stamped more than
+:data:`MAX_STAMP_AHEAD_S` after it (a clock fault: its predictions would reach absurdly far),
+with an empty frame or in a frame other than the map frame (this node has no tf2), is not
+planned with: its objects are dropped and the status says how many and why. So is, one by
+one, an object that cannot be planned with: a shape without a footprint, a predicted path
+with a time step of 0, a non-finite pose or confidence, or what
+:func:`~qlattice_planner.maps.moving.unrasterisable` refuses on the request's lattice (a pose
+beyond 1e6 m, a footprint reaching beyond 50 m, a motion too fast to sample within a step);
+the plan goes on with the others and a warning names each dropped object and why.
+Importing this module does not import rclpy.
 """
 
 from __future__ import annotations
@@ -25,13 +32,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..maps.moving import Footprint, MetricObstacle, horizon_s
+from ..maps.moving import Footprint, MetricObstacle, horizon_s, unrasterisable
 from ..server.job import MovingInputs
+from ..server.mapstore import MapState
 
 try:  # Autoware's interfaces: the real package, or the bundled build (tools/build_interfaces.py)
     from autoware_perception_msgs.msg import PredictedObjects, Shape
 except ImportError:  # pragma: no cover - the bundled build is part of setup
     PredictedObjects = Shape = None
+
+#: Seconds a message's stamp may lie after the request time (clock skew between the
+#: perception and planning computers); a later stamp is a clock fault and is dropped.
+MAX_STAMP_AHEAD_S = 1.0
 
 
 def _yaw(q) -> float:
@@ -81,6 +93,10 @@ def convert(msg) -> Received:
             skipped.append(f"{name}: {footprint}")
             continue
         paths = list(obj.kinematics.predicted_paths)
+        if not all(math.isfinite(p.confidence) for p in paths):
+            skipped.append(f"{name}: a predicted path has a non-finite confidence "
+                           f"{[p.confidence for p in paths]}")
+            continue
         best = max(paths, key=lambda p: p.confidence, default=None) if paths else None
         if best is not None and len(best.path) > 0:
             poses = np.array([[p.position.x, p.position.y, _yaw(p.orientation)] for p in best.path])
@@ -100,6 +116,33 @@ def convert(msg) -> Received:
     return Received(stamp, msg.header.frame_id, tuple(obstacles), tuple(skipped))
 
 
+def _unusable_message(latest: Received, age_s: float, max_age_s: float, map_frame: str) -> str:
+    """Why a whole message is not planned with ("" when it is)."""
+    if not latest.frame_id:
+        return "PredictedObjects with an empty frame_id (its frame is unknown)"
+    if latest.frame_id != map_frame:
+        return (f"PredictedObjects frame '{latest.frame_id}' is not the map frame "
+                f"'{map_frame}' (no tf2 in this node)")
+    if age_s > max_age_s:
+        return (f"PredictedObjects {age_s:.2f} s old, more than predicted_objects_max_age "
+                f"{max_age_s:g} s")
+    if -age_s > MAX_STAMP_AHEAD_S:
+        return (f"PredictedObjects stamped {-age_s:.3g} s after the request time, more than "
+                f"{MAX_STAMP_AHEAD_S:g} s ahead (a clock fault)")
+    return ""
+
+
+def lattice_resolution_bound(state: MapState | None, lattice_resolution_m: float) -> float | None:
+    """The lattice resolution (m) a request on map ``state`` plans on: its grid's once built,
+    else the larger of ``lattice_resolution_m`` and the map's; None without a map and with
+    ``lattice_resolution_m`` 0 (the map's)."""
+    if state is not None and state.grid is not None:
+        return float(state.grid.lattice_resolution_m)
+    if state is not None and state.map_data is not None:
+        return max(float(lattice_resolution_m), float(state.map_data.resolution_m))
+    return float(lattice_resolution_m) if lattice_resolution_m > 0 else None
+
+
 class PredictionStore:
     """The latest PredictedObjects received, and the snapshot a request plans with."""
 
@@ -117,29 +160,37 @@ class PredictionStore:
         with self._lock:
             self._latest = None
 
-    def snapshot(self, plan_start_ns: int, max_age_s: float, map_frame: str) -> MovingInputs:
-        """What a request at ``plan_start_ns`` plans with (see the module docstring)."""
+    def snapshot(self, plan_start_ns: int, max_age_s: float, map_frame: str,
+                 lattice_resolution_m: float | None = None,
+                 step_duration_s: float | None = None) -> MovingInputs:
+        """What a request at ``plan_start_ns`` plans with (see the module docstring).
+
+        ``lattice_resolution_m`` (the request's lattice, or a lower bound of it) and
+        ``step_duration_s`` screen each object for what rasterising can take; without them
+        only its poses and footprint are screened."""
         with self._lock:
             latest = self._latest
         if latest is None:
             return MovingInputs(topic=self.topic)
         age = (plan_start_ns - latest.stamp_ns) * 1e-9
-        count = len(latest.obstacles)
+        count = len(latest.obstacles) + len(latest.skipped)
         notes = list(latest.skipped)
-        if latest.frame_id and latest.frame_id != map_frame:
-            notes.append(f"PredictedObjects frame '{latest.frame_id}' is not the map frame "
-                         f"'{map_frame}' (no tf2 in this node): {count} objects dropped")
-            return MovingInputs(topic=self.topic, received=count, dropped=count, age_s=age,
-                                notes=tuple(notes))
-        if age > max_age_s:
-            notes.append(f"PredictedObjects {age:.2f} s old, more than predicted_objects_max_age "
-                         f"{max_age_s:g} s: {count} objects dropped")
+        why = _unusable_message(latest, age, max_age_s, map_frame)
+        if why:
+            notes.append(f"{why}: {count} objects dropped")
             return MovingInputs(topic=self.topic, received=count, dropped=count, age_s=age,
                                 notes=tuple(notes))
         shift = -age  # the message's stamp in seconds from the plan start
-        obstacles = tuple(MetricObstacle(o.name, o.footprint, o.poses, shift, o.time_step_s, None)
-                          for o in latest.obstacles)
-        return MovingInputs(obstacles, topic=self.topic, received=count, dropped=0, age_s=age,
+        kept = []
+        for o in latest.obstacles:
+            reason = unrasterisable(o, lattice_resolution_m, step_duration_s)
+            if reason:
+                notes.append(f"{o.name} dropped: {reason}")
+                continue
+            kept.append(MetricObstacle(o.name, o.footprint, o.poses, shift, o.time_step_s, None))
+        obstacles = tuple(kept)
+        return MovingInputs(obstacles, topic=self.topic, received=count,
+                            dropped=count - len(obstacles), age_s=age,
                             horizon_s=horizon_s(obstacles), notes=tuple(notes))
 
     def subscribe(self, node, topic: str, callback_group) -> list:
