@@ -59,6 +59,8 @@ class Bundle:
     modules: tuple[str, ...]
     #: What the build prints it is building.
     summary: str
+    #: More ``(kind, types)`` that must import too (nav2_msgs' costmap messages and services).
+    also: tuple[tuple[str, tuple[str, ...]], ...] = ()
 
     @property
     def source(self) -> Path:
@@ -79,14 +81,24 @@ class Bundle:
     @property
     def probe(self) -> str:
         """Run by the environment's interpreter: where the package imports from (or "")."""
-        return (f"try:\n    import {self.name}\n    from {self.name}.{self.kind} import "
-                f"{', '.join(self.types)}\nexcept Exception:\n    print('')\n"
+        imports = "".join(f"    from {self.name}.{kind} import {', '.join(types)}\n"
+                          for kind, types in ((self.kind, self.types), *self.also))
+        return (f"try:\n    import {self.name}\n{imports}except Exception:\n    print('')\n"
                 f"else:\n    print({self.name}.__file__)\n")
+
+    @property
+    def kinds(self) -> tuple[str, ...]:
+        """The definition folders the build reads (``action``, ``msg``, ``srv``)."""
+        return (self.kind, *(kind for kind, _ in self.also))
 
 
 NAV2_MSGS = Bundle("nav2_msgs", "action", ("ComputePathThroughPoses", "ComputePathToPose"),
-                   ("_compute_path_to_pose.py", "_compute_path_through_poses.py"),
-                   "ComputePathToPose, ComputePathThroughPoses")
+                   ("_compute_path_to_pose.py", "_compute_path_through_poses.py",
+                    "../srv/_is_path_valid.py", "../msg/_costmap.py"),
+                   "ComputePathToPose, ComputePathThroughPoses, the costmap services and messages",
+                   (("msg", ("Costmap", "CostmapMetaData")),
+                    ("srv", ("ClearCostmapAroundRobot", "ClearCostmapExceptRegion",
+                             "ClearEntireCostmap", "GetCostmap", "IsPathValid"))))
 AUTOWARE_PERCEPTION_MSGS = Bundle(
     "autoware_perception_msgs", "msg", ("PredictedObjects", "PredictedObject", "Shape"),
     ("_predicted_objects.py", "_predicted_object.py", "_predicted_path.py", "_shape.py"),
@@ -220,7 +232,8 @@ def source_digest(bundle: Bundle = NAV2_MSGS) -> str:
     """sha256 over what the build reads: the package's build files and interface definitions,
     the CMake fix-up and this script (not the package's documentation)."""
     sha = hashlib.sha256()
-    definitions = sorted(p for p in (bundle.source / bundle.kind).rglob("*") if p.is_file())
+    definitions = sorted(p for kind in bundle.kinds for p in (bundle.source / kind).rglob("*")
+                         if p.is_file())
     files = [bundle.source / "package.xml", bundle.source / "CMakeLists.txt", *definitions, FIXUP,
              Path(__file__).resolve()]
     for path in files:
@@ -231,7 +244,8 @@ def source_digest(bundle: Bundle = NAV2_MSGS) -> str:
 
 def installed_module(venv: Path, bundle: Bundle = NAV2_MSGS) -> Path | None:
     """The first generated module of ``bundle`` in the venv, None unless all are installed."""
-    found = [sorted(venv.glob(f"lib/python3*/site-packages/{bundle.name}/{bundle.kind}/{module}"))
+    found = [sorted(p.resolve() for p in venv.glob(f"lib/python3*/site-packages/{bundle.name}/"
+                                                  f"{bundle.kind}/{module}") if p.is_file())
              for module in bundle.modules]
     return found[0][0] if all(found) else None
 

@@ -1,5 +1,5 @@
-# nav2_msgs holding only Nav2 Jazzy's planner actions, ComputePathToPose and
-# ComputePathThroughPoses (see SOURCES.md).
+# nav2_msgs holding Nav2 Jazzy's planner actions (ComputePathToPose, ComputePathThroughPoses)
+# and what planner_server's global costmap and is_path_valid serve (see SOURCES.md).
 cmake_minimum_required(VERSION 3.22)
 project(nav2_msgs)
 
@@ -14,6 +14,13 @@ find_package(action_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "action/ComputePathToPose.action"
   "action/ComputePathThroughPoses.action"
+  "msg/CostmapMetaData.msg"
+  "msg/Costmap.msg"
+  "srv/GetCostmap.srv"
+  "srv/ClearEntireCostmap.srv"
+  "srv/ClearCostmapExceptRegion.srv"
+  "srv/ClearCostmapAroundRobot.srv"
+  "srv/IsPathValid.srv"
   DEPENDENCIES builtin_interfaces geometry_msgs nav_msgs std_msgs action_msgs
 )
 

@@ -4,8 +4,11 @@
   <name>nav2_msgs</name>
   <version>1.3.13</version>
   <description>
-    Nav2 Jazzy's planner actions nav2_msgs/action/ComputePathToPose and ComputePathThroughPoses
-    alone, from their unchanged definitions (see SOURCES.md), for environments without Nav2 (the ROS 2 PyPI wheels). Same type name and type
+    Nav2 Jazzy's planner actions nav2_msgs/action/ComputePathToPose and ComputePathThroughPoses,
+    from their unchanged definitions (see SOURCES.md), and the messages and services of
+    planner_server's global costmap and is_path_valid (Costmap, CostmapMetaData, GetCostmap,
+    ClearEntireCostmap, ClearCostmapExceptRegion, ClearCostmapAroundRobot, IsPathValid: written
+    here with Jazzy's fields), for environments without Nav2 (the ROS 2 PyPI wheels). Same type name and type
     hashes as Nav2 Jazzy's nav2_msgs. Built into the project's virtual environment by
     tools/build_interfaces.py; on a ROS 2 install with Nav2 the real nav2_msgs is used instead.
   </description>
