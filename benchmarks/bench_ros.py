@@ -23,7 +23,7 @@ Three measurements, each printed as a markdown table:
    a plan in flight, requests after a timeout, map ingestion of 1, 4 and 25 M cells;
    ``--busy-only``: deadline bursts, timeouts in a row and a lifecycle storm, idle and busy.
 
-    python benchmarks/bench_ros.py [--goals 20] [--backends ideal emulated-oracle aer-statevector]
+    python -m benchmarks.bench_ros [--goals 20] [--backends ideal emulated-oracle aer-statevector]
         [--baseline-src ../main] [--no-stack] [--quick-stack]
     python benchmarks/bench_ros.py --busy-only [--baseline-src ../main] [--storm-sequences 100]
 """
@@ -42,16 +42,12 @@ import threading
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+import numpy as np
 
-import numpy as np  # noqa: E402
-
-from qlattice_planner.demo import node_command, stop  # noqa: E402
-from qlattice_planner.ros.client import PlannerClient, cell_center, ros_environment  # noqa: E402
-from qlattice_planner.ros.conversions import map_to_occupancy_grid, occupied_to_map  # noqa: E402
-from qlattice_planner.scenario import config_dir  # noqa: E402
+from qlattice_planner.demo import node_command, stop
+from qlattice_planner.ros.client import PlannerClient, cell_center, ros_environment
+from qlattice_planner.ros.conversions import map_to_occupancy_grid, occupied_to_map
+from qlattice_planner.scenario import config_dir
 
 RES = 0.5
 WARMUP = 2
@@ -254,7 +250,7 @@ def main(argv=None) -> int:
             print(ros_stack.main_json(busy))
         return 0
     if args.stack_only:
-        import ros_stack
+        from benchmarks import ros_stack
         env = ros_environment()
         os.environ.update(env)
         stack = ros_stack.run(env, args.baseline_src, args.quick_stack)
@@ -308,7 +304,7 @@ def main(argv=None) -> int:
           f"| {', '.join(f'{k}: {v}' for k, v in burst['codes'].items())} | {burst['seconds']:.2f} |")
     stack = None
     if not args.no_stack:
-        import ros_stack
+        from benchmarks import ros_stack
         stack = ros_stack.run(env, args.baseline_src, args.quick_stack)
         ros_stack.print_tables(stack)
     if args.json:

@@ -64,7 +64,7 @@ from .lifecycle import guard_change_state
 from .markers import MapMarkers
 from .parameters import PARAMETERS, Settings
 from .planners import ParameterState
-from .predicted import PredictionStore
+from .predicted import PredictionStore, lattice_resolution_bound
 from .startup import declare_parameters, goal_subscriptions, run_node
 
 __all__ = ["PARAMETERS", "PlannerNode", "Settings", "main"]
@@ -219,7 +219,7 @@ class PlannerNode(LifecycleNode):
             self._stop_planning("the planner failed to configure")
             return TransitionCallbackReturn.FAILURE
         self._front.create()
-        frequency = s.values["expected_planner_frequency"]
+        frequency = s.expected_planner_frequency
         if frequency <= 0:  # Nav2 planner_server's warning, word for word
             self.get_logger().warning(
                 f"The expected planner frequency parameter is {frequency:.4f} Hz. The value "
@@ -250,7 +250,7 @@ class PlannerNode(LifecycleNode):
         dispatcher = self._dispatcher
         if dispatcher is None:
             return False
-        timeout_s = self._settings.startup_timeout_s
+        timeout_s = self._settings.startup_timeout
         t0 = time.monotonic()
         worker = dispatcher.worker
         if not worker.wait_ready(timeout_s, abort=lambda: not rclpy.ok(context=self.context)):
@@ -281,9 +281,9 @@ class PlannerNode(LifecycleNode):
                 callback_group=self._topics),
             sub(PoseStamped, "start_pose", self._on_start_pose, GOAL_QUEUE_DEPTH,
                 callback_group=self._topics)]
-        self._inputs += self._predictions.subscribe(self, s.values["predicted_objects_topic"],
+        self._inputs += self._predictions.subscribe(self, s.predicted_objects_topic,
                                                     self._topics)
-        subs, goal_topics = goal_subscriptions(self, s.values["goal_topic"], self._params.planners,
+        subs, goal_topics = goal_subscriptions(self, s.goal_topic, self._params.planners,
                                                self._on_goal, GOAL_QUEUE_DEPTH, self._topics)
         self._inputs += subs
         self._front.active = True
@@ -431,8 +431,10 @@ class PlannerNode(LifecycleNode):
         except RequestError as exc:
             self._on_outcome(Outcome(head, exc.code, exc.message))
             return req
-        req.moving = self._predictions.snapshot(req.received_ns, s.values[
-            "predicted_objects_max_age"], s.map_frame)
+        req.moving = self._predictions.snapshot(
+            req.received_ns, s.predicted_objects_max_age, s.map_frame,
+            lattice_resolution_bound(self._maps.current() if self._maps else None,
+                                     s.lattice_resolution), s.options.step_duration_s)
         req.warnings.extend(req.moving.notes)
         poses = [Pose2D(g.x, g.y, g.yaw) for g in planar]
         request = PlanRequest(head, Pose2D(start_pose.x, start_pose.y, start_pose.yaw),
@@ -513,7 +515,7 @@ class PlannerNode(LifecycleNode):
         self._publish_status(outcome, status, path)
 
     def _warn_rate(self, outcome: Outcome, s: Settings) -> None:
-        frequency = s.values["expected_planner_frequency"]
+        frequency = s.expected_planner_frequency
         took = outcome.finished - outcome.head.received
         if frequency > 0 and outcome.result is not None and took > 1.0 / frequency:
             self.get_logger().warning(  # Nav2 planner_server's warning, word for word

@@ -63,17 +63,18 @@ def _vm_size_mb() -> float:
     return 0.0
 
 
-def _warm_up() -> None:
+def warm_up() -> None:
     """Plan a tiny problem once so the first job does not pay for imports and caches."""
     import numpy as np
 
     from ..lattice import Configuration, Lattice, MotionPrimitive, PrimitiveSet
+    from ..params import BackendName
     from ..planning import PlannerConfig, plan
     from ..scenario import Goal, Scenario
     prims = PrimitiveSet(("default",), ((MotionPrimitive(1, 0, 0, 0, ((1, 0),), 1.0),),))
     scenario = Scenario(Lattice(2, 1), prims, Configuration(0, 0, 0), (Goal(1, 0),), 1,
                         np.zeros((1, 2), dtype=bool), "warm-up")
-    for backend in ("aer-statevector", "ideal"):
+    for backend in (BackendName.STATEVECTOR, BackendName.IDEAL):
         plan(scenario, PlannerConfig(backend=backend, device="CPU", seed=0))
 
 
@@ -90,7 +91,7 @@ def _worker_main(conn, err, cancel) -> None:
     from .memory import trim  # no pinned mmap threshold here: it slows Aer's allocations
     info: dict = {"pid": os.getpid()}
     try:
-        _warm_up()
+        warm_up()
     except Exception as exc:  # answered by every job instead of a hang
         info["warm_up_error"] = repr(exc)
     info["base_vm_mb"] = _vm_size_mb()
