@@ -41,6 +41,9 @@ import numpy as np
 from benchmarks.common import ROOT
 
 BURST_GOALS = 200
+#: Seconds a node may take to log "ready" (a configure waits for a warm planning process:
+#: minutes on a loaded machine).
+NODE_START_TIMEOUT_S = 400
 RES = 0.5
 
 
@@ -64,7 +67,7 @@ class Node:
                                                                   *extra]),
                                      env=env, stdout=self.log, stderr=subprocess.STDOUT,
                                      cwd=src)  # python -m puts the cwd first on sys.path
-        deadline = time.monotonic() + 120
+        deadline = time.monotonic() + NODE_START_TIMEOUT_S
         self.src = src
         while "ready" not in Path(self.log.name).read_text():
             if self.proc.poll() is not None or time.monotonic() > deadline:
@@ -332,7 +335,7 @@ def print_timeouts(rows: list[dict]) -> None:
 #: Busy-looping processes beside the node (the issue's "4 busy processes on 2 cores").
 BUSY_PROCESSES = 4
 #: Storm sequences of the baseline tree (its node is expected to die within a few).
-BASELINE_STORM = 10
+BASELINE_STORM = 5
 #: Slack the answer of a request may take past its planning_timeout (README: limit + 0.25 s).
 ANSWER_SLACK_S = 0.25
 
@@ -450,14 +453,21 @@ def run_busy(env: dict, baseline: Path | None, storm_sequences: int = 100) -> di
         with Busy(n):
             for name, src in trees:
                 for goals in (50, 200):
-                    out["bursts"].append(dict(tree=name, load=load,
-                                              **deadline_burst(src, env, goals)))
-                out["timeouts"].append(dict(tree=name, load=load, **timeouts_in_a_row(src, env)))
+                    _row(out["bursts"], dict(tree=name, load=load,
+                                             **_guarded(deadline_burst, src, env, goals)))
+                _row(out["timeouts"], dict(tree=name, load=load,
+                                           **_guarded(timeouts_in_a_row, src, env)))
     with Busy(BUSY_PROCESSES):
         for name, src in trees:   # the baseline: a few sequences show whether it survives
             n = storm_sequences if name == "branch" else min(BASELINE_STORM, storm_sequences)
-            out["storm"].append(dict(tree=name, load="busy", **_guarded(storm, src, env, n)))
+            _row(out["storm"], dict(tree=name, load="busy", **_guarded(storm, src, env, n)))
     return out
+
+
+def _row(rows: list[dict], row: dict) -> None:
+    """Keep a row and show it at once on stderr (a long run's partial results)."""
+    rows.append(row)
+    print(json.dumps(row), file=sys.stderr, flush=True)
 
 
 def _guarded(fn, *args) -> dict:
@@ -475,6 +485,9 @@ def print_busy(out: dict) -> None:
           "| newest SUCCEEDED | drain (s) |")
     print("|---|---|---:|---:|---:|---:|---|---:|")
     for r in out["bursts"]:
+        if "error" in r:
+            print(f"| {r['tree']} | {r['load']} | - | - | - | - | {r['error']} | - |")
+            continue
         print(f"| {r['tree']} | {r['load']} | {r['goals']} | {r['results']} / {r['accepted']} | "
               f"{r['within']} / {r['goals']} | {r['max_answer_s']:.2f} | "
               f"{'yes' if r['newest_succeeded'] else 'no'} | {r['drain_s']:.1f} |")
@@ -484,6 +497,9 @@ def print_busy(out: dict) -> None:
           "normal after (s) | after / before | normal goals NONE |")
     print("|---|---|---|---:|---:|---:|---:|---|")
     for r in out["timeouts"]:
+        if "error" in r:
+            print(f"| {r['tree']} | {r['load']} | {r['error']} | - | - | - | - | - |")
+            continue
         print(f"| {r['tree']} | {r['load']} | {', '.join(r['codes'])} | {r['timeout_max_s']:.2f} | "
               f"{r['before_s']:.3f} | {r['after_s']:.3f} | {r['ratio']:.2f} | {r['normals_ok']} |")
     print("\n### Random lifecycle transition sequences, goals at 50 Hz on both actions (busy)\n")

@@ -296,10 +296,12 @@ class PlannerClient:
             raise TimeoutError("get_state service not available")
         return self._wait_future(client.call_async(GetState.Request()), timeout_s).current_state.label
 
-    def change_state(self, transition: str | int, timeout_s: float = 30.0) -> bool:
+    def change_state(self, transition: str | int, timeout_s: float = 150.0) -> bool:
         """Trigger a transition by label (``configure``, ``activate``, ``deactivate``,
         ``cleanup``, ``shutdown``) or by raw id, sent as an id like Nav2's lifecycle
-        manager does; True when it succeeded."""
+        manager does; True when it succeeded. The default timeout covers a configure,
+        which answers once a planning process is warm (tens of seconds on a loaded
+        machine; the node's own bound is ``startup_timeout``)."""
         from lifecycle_msgs.msg import Transition
         shutdown = {"unconfigured": Transition.TRANSITION_UNCONFIGURED_SHUTDOWN,
                     "inactive": Transition.TRANSITION_INACTIVE_SHUTDOWN,

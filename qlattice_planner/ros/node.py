@@ -12,12 +12,15 @@ Interfaces (while active):
   ``~/lattice_markers``.
 
 Lifecycle (rclpy.lifecycle, driven by the standard services or by ``autostart``):
-configure validates the parameters, starts the planning processes and creates the
-action servers; activate opens them and the subscriptions; deactivate answers every
-goal in flight (action result and status) before it closes them; cleanup and
-shutdown stop the planning processes; after shutdown the process exits. A
-transition the current state does not have is answered ``success: false`` and the
-node lives on (:mod:`.lifecycle`).
+configure starts the planning processes and succeeds only once one is warm (FAILURE
+with one line after ``startup_timeout``): **active means ready**; activate (also only
+with a warm process) opens the actions and the subscriptions; deactivate answers
+every goal in flight (action result and status) before it closes them; cleanup and
+shutdown stop the planning processes; after shutdown the process exits. The action
+servers and publishers are made once and destroyed only with the node, after the
+executor stopped: no transition destroys an entity the executor may be adding to
+its wait set. A transition the current state does not have is answered
+``success: false`` and the node lives on (:mod:`.lifecycle`).
 
 Nothing heavy runs on the executor: maps become lattice grids on a map thread
 (:class:`~qlattice_planner.server.MapStore`), requests are planned in separate
