@@ -28,8 +28,10 @@ from qlattice_planner.scenario import Goal
 
 pytestmark = pytest.mark.aer
 
+#: Simulated width and fidelity per backend: the emulations hold no qubit state (a
+#: probability table of the marked set), so they simulate 0 qubits (issue 23.9).
 WIDTHS = {"aer-statevector": (13, "gate-level"), "aer-mps": (13, "gate-level"),
-          "emulated-oracle": (9, "emulated"), "ideal": (9, "emulated")}
+          "emulated-oracle": (0, "emulated"), "ideal": (0, "emulated")}
 
 
 @pytest.mark.parametrize("name", list(WIDTHS))
@@ -57,7 +59,7 @@ def test_bbht_takes_nothing_classical_and_adaptive_reports_its_width(paper, name
         # their budget class per configuration and are not wider here
         widths = [oracle_layout(paper).num_qubits] + [
             oracle_layout(paper, cost_below=c).num_qubits for c in res.cost_history]
-        assert res.circuit_qubits == max(widths) == 13 and res.simulated_qubits == 9
+        assert res.circuit_qubits == max(widths) == 13 and res.simulated_qubits == 0
 
 
 def test_auto_chooses_by_circuit_width_and_says_why(paper):
@@ -122,7 +124,7 @@ def test_estimates_follow_the_state_size(paper):
     ideal = IdealBackend(paper).estimate(10)
     assert sv.memory_mb > 16 * 2 ** 13 / 2 ** 20     # the 13-qubit state, 128 kB
     assert mps.memory_mb >= sv.memory_mb and mps.time_s > sv.time_s
-    assert comp.simulated_qubits == ideal.simulated_qubits == 9
+    assert comp.simulated_qubits == ideal.simulated_qubits == 0   # no qubit state held
     # 10x the iterations, about 10x the time on a gate-level backend
     assert AerStatevectorBackend(paper, oracle).estimate(100).time_s > 5 * sv.time_s
 

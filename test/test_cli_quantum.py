@@ -25,7 +25,7 @@ def test_plan_json_contract(capsys):
                 "samples", "trajectory"):
         assert key in out
     assert out["backend"] == "emulated-oracle" and out["search_space"] == 512
-    assert out["circuit_qubits"] == out["qubits"] == 13 and out["simulated_qubits"] == 9
+    assert out["circuit_qubits"] == out["qubits"] == 13 and out["simulated_qubits"] == 0
     assert out["fidelity"] == "emulated" and len(out["classical_inputs"]) == 2
     assert out["num_solutions"] == 16 and out["iterations_used"] == [4]
     assert out["shots"] == 1000 and out["valid_shots"] >= 990

@@ -31,6 +31,8 @@ from qlattice_planner.quantum.oracle import (
     StateEncoding,
     UpdateKind,
     build_oracle,
+    goal_set_layout,
+    layout_plan,
     oracle_layout,
 )
 from qlattice_planner.quantum.oracle.order import feasible_orders as _feasible_orders
@@ -266,6 +268,27 @@ def test_layout_without_synthesis_is_the_built_oracles(spec, bound):
     used = {q for g in oracle.gates for q in (*g.controls, g.target)}
     for reg in layout.conf_registers:
         assert set(reg) <= used
+
+
+@settings(max_examples=60, deadline=None)
+@given(lattice_specs(max_depth=5, max_prims=3, max_side=5), st.integers(0, 2**32 - 1))
+def test_goal_set_layout_from_a_placeholder_plan_is_the_goal_sets_own(spec, seed):
+    """A segment's width is that of the goal set searched: the layout re-derived from the
+    plan of the window's placeholder scenario (goal = start) equals oracle_layout of the
+    goal set's scenario, and the built oracle's width (issue 23.9)."""
+    scenario = build_scenario(spec)
+    lat = scenario.lattice
+    placeholder = scenario.with_changes(
+        goals=(Goal(scenario.start.x, scenario.start.y, scenario.start.c),))
+    rng = np.random.default_rng(seed)
+    mask = rng.random(lat.num_configurations) < rng.choice([0.05, 0.3, 0.8])
+    goals = tuple(Goal(c.x, c.y, c.c) for c in map(lat.configuration, np.flatnonzero(mask).tolist())) or \
+        placeholder.goals
+    target = scenario.with_changes(goals=goals)
+    layout = goal_set_layout(layout_plan(placeholder), target)
+    assert layout == oracle_layout(target)
+    if target.search_space <= 1 << 10:
+        assert layout.num_qubits == build_oracle(target).num_qubits
 
 
 def test_three_prefixes_into_one_state_need_an_out_of_place_register():

@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 from ..noise.spec import NoiseSpec, parse_noise_cached
 from ..params import BackendName, canonical_backend
 from ..scenario import Scenario
+from . import estimates
 from .base import Backend, BudgetError, MemoryBudgetError, QubitBudgetError, ResourceEstimate, TimeBudgetError
 from .emulated import EmulatedOracleBackend, IdealBackend
 from .estimates import memory_limit_mb
@@ -108,6 +109,41 @@ def choose_backend(circuit_qubits: int, limits: BackendLimits) -> tuple[str, str
                                    f"gate_level_max_qubits = {limit}: gate-level statevector")
     return emulator, (f"the {circuit_qubits}-qubit circuit exceeds gate_level_max_qubits = "
                       f"{limit}: {emulated}")
+
+
+def gate_level_time_floor(circuit_qubits: int, scenario: Scenario) -> ResourceEstimate:
+    """A lower bound of the gate-level statevector estimate over BBHT's range, without
+    synthesising the oracle: the estimate :func:`budgeted_backend` checks against
+    ``gate_level_max_seconds`` counts ``len(oracle.gates)`` operations per iteration
+    besides the diffuser's; the floor counts the oracle as a single gate. When even the
+    floor exceeds the limit, ``auto`` emulates, exactly as it would after building the
+    circuit to estimate it."""
+    iterations = max(1, math.ceil(math.sqrt(scenario.search_space)))
+    ops = 1 + 3 * scenario.depth * scenario.bits_per_step + 3
+    time_s = (iterations * ops * float(1 << circuit_qubits)
+              * estimates.STATEVECTOR_S_PER_GATE_AMPLITUDE + estimates.AER_RUN_OVERHEAD_S)
+    return ResourceEstimate(BackendName.STATEVECTOR.value, circuit_qubits,
+                            estimates.statevector_mb(circuit_qubits), time_s,
+                            f"statevector of {circuit_qubits} qubits, {iterations} iterations, "
+                            f"at least {ops} operations each (a lower bound: no circuit built)")
+
+
+def auto_bbht_choice(circuit_qubits: int, scenario: Scenario,
+                     limits: BackendLimits) -> tuple[str, str]:
+    """``auto``'s choice for a BBHT search of a circuit of this width: by the width
+    (:func:`choose_backend`), then the emulator when :func:`gate_level_time_floor`
+    already exceeds ``gate_level_max_seconds``; (name, reason). A gate-level name means
+    the exact estimate decides (:func:`budgeted_backend`, once the circuit is built)."""
+    chosen, reason = choose_backend(circuit_qubits, limits)
+    limit = limits.gate_level_max_seconds
+    if chosen != BackendName.STATEVECTOR.value or limit <= 0:
+        return chosen, reason
+    floor = gate_level_time_floor(circuit_qubits, scenario)
+    if floor.time_s <= limit:
+        return chosen, reason
+    emulator = limits.emulator
+    return emulator, (f"{reason}, but {TimeBudgetError(floor, limit, 'gate_level_max_seconds')}; "
+                      f"emulated ({emulator}: {AUTO_EMULATORS[emulator]}) instead")
 
 
 def make_backend(name: str, scenario: Scenario, limits: BackendLimits,

@@ -73,7 +73,10 @@ class _EmulatedBackend(Backend):
 
     @property
     def simulated_qubits(self) -> int:
-        return self.scenario.bits_per_step * self.scenario.depth
+        """0: an emulation holds no qubit state. Its Grover statistics are two
+        probabilities, one per marked sequence and one per other sequence (a table
+        of all N sequences only where :meth:`distribution` is asked for)."""
+        return 0
 
     @property
     def marked_indices(self) -> np.ndarray:
@@ -145,13 +148,14 @@ class IdealBackend(_EmulatedBackend):
 
     @property
     def classical_inputs(self) -> list[str]:
-        return [f"marked set from classical enumeration of all {self.space} sequences "
-                "(emulation; no circuit runs)"]
+        marked = "" if self._marked is None else f" ({len(self._marked)} sequences)"
+        return [f"marked set{marked} from classical enumeration of all {self.space} sequences "
+                "(ideal emulation: no circuit runs)"]
 
     @property
     def description(self) -> str:
-        text = ("ideal: exact Grover statistics of the classically enumerated marked set; "
-                "no circuit is simulated")
+        text = ("ideal: exact Grover statistics of the classically enumerated marked set, "
+                "a probability table, no qubit state; no circuit is simulated")
         if self.scenario.moving_obstacles:
             text += (f"; spatiotemporal marked set ({len(self.scenario.moving_obstacles)} moving "
                      "obstacles, V per step)")
@@ -204,9 +208,11 @@ class EmulatedOracleBackend(_EmulatedBackend):
 
     @property
     def description(self) -> str:
+        prim_qubits = self.scenario.bits_per_step * self.scenario.depth
         return (f"{self.name}: the {self.circuit_qubits}-qubit oracle circuit run bit by bit "
-                f"on all {self.space} inputs, then Grover exact on the {self.simulated_qubits} "
-                "primitive qubits; not a gate-level simulation")
+                f"on all {self.space} inputs, then the exact Grover statistics of the "
+                f"{prim_qubits} primitive qubits (a probability table, no qubit state); not a "
+                "gate-level simulation")
 
     def estimate(self, iterations: int, runs: int = 1) -> ResourceEstimate:
         gate_qubits = sum(len(g.controls) + 1 for g in self.oracle.gates)

@@ -39,7 +39,7 @@ from ..results import ErrorCode
 from ..scenario import load_primitive_file
 from .args import check_written, param_option, plot_file, pose_values, positive_float
 from .config import planner_config
-from .output import UsageError, print_json
+from .output import UsageError, print_json, simulated_text
 
 if TYPE_CHECKING:
     from tqdm import tqdm
@@ -259,9 +259,8 @@ def _print_plan(result: MapPlanResult) -> None:
           f"({len(result.path)} poses), backend {result.backend}, policy {result.policy}, "
           f"depth {result.depth}, lattice {result.lattice_resolution_m:g} m")
     print(f"  circuit qubits per segment: max {max(widths, default=0)}, median "
-          f"{statistics.median(widths) if widths else 0}; simulated max "
-          f"{max((s.simulated_qubits for s in result.segments), default=0)}; "
-          f"fidelity {acc.fidelity or '-'}")
+          f"{statistics.median(widths) if widths else 0}; {simulated_text(acc)}; "
+          f"ran {acc.backend or '-'}, fidelity {acc.fidelity or '-'}")
     print(f"  {acc.attempts} Grover runs, {acc.oracle_calls} oracle calls, {acc.shots} shots")
     print(f"  time {t.total_s:.3f} s: classical {t.classical_s:.3f} s (cost-to-go "
           f"{t.cost_to_go_s:.3f} s), simulation {t.simulation_s:.3f} s")

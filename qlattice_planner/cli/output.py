@@ -21,12 +21,21 @@ def print_json(obj: Any) -> None:
     print(json.dumps(obj, separators=(", ", ": ")))
 
 
+def simulated_text(accounting: Accounting) -> str:
+    """What the backends held: ``simulated N qubits``, or for emulations (which hold no
+    qubit state) which emulator held a probability table instead."""
+    if accounting.simulated_qubits:
+        return f"simulated {accounting.simulated_qubits} qubits"
+    emulators = accounting.backend or "emulated"
+    return f"no qubit state simulated ({emulators}: exact Grover statistics, a probability table)"
+
+
 def print_accounting(accounting: Accounting, backend_reason: str, noise: dict | None) -> None:
     """What ran: backend and why, widths, fidelity, classical inputs, the noise model."""
     why = "" if backend_reason == "requested" else f" ({backend_reason})"
     print(f"backend {accounting.backend}{why}")
-    print(f"  circuit {accounting.circuit_qubits} qubits (full gate-level width), simulated "
-          f"{accounting.simulated_qubits} qubits, {accounting.fidelity}")
+    print(f"  circuit {accounting.circuit_qubits} qubits (full gate-level width), "
+          f"{simulated_text(accounting)}, {accounting.fidelity}")
     for item in accounting.classical_inputs:
         print(f"  classical input: {item}")
     if noise:

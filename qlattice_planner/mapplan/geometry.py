@@ -108,8 +108,8 @@ def timed_path_poses(steps: Sequence[tuple[Configuration, MotionPrimitive]], sta
     ``steps`` holds every step, waits (null primitives) included: step k lasts from
     k x ``step_duration_s`` to (k + 1) x ``step_duration_s``; the path's first pose is at
     0, a primitive's poses are spread over its step by the way along them (the distance,
-    plus one cell per quarter turn: :data:`QUARTER_TURN_RAD`), and a wait repeats the pose it waits at with the
-    step's end time. A start pose off its cell's centre is at 0 and the centre belongs to
+    plus one cell per quarter turn: :data:`QUARTER_TURN_RAD`), and a wait repeats the pose
+    it waits at with the step's end time. A start pose off its cell's centre is at 0 and the centre belongs to
     the first step (the way to it is travelled then; the cell is the same). So a pose
     repeats only for a wait and the times increase strictly, but for a plan of no step
     (the start pose, then its cell's centre, both at 0). Poses at the same place and

@@ -38,12 +38,13 @@ from functools import cached_property
 import numpy as np
 
 from ..backends import Backend, BudgetError, IdealBackend, QubitBudgetError
-from ..backends.auto import choose_backend
+from ..backends.auto import auto_bbht_choice, choose_backend
 from ..classical.lattice_astar import SuccessorTable
 from ..lattice import Configuration, Lattice, LatticeTables, PrimitiveSet, Trajectory, build_tables
 from ..maps.lattice_builder import LatticeGrid, reach_box, window
 from ..params import BackendName
 from ..planning import IterationPolicy, PlannerConfig, PlanResult, plan
+from ..quantum.oracle import OraclePlan, goal_set_layout, layout_plan
 from ..results import ErrorCode, Limit, PlanningError
 from ..scenario import Goal, Scenario
 from .motions import reach, reach_tables
@@ -100,12 +101,17 @@ class Window:
     ends: np.ndarray | None = None
 
     @cached_property
-    def plain_qubits(self) -> int:
-        """Width of the window's plain oracle: the same for every goal set (its layout
-        follows the reachable states, flags and updates, not the goal), so it is
-        computed once per window (``oracle_layout``)."""
-        from ..quantum.oracle import oracle_layout
-        return oracle_layout(self.scenario).num_qubits
+    def oracle_plan(self) -> OraclePlan:
+        """The plan of the window's plain oracle: its reachable states, state codes and
+        in-place updates (the costly bit-order search) are those of every goal set's
+        oracle, so they are found once per window."""
+        return layout_plan(self.scenario)
+
+    def goal_set_qubits(self, scenario: Scenario) -> int:
+        """Width of the plain oracle of ``scenario``, this window's scenario with a goal
+        set's goals: exactly ``oracle_layout(scenario).num_qubits``, from the window's plan
+        (only the mark, its flags and ``acc`` follow the goals)."""
+        return goal_set_layout(self.oracle_plan, scenario).num_qubits
 
     @property
     def rect(self) -> list[int]:
@@ -221,18 +227,22 @@ def _run(win: Window, goal_set: GoalSet, config: PlannerConfig, deadline: float 
 
 
 def _emulator(win: Window, scen: Scenario, config: PlannerConfig) -> Backend | None:
-    """The ``ideal`` emulator of a goal set with the window's plain oracle width, when
-    that is what ``auto`` (or the request) runs; None: :func:`plan` builds the backend
-    (gate level, aer-compiled, noise, cost-bounded oracles)."""
+    """The ``ideal`` emulator of a goal set with the width of that goal set's own oracle,
+    when that is what ``auto`` (deciding by that width) or the request runs; None:
+    :func:`plan` builds the backend (gate level, emulated-oracle, noise, cost-bounded
+    oracles)."""
     if config.noise_model or config.policy is IterationPolicy.ADAPTIVE or \
             config.backend not in (BackendName.AUTO.value, BackendName.IDEAL.value):
         return None
-    width = win.plain_qubits
+    width = win.goal_set_qubits(scen)
     if width > config.max_qubits:
         raise QubitBudgetError(width, config.max_qubits)
     reason = "requested"
     if config.backend == BackendName.AUTO.value:
-        chosen, reason = choose_backend(width, config.limits)
+        if config.policy is IterationPolicy.BBHT:
+            chosen, reason = auto_bbht_choice(width, scen, config.limits)
+        else:
+            chosen, reason = choose_backend(width, config.limits)
         if chosen != BackendName.IDEAL.value:
             return None
     backend = IdealBackend(scen, circuit_qubits=width)

@@ -49,7 +49,16 @@ The modules, in the order a build runs them:
 
 from typing import TYPE_CHECKING, Any
 
-from .layout import MarkKind, OracleLayout, StateEncoding, UpdateKind, oracle_layout
+from .layout import (
+    MarkKind,
+    OracleLayout,
+    OraclePlan,
+    StateEncoding,
+    UpdateKind,
+    goal_set_layout,
+    layout_plan,
+    oracle_layout,
+)
 from .machine import StateMachine, cost_bounded_machine, encode, plain_machine
 
 if TYPE_CHECKING:
@@ -69,12 +78,15 @@ __all__ = [
     "MarkKind",
     "Oracle",
     "OracleLayout",
+    "OraclePlan",
     "StateEncoding",
     "StateMachine",
     "UpdateKind",
     "build_oracle",
     "cost_bounded_machine",
     "encode",
+    "goal_set_layout",
+    "layout_plan",
     "oracle_layout",
     "plain_machine",
 ]

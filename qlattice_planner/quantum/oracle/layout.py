@@ -45,7 +45,7 @@ anything, so it gives the layout that :func:`.builder.build_oracle` builds on.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import Enum
 
 import numpy as np
@@ -300,6 +300,14 @@ def _conf_plan(machine: StateMachine, reach: tuple[np.ndarray, ...], last: int, 
     return encoding, bits, conf, updates
 
 
+def _flag_steps(machine: StateMachine, reach: tuple[np.ndarray, ...], depth: int, folded: bool,
+                mark: MarkKind) -> tuple[int, ...]:
+    """Steps before the last whose primitive can be invalid at a reachable state (a folded
+    LOOKAHEAD checks step d-2 in its mark: no flag there)."""
+    last_flag = depth - 3 if folded and mark is MarkKind.LOOKAHEAD else depth - 2
+    return tuple(k for k in range(last_flag + 1) if (~machine.valid[:, reach[k]]).any())
+
+
 def plan_oracle(scenario: Scenario, machine: StateMachine, max_orders: int) -> OraclePlan:
     """Reachable states, flag steps, the codes of every state register, the P update
     of every middle step and the mark (the module doc's rules).
@@ -316,8 +324,7 @@ def plan_oracle(scenario: Scenario, machine: StateMachine, max_orders: int) -> O
     if d >= 4 and updates[-1].kind is UpdateKind.OUT_OF_PLACE:
         folded, read = True, d - 2
         encoding, bits, conf, updates = _conf_plan(machine, reach, read, m, max_orders)
-    last_flag = d - 3 if folded and mark is MarkKind.LOOKAHEAD else d - 2
-    flag_steps = tuple(k for k in range(last_flag + 1) if (~machine.valid[:, reach[k]]).any())
+    flag_steps = _flag_steps(machine, reach, d, folded, mark)
     codes = [StepCodes(np.array([machine.start]), np.zeros(1, dtype=np.int64))]
     if read >= 1:
         first = np.flatnonzero(machine.valid[:, machine.start])
@@ -388,3 +395,29 @@ def oracle_layout(scenario: Scenario, cost_below: float | None = None) -> Oracle
     """
     plan = plan_oracle(scenario, oracle_machine(scenario, cost_below), max_orders=1)
     return allocate(plan, scenario.depth, scenario.bits_per_step)
+
+
+def layout_plan(scenario: Scenario) -> OraclePlan:
+    """The plan :func:`oracle_layout` allocates (plain oracle, one bit order per update):
+    keep it to get the layouts of other goal sets cheaply (:func:`goal_set_layout`)."""
+    return plan_oracle(scenario, oracle_machine(scenario, None), max_orders=1)
+
+
+def goal_set_layout(plan: OraclePlan, scenario: Scenario) -> OracleLayout:
+    """``oracle_layout(scenario)`` from the plan of a scenario that differs only in its goals.
+
+    The goals enter the plain oracle's plan only through the last step's accept table:
+    the reachable states, the state codes, the in-place updates (the costly bit-order
+    search) and whether the mark is folded follow from V and P and the start alone. So
+    only the mark's kind and, with it, the flags and ``acc`` are decided again; the result
+    equals :func:`oracle_layout` of ``scenario`` exactly. ``scenario`` must share
+    ``plan``'s lattice tables, start, depth and moving obstacles, and have no cost bound.
+    """
+    machine = oracle_machine(scenario, None)
+    if machine.valid.shape != plan.machine.valid.shape or machine.start != plan.machine.start:
+        raise ValueError("goal_set_layout: the scenario's tables or start differ from the plan's")
+    d = scenario.depth
+    mark = _mark_kind(machine, plan.reach, d)
+    flags = _flag_steps(machine, plan.reach, d, plan.folded, mark)
+    return allocate(replace(plan, machine=machine, mark=mark, flag_steps=flags), d,
+                    scenario.bits_per_step)
