@@ -22,6 +22,7 @@ from ..studies.advantage import (
     AdvantageCurve,
     AdvantageRow,
     ProblemSpec,
+    Spread,
     advantage_curve,
     default_specs,
     map_segment,
@@ -78,7 +79,8 @@ def add_advantage_args(p: argparse.ArgumentParser) -> None:
     e.add_argument("--qec-scheme", choices=ft.QEC_SCHEMES, default="surface_code")
     e.add_argument("--error-budget", type=float, default=1e-3)
     p.add_argument("--repeats", type=positive_int, default=5,
-                   help="timed A* runs per point (median)")
+                   help="timing rounds per point at least (more until the verdicts are "
+                        "stable; median and interquartile range)")
     add_task_args(p)
     p.add_argument("--plot", type=plot_file, default=None,
                    help="write the figure to this picture file (.png, .svg, .pdf)")
@@ -102,23 +104,29 @@ def _fmt(x: float | None, unit: str = "") -> str:
     return "-" if x is None else f"{x:.3g}{unit}"
 
 
+def _spread(s: Spread | None) -> str:
+    return "-" if s is None else f"{s.median:.3g} s (IQR {s.q1:.3g}-{s.q3:.3g} s)"
+
+
 def _print_row(r: AdvantageRow) -> None:
     cond = ">" if r.paper_condition else "<="
-    print(f"{r.label}: N = {r.search_space:,}, M = {r.num_solutions:,}; b_avg {r.b_avg:.2f} "
-          f"{cond} sqrt(b_max) = {math.sqrt(r.b_max):.2f}; circuit {r.circuit_qubits} qubits, "
-          f"{r.iteration_cx:,} CX per iteration")
+    print(f"{r.label}: N = {r.search_space:,} ({r.codes_per_step} codes per step), M = "
+          f"{r.num_solutions:,}; b_avg {r.b_avg:.2f} {cond} sqrt(b_max) = "
+          f"{math.sqrt(r.b_max):.2f} (b_max = {r.b_max} primitives leaving a configuration); "
+          f"circuit {r.circuit_qubits} qubits, {r.iteration_cx:,} CX per iteration")
     print(f"  work: BBHT {_fmt(r.bbht_calls)} oracle calls (M known {_fmt(r.known_m_calls)}), "
           f"A* {r.astar_expansions:,} expansions, random sampling "
           f"{_fmt(r.random_guesses)} guesses; the oracle is built from {r.oracle_states:,} "
           "reachable states")
     print(f"  time: Grover {_fmt(r.quantum_s, ' s')} ({_fmt(r.iteration_runtime_s, ' s')} per "
-          f"iteration, {r.physical_qubits or '-'} physical qubits), A* {_fmt(r.astar_s, ' s')} "
-          f"({_fmt(r.astar_s_per_expansion, ' s')} per expansion), random "
-          f"{_fmt(r.random_s, ' s')}")
+          f"iteration, {r.physical_qubits or '-'} physical qubits), A* "
+          f"{_spread(r.astar_spread_s)}, random {_spread(r.random_spread_s)}; "
+          f"{r.timing_rounds} timing rounds")
+    print(f"  verdict: against A* {r.verdict_astar.value}, against random sampling "
+          f"{r.verdict_random.value}")
     if r.break_even_s is not None:
-        verdict = ("A* faster" if r.astar_s_per_expansion < r.break_even_s else "Grover faster")
-        print(f"  break-even time per A* expansion {_fmt(r.break_even_s, ' s')}: {verdict} "
-              f"(x {_fmt(r.astar_speedup)})")
+        print(f"  break-even time per A* expansion {_fmt(r.break_even_s, ' s')} (measured "
+              f"{_fmt(r.astar_s_per_expansion, ' s')}, x {_fmt(r.astar_speedup)})")
 
 
 def _print_curve(curve: AdvantageCurve) -> None:

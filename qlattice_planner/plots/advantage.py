@@ -41,7 +41,7 @@ def _times(ax: Axes, curve: AdvantageCurve) -> None:
                     label=f"random sampling (measured), {name}")
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("search space N = b_max^d")
+    ax.set_xlabel("search space N = (2^m)^d")
     ax.set_ylabel("time per plan (s)")
     ax.set_title("time: Grover on a fault-tolerant machine vs classical search")
     ax.legend(fontsize=6, loc="upper left")

@@ -8,9 +8,13 @@ ask the question in *time*: a quadratic speedup pays only when the classical
 side needs so many steps that its cheap steps add up to more than the quantum
 side's few, slow, error-corrected ones. Per problem (:func:`evaluate`):
 
-- N = b_max^d (b_max = 2^m codes per step), M counted from the lattice tables;
-- b_avg: valid successors per state the classical lattice A* expanded
-  (:func:`~qlattice_planner.classical.astar`), and the paper's condition;
+- N = (2^m)^d code sequences of the search register (2^m codes per step), M counted
+  from the lattice tables;
+- b_max as the paper defines it: the most primitives leaving a configuration (the
+  largest class's primitive count, the null code not counted); b_avg: valid
+  successors per state the classical lattice A* expanded
+  (:func:`~qlattice_planner.classical.astar`, non-null codes too), and the paper's
+  condition b_avg > sqrt(b_max);
 - expected oracle calls: BBHT (M unknown) and T(M) repeated (M known), exact;
 - classical work: A* expansions, and N / M guesses of random sampling;
 - the fault-tolerant runtime of one Grover iteration (oracle and diffuser,
@@ -24,7 +28,11 @@ side's few, slow, error-corrected ones. Per problem (:func:`evaluate`):
 Every point's counts and fault-tolerant estimate are a pure function of its
 :class:`ProblemSpec` (and the seed in it): independent tasks (:mod:`qlattice_planner.tasks`,
 any worker count, checkpointed). The two classical times are measurements: they are
-taken afterwards in the study's own process, one point at a time, and say how.
+taken afterwards in the study's own process, one point at a time, in rounds (one timed
+A* search and one timed batch of checks each) repeated until both verdicts have held
+for :data:`STABLE_ROUNDS` rounds (:func:`classical_times`); each says its median and
+interquartile range, and a verdict names a winner only when the quantum time lies
+outside the classical interquartile range (:class:`Verdict`).
 The oracle is built from the states reachable within d steps
 (:mod:`qlattice_planner.quantum.oracle`): that classical work, reported as
 ``oracle_states``, is itself of the order of a breadth-first search, which the
@@ -36,8 +44,9 @@ from __future__ import annotations
 import math
 import statistics
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
+from enum import Enum
 from pathlib import Path
 from typing import Any
 
@@ -60,6 +69,10 @@ REFERENCE_PRIMITIVES = config_dir() / "primitives" / "paper_velocity.yaml"
 NAV2_DIFF = config_dir() / "primitives" / "nav2" / "5cm_resolution_0.5m_turning_radius_diff.json"
 #: Progress a map segment's goal set asks for, in units of d x the longest step.
 SEGMENT_MARGIN = 0.6
+#: Timing rounds in a row whose verdicts must agree before the classical timing stops.
+STABLE_ROUNDS = 3
+#: Guessed sequences checked per timing round.
+CHECK_GUESSES = 2000
 
 
 def map_segment(map_path: Path, start_xy_yaw: tuple[float, float, float | None],
@@ -161,6 +174,7 @@ class PointCounts:
     search_space: int
     num_solutions: int
     b_max: int
+    codes_per_step: int
     b_avg: float
     circuit_qubits: int
     iteration_cx: int
@@ -176,13 +190,57 @@ class PointCounts:
     assumptions: dict[str, Any]
 
 
+class Verdict(str, Enum):
+    """Who is faster at a point, against one classical method."""
+
+    QUANTUM = "Grover faster"            #: the quantum time below the classical IQR
+    CLASSICAL = "classical faster"       #: the quantum time above the classical IQR
+    NO_CLEAR_WINNER = "no clear winner"  #: the quantum time inside the classical IQR
+    NOT_ESTIMATED = "not estimated"      #: no fault-tolerant estimate (or no classical time)
+
+    @staticmethod
+    def of(quantum_s: float | None, classical: Spread | None) -> Verdict:
+        """The verdict of a quantum time against a classical time's spread."""
+        if quantum_s is None or classical is None:
+            return Verdict.NOT_ESTIMATED
+        if quantum_s < classical.q1:
+            return Verdict.QUANTUM
+        if quantum_s > classical.q3:
+            return Verdict.CLASSICAL
+        return Verdict.NO_CLEAR_WINNER
+
+
+@dataclass(frozen=True)
+class Spread:
+    """Median and interquartile range (first and third quartile) of repeated timings."""
+
+    median: float
+    q1: float
+    q3: float
+
+    @staticmethod
+    def of(samples: Sequence[float]) -> Spread:
+        if len(samples) < 2:
+            return Spread(samples[0], samples[0], samples[0])
+        q1, median, q3 = statistics.quantiles(samples, n=4, method="inclusive")
+        return Spread(median, q1, q3)
+
+    def times(self, factor: float) -> Spread:
+        """This spread of a time per unit as the spread of ``factor`` units."""
+        return Spread(self.median * factor, self.q1 * factor, self.q3 * factor)
+
+
 @dataclass(frozen=True)
 class ClassicalTimes:
-    """The two measured classical times of a point (seconds, this machine)."""
+    """The two measured classical times of a point (seconds, this machine): one sample
+    per timing round."""
 
-    astar_s_per_expansion: float
-    check_s_per_guess: float
-    repeats: int
+    astar_s_per_expansion: tuple[float, ...]
+    check_s_per_guess: tuple[float, ...]
+
+    @property
+    def rounds(self) -> int:
+        return len(self.astar_s_per_expansion)
 
 
 @dataclass(frozen=True)
@@ -191,10 +249,13 @@ class AdvantageRow(PointCounts):
     and what the measured classical times make of them.
 
     Times are seconds. ``quantum_s`` = BBHT's expected calls x the fault-tolerant
-    runtime of one Grover iteration; ``astar_s`` = A* expansions x the measured time
-    per expansion; ``random_s`` = N / M x the measured time per classical check.
-    ``break_even_s`` = ``quantum_s`` / A* expansions (Babbush et al.): the time per
-    classical expansion at which A* and Grover take equally long.
+    runtime of one Grover iteration; ``astar_s`` = A* expansions x the median measured
+    time per expansion; ``random_s`` = N / M x the median measured time per classical
+    check; ``*_spread_s``: their median and interquartile range over the
+    ``timing_rounds``. ``break_even_s`` = ``quantum_s`` / A* expansions (Babbush et
+    al.): the time per classical expansion at which A* and Grover take equally long.
+    ``verdict_*``: who is faster, named only when ``quantum_s`` lies outside the
+    classical interquartile range.
     """
 
     paper_condition: bool
@@ -204,6 +265,11 @@ class AdvantageRow(PointCounts):
     astar_s: float
     random_s: float | None
     break_even_s: float | None
+    astar_spread_s: Spread
+    random_spread_s: Spread | None
+    verdict_astar: Verdict
+    verdict_random: Verdict
+    timing_rounds: int
     timing: str
 
     @property
@@ -224,26 +290,23 @@ class AdvantageRow(PointCounts):
                 "astar_speedup": self.astar_speedup, "random_speedup": self.random_speedup}
 
 
-def _measure(fn, repeats: int) -> float:
-    """Median wall time of ``fn()`` over ``repeats`` runs."""
-    times = []
-    for _ in range(max(1, repeats)):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+def _seconds(fn: Callable[[], object]) -> float:
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
 
 
-def _check_time(scenario: Scenario, seed: int, guesses: int = 2000) -> float:
-    """Median time of one classical check of a uniformly guessed code sequence."""
+def _guess_checker(scenario: Scenario, seed: int) -> Callable[[], object]:
+    """One batch of :data:`CHECK_GUESSES` classical checks of uniformly guessed code
+    sequences."""
     rng = np.random.default_rng(seed)
     n_codes = 1 << scenario.bits_per_step
-    seqs = rng.integers(0, n_codes, size=(guesses, scenario.depth))
+    seqs = rng.integers(0, n_codes, size=(CHECK_GUESSES, scenario.depth))
 
     def check_all() -> None:
         for codes in seqs:
             scenario.is_solution(codes)
-    return _measure(check_all, 3) / guesses
+    return check_all
 
 
 def oracle_states(scenario: Scenario) -> int:
@@ -276,14 +339,19 @@ def point_counts(spec: ProblemSpec | Scenario,
     label = spec.label if isinstance(spec, ProblemSpec) else scenario.name
     return PointCounts(
         label, scenario.lattice.width, scenario.lattice.height, scenario.depth, n, m,
-        1 << scenario.bits_per_step, search.mean_branching, oracle.num_qubits,
+        max(len(p) for p in scenario.primitives.by_class), 1 << scenario.bits_per_step,
+        search.mean_branching, oracle.num_qubits,
         int(counted_circuit(iteration).count_ops().get("cx", 0)), calls.bbht, calls.known_m,
         search.expansions, search.found, calls.random, oracle_states(scenario), runtime, phys,
         t_count, assumptions.to_dict() if ft.available() else {"estimator": "not installed"})
 
 
-def classical_times(spec: ProblemSpec | Scenario, repeats: int = 5) -> ClassicalTimes:
-    """Measure A*'s time per expansion and the time per check of a guessed sequence.
+def classical_times(spec: ProblemSpec | Scenario, counts: PointCounts, repeats: int = 5,
+                    max_repeats: int | None = None) -> ClassicalTimes:
+    """Measure A*'s time per expansion and the time per check of a guessed sequence, in
+    rounds: at least ``repeats``, then more until the verdicts against A* and random
+    sampling (:func:`combine`) have been the same for :data:`STABLE_ROUNDS` rounds in a
+    row, at most ``max_repeats`` (default 4 x ``repeats``, at least 20).
 
     Run in the study's own process, one point after another, never beside other work
     of the study: these are measurements of this machine, not functions of the inputs.
@@ -291,32 +359,52 @@ def classical_times(spec: ProblemSpec | Scenario, repeats: int = 5) -> Classical
     scenario, seed = _scenario_of(spec)
     h = heuristic(scenario)       # computed once, like a cost-to-go shared by searches
     _ = scenario.goal_mask
-    expansions = astar(scenario, h=h).expansions
-    per_expansion = _measure(lambda: astar(scenario, h=h), repeats) / max(1, expansions)
-    return ClassicalTimes(per_expansion, _check_time(scenario, seed), repeats)
+    expansions = max(1, astar(scenario, h=h).expansions)
+    check = _guess_checker(scenario, seed)
+    limit = max(repeats, max_repeats if max_repeats is not None else max(20, 4 * repeats))
+    per_expansion: list[float] = []
+    per_guess: list[float] = []
+    verdicts: list[tuple[Verdict, Verdict]] = []
+    while len(per_expansion) < limit:
+        per_expansion.append(_seconds(lambda: astar(scenario, h=h)) / expansions)
+        per_guess.append(_seconds(check) / CHECK_GUESSES)
+        times = ClassicalTimes(tuple(per_expansion), tuple(per_guess))
+        row = combine(counts, times)
+        verdicts.append((row.verdict_astar, row.verdict_random))
+        recent = verdicts[-STABLE_ROUNDS:]
+        if len(verdicts) >= repeats and len(recent) == STABLE_ROUNDS and len(set(recent)) == 1:
+            break
+    return ClassicalTimes(tuple(per_expansion), tuple(per_guess))
 
 
 def combine(c: PointCounts, times: ClassicalTimes) -> AdvantageRow:
     """The row of a point from its counts and its measured classical times."""
     runtime = c.iteration_runtime_s
     quantum_s = None if runtime is None or c.bbht_calls is None else c.bbht_calls * runtime
-    astar_s = c.astar_expansions * times.astar_s_per_expansion
-    random_s = None if c.random_guesses is None else c.random_guesses * times.check_s_per_guess
+    astar_spread = Spread.of(times.astar_s_per_expansion).times(c.astar_expansions)
+    check = Spread.of(times.check_s_per_guess)
+    random_spread = None if c.random_guesses is None else check.times(c.random_guesses)
     break_even = None if quantum_s is None else quantum_s / max(1, c.astar_expansions)
     return AdvantageRow(
         **asdict(c), paper_condition=c.b_avg > math.sqrt(c.b_max),
-        astar_s_per_expansion=times.astar_s_per_expansion,
-        check_s_per_guess=times.check_s_per_guess, quantum_s=quantum_s, astar_s=astar_s,
-        random_s=random_s, break_even_s=break_even,
-        timing=f"classical times measured here (Python, this machine): median of "
-               f"{times.repeats} A* searches / expansions (its heuristic computed once "
-               "beforehand, not timed), median of 3 x 2000 checks of guessed sequences")
+        astar_s_per_expansion=Spread.of(times.astar_s_per_expansion).median,
+        check_s_per_guess=check.median, quantum_s=quantum_s, astar_s=astar_spread.median,
+        random_s=None if random_spread is None else random_spread.median,
+        break_even_s=break_even, astar_spread_s=astar_spread, random_spread_s=random_spread,
+        verdict_astar=Verdict.of(quantum_s, astar_spread),
+        verdict_random=Verdict.of(quantum_s, random_spread), timing_rounds=times.rounds,
+        timing=f"classical times measured here (Python, this machine) in {times.rounds} "
+               f"rounds of one A* search (its heuristic computed once beforehand, not timed) "
+               f"and {CHECK_GUESSES} checks of guessed sequences, until both verdicts held "
+               f"{STABLE_ROUNDS} rounds in a row; median and interquartile range over the "
+               "rounds, a winner named only outside that range")
 
 
 def evaluate(spec: ProblemSpec | Scenario, assumptions: ft.Assumptions | None = None,
              repeats: int = 5) -> AdvantageRow:
     """One point of the curve (the module doc), in this process."""
-    return combine(point_counts(spec, assumptions), classical_times(spec, repeats))
+    counts = point_counts(spec, assumptions)
+    return combine(counts, classical_times(spec, counts, repeats))
 
 
 #: How a point's counts go into a checkpoint and come back exactly.
@@ -404,7 +492,7 @@ def advantage_curve(specs: Sequence[ProblemSpec | Scenario],
     for spec, c in zip(specs, counts):
         if progress is not None:
             progress(_label(spec))
-        rows.append(combine(c, classical_times(spec, repeats)))
+        rows.append(combine(c, classical_times(spec, c, repeats)))
     return AdvantageCurve(tuple(rows), crossover(rows, "astar"), crossover(rows, "random"))
 
 
