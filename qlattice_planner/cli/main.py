@@ -2,15 +2,19 @@
 
 Every subcommand takes a scenario file (default: the embedded reference scenario),
 ``plan --map`` a map instead; each prints readable text, or one JSON object with
-``--json``. Bad input ends with a one-line error on stderr and exit status 2.
+``--json``. Bad input ends with a one-line error on stderr and exit status 2. A
+``--timeout`` bounds the whole command (:mod:`.deadline`): at the limit it answers
+TIMEOUT, exit status 1, whatever stage the work is in.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import math
 import os
 import sys
+import time
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -19,7 +23,7 @@ from typing import Any, NoReturn
 
 from ..params import DeprecatedNameWarning
 from .args import join_negative_values
-from .output import EXIT_USAGE, UsageError
+from .output import EXIT_USAGE, UsageError, print_json
 
 
 @dataclass(frozen=True)
@@ -110,16 +114,23 @@ _default_showwarning = warnings.showwarning
 
 
 def main(argv: list[str] | None = None) -> int:
-    argv = join_negative_values(list(sys.argv[1:] if argv is None else argv))
+    """Run ``qlattice-plan`` with ``argv`` (None: this process's arguments, the command
+    being the process: a ``--timeout`` then counts from the process's start)."""
+    args = join_negative_values(list(sys.argv[1:] if argv is None else argv))
     with warnings.catch_warnings():
         warnings.showwarning = _show_warning
-        return _main(argv)
+        return _main(args, argv is None)
 
 
-def _main(argv: list[str]) -> int:
+def _main(argv: list[str], from_process: bool) -> int:
+    started_s = time.perf_counter()
+    return _answer(lambda: _parse_and_run(argv, started_s, from_process))
+
+
+def _answer(work: Callable[[], int]) -> int:
+    """``work()``'s exit status; a bad input is one line on stderr and exit status 2."""
     try:
-        args = build_parser(argv).parse_args(argv)
-        return _run(args)
+        return work()
     except (UsageError, ValueError) as exc:  # ScenarioError, BudgetError are ValueErrors
         print(f"qlattice-plan: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
@@ -130,6 +141,55 @@ def _main(argv: list[str]) -> int:
         print(f"qlattice-plan: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "),
               file=sys.stderr)
         return EXIT_USAGE
+
+
+def _parse_and_run(argv: list[str], started_s: float, from_process: bool) -> int:
+    """Parse, then run the command; with ``--timeout`` (plan, astar) in a child, forked
+    before the command's imports, that is abandoned at the limit counted from
+    ``started_s``, or from the process's start when the command is the process
+    (:mod:`.deadline`)."""
+    limit_s = timeout_option(argv)
+    if limit_s is None:
+        return _run(build_parser(argv).parse_args(argv))
+    from .deadline import EXIT_TIMEOUT, CommandTimeout, process_started_s, run_within
+    if from_process:  # the command is this process: its limit counts from its start
+        started_s = min(started_s, process_started_s() or started_s)
+    answer = run_within(lambda: _answer(lambda: _run(build_parser(argv).parse_args(argv))),
+                        started_s + limit_s, started_s, _command_of(argv), limit_s)
+    if not isinstance(answer, CommandTimeout):
+        return answer
+    if "--json" in argv:
+        print_json(answer.to_dict())
+    else:
+        print(f"no trajectory: TIMEOUT: {answer.message}")
+    return EXIT_TIMEOUT
+
+
+#: The commands whose ``--timeout`` bounds the whole command.
+BOUNDED_COMMANDS = ("plan", "astar")
+
+
+def _command_of(argv: list[str]) -> str:
+    return next((a for a in argv if not a.startswith("-")), "")
+
+
+def timeout_option(argv: list[str]) -> float | None:
+    """The ``--timeout`` seconds of a plan or astar command line, read before parsing (so
+    that the bound covers the command's imports too); None without a positive finite
+    one (the parser then reports a bad value itself)."""
+    if _command_of(argv) not in BOUNDED_COMMANDS:
+        return None
+    text = None
+    for i, arg in enumerate(argv):
+        if arg == "--timeout" and i + 1 < len(argv):
+            text = argv[i + 1]
+        elif arg.startswith("--timeout="):
+            text = arg.split("=", 1)[1]
+    try:
+        value = float(text) if text is not None else math.nan
+    except ValueError:
+        return None
+    return value if math.isfinite(value) and value > 0 else None
 
 
 def _run(args: argparse.Namespace) -> int:
