@@ -70,8 +70,10 @@ setup(
         # Offline fault-tolerant resource estimates (Microsoft's resource estimator, the
         # qdk package that was qsharp): the resources and advantage commands.
         "ft": ["qdk[qiskit]>=1.31,<2"],
+        # The suite, its style checks and the documentation build (Sphinx + MyST, sphinx -W).
         "test": ["pytest>=8", "hypothesis>=6", "ruff", "mypy", "types-PyYAML",
-                 "colcon-common-extensions", "colcon-ros", "qiskit-qasm3-import>=0.6"],
+                 "colcon-common-extensions", "colcon-ros", "qiskit-qasm3-import>=0.6",
+                 "sphinx>=7", "myst-parser>=3"],
     },
     zip_safe=True,
     maintainer="qlattice_planner developers",

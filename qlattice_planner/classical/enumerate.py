@@ -81,6 +81,16 @@ def enumerate_sequences(scenario: Scenario, max_space: int = 1 << 26) -> Enumera
     """Evaluate every code sequence of the scenario at once (numpy).
 
     Raises ValueError when the search space exceeds ``max_space`` sequences.
+
+    Examples
+    --------
+    The paper's reference scenario (4x8 lattice, {low, high}, depth 3) has 16 valid
+    sequences among its 512:
+
+    >>> from qlattice_planner.scenario import default_scenario_path, load_scenario
+    >>> found = enumerate_sequences(load_scenario(default_scenario_path()))
+    >>> found.num_solutions, found.search_space
+    (16, 512)
     """
     m, d = scenario.bits_per_step, scenario.depth
     space = scenario.search_space

@@ -21,7 +21,17 @@ BBHT_CAPPED_ROUNDS = math.ceil(math.log(BBHT_MISS_PROBABILITY) / math.log(0.75))
 
 
 def optimal_iterations(num_marked: float, space: int) -> int:
-    """T = floor(pi / (4 asin(sqrt(M/N)))); 0 when nothing or everything is marked."""
+    """T = floor(pi / (4 asin(sqrt(M/N)))); 0 when nothing or everything is marked.
+
+    Examples
+    --------
+    The reference scenario, 16 marked of 512: four Grover iterations.
+
+    >>> optimal_iterations(16, 512)
+    4
+    >>> optimal_iterations(0, 512), optimal_iterations(512, 512)
+    (0, 0)
+    """
     if num_marked <= 0 or num_marked >= space:
         return 0
     return int(math.floor(math.pi / (4.0 * math.asin(math.sqrt(num_marked / space)))))

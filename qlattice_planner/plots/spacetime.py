@@ -28,6 +28,8 @@ PANELS_PER_ROW = 6
 class SpaceTime:
     """What the figure draws.
 
+    Attributes
+    ----------
     static : (h, w) bool
         Static obstacles.
     moving : (steps, h, w) bool
@@ -36,7 +38,8 @@ class SpaceTime:
         The vehicle's position (cell units: cell centres at i + 0.5) at boundaries 0..steps.
     vehicle_cells : sequence of sequence of (ix, iy)
         Cells the vehicle occupies during each step.
-    step_duration_s, resolution_m, origin_xy_m : the time and space scales.
+    step_duration_s, resolution_m, origin_xy_m : float
+        The time and space scales.
     """
 
     static: np.ndarray

@@ -353,6 +353,14 @@ def build_oracle(scenario: Scenario, cost_below: float | None = None) -> Oracle:
     With ``cost_below`` it marks only solutions cheaper than that (Grover
     adaptive search); the state register then also carries the cost level.
     Its layout is :func:`oracle_layout`'s.
+
+    Examples
+    --------
+    The reference scenario's oracle: 13 qubits (9 primitive, 2 flag, 1 acc, 1 phase).
+
+    >>> from qlattice_planner.scenario import default_scenario_path, load_scenario
+    >>> build_oracle(load_scenario(default_scenario_path())).num_qubits
+    13
     """
     t0 = time.perf_counter()
     machine = oracle_machine(scenario, cost_below)
