@@ -86,7 +86,7 @@ def record(result, cost, map_data) -> dict:
     acc = result.accounting
     gate = sum(r.accounting.oracle_calls for s in result.segments for r in s.runs
                if r.accounting.fidelity == "gate-level")
-    return {"reached": bool(result.reached), "status": result.status.value,
+    return {"reached": bool(result.reached), "status": result.status_name,
             "length_m": result.length_m, "time_s": result.planning_time_s,
             "cost_to_go_s": result.times.cost_to_go_s, "avg_cost": avg, "max_cost": mx,
             "loops": loops(result.path) if result.reached else 0,
