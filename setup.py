@@ -15,7 +15,7 @@ the PyPI CMake, which ``tools/dev.py`` adds only when the system has no cmake >=
 
 from glob import glob
 
-from setuptools import find_packages, setup
+from setuptools import Extension, find_packages, setup
 
 PACKAGE = "qlattice_planner"
 
@@ -73,7 +73,12 @@ setup(
         "test": ["pytest>=8", "hypothesis>=6", "ruff", "mypy", "types-PyYAML",
                  "colcon-common-extensions", "colcon-ros", "qiskit-qasm3-import>=0.6"],
     },
-    zip_safe=True,
+    # The goal-directed grid search of the cost-to-go (plain C, Python's C API only). Optional:
+    # without a compiler the build goes on and the numpy/scipy fallback of
+    # qlattice_planner.mapplan.costtogo runs (same distances, tested equal).
+    ext_modules=[Extension(f"{PACKAGE}.mapplan._gridsearch",
+                           [f"{PACKAGE}/mapplan/_gridsearch.c"], optional=True)],
+    zip_safe=False,
     maintainer="qlattice_planner developers",
     maintainer_email="dev@qlattice.invalid",
     description="State-lattice trajectory planning by Grover search on Qiskit Aer, as a ROS 2 node.",

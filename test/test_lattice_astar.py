@@ -13,10 +13,13 @@ from hypothesis import strategies as st
 from qlattice_planner.classical import enumerate_sequences
 from qlattice_planner.classical.lattice_astar import SuccessorTable, lattice_astar
 from qlattice_planner.lattice import Configuration, Lattice, build_tables
-from qlattice_planner.mapplan import MapPlanOptions, Pose2D, plan_on_map
+from qlattice_planner.mapplan import MapPlanOptions, Pose2D, costtogo, plan_on_map
 from qlattice_planner.mapplan.astar import plan_astar_on_map
 from qlattice_planner.mapplan.costtogo import (
     METRIC_ERROR,
+    SearchEngine,
+    free_space_distance,
+    goal_directed_cost_to_go,
     grid_cost_to_go,
     lattice_cost_to_go,
     request_cost_to_go,
@@ -156,15 +159,17 @@ def test_grid_cost_to_go_16_connected_metric_and_no_corner_cutting():
     g = np.zeros_like(occ)
     g[1, 1] = True
     assert grid_cost_to_go(occ, g)[2, 2] > math.sqrt(2) + 1e-9
-    # the request's bounded Dijkstra agrees with the full one where it settled
+    # the request's goal-directed search agrees with the full one where it settled, and
+    # every cell it left has a key (distance + free-space distance to the start) beyond its bound
     occ = random_grid(11, size=60)
     goal = np.zeros_like(occ)
     goal[30, 55] = True
-    bounded, _, limit = request_cost_to_go(occ, goal, (5, 30))
+    bounded, _, bound = request_cost_to_go(occ, goal, (5, 30))
     full = grid_cost_to_go(occ, goal)
     settled = np.isfinite(bounded)
     assert math.isfinite(bounded[30, 5]) and np.allclose(bounded[settled], full[settled])
-    assert np.all(full[~settled] >= limit - 1e-9)
+    key = full + free_space_distance(occ.shape, (5, 30))
+    assert np.all(key[~settled] >= bound - 1e-9) and np.all(key[settled] <= bound + 1e-9)
 
 
 def test_astar_on_map_answers_like_the_grover_planner(diff, smoothers):
@@ -191,3 +196,77 @@ def test_astar_on_map_answers_like_the_grover_planner(diff, smoothers):
     r = plan_astar_on_map(walled, Pose2D(1.0, 2.0, 0.0), Pose2D(3.5, 2.0, 0.0),
                           replace(options, primitives=ack))
     assert r.status.value == "NO_VALID_PATH" and not r.reached
+
+
+@st.composite
+def grid_requests(draw):
+    """A random grid, goal cells, a free start, cell costs or none, 8 or 16 moves."""
+    seed = draw(st.integers(0, 2**31 - 1))
+    rng = np.random.default_rng(seed)
+    h, w = draw(st.integers(2, 30)), draw(st.integers(2, 30))
+    occ = rng.random((h, w)) < draw(st.floats(0.0, 0.45))
+    goal = np.zeros((h, w), dtype=bool)
+    for _ in range(draw(st.integers(1, 4))):
+        goal[rng.integers(h), rng.integers(w)] = True
+    occ[rng.integers(h), rng.integers(w)] = False
+    free = np.argwhere(~occ)
+    sy, sx = free[rng.integers(len(free))]
+    weighted = draw(st.booleans())
+    cost = rng.random((h, w)) * 3.0 if weighted else None
+    return occ, goal, (int(sx), int(sy)), cost, 0.7 if weighted else 0.0, \
+        draw(st.sampled_from([8, 16]))
+
+
+@pytest.mark.skipif(costtogo._gridsearch is None, reason="the compiled grid search is not built")
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(grid_requests())
+def test_compiled_grid_search_equals_the_scipy_fallback_and_the_full_dijkstra(request_):
+    """Same distances on the cells both settle (those of the whole-grid scipy Dijkstra), the
+    same settled cells up to ties at the bound, the start settled exactly when it is
+    connected, next cells on shortest paths, and a lower bound everywhere."""
+    occ, goal, start, cost, weight, conn = request_
+    factor = 1.2 if weight > 0 else 1.0    # both corridors in use
+    a = goal_directed_cost_to_go(occ, goal, start, cost, weight, connectivity=conn,
+                                 engine=SearchEngine.COMPILED, corridor_factor=factor)
+    b = goal_directed_cost_to_go(occ, goal, start, cost, weight, connectivity=conn,
+                                 engine=SearchEngine.SCIPY, corridor_factor=factor)
+    full = grid_cost_to_go(occ, goal, cost, weight, conn)
+    assert a.engine is SearchEngine.COMPILED and b.engine is SearchEngine.SCIPY
+    assert not a.stopped and not b.stopped and a.bound == pytest.approx(b.bound, abs=1e-9)
+    sx, sy = start
+    assert math.isfinite(a.h[sy, sx]) == math.isfinite(full[sy, sx])
+    fa, fb = np.isfinite(a.h), np.isfinite(b.h)
+    key = full + free_space_distance(occ.shape, start, conn)
+    assert np.all(np.abs(key[fa != fb] - a.bound) < 1e-9)
+    assert np.allclose(a.h[fa], full[fa], atol=1e-9) and np.allclose(b.h[fb], full[fb], atol=1e-9)
+    assert np.all(a.lower_bound() <= full + 1e-9) and np.all(b.lower_bound() <= full + 1e-9)
+    flat = a.h.ravel()
+    moving = np.flatnonzero(fa.ravel() & (a.next_cell >= 0))
+    assert np.all(flat[a.next_cell[moving]] < flat[moving])
+    assert np.all(a.next_cell[np.flatnonzero(~fa.ravel())] == -1)
+
+
+@pytest.mark.parametrize("engine", [SearchEngine.COMPILED, SearchEngine.SCIPY])
+def test_grid_search_polls_the_stop_token(engine):
+    """A stop token that is true stops the compiled search at its first poll (after
+    STOP_POLL_CELLS settled cells) and the fallback before its Dijkstra, marked stopped; a
+    false one changes nothing. The start is walled off: the search would settle the whole
+    component of the goal."""
+    if engine is SearchEngine.COMPILED and costtogo._gridsearch is None:
+        pytest.skip("the compiled grid search is not built")
+    occ = np.zeros((400, 400), dtype=bool)
+    occ[190:211, 20] = occ[190:211, 0] = occ[190, 0:21] = occ[210, 0:21] = True
+    goal = np.zeros_like(occ)
+    goal[200, 390] = True
+    calls = []
+
+    def stop() -> bool:
+        calls.append(1)
+        return True
+
+    got = goal_directed_cost_to_go(occ, goal, (5, 200), should_stop=stop, engine=engine)
+    assert got.stopped and len(calls) == 1 and got.settled <= costtogo.STOP_POLL_CELLS
+    free = goal_directed_cost_to_go(occ, goal, (5, 200), should_stop=lambda: False,
+                                    engine=engine)
+    assert not free.stopped and not math.isfinite(free.h[200, 5])
+    assert free.settled == int(np.count_nonzero(~occ)) - 19 * 19

@@ -29,6 +29,20 @@ def defaults(**changes):
     return options
 
 
+def warm_up() -> None:
+    """Plan a one-cell problem on the gate-level backend once, as the node's planning
+    processes do before their first job: the first gate-level estimate imports Qiskit's
+    transpiler plugins (1.4 s of CPU, over 10 s at load 16 on 2 cores), which is no part of
+    a plan's time budget."""
+    from qlattice_planner.lattice import Configuration, Lattice, MotionPrimitive, PrimitiveSet
+    from qlattice_planner.planning import plan
+    from qlattice_planner.scenario import Goal, Scenario
+    prims = PrimitiveSet(("default",), ((MotionPrimitive(1, 0, 0, 0, ((1, 0),), 1.0),),))
+    scenario = Scenario(Lattice(2, 1), prims, Configuration(0, 0, 0), (Goal(1, 0),), 1,
+                        np.zeros((1, 2), dtype=bool), "warm-up")
+    plan(scenario, PlannerConfig(backend="aer-statevector", device="CPU", seed=0))
+
+
 def random_pairs(grid, n, seed, lo_m, hi_m):
     rng = np.random.default_rng(seed)
     free = np.argwhere(~grid.occupied)
@@ -53,6 +67,7 @@ def test_default_paths_are_collision_free_loop_free_and_arrive_at_the_goal_headi
     options = defaults()
     blocked = blocked_map_cells(data, float(default("robot_radius")))
     fn = plan_on_map if planner == "grover" else plan_astar_on_map
+    warm_up()
     prims = options.primitives
     half_bin = max(yaw_gap(a, b) for a, b in zip(prims.class_headings_rad,
                                                  prims.class_headings_rad[1:])) / 2

@@ -29,7 +29,7 @@ import gc
 import heapq
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -218,7 +218,9 @@ def lattice_astar(occupied: np.ndarray | SuccessorTable, primitives: PrimitiveSe
                   heuristic: np.ndarray | None = None, cell_cost: np.ndarray | None = None,
                   cost_weight: float = 0.0, max_expansions: int = 5_000_000,
                   should_stop: Callable[[], bool] | None = None,
-                  deadline: float | None = None) -> LatticePath:
+                  deadline: float | None = None,
+                  goal_classes: Sequence[int] | None = None,
+                  euclidean_floor: bool = True) -> LatticePath:
     """Cheapest primitive sequence from ``start`` into ``goal_configs`` (classes, h, w).
 
     Parameters
@@ -226,9 +228,17 @@ def lattice_astar(occupied: np.ndarray | SuccessorTable, primitives: PrimitiveSe
     occupied : bool (height, width) or SuccessorTable
         C_obs of the lattice grid, or a table built on it before (reused).
     primitives : PrimitiveSet (None when a table is given)
+    goal_configs : bool (classes, height, width), or (height, width) with ``goal_classes``
     heuristic : float (height, width), optional
         A lower bound of the cost-to-go in cells (scaled by the caller); the
         Euclidean distance to the goal is used where it is larger.
+    goal_classes : sequence of int, optional
+        With (height, width) goal cells: the goal configurations are those cells in
+        each of these classes (no (classes, height, width) array to build and scan).
+    euclidean_floor : bool
+        False: the heuristic is a lower bound everywhere already (e.g. the grid
+        cost-to-go's :meth:`~qlattice_planner.mapplan.costtogo.RequestCostToGo.lower_bound`),
+        so the Euclidean distance transform of the whole grid is skipped.
     should_stop : callable, optional
         Polled before and after the heuristic is built and every
         :data:`STOP_POLL_EXPANSIONS` expansions (timeouts, cancels): a stop answers
@@ -242,22 +252,30 @@ def lattice_astar(occupied: np.ndarray | SuccessorTable, primitives: PrimitiveSe
     table = occupied if isinstance(occupied, SuccessorTable) else \
         SuccessorTable(occupied, primitives, cell_cost, cost_weight)  # type: ignore[arg-type]
     goal_configs = np.asarray(goal_configs, dtype=bool)
-    goal_cells = np.asarray(goal_configs.any(axis=0), dtype=bool)
-    if not goal_cells.any() or table.free[table.index(start.x, start.y)] == 0:
+    if goal_classes is not None:
+        goal_cells = goal_configs
+        gys, gxs = np.nonzero(goal_cells)
+        goal_list = [(c, y, x) for c in goal_classes for y, x in zip(gys.tolist(), gxs.tolist())]
+    else:
+        goal_cells = np.asarray(goal_configs.any(axis=0), dtype=bool)
+        goal_list = list(zip(*(a.tolist() for a in np.nonzero(goal_configs))))
+    if not goal_list or table.free[table.index(start.x, start.y)] == 0:
         return LatticePath(False, math.inf, time_s=time.perf_counter() - t0)
     early = _stop_reason(should_stop, deadline, 0)
     if early:
         return LatticePath(False, math.inf, stopped=early, time_s=time.perf_counter() - t0)
     ratio = cost_per_cell(table.primitives)
-    lower = euclidean_to_goal(goal_cells)
-    if heuristic is not None:
-        lower = np.maximum(lower, np.where(np.isfinite(heuristic), heuristic, np.inf))
+    if heuristic is None:
+        lower = euclidean_to_goal(goal_cells)
+    else:
+        lower = np.where(np.isfinite(heuristic), heuristic, np.inf)
+        if euclidean_floor:
+            lower = np.maximum(euclidean_to_goal(goal_cells), lower)
     h_pad = np.full((table.height + 2 * table.pad, table.stride), np.inf)
     h_pad[table.pad:table.pad + table.height, table.pad:table.pad + table.width] = lower * ratio
     h_flat = h_pad.ravel().tolist()
     n_cells = len(h_flat)
-    goals = {c * n_cells + table.index(int(x), int(y))
-             for c, y, x in zip(*np.nonzero(goal_configs))}
+    goals = {c * n_cells + table.index(x, y) for c, y, x in goal_list}
     early = _stop_reason(should_stop, deadline, 0)
     if early:
         return LatticePath(False, math.inf, stopped=early, time_s=time.perf_counter() - t0)

@@ -28,7 +28,7 @@ from ..lattice import Configuration
 from ..maps.lattice_builder import LatticeGrid
 from ..maps.moving import rasterise
 from ..results import ErrorCode
-from .costtogo import request_cost_to_go
+from .costtogo import ASTAR_CORRIDOR_FACTOR, goal_directed_cost_to_go
 from .geometry import path_length_m, spread_times, timed_path_poses
 from .goals import cell_of, goal_region, start_class
 from .motions import successor_table
@@ -60,19 +60,22 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
                          options.goal_yaw_tolerance_rad)
     if goal.yaw_rad is not None and not prims.has_headings:
         warnings.append("goal yaw ignored: the primitives have no heading classes")
-    tc = time.perf_counter()
-    h, _, limit = request_cost_to_go(grid.occupied, region.cells, (sx, sy), grid.cell_cost,
-                                     options.cost_weight)
-    cost_to_go_s = time.perf_counter() - tc
-    c0, assumed = start_class(prims, start, h, (sx, sy), options.start_class)
-    if assumed:
-        warnings.append(assumed)
     deadline = None if options.timeout_s is None else t0 + options.timeout_s
-    status, message = MapPlanStatus.FOUND, ""
 
     def should_stop() -> bool:
         return bool((should_cancel is not None and should_cancel())
                     or (deadline is not None and time.perf_counter() > deadline))
+
+    tc = time.perf_counter()
+    ctg = goal_directed_cost_to_go(grid.occupied, region.cells, (sx, sy), grid.cell_cost,
+                                   options.cost_weight, should_stop,
+                                   corridor_factor=ASTAR_CORRIDOR_FACTOR)
+    h = ctg.h
+    cost_to_go_s = time.perf_counter() - tc
+    c0, assumed = start_class(prims, start, h, (sx, sy), options.start_class)
+    if assumed:
+        warnings.append(assumed)
+    status, message = MapPlanStatus.FOUND, ""
 
     h0 = float(h[sy, sx])
     found = None
@@ -87,13 +90,13 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
                            "lattice grid")
     elif options.moving_obstacles:
         found = _spacetime(grid, options, Configuration(sx, sy, c0), region,
-                           np.minimum(h, limit), should_stop)
+                           ctg.lower_bound(), should_stop)
     else:
         table = successor_table(grid, prims, options.cost_weight)
-        # beyond the Dijkstra's limit h is at least the limit: still a lower bound
-        found = lattice_astar(table, None, Configuration(sx, sy, c0),
-                              region.configurations(len(prims.classes)),
-                              heuristic=np.minimum(h, limit), should_stop=should_cancel,
+        # beyond the settled corridor the bound of the search: still a lower bound
+        found = lattice_astar(table, None, Configuration(sx, sy, c0), region.cells,
+                              goal_classes=region.classes, heuristic=ctg.lower_bound(),
+                              euclidean_floor=False, should_stop=should_cancel,
                               deadline=deadline)
     if found is not None:
         if found.found:

@@ -1,8 +1,8 @@
-"""Classical cost-to-go h: one Dijkstra from the goal over the whole lattice grid.
+"""Classical cost-to-go h: the grid distance to the goal region, searched from the goal.
 
 Two estimates, both classical and reported as such:
 
-- :func:`grid_cost_to_go`: 16-connected over the free lattice cells (the moves
+- the grid cost-to-go: 16-connected over the free lattice cells (the moves
   (1, 0), (1, 1) and (2, 1) and their mirror images, lengths 1, sqrt(2) and
   sqrt(5) in cells; plus ``cost_weight`` times the mean traversal cost of the
   two end cells), a move only when every cell its straight segment passes
@@ -10,22 +10,36 @@ Two estimates, both classical and reported as such:
   line by at most :data:`METRIC_ERROR` (2.7 %; 8-connected: 8.2 %), so it does
   not bend paths toward the grid axes. It knows nothing of headings or turning
   radii: the Grover segments supply the kinematics.
+  A request (:func:`goal_directed_cost_to_go`, :func:`request_cost_to_go`) searches
+  only the cells its plan can need: an A* from the goal cells toward the start,
+  keyed by the distance plus the moves' free-space distance to the start
+  (:func:`free_space_distance`), continued past the start to
+  ``CORRIDOR_FACTOR * h(start) + CORRIDOR_MARGIN_CELLS``: an ellipse-like corridor
+  around the route instead of the whole map. It runs in compiled code (the C
+  extension ``_gridsearch``, built by setup.py; no dependency) and polls the
+  request's stop token every :data:`STOP_POLL_CELLS` cells; without the extension
+  scipy's Dijkstra computes the same distances on the same cells
+  (:class:`SearchEngine`, tested equal), but cannot be stopped midway.
+  :func:`grid_cost_to_go` is the whole-grid Dijkstra (scipy), for references.
 - :func:`lattice_cost_to_go`: the exact cost-to-go over (x, y, class) with the
   lattice's own primitives, by Dijkstra on the reversed move graph. It solves
   the whole problem classically, so it is only the fallback for a dead end of
   the grid estimate (``MapPlanOptions.lattice_fallback``) and the local
   potential of the final approach (:mod:`.planner`).
 
-Both use scipy's compiled Dijkstra (``scipy.sparse.csgraph``), multi-source from
-every goal cell (configuration), and give ``inf`` where the goal is unreachable.
-The grid graph of a map is built once and kept while its occupancy array lives
-(the node plans many requests on one map), so a request pays for the Dijkstra only.
+The scipy searches are multi-source from every goal cell (configuration) and give
+``inf`` where the goal is unreachable; their graph of a map is built once and kept
+while its occupancy array lives.
 """
 
 from __future__ import annotations
 
+import importlib
 import math
 import weakref
+from collections.abc import Callable
+from dataclasses import dataclass
+from enum import Enum
 from typing import Any
 
 import numpy as np
@@ -135,31 +149,187 @@ def grid_cost_to_go_paths(occupied: np.ndarray, goal_cells: np.ndarray,
     return np.asarray(dist, dtype=np.float64).reshape(h, w), pred
 
 
-#: A request's Dijkstra stops at this multiple of the start's straight-line distance to the
-#: goal region, plus :data:`LIMIT_MARGIN_CELLS`; run again without a limit when the start
-#: lies beyond it (a long detour). Cells beyond the limit have h >= limit.
-LIMIT_FACTOR = 1.5
-LIMIT_MARGIN_CELLS = 40.0
+#: A request's search goes on past the start until its key (g plus the free-space distance
+#: to the start) exceeds this multiple of the start's distance plus
+#: :data:`CORRIDOR_MARGIN_CELLS`: every cell of a path from the start to the goal up to 20 %
+#: plus 4 m (at 0.1 m cells) longer than the grid optimum is settled with its exact distance
+#: (an ellipse-like corridor around the route). The segments treat a cell beyond as no way
+#: (h = inf), so theirs is wide: at 1.0 a Grover plan on the smoothers map left the
+#: corridor and ran out of time (test_mapplan_quality's pairs).
+CORRIDOR_FACTOR = 1.2
+CORRIDOR_MARGIN_CELLS = 40.0
+#: The lattice A*'s corridor: beyond it the A* reads a lower bound
+#: (:meth:`RequestCostToGo.lower_bound`), so it stays optimal with the narrowest one.
+ASTAR_CORRIDOR_FACTOR = 1.0
+#: The scipy fallback's first Dijkstra stops at this multiple of the straight-line distance
+#: (plus the margin); a longer detour runs it again to the corridor's bound.
+FALLBACK_LIMIT_FACTOR = 1.5
+#: Cells settled between two polls of ``should_stop`` (well under a millisecond compiled).
+STOP_POLL_CELLS = 4096
+
+try:   # the compiled search (setup.py builds it; optional): else the numpy/scipy one below
+    _gridsearch: Any = importlib.import_module(f"{__package__}._gridsearch")
+except ImportError:   # pragma: no cover - the tests force the fallback with ``engine``
+    _gridsearch = None
+
+
+class SearchEngine(Enum):
+    """Which implementation computed a request's cost-to-go (both give the same distances)."""
+
+    COMPILED = "compiled"   #: the C extension ``_gridsearch``: goal-directed, polls the stop
+    SCIPY = "scipy"         #: scipy's Dijkstra from the goal, filtered to the same cells
+
+
+@dataclass(frozen=True)
+class RequestCostToGo:
+    """The grid cost-to-go of one request (:func:`request_cost_to_go`).
+
+    Attributes
+    ----------
+    h : float (height, width)
+        Exact grid distance (cells) to the goal region on every settled cell, inf
+        elsewhere: a cell is settled when ``h + m(cell - start) <= bound``, m the grid
+        moves' free-space distance (:func:`free_space_distance`).
+    next_cell : int64 (height * width)
+        Flat index of the next cell toward the goal (-1 at goal and unsettled cells).
+    start : (x, y)
+    bound : float
+        inf when every cell connected to the goal is settled.
+    stopped : bool
+        ``should_stop`` answered true: h is incomplete (the start may be inf).
+    settled : int
+    engine : SearchEngine
+    """
+
+    h: np.ndarray
+    next_cell: np.ndarray
+    start: tuple[int, int]
+    bound: float
+    stopped: bool
+    settled: int
+    engine: SearchEngine
+    connectivity: int = 16
+
+    def lower_bound(self) -> np.ndarray:
+        """h where settled, elsewhere ``max(bound - m(cell - start), 0)``: a lower bound of
+        the grid distance everywhere (an unsettled cell has h + m(cell - start) > bound),
+        the lattice A*'s heuristic."""
+        if not math.isfinite(self.bound) or self.stopped:
+            return self.h
+        outside = np.maximum(self.bound - free_space_distance(self.h.shape, self.start,
+                                                               self.connectivity), 0.0)
+        return np.where(np.isfinite(self.h), self.h, outside)
+
+
+#: The implementation :func:`goal_directed_cost_to_go` uses (tests switch it).
+ENGINE = SearchEngine.COMPILED if _gridsearch is not None else SearchEngine.SCIPY
+
+
+def goal_directed_cost_to_go(occupied: np.ndarray, goal_cells: np.ndarray,
+                             start: tuple[int, int], cell_cost: np.ndarray | None = None,
+                             cost_weight: float = 0.0,
+                             should_stop: Callable[[], bool] | None = None,
+                             connectivity: int = 16,
+                             engine: SearchEngine | None = None,
+                             corridor_factor: float | None = None) -> RequestCostToGo:
+    """The grid cost-to-go of the cells a plan from ``start`` can need (module docstring):
+    an A* from the goal cells toward the start (key g + |cell - start|, consistent since a
+    move costs at least its length), continued after the start until the key exceeds
+    ``corridor_factor * h(start) + CORRIDOR_MARGIN_CELLS`` (default
+    :data:`CORRIDOR_FACTOR`). Compiled, it polls
+    ``should_stop`` every :data:`STOP_POLL_CELLS` settled cells; the scipy fallback polls it
+    before and after its Dijkstra, which cannot be interrupted."""
+    occupied = np.asarray(occupied, dtype=bool)
+    if connectivity not in METRIC_ERROR:
+        raise ValueError(f"connectivity must be 8 or 16, got {connectivity!r}")
+    hh, ww = occupied.shape
+    sx, sy = start
+    sources = np.flatnonzero((np.asarray(goal_cells, dtype=bool) & ~occupied).ravel())
+    engine = ENGINE if engine is None else engine
+    factor = CORRIDOR_FACTOR if corridor_factor is None else float(corridor_factor)
+    if engine is SearchEngine.COMPILED and _gridsearch is not None:
+        free = np.ascontiguousarray(~occupied, dtype=np.uint8)
+        cost = None
+        if cell_cost is not None and cost_weight > 0:
+            cost = np.ascontiguousarray(cell_cost, dtype=np.float64)
+        dist = np.empty(hh * ww, dtype=np.float64)
+        nxt = np.empty(hh * ww, dtype=np.int64)
+        status, last_f, settled = _gridsearch.search(
+            free, hh, ww, cost, float(cost_weight), connectivity,
+            sources.astype(np.int64), sy * ww + sx, factor, CORRIDOR_MARGIN_CELLS,
+            should_stop, STOP_POLL_CELLS, dist, nxt)
+        return RequestCostToGo(dist.reshape(hh, ww), nxt, (sx, sy), float(last_f), bool(status),
+                               int(settled), SearchEngine.COMPILED, connectivity)
+    return _scipy_request(occupied, sources, (sx, sy), cell_cost, cost_weight, should_stop,
+                          connectivity, factor)
+
+
+def _scipy_request(occupied: np.ndarray, sources: np.ndarray, start: tuple[int, int],
+                   cell_cost: np.ndarray | None, cost_weight: float,
+                   should_stop: Callable[[], bool] | None, connectivity: int, factor: float
+                   ) -> RequestCostToGo:
+    """:func:`goal_directed_cost_to_go` by scipy's Dijkstra: the whole component of the
+    goal, then only the cells the compiled search settles are kept."""
+    hh, ww = occupied.shape
+    sx, sy = start
+    empty = RequestCostToGo(np.full((hh, ww), np.inf), np.full(hh * ww, -1, dtype=np.int64),
+                            start, math.inf, False, 0, SearchEngine.SCIPY)
+    if len(sources) == 0:
+        return empty
+    if should_stop is not None and should_stop():
+        return RequestCostToGo(empty.h, empty.next_cell, start, math.inf, True, 0,
+                               SearchEngine.SCIPY)
+    goal = np.zeros(hh * ww, dtype=bool)
+    goal[sources] = True
+    gy, gx = np.divmod(sources, ww)
+    # first within a disc that holds the corridor of a route up to 1.5 x the straight line
+    limit = FALLBACK_LIMIT_FACTOR * float(np.hypot(gx - sx, gy - sy).min()) \
+        + CORRIDOR_MARGIN_CELLS
+    h, nxt = grid_cost_to_go_paths(occupied, goal.reshape(hh, ww), cell_cost, cost_weight,
+                                   connectivity, limit)
+    h0 = float(h[sy, sx])
+    bound = factor * h0 + CORRIDOR_MARGIN_CELLS
+    if not bound <= limit and not (should_stop is not None and should_stop()):
+        h, nxt = grid_cost_to_go_paths(occupied, goal.reshape(hh, ww), cell_cost, cost_weight,
+                                       connectivity, bound)
+        h0 = float(h[sy, sx])
+        bound = factor * h0 + CORRIDOR_MARGIN_CELLS
+    stopped = bool(should_stop is not None and should_stop())
+    if math.isfinite(bound):
+        keep = h + free_space_distance((hh, ww), start, connectivity) <= bound
+        h = np.where(keep, h, np.inf)
+        nxt = np.where(keep.ravel(), nxt, -1)
+    settled = int(np.isfinite(h).sum())
+    return RequestCostToGo(h, nxt, start, bound, stopped, settled, SearchEngine.SCIPY,
+                           connectivity)
+
+
+def free_space_distance(shape: tuple[int, int], start: tuple[int, int],
+                        connectivity: int = 16) -> np.ndarray:
+    """float (height, width): the grid distance from ``start`` to every cell on a map without
+    obstacles (the moves' polygonal norm; the compiled search's heuristic). A move costs at
+    least its length, so it never exceeds the grid distance."""
+    hh, ww = shape
+    sx, sy = start
+    ys, xs = np.ogrid[0:hh, 0:ww]
+    a, b = np.abs(xs - sx).astype(np.float64), np.abs(ys - sy).astype(np.float64)
+    a, b = np.maximum(a, b), np.minimum(a, b)
+    if connectivity == 8:
+        return (a - b) + b * math.sqrt(2.0)
+    s5, s2 = math.sqrt(5.0), math.sqrt(2.0)
+    return np.where(2.0 * b <= a, b * s5 + (a - 2.0 * b), (a - b) * s5 + (2.0 * b - a) * s2)
 
 
 def request_cost_to_go(occupied: np.ndarray, goal_cells: np.ndarray, start: tuple[int, int],
-                       cell_cost: np.ndarray | None = None, cost_weight: float = 0.0
+                       cell_cost: np.ndarray | None = None, cost_weight: float = 0.0,
+                       should_stop: Callable[[], bool] | None = None
                        ) -> tuple[np.ndarray, np.ndarray, float]:
-    """:func:`grid_cost_to_go_paths` for one request: bounded to the cells a plan from
-    ``start`` can need (a Dijkstra settles a disc of the limit's radius around the
-    goal, not the whole map), and unbounded when the start is beyond the bound.
-    Returns h (inf beyond the limit), the next cells and the limit (inf when none)."""
-    goal = np.asarray(goal_cells, dtype=bool) & ~np.asarray(occupied, dtype=bool)
-    sx, sy = start
-    gy, gx = np.nonzero(goal)
-    if len(gx):
-        euclid = float(np.hypot(gx - sx, gy - sy).min())
-        limit = LIMIT_FACTOR * euclid + LIMIT_MARGIN_CELLS
-        h, nxt = grid_cost_to_go_paths(occupied, goal, cell_cost, cost_weight, limit=limit)
-        if math.isfinite(h[sy, sx]):
-            return h, nxt, limit
-    h, nxt = grid_cost_to_go_paths(occupied, goal, cell_cost, cost_weight)
-    return h, nxt, math.inf
+    """:func:`goal_directed_cost_to_go` as h (inf where not settled), the next cells and the
+    bound (inf when every cell was settled). When ``should_stop`` stopped it, h may be inf at
+    the start: the caller polls the token again before reading it."""
+    got = goal_directed_cost_to_go(occupied, goal_cells, start, cell_cost, cost_weight,
+                                   should_stop)
+    return got.h, got.next_cell, got.bound
 
 
 def path_directions(next_cell: np.ndarray, width: int, xs: np.ndarray, ys: np.ndarray,

@@ -245,7 +245,8 @@ class _MapPlanner:
             self.warnings.append("goal yaw ignored: the primitives have no heading classes")
         tc = time.perf_counter()
         h, next_cell, _ = request_cost_to_go(grid.occupied, region.cells, (sx, sy),
-                                             grid.cell_cost, self.options.cost_weight)
+                                             grid.cell_cost, self.options.cost_weight,
+                                             self.stop_requested)
         self.potential = Potential(h, next_cell)
         self.cost_to_go_time_s = time.perf_counter() - tc
         self.table = successor_table(grid, prims, self.options.cost_weight)
@@ -275,8 +276,14 @@ class _MapPlanner:
             self.fallbacks.append(Fallback(0, self.reachability.time_s,
                                            "reachability check before the first segment"))
 
+    def stop_requested(self) -> bool:
+        """A cancel or the deadline (polled inside the cost-to-go search)."""
+        return bool((self.should_cancel is not None and self.should_cancel())
+                    or (self.deadline is not None and time.perf_counter() > self.deadline))
+
     def initial_failure(self) -> None:
         """Raise _PlanEndError when no segment needs to be searched to know the answer."""
+        self.check_stop()   # a cancel or timeout during the cost-to-go (h may be unfinished)
         if not math.isfinite(self.fixed.h0):
             raise _PlanEndError(MapPlanStatus.NO_VALID_PATH, "the goal region is not connected to "
                             "the start on the inflated lattice grid")
