@@ -73,11 +73,14 @@ setup(
         "test": ["pytest>=8", "hypothesis>=6", "ruff", "mypy", "types-PyYAML",
                  "colcon-common-extensions", "colcon-ros", "qiskit-qasm3-import>=0.6"],
     },
-    # The goal-directed grid search of the cost-to-go (plain C, Python's C API only). Optional:
-    # without a compiler the build goes on and the numpy/scipy fallback of
-    # qlattice_planner.mapplan.costtogo runs (same distances, tested equal).
+    # Two small C extensions (Python's C API only, no dependency): the goal-directed grid
+    # search of the cost-to-go and the lattice A*'s loop. Optional: without a compiler the
+    # build goes on and the fallbacks run (qlattice_planner.mapplan.costtogo's scipy search,
+    # qlattice_planner.classical.lattice_astar's Python loop; tested equal).
     ext_modules=[Extension(f"{PACKAGE}.mapplan._gridsearch",
-                           [f"{PACKAGE}/mapplan/_gridsearch.c"], optional=True)],
+                           [f"{PACKAGE}/mapplan/_gridsearch.c"], optional=True),
+                 Extension(f"{PACKAGE}.classical._latticesearch",
+                           [f"{PACKAGE}/classical/_latticesearch.c"], optional=True)],
     zip_safe=False,
     maintainer="qlattice_planner developers",
     maintainer_email="dev@qlattice.invalid",

@@ -11,7 +11,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from qlattice_planner.classical import enumerate_sequences
-from qlattice_planner.classical.lattice_astar import SuccessorTable, lattice_astar
+from qlattice_planner.classical import lattice_astar as lattice_astar_module
+from qlattice_planner.classical.lattice_astar import LoopEngine, SuccessorTable, lattice_astar
 from qlattice_planner.lattice import Configuration, Lattice, build_tables
 from qlattice_planner.mapplan import MapPlanOptions, Pose2D, costtogo, plan_on_map
 from qlattice_planner.mapplan.astar import plan_astar_on_map
@@ -270,3 +271,58 @@ def test_grid_search_polls_the_stop_token(engine):
                                     engine=engine)
     assert not free.stopped and not math.isfinite(free.h[200, 5])
     assert free.settled == int(np.count_nonzero(~occ)) - 19 * 19
+
+
+@pytest.mark.skipif(lattice_astar_module._latticesearch is None,
+                    reason="the compiled lattice A* loop is not built")
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**16), ackermann=st.booleans(), weighted=st.booleans(),
+       density=st.floats(0.0, 0.35), goals=st.integers(1, 3))
+def test_compiled_lattice_loop_equals_the_python_loop(diff, seed, ackermann, weighted, density,
+                                                       goals):
+    """The compiled loop and the Python one, step for step: the same found, cost (to the
+    bit), expansions, steps, end and stop reason on random maps, costs and goal sets (an
+    unreachable goal included, and a max_expansions stop)."""
+    prims = load_primitive_file(ACKERMANN) if ackermann else diff
+    rng = np.random.default_rng(seed)
+    occ = rng.random((30, 30)) < density
+    free = np.argwhere(~occ)
+    if len(free) == 0:
+        return
+    y1, x1 = free[rng.integers(len(free))]
+    goal = np.zeros((len(prims.classes),) + occ.shape, dtype=bool)
+    for _ in range(goals):
+        y2, x2 = free[rng.integers(len(free))]
+        goal[rng.integers(len(prims.classes)), y2, x2] = True
+    cost = rng.random(occ.shape) * 2.0 if weighted else None
+    table = SuccessorTable(occ, prims, cost, 0.4 if weighted else 0.0)
+    start = Configuration(int(x1), int(y1), int(rng.integers(len(prims.classes))))
+    for limit in (5_000_000, int(rng.integers(1, 50))):
+        a = lattice_astar(table, None, start, goal, max_expansions=limit,
+                          engine=LoopEngine.COMPILED)
+        b = lattice_astar(table, None, start, goal, max_expansions=limit,
+                          engine=LoopEngine.PYTHON)
+        assert (a.found, a.cost, a.expansions, a.end, a.stopped) == \
+            (b.found, b.cost, b.expansions, b.end, b.stopped)
+        assert a.steps == b.steps
+
+
+def test_compiled_lattice_loop_polls_the_stop_token(diff):
+    """A stop token that turns true ends the compiled loop at the next poll with its
+    reason, like the Python loop."""
+    occ = np.zeros((120, 120), dtype=bool)
+    occ[10:110, 60] = True
+    goal = np.zeros((len(diff.classes),) + occ.shape, dtype=bool)
+    goal[:, 60, 115] = True
+    calls = []
+
+    def stop() -> bool:
+        calls.append(1)
+        return len(calls) > 3
+
+    for engine in LoopEngine:
+        calls.clear()
+        got = lattice_astar(occ, diff, Configuration(5, 60, 0), goal, should_stop=stop,
+                            engine=engine)
+        assert not got.found and got.stopped == "should_stop"
+        assert got.expansions == 2 * lattice_astar_module.STOP_POLL_EXPANSIONS

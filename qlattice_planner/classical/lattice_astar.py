@@ -27,15 +27,33 @@ from __future__ import annotations
 
 import gc
 import heapq
+import importlib
 import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from enum import Enum
 from typing import Any
 
 import numpy as np
 
 from ..lattice import Configuration, MotionPrimitive, PrimitiveSet
+
+
+class LoopEngine(Enum):
+    """Which implementation runs the search loop (both give the same path, cost and
+    expansions, step for step)."""
+
+    COMPILED = "compiled"   #: the C extension ``_latticesearch`` (setup.py builds it)
+    PYTHON = "python"       #: :func:`_search`, heapq and dicts
+
+
+try:   # optional: without a compiler the Python loop runs
+    _latticesearch: Any = importlib.import_module(f"{__package__}._latticesearch")
+except ImportError:   # pragma: no cover - the tests force the Python loop with ``engine``
+    _latticesearch = None
+#: The loop :func:`lattice_astar` runs unless told otherwise.
+ENGINE = LoopEngine.COMPILED if _latticesearch is not None else LoopEngine.PYTHON
 
 
 @dataclass(frozen=True)
@@ -114,6 +132,7 @@ class SuccessorTable:
         self.move_end = np.zeros(shape, dtype=np.int64)
         self.move_cost = np.zeros(shape, dtype=np.float64)
         self.move_box = np.zeros(shape + (4,), dtype=np.int64)
+        self._compiled: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         #: per class and primitive: (min dx, min dy, max dx, max dy) of its cells and end
         self.extents: list[list[tuple[int, int, int, int]]] = []
         #: per class and mask: the (end offset, end class, base cost, primitive, cell offsets)
@@ -140,6 +159,23 @@ class SuccessorTable:
                                for m in range(1 << len(prims))] if len(prims) <= 12 else [])
             if len(prims) > 12:  # too many for a table of masks: decoded bit by bit
                 self.moves[-1] = _MaskDecoder(entries)
+
+    def compiled_moves(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The compiled loop's view of the moves, built once: per (class, slot) the end
+        offset on the padded grid, and the swept cells' offsets (CSR: pointers, offsets)."""
+        if self._compiled is None:
+            offsets = self.move_dy * self.stride + self.move_dx
+            n_classes, slots = self.move_dx.shape
+            ptr, off = [0], []
+            for c in range(n_classes):
+                prims = self.primitives.by_class[c]
+                for k in range(slots):
+                    if k < len(prims):
+                        off += [cy * self.stride + cx for cx, cy in prims[k].cells]
+                    ptr.append(len(off))
+            self._compiled = (np.ascontiguousarray(offsets, dtype=np.int64),
+                              np.array(ptr, dtype=np.int64), np.array(off, dtype=np.int64))
+        return self._compiled
 
     def index(self, x: int, y: int) -> int:
         return (y + self.pad) * self.stride + x + self.pad
@@ -220,7 +256,8 @@ def lattice_astar(occupied: np.ndarray | SuccessorTable, primitives: PrimitiveSe
                   should_stop: Callable[[], bool] | None = None,
                   deadline: float | None = None,
                   goal_classes: Sequence[int] | None = None,
-                  euclidean_floor: bool = True) -> LatticePath:
+                  euclidean_floor: bool = True,
+                  engine: LoopEngine | None = None) -> LatticePath:
     """Cheapest primitive sequence from ``start`` into ``goal_configs`` (classes, h, w).
 
     Parameters
@@ -247,6 +284,8 @@ def lattice_astar(occupied: np.ndarray | SuccessorTable, primitives: PrimitiveSe
         ``time.perf_counter()`` by which the answer must be back: polled like
         ``should_stop``, counting the time to free what the search holds
         (:data:`FREE_S_PER_STATE`); ``stopped == "deadline"`` then.
+    engine : LoopEngine, optional
+        The loop to run (default :data:`ENGINE`: compiled when built).
     """
     t0 = time.perf_counter()
     table = occupied if isinstance(occupied, SuccessorTable) else \
@@ -273,12 +312,15 @@ def lattice_astar(occupied: np.ndarray | SuccessorTable, primitives: PrimitiveSe
             lower = np.maximum(euclidean_to_goal(goal_cells), lower)
     h_pad = np.full((table.height + 2 * table.pad, table.stride), np.inf)
     h_pad[table.pad:table.pad + table.height, table.pad:table.pad + table.width] = lower * ratio
-    h_flat = h_pad.ravel().tolist()
-    n_cells = len(h_flat)
-    goals = {c * n_cells + table.index(x, y) for c, y, x in goal_list}
+    n_cells = h_pad.size
     early = _stop_reason(should_stop, deadline, 0)
     if early:
         return LatticePath(False, math.inf, stopped=early, time_s=time.perf_counter() - t0)
+    if (ENGINE if engine is None else engine) is LoopEngine.COMPILED and _latticesearch is not None:
+        return _compiled_search(table, start, goal_list, h_pad.ravel(), max_expansions,
+                                should_stop, deadline, t0)
+    h_flat = h_pad.ravel().tolist()
+    goals = {c * n_cells + table.index(x, y) for c, y, x in goal_list}
     # the open list and the cost dict hold only tuples of numbers (no reference cycles):
     # the cyclic collector's full passes over them are pure pauses, so it rests meanwhile
     collecting = gc.isenabled()
@@ -290,6 +332,41 @@ def lattice_astar(occupied: np.ndarray | SuccessorTable, primitives: PrimitiveSe
     finally:
         if collecting:
             gc.enable()
+
+
+def _compiled_search(table: SuccessorTable, start: Configuration,
+                     goal_list: list[tuple[int, int, int]], h_flat: np.ndarray,
+                     max_expansions: int, should_stop: Callable[[], bool] | None,
+                     deadline: float | None, t0: float) -> LatticePath:
+    """:func:`_search` in C (``_latticesearch``): the same loop on the table's arrays."""
+    n_cells = h_flat.size
+    offsets, cell_ptr, cell_off = table.compiled_moves()
+    n_classes, slots = table.move_dx.shape
+    goal = np.zeros(n_classes * n_cells, dtype=np.uint8)
+    goal[[c * n_cells + table.index(x, y) for c, y, x in goal_list]] = 1
+    s0 = start.c * n_cells + table.index(start.x, start.y)
+    started = time.perf_counter()
+
+    def stop(held: int) -> str:
+        return _stop_reason(should_stop, deadline, held, time.perf_counter() - started)
+
+    found, cost, expansions, stopped, chain = _latticesearch.search(
+        table.bits, table.bits.itemsize, n_classes, n_cells, slots, offsets, table.move_end,
+        table.move_cost, cell_ptr, cell_off, table.cost_flat_array, table.cost_weight,
+        h_flat, goal, s0, max_expansions, stop, STOP_POLL_EXPANSIONS)
+    if found < 0:
+        return LatticePath(False, math.inf, expansions=expansions, stopped=stopped,
+                           time_s=time.perf_counter() - t0)
+
+    def conf(state: int) -> Configuration:
+        c, i = divmod(state, n_cells)
+        x, y = table.cell(i)
+        return Configuration(x, y, c)
+
+    by_class = table.primitives.by_class
+    steps = [(conf(prev), by_class[prev // n_cells][slot]) for prev, slot in reversed(chain)]
+    return LatticePath(True, cost, steps, conf(found), expansions,
+                       time_s=time.perf_counter() - t0)
 
 
 def _stop_reason(should_stop: Callable[[], bool] | None, deadline: float | None,
