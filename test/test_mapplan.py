@@ -7,21 +7,25 @@ from pathlib import Path
 import numpy as np
 import pytest
 from helpers_mapplan import blocked_map_cells, path_collisions, yaw_gap
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 
 from qlattice_planner.classical.lattice_astar import lattice_astar
 from qlattice_planner.lattice import Configuration, PrimitiveSet, make_primitive
 from qlattice_planner.mapplan import (
     MapPlanError,
     MapPlanOptions,
-    MapPlanStatus,
     Pose2D,
     plan_on_map,
     trajectory_poses,
 )
+from qlattice_planner.mapplan.astar import plan_astar_on_map
 from qlattice_planner.mapplan.goals import goal_region
 from qlattice_planner.maps import load_map_yaml, load_movingai_map, map_to_occupied
 from qlattice_planner.planning import PlannerConfig
+from qlattice_planner.results import ErrorCode, Limit
 from qlattice_planner.scenario import config_dir, load_primitive_file
+from qlattice_planner.server.job import PlanJob, run_job
 
 DATA = Path(__file__).parent / "data"
 DIFF = config_dir() / "primitives" / "nav2" / "5cm_resolution_0.5m_turning_radius_diff.json"
@@ -43,7 +47,7 @@ def four_connected() -> PrimitiveSet:
 def check_plan(result, map_data, start: Pose2D, goal: Pose2D, tol_m: float, radius_m: float,
                prims, yaw_tol_rad: float | None = None) -> None:
     """Independent facts every successful plan must satisfy."""
-    assert result.status is MapPlanStatus.FOUND and result.reached, result.message
+    assert result.code is ErrorCode.NONE and result.reached, result.message
     path = result.path
     assert path[0][0] == pytest.approx(start.x_m) and path[0][1] == pytest.approx(start.y_m)
     if start.yaw_rad is not None:
@@ -178,14 +182,47 @@ def test_bad_requests_raise_named_errors(diff):
     assert err.value.code == "INVALID_PARAMETER" and "0.05 m" in str(err.value)
 
 
+@given(x=st.floats(allow_nan=True, allow_infinity=True), y=st.floats(allow_infinity=True),
+       role=st.sampled_from(["start", "goal"]), astar=st.booleans())
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+def test_out_of_range_or_non_finite_poses_are_invalid_pose(lse_grid, diff, x, y, role, astar):
+    """Coordinates beyond +-1e6 m or non-finite answer INVALID_POSE in one line (a goal at
+    (1e308, -1e308) gave an OverflowError); poses within range are never refused so."""
+    assume(not (math.isfinite(x) and math.isfinite(y)) or max(abs(x), abs(y)) > 1e6)
+    options = MapPlanOptions(diff, config=IDEAL)
+    inside = (0.5, 0.5, 0.0)
+    with pytest.raises(MapPlanError) as err:
+        pose = Pose2D(x, y, 0.0)
+        start, goal = (pose, Pose2D(*inside)) if role == "start" else (Pose2D(*inside), pose)
+        (plan_astar_on_map if astar else plan_on_map)(lse_grid, start, goal, options)
+    assert err.value.code is ErrorCode.INVALID_POSE and "\n" not in err.value.message
+    assert isinstance(err.value, ValueError)
+
+
+def test_the_overflowing_goal_is_answered_invalid_pose_by_a_job(lse_grid, diff):
+    job = PlanJob(1, 1, 1, Pose2D(0.5, 0.5, 0.0), Pose2D(1e308, -1e308),
+                  MapPlanOptions(diff, config=IDEAL), None)
+    result = run_job(lse_grid, job)
+    assert result.code is ErrorCode.INVALID_POSE and "1e+308" in result.message
+    near = run_job(lse_grid, replace(job, goal=Pose2D(-1e6, 1e6)))   # in range, off the map
+    assert near.code is ErrorCode.GOAL_OUTSIDE_MAP
+
+
+@pytest.fixture(scope="module")
+def lse_grid():
+    return map_to_occupied(load_map_yaml(DATA / "maps" / "lse_arena" / "lse_arena.yaml"), 0.1,
+                           robot_radius_m=RADIUS)
+
+
 def test_max_segments_and_cancel_stop_the_plan(diff):
     map_data = load_map_yaml(DATA / "maps" / "nav2_smoothers_world" / "smoothers_world.yaml")
     grid = map_to_occupied(map_data, 0.1, robot_radius_m=RADIUS)
     s, g = Pose2D(1.0, 1.0, 0.0), Pose2D(13.0, 13.0, 1.57)
     r = plan_on_map(grid, s, g, MapPlanOptions(diff, config=IDEAL, max_segments=2))
-    assert r.status is MapPlanStatus.MAX_SEGMENTS and len(r.segments) == 2 and not r.reached
+    assert r.code is ErrorCode.NO_VALID_PATH and r.limit is Limit.SEGMENTS and r.status_name == "MAX_SEGMENTS"
+    assert len(r.segments) == 2 and not r.reached
     r = plan_on_map(grid, s, g, MapPlanOptions(diff, config=IDEAL), should_cancel=lambda: True)
-    assert r.status is MapPlanStatus.CANCELED and not r.segments
+    assert r.code is ErrorCode.CANCELED and not r.segments
     seen = []
     plan_on_map(grid, s, g, MapPlanOptions(diff, config=IDEAL), progress=seen.append)
     assert seen and seen[-1].distance_left_m <= 0.25 + 1e-9
@@ -203,7 +240,7 @@ def test_kinematically_unreachable_goal_answers_before_any_segment():
     config = PlannerConfig(backend="aer-statevector", policy="bbht", shots=4, seed=1)
     result = plan_on_map(grid, Pose2D(3.1, 0.6), Pose2D(0.6, 0.6),
                          MapPlanOptions(prims, depth=2, config=config))
-    assert result.status is MapPlanStatus.NO_VALID_PATH and not result.reached
+    assert result.code is ErrorCode.NO_VALID_PATH and not result.reached
     assert "reachability check" in result.message
     assert not result.segments and result.oracle_calls == 0
     assert result.reachability_check.reachable is False
@@ -213,7 +250,7 @@ def test_kinematically_unreachable_goal_answers_before_any_segment():
     slow = plan_on_map(grid, Pose2D(3.1, 0.6), Pose2D(0.6, 0.6),
                        MapPlanOptions(prims, depth=2, config=replace(config, backend="ideal"),
                                       reachability_check_max_configs=0))
-    assert slow.status is MapPlanStatus.NO_VALID_PATH and slow.reachability_check is None
+    assert slow.code is ErrorCode.NO_VALID_PATH and slow.reachability_check is None
     assert "lattice cost-to-go is infinite" in slow.message and slow.fallbacks
 
 

@@ -11,7 +11,7 @@ from typing import Any
 from ..lattice import PrimitiveSet
 from ..params import ResolutionPolicy, Target, check_fields, field_default, fields_of
 from ..planning import PlannerConfig
-from ..results import ErrorCode
+from ..results import ErrorCode, PlanningError
 
 
 @dataclass(frozen=True)
@@ -25,7 +25,7 @@ class Pose2D:
     def __post_init__(self) -> None:
         values = (self.x_m, self.y_m) + (() if self.yaw_rad is None else (self.yaw_rad,))
         if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in values):
-            raise ValueError(f"pose must hold finite numbers, got {self}")
+            raise MapPlanError(ErrorCode.INVALID_POSE, f"pose must hold finite numbers, got {self}")
 
 
 class PlannerKind(str, Enum):
@@ -158,11 +158,6 @@ class ProgressInfo:
     elapsed_s: float
 
 
-class MapPlanError(ValueError):
+class MapPlanError(PlanningError, ValueError):
     """A request that cannot be planned at all; ``code`` is its answer (START_OUTSIDE_MAP,
-    GOAL_OUTSIDE_MAP, START_OCCUPIED, GOAL_OCCUPIED, INVALID_PARAMETER)."""
-
-    def __init__(self, code: ErrorCode, message: str) -> None:
-        super().__init__(message)
-        self.code = code
-        self.message = message
+    GOAL_OUTSIDE_MAP, START_OCCUPIED, GOAL_OCCUPIED, INVALID_POSE, INVALID_PARAMETER)."""
