@@ -1,13 +1,16 @@
 """The main job: the reference scenario through the ROS 2 planning node.
 
-    python -m qlattice_planner.demo [--out out/demo.png] [--backend NAME]
+    python -m qlattice_planner.demo [--out out/demo.png] [--backend NAME] [--timeout S]
+                                    [--ready-timeout S]
 
 Starts the node (``qlattice_planner_node``, next to the Python executable, or
 ``python -m qlattice_planner.ros.node``) as its own process with
 ``config/planner.yaml``, runs the demo client (``qlattice_planner_demo``) which
 publishes the 4x8 reference lattice, the start and the goal, prints the Path
 and the status and writes a picture; then stops the node (SIGINT) and returns
-the client's exit status. Uses a random ROS_DOMAIN_ID when none is set, and
+the client's exit status. The client waits for the node to be active and ready
+(``--ready-timeout``: on a busy computer the planning processes take a while)
+before its goal counts; ``--timeout`` is the plan's limit. Uses a random ROS_DOMAIN_ID when none is set, and
 localhost-only discovery unless configured otherwise.
 """
 
@@ -75,8 +78,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--backend", default=None, choices=BackendName.values(),
                         help=f"backend of the node (default: config/planner.yaml's, "
                              f"{default('backend')})")
-    parser.add_argument("--timeout", type=float, default=60.0, help="seconds to wait (60)")
+    parser.add_argument("--timeout", default=None,
+                        help="the plan's time limit in seconds (default: config/planner.yaml's "
+                             f"planning_timeout, {default('planning_timeout'):g})")
+    parser.add_argument("--ready-timeout", default=None,
+                        help="seconds to wait for the node to be up, active and ready "
+                             "(default: the demo client's)")
     args, client_args = parser.parse_known_args(argv)
+    for flag, value in (("--timeout", args.timeout), ("--ready-timeout", args.ready_timeout)):
+        client_args = ([flag, value] if value is not None else []) + client_args
 
     from .ros.client import ros_environment
     env = ros_environment()
@@ -84,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
     node = subprocess.Popen(node_command(args.backend), env=env)
     try:
         client = subprocess.run(executable(DEMO_EXE, "qlattice_planner.ros.demo_client")
-                                + ["--out", args.out, "--timeout", str(args.timeout), *client_args],
+                                + ["--out", args.out, *client_args],
                                 env=env)
         rc = client.returncode
     except KeyboardInterrupt:

@@ -2,6 +2,8 @@
 """Set up the project's virtual environment and run its jobs; needs only Python 3.10+.
 
     python3 tools/dev.py demo     # set up, then run the main job on the embedded scenario
+                                  # (--timeout S: the plan's limit; --ready-timeout S: how
+                                  # long to wait for the node to be active and ready)
     python3 tools/dev.py test     # set up, then run the whole test suite
     python3 tools/dev.py bench    # set up, then run the benchmarks
 
