@@ -32,6 +32,7 @@ setup(
         (f"share/{PACKAGE}/config/primitives", glob("config/primitives/*.yaml")),
         (f"share/{PACKAGE}/config/primitives/nav2",
          glob("config/primitives/nav2/*.json") + glob("config/primitives/nav2/*.md")),
+        (f"share/{PACKAGE}/config/primitives/car", glob("config/primitives/car/*.json")),
         (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
     ],
     install_requires=[
@@ -70,6 +71,12 @@ setup(
         # Offline fault-tolerant resource estimates (Microsoft's resource estimator, the
         # qdk package that was qsharp): the resources and advantage commands.
         "ft": ["qdk[qiskit]>=1.31,<2"],
+        # CommonRoad scenarios in, solutions out (qlattice-plan commonroad). commonroad-io is
+        # pinned: 2026.1 (pip's default) breaks the drivability checker 2025.4.0 (it imports
+        # commonroad.geometry.shape) and pip check does not notice; triangle is only an optional
+        # extra of the checker, but its road-boundary check and valid_solution need it.
+        "commonroad": ["commonroad-io==2024.3", "commonroad-drivability-checker==2025.4.0",
+                       "triangle", "commonroad-route-planner", "commonroad-vehicle-models"],
         "test": ["pytest>=8", "hypothesis>=6", "ruff", "mypy", "types-PyYAML",
                  "colcon-common-extensions", "colcon-ros", "qiskit-qasm3-import>=0.6"],
     },

@@ -46,9 +46,10 @@ def aer_build() -> str:
 
 
 def extras() -> str:
-    """The setup.py extras to install: the Aer build, ros, noise, distributed and test, plus
+    """The setup.py extras to install: the Aer build, ros, noise, distributed, commonroad and
+    test, plus
     cmake when the system has no cmake >= 3.22 (``ft`` is tried on its own: :func:`setup_env`)."""
-    chosen = f"{AER_BUILDS[aer_build()][0]},ros,noise,distributed,test"
+    chosen = f"{AER_BUILDS[aer_build()][0]},ros,noise,distributed,commonroad,test"
     return chosen if build_interfaces.system_cmake() is not None else chosen + ",cmake"
 
 

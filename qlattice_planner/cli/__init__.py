@@ -8,10 +8,11 @@
 - :mod:`.map_plan`     ``plan --map``: whole-map plans
 - :mod:`.noise_sweep`  ``noise-sweep``
 - :mod:`.advantage`    ``advantage``: Grover vs classical search in oracle calls and time
+- :mod:`.commonroad`   ``commonroad``: CommonRoad scenario XML in, checked solution out
 - :mod:`.tasks`        ``--workers``, ``--cluster``, ``--checkpoint`` of the studies
 
 May import: results, params, lattice, maps, scenario, classical, quantum, noise, backends,
-    planning, mapplan, studies, plots, tasks
+    planning, mapplan, studies, plots, tasks, vehicle, commonroad
 """
 
 from .main import build_parser, main

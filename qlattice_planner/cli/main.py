@@ -20,6 +20,7 @@ from ..params import DeprecatedNameWarning
 from ..scenario import Scenario, ScenarioError, default_scenario_path, load_scenario
 from .advantage import add_advantage_args, cmd_advantage
 from .args import join_negative_values
+from .commonroad import add_commonroad_args, cmd_commonroad
 from .noise_sweep import add_noise_sweep_args, cmd_noise_sweep
 from .output import EXIT_USAGE, UsageError
 from .scenario import COMMANDS as SCENARIO_COMMANDS
@@ -37,6 +38,9 @@ COMMANDS: dict[str, Command] = {
                   "Grover vs A* and random sampling: oracle calls, fault-tolerant time, the "
                   "break-even per classical expansion; --curve over growing problems",
                   add_advantage_args),
+    "commonroad": (lambda _scenario, _args: EXIT_USAGE,   # dispatched before any YAML is read
+                   "plan a CommonRoad scenario XML on the road lattice; the drivability "
+                   "checker's verdict (the commonroad extra)", add_commonroad_args),
 }
 
 
@@ -82,6 +86,8 @@ def _main(argv: list[str]) -> int:
         if args.command in ("plan", "astar") and args.map is not None:
             from .map_plan import cmd_plan_map
             return cmd_plan_map(args)
+        if args.command == "commonroad":
+            return cmd_commonroad(args)
         scenario = load_scenario(args.scenario or default_scenario_path())
         return COMMANDS[args.command][0](scenario, args)
     except (ScenarioError, UsageError, BudgetError, ValueError) as exc:

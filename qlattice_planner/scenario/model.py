@@ -132,6 +132,19 @@ class Scenario:
             raise ValueError(f"tables of shape {tables.valid.shape} do not fit {expected}")
         self.__dict__["static_tables"] = tables
         self.__dict__.pop("time_tables", None)
+        self.__dict__.pop("adopted_step_tables", None)
+        return self
+
+    def use_step_tables(self, steps: StepTables) -> Scenario:
+        """Adopt V_k of the steps 0..d-1 built by the caller over the adopted static tables
+        (e.g. a road lattice whose traffic test runs on the obstacles' real shapes at their
+        own time steps, not on cells). :meth:`follow`, the enumeration and the oracle then
+        read them, nulls included, as they read the tables of moving obstacles."""
+        expected = (self.depth,) + self.static_tables.valid.shape
+        if steps.valid.shape != expected:
+            raise ValueError(f"step tables of shape {steps.valid.shape} do not fit {expected}")
+        self.__dict__["time_tables"] = steps
+        self.__dict__["adopted_step_tables"] = True
         return self
 
     def moving_occupancy(self, num_steps: int) -> np.ndarray:
@@ -149,6 +162,9 @@ class Scenario:
         e.g. for A*, is built each time)."""
         if num_steps == self.depth:
             return self.time_tables
+        if self.__dict__.get("adopted_step_tables"):
+            raise ValueError(f"scenario {self.name!r}: adopted step tables cover {self.depth} "
+                             f"steps, not {num_steps}")
         return build_step_tables(self.lattice, self.primitives, self.static_tables,
                                  self.moving_occupancy(num_steps))
 
@@ -229,7 +245,7 @@ class Scenario:
         """
         codes = [int(c) for c in codes]
         traj = follow(self.lattice, self.primitives, self.occupied, self.start, codes)
-        if traj is not None and self.moving_obstacles:
+        if traj is not None and (self.moving_obstacles or self.__dict__.get("adopted_step_tables")):
             if not self._valid_in_time(codes):
                 return None
             traj = replace(traj, step_codes=tuple(codes))

@@ -1,0 +1,186 @@
+"""Plan one CommonRoad planning problem on the road lattice with Grover segments or the
+classical A*, and check the result with CommonRoad's drivability checker.
+
+The status is SOLVED only when the checker accepts the trajectory (every check of
+:mod:`.solution`); a trajectory the planner found but the checker rejects is INVALID and
+says which check failed and why, so no invalid solution is returned as success.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from enum import Enum
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..params.files import config_dir
+from ..planning import PlannerConfig
+from ..vehicle import (
+    KSParameters,
+    RoadLatticeSpec,
+    RoadPrimitiveSet,
+    VehicleType,
+    generate_primitives,
+    load_primitives,
+)
+from .astar import RoadStep, road_astar
+from .grover import SegmentReport, plan_grover
+from .lattice import RoadLattice
+from .problem import CommonRoadInputError, RoadProblem, read_scenario, road_problem
+from .solution import (
+    Verdict,
+    check_solution,
+    cr_trajectory,
+    make_solution,
+    plane_states,
+    road_states,
+    solution_cost,
+)
+
+#: Lattice steps per Grover segment (3 qubits a step).
+DEFAULT_DEPTH = 3
+#: Planning time limit per problem (s), every stage included.
+DEFAULT_TIMEOUT_S = 30.0
+#: Vehicle type of the plans (CommonRoad's BMW 320i).
+DEFAULT_VEHICLE = VehicleType.BMW_320i
+
+
+class RoadPlannerKind(str, Enum):
+    GROVER = "grover"
+    ASTAR = "astar"
+
+
+class RoadPlanStatus(str, Enum):
+    """SOLVED: found and accepted by the drivability checker; INVALID: found, rejected."""
+
+    SOLVED = "solved"
+    INVALID = "invalid"
+    NOT_FOUND = "not_found"
+    TIMEOUT = "timeout"
+
+
+@dataclass(frozen=True)
+class CommonRoadResult:
+    """What one planning run did, for printing and JSON."""
+
+    scenario: str
+    planning_problem_id: int
+    planner: RoadPlannerKind
+    status: RoadPlanStatus
+    message: str
+    planning_time_s: float
+    check_time_s: float
+    steps: tuple[RoadStep, ...] = ()
+    segments: tuple[SegmentReport, ...] = ()
+    expansions: int = 0
+    verdict: Verdict | None = None
+    cost_jb1: float | None = None
+    lattice_cost: float = 0.0
+    start_speed_mps: float = 0.0
+    lattice_start_speed_mps: float = 0.0
+    num_states: int = 0
+    plane: np.ndarray | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def solved(self) -> bool:
+        return self.status is RoadPlanStatus.SOLVED
+
+    def widths(self) -> list[int]:
+        return [s.circuit_qubits for s in self.segments if s.circuit_qubits]
+
+    def to_dict(self) -> dict[str, Any]:
+        widths = self.widths()
+        return {
+            "scenario": self.scenario, "planning_problem": self.planning_problem_id,
+            "planner": self.planner.value, "status": self.status.value,
+            "message": self.message, "planning_time_s": round(self.planning_time_s, 3),
+            "check_time_s": round(self.check_time_s, 3),
+            "steps": [{"config": list(s.config), "move": s.move.value, "step": s.step}
+                      for s in self.steps],
+            "states": self.num_states, "lattice_cost": round(self.lattice_cost, 3),
+            "cost_JB1": self.cost_jb1,
+            "start_speed_mps": self.start_speed_mps,
+            "lattice_start_speed_mps": self.lattice_start_speed_mps,
+            "checks": None if self.verdict is None else [
+                {"check": c.check.value, "passed": c.passed, "detail": c.detail}
+                for c in self.verdict.checks],
+            "a_star_expansions": self.expansions,
+            "segments": [s.__dict__ for s in self.segments],
+            "segment_qubits": {"min": min(widths), "max": max(widths)} if widths else None,
+        }
+
+
+@lru_cache(maxsize=4)
+def primitives_for(dt_s: float, vehicle: VehicleType = DEFAULT_VEHICLE) -> RoadPrimitiveSet:
+    """The cached primitive file of this dt and vehicle (config/primitives/car), else the set
+    generated now (the commonroad extra's published parameters)."""
+    path = config_dir() / "primitives" / "car" / f"ks_vehicle{int(vehicle)}_dt{dt_s:g}.json"
+    if path.is_file():
+        return load_primitives(path)
+    return generate_primitives(RoadLatticeSpec(dt_s=dt_s), KSParameters.published(vehicle))
+
+
+def load_problem(path: str | Path, problem_id: int | None = None) -> RoadProblem:
+    scenario, pps = read_scenario(path)
+    return road_problem(scenario, pps, problem_id, name=Path(path).stem)
+
+
+def plan_problem(problem: RoadProblem, planner: RoadPlannerKind = RoadPlannerKind.ASTAR,
+                 depth: int = DEFAULT_DEPTH, config: PlannerConfig | None = None,
+                 timeout_s: float = DEFAULT_TIMEOUT_S,
+                 should_cancel: Callable[[], bool] | None = None,
+                 check: bool = True) -> tuple[CommonRoadResult, Any]:
+    """Plan, build the trajectory, check it; (result, commonroad-io Solution or None)."""
+    t0 = time.perf_counter()
+    deadline = t0 + timeout_s
+    prims = primitives_for(problem.dt_s)
+    lattice = RoadLattice.build(problem, prims)
+    base = CommonRoadResult(problem.name, problem.planning_problem_id, planner,
+                            RoadPlanStatus.NOT_FOUND, "", 0.0, 0.0,
+                            start_speed_mps=problem.start_speed_mps,
+                            lattice_start_speed_mps=prims.spec.speed_mps(lattice.start_class))
+    if lattice.start_collides():
+        return replace(base, message="the initial state collides with an obstacle"), None
+    segments: tuple[SegmentReport, ...] = ()
+    expansions = 0
+    if planner is RoadPlannerKind.ASTAR:
+        out = road_astar(lattice, (0, 0, lattice.start_class), deadline=deadline,
+                         should_stop=should_cancel)
+        steps, expansions = out.steps, out.expansions
+        why = "" if out.found else (out.stopped or "no trajectory within the horizon")
+    else:
+        seg_steps, reports, why = plan_grover(lattice, depth, config or PlannerConfig(),
+                                              deadline, should_cancel)
+        steps, segments = tuple(seg_steps), tuple(reports)
+    planning = time.perf_counter() - t0
+    cost = sum(lattice.move_cost(s.move) for s in steps)
+    if why:
+        status = RoadPlanStatus.TIMEOUT if why == "timeout" else RoadPlanStatus.NOT_FOUND
+        return replace(base, status=status, message=why, planning_time_s=planning,
+                       steps=tuple(steps), segments=segments, expansions=expansions,
+                       lattice_cost=cost), None
+    plane = plane_states(lattice, road_states(lattice, steps))
+    trajectory = cr_trajectory(lattice, plane)
+    solution = make_solution(lattice, trajectory)
+    t1 = time.perf_counter()
+    verdict = check_solution(lattice, solution) if check else None
+    jb1 = solution_cost(lattice, solution) if check else None
+    check_time = time.perf_counter() - t1
+    if verdict is None or verdict.valid:
+        status, message = RoadPlanStatus.SOLVED, "solved" + ("" if check else " (not checked)")
+    else:
+        status = RoadPlanStatus.INVALID
+        message = "; ".join(f"{c.check.value}: {c.detail}" for c in verdict.failed)
+    return replace(base, status=status, message=message, planning_time_s=planning,
+                   check_time_s=check_time, steps=tuple(steps), segments=segments,
+                   expansions=expansions, verdict=verdict, cost_jb1=jb1, lattice_cost=cost,
+                   num_states=len(trajectory.state_list), plane=plane), solution
+
+
+__all__ = ["CommonRoadInputError", "CommonRoadResult", "DEFAULT_DEPTH", "DEFAULT_TIMEOUT_S",
+           "RoadPlanStatus", "RoadPlannerKind", "load_problem", "plan_problem", "primitives_for"]
