@@ -76,6 +76,9 @@ COMMANDS: dict[str, Command] = {
     "advantage": Command("Grover vs A* and random sampling: oracle calls, fault-tolerant time, "
                          "the break-even per classical expansion; --curve over growing problems",
                          "advantage", "cmd_advantage", "add_advantage_args"),
+    "commonroad": Command("plan a CommonRoad scenario XML on the road lattice; the drivability "
+                          "checker's verdict (the commonroad extra)", "commonroad",
+                          "cmd_commonroad", "add_commonroad_args"),
 }
 
 
@@ -197,6 +200,9 @@ def _run(args: argparse.Namespace) -> int:
     if args.command in ("plan", "astar") and args.map is not None:
         from .map_plan import cmd_plan_map
         return cmd_plan_map(args)
+    if args.command == "commonroad":  # a CommonRoad XML, not a scenario YAML
+        from .commonroad import cmd_commonroad
+        return cmd_commonroad(args)
     from ..scenario import default_scenario_path, load_scenario
     scenario = load_scenario(args.scenario or default_scenario_path())
     command = COMMANDS[args.command]
