@@ -151,7 +151,7 @@ def auto_bbht_choice(circuit_qubits: int, scenario: Scenario,
     floor = gate_level_time_floor(circuit_qubits, scenario)
     if floor.time_s <= limit:
         return chosen, reason
-    emulator = limits.emulator
+    emulator = limits.auto_emulator
     return emulator, (f"{reason}, but {TimeBudgetError(floor, limit, 'gate_level_max_seconds')}; "
                       f"emulated ({emulator}: {AUTO_EMULATORS[emulator]}) instead")
 

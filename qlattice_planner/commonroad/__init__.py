@@ -3,7 +3,7 @@ the classical A* and receding-horizon Grover segments on it, the solution file a
 drivability checker's verdict (the ``commonroad`` extra; nothing here imports CommonRoad
 packages at import time).
 
-May import: params, lattice, scenario, classical, quantum, backends, planning, vehicle
+May import: results, params, lattice, scenario, classical, quantum, backends, planning, vehicle
 
 - :mod:`.problem`   commonroad-io scenario and planning problem -> RoadProblem
 - :mod:`.frenet`    the route's reference path and road-aligned coordinates

@@ -55,6 +55,7 @@ class NodeParameters:
     is a parameter (:mod:`qlattice_planner.params.schema`) and set from it by name."""
 
     autostart: bool
+    startup_timeout: float
     planner_id: str
     map_topic: str
     map_frame: str
@@ -105,7 +106,7 @@ class Settings(NodeParameters):
 
     @property
     def startup_timeout_s(self) -> float:
-        return self.values["startup_timeout"]
+        return self.startup_timeout
 
     @property
     def grid_parameters(self) -> tuple[float, int, bool, float, str]:
