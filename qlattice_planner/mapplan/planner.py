@@ -248,7 +248,8 @@ class _MapPlanner:
             self.warnings.append("goal yaw ignored: the primitives have no heading classes")
         tc = time.perf_counter()
         h, next_cell, _ = request_cost_to_go(grid.occupied, region.cells, (sx, sy),
-                                             grid.cell_cost, self.options.cost_weight)
+                                             grid.cell_cost, self.options.cost_weight,
+                                             self.stop_requested)
         self.potential = Potential(h, next_cell)
         self.cost_to_go_time_s = time.perf_counter() - tc
         self.table = successor_table(grid, prims, self.options.cost_weight)
@@ -278,8 +279,15 @@ class _MapPlanner:
             self.fallbacks.append(Fallback(0, self.reachability.time_s,
                                            "reachability check before the first segment"))
 
+    def stop_requested(self) -> bool:
+        """A cancel or the deadline (polled inside the cost-to-go search)."""
+        return bool((self.should_cancel is not None and self.should_cancel())
+                    or (self.deadline is not None and time.perf_counter() > self.deadline))
+
     def initial_failure(self) -> PlanEnd | None:
         """The answer when no segment needs to be searched to know it, else None."""
+        if (end := self.check_stop()) is not None:   # a cancel or timeout in the cost-to-go
+            return end
         if not math.isfinite(self.fixed.h0):
             return _no_path("the goal region is not connected to the start on the inflated "
                             "lattice grid")
