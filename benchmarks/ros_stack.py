@@ -28,6 +28,7 @@ e.g. a checkout of ``main``) started the same way:
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import subprocess
@@ -517,3 +518,72 @@ def print_busy(out: dict) -> None:
 
 def main_json(out: dict) -> str:
     return json.dumps(out)
+
+
+# --------------------------------------------------------------------------- stop CPU (ROS-free)
+
+def _cpu_s(pid: int) -> float:
+    """utime + stime of a process (s), from /proc."""
+    with open(f"/proc/{pid}/stat") as fh:
+        fields = fh.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+class _StopAfter:
+    """An ``abort()`` that turns true after ``run_s`` and notes the process's CPU then."""
+
+    def __init__(self, run_s: float, times) -> None:
+        self.t0, self.run_s, self.times = time.monotonic(), run_s, times
+        self.cpu_at_stop_s: float | None = None
+
+    def __call__(self) -> bool:
+        if time.monotonic() - self.t0 < self.run_s:
+            return False
+        if self.cpu_at_stop_s is None and self.times.pid is not None:
+            self.cpu_at_stop_s = _cpu_s(self.times.pid)
+        return True
+
+
+def stop_cpu(stops: int = 10, run_s: float = 0.5) -> dict:
+    """CPU a planning process spends between its stop token being set and its answer: the
+    corridor (4 x 1000 cells, aer-statevector, no plan-side timeout) is stopped after
+    ``run_s`` of planning, ``stops`` times; the process is the same every time."""
+    from qlattice_planner.mapplan import MapPlanOptions, PlannerKind, Pose2D
+    from qlattice_planner.maps.lattice_builder import LatticeGrid
+    from qlattice_planner.planning import PlannerConfig
+    from qlattice_planner.scenario import config_dir, load_primitive_file
+    from qlattice_planner.server.job import PlanJob
+    from qlattice_planner.server.request import Interface, PlanRequest, RequestHead
+    from qlattice_planner.server.worker import PlannerWorker, RunInfo, WorkerError
+    prims = load_primitive_file(config_dir() / "primitives" / "paper_velocity.yaml")
+    options = MapPlanOptions(prims, depth=3, config=PlannerConfig(backend="aer-statevector",
+                                                                  seed=1), goal_tolerance_m=0.0)
+    w = PlannerWorker()
+    w.start()
+    w.wait_ready(600.0)
+    w.set_map(1, LatticeGrid(np.zeros((1000, 4), dtype=bool), RES))
+    cpu_ms, pids = [], set()
+    try:
+        for i in range(stops):
+            head = RequestHead(i, Interface.ACTION, "GridBased", PlannerKind.GROVER,
+                               time.monotonic())
+            job = PlanJob(PlanRequest(head, Pose2D(0.25, 0.25), Pose2D(0.75, 497.75)), 1, 1,
+                          options, None)
+            times = RunInfo()
+            abort = _StopAfter(run_s, times)
+            with contextlib.suppress(WorkerError):
+                w.run(job, None, abort=abort, times=times)
+            while w.stopped_in_place < i + 1 and w.killed_after_grace == 0:
+                time.sleep(0.005)
+            if abort.cpu_at_stop_s is not None and times.pid is not None:
+                cpu_ms.append(1e3 * (_cpu_s(times.pid) - abort.cpu_at_stop_s))
+                pids.add(times.pid)
+    finally:
+        w.close()
+    cpu_ms.sort()
+    return dict(stops=stops, stopped_in_place=w.stopped_in_place, killed=w.killed_after_grace,
+                processes=len(pids), cpu_median_ms=cpu_ms[len(cpu_ms) // 2], cpu_max_ms=cpu_ms[-1])
+
+
+if __name__ == "__main__":
+    print(json.dumps(stop_cpu()))
