@@ -43,6 +43,7 @@ from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid, Path
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -127,11 +128,22 @@ class PlannerNode(LifecycleNode):
         self.finished = threading.Event()   # set after shutdown: main() returns
         guard_change_state(self)
         if self._params.first.settings.autostart:
-            if self.trigger_configure() == TransitionCallbackReturn.SUCCESS:
-                self.trigger_activate()
+            self._autostart()
         else:
             self.get_logger().info("unconfigured: waiting for the lifecycle manager (autostart "
                                    "is false)")
+
+    def _autostart(self) -> None:
+        """configure, then activate once it succeeded; an interrupt (SIGINT) while a
+        planning process warms up ends the start quietly (rcl can then no longer publish
+        the transition: its context is shut down) and the executable exits."""
+        try:
+            if self.trigger_configure() == TransitionCallbackReturn.SUCCESS:
+                self.trigger_activate()
+        except _rclpy.RCLError:
+            if rclpy.ok(context=self.context):
+                raise
+            self.get_logger().info("interrupted while starting")
 
     # ----------------------------------------------------------------- parameters
 
