@@ -5,7 +5,7 @@
 Prints a markdown table and, with ``--write``, records it in docs/benchmarks.md between the
 ``bench_cold_start`` markers.
 
-    python benchmarks/bench_cold_start.py [--repeats 9] [--baseline ../main] [--write]
+    python -m benchmarks.bench_cold_start [--repeats 9] [--baseline ../main] [--write]
 
 Every sample is a fresh interpreter (``python -c``) with ``PYTHONPATH`` naming the tree
 measured, so the two trees never share one process; the samples of both trees alternate,
@@ -21,12 +21,11 @@ import argparse
 import json
 import os
 import statistics
-import subprocess
-import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from benchmarks.common import ROOT, run_in_checkout, write_section
+
 LSE = ROOT / "test" / "data" / "maps" / "lse_arena" / "lse_arena.yaml"
 MAP_ARGS = ["--map", str(LSE), "--start", "0.5,0.5,0", "--goal", "3.4,2.4,1.57",
             "--robot-radius", "0.1", "--json"]
@@ -57,23 +56,17 @@ COMMANDS = {
 }
 
 
-def _env(tree: Path) -> dict[str, str]:
-    return dict(os.environ, PYTHONPATH=str(tree))
-
-
 def help_wall_s(tree: Path) -> float:
     """Wall time of one fresh ``python -m qlattice_planner --help``."""
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "qlattice_planner", "--help"], env=_env(tree),
-                   cwd=tree, capture_output=True, check=True)
+    run_in_checkout(tree, ["-m", "qlattice_planner", "--help"], check=True)
     return time.perf_counter() - t0
 
 
 def before_planning(tree: Path, argv: list[str]) -> tuple[float, bool]:
     """CPU seconds of a fresh ``qlattice-plan argv`` before planning, and whether Qiskit
     was imported by then."""
-    done = subprocess.run([sys.executable, "-c", PROBE, *argv], env=_env(tree), cwd=tree,
-                          capture_output=True, text=True, check=True)
+    done = run_in_checkout(tree, ["-c", PROBE, *argv], check=True)
     probe = json.loads(done.stdout.strip().splitlines()[-1])
     if probe["rc"] != 0 or "cpu_s" not in probe:
         raise RuntimeError(f"{tree}: {' '.join(argv[:2])} did not plan: {done.stderr[-300:]}")
@@ -116,21 +109,6 @@ def table(trees: dict[str, Path], rows: list[list[str]], repeats: int) -> str:
             f"{os.cpu_count()} cores.\n\n" + head + body)
 
 
-def write_section(text: str, marker: str = "bench_cold_start") -> Path:
-    """Replace (or append) the section between the marker comments of docs/benchmarks.md."""
-    doc = ROOT / "docs" / "benchmarks.md"
-    begin, end = f"<!-- {marker}:begin -->", f"<!-- {marker}:end -->"
-    content = doc.read_text()
-    block = f"{begin}\n## Cold start of the command line (bench_cold_start)\n\n{text}{end}"
-    if begin in content and end in content:
-        head, rest = content.split(begin, 1)
-        content = head + block + rest.split(end, 1)[1]
-    else:
-        content = content.rstrip() + "\n\n" + block + "\n"
-    doc.write_text(content)
-    return doc
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=9)
@@ -144,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
     text = table(trees, measure(trees, args.repeats), args.repeats)
     print(text)
     if args.write:
-        print(f"written to {write_section(text)}")
+        print(f"written to {write_section(text, 'bench_cold_start')}")
     return 0
 
 

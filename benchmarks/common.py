@@ -76,7 +76,8 @@ def markdown_table(header: Sequence[str], rows: Sequence[Sequence[object]],
 
 def write_section(text: str, marker: str, doc: Path = BENCHMARKS_MD) -> Path:
     """Replace the section between ``<!-- marker:begin -->`` and ``<!-- marker:end -->`` of
-    ``doc`` with ``text`` (appended at the end where the markers are absent)."""
+    ``doc`` with ``text``; where the markers are absent, append them at the end under a
+    ``## marker`` section of their own (one section per benchmark script)."""
     begin, end = f"<!-- {marker}:begin -->", f"<!-- {marker}:end -->"
     content = doc.read_text() if doc.exists() else "# Benchmarks\n"
     block = f"{begin}\n{text}{end}"
@@ -84,7 +85,7 @@ def write_section(text: str, marker: str, doc: Path = BENCHMARKS_MD) -> Path:
         head, rest = content.split(begin, 1)
         content = head + block + rest.split(end, 1)[1]
     else:
-        content = content.rstrip() + "\n\n" + block + "\n"
+        content = content.rstrip() + f"\n\n## {marker}\n\n" + block + "\n"
     doc.write_text(content)
     return doc
 

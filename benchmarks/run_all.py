@@ -35,6 +35,7 @@ SCRIPTS = {
     "bench_noise": ["--ref-trajectories", "128"],  # about 15 min on the 2-core machine
     "bench_advantage": [],
     "bench_tasks": ["--repeats", "3"],   # 1 vs 2 workers: wants a quiet machine
+    "bench_cold_start": ["--repeats", "9"],
 }
 
 
@@ -60,7 +61,8 @@ def main(argv: list[str] | None = None) -> int:
                      "bench_auto": ["--seeds", "2"],
                      "bench_step_tables": ["--repeats", "1", "--quick"],
                      "bench_moving": ["--repeats", "1", "--quick"],
-                     "bench_noise": ["--quick"], "bench_advantage": ["--quick"]}[name]
+                     "bench_noise": ["--quick"], "bench_advantage": ["--quick"],
+                     "bench_cold_start": ["--repeats", "1"]}[name]
         print(f"== {name} {' '.join(extra)}", flush=True)
         proc = subprocess.run([sys.executable, "-m", f"benchmarks.{name}", *extra],
                               capture_output=True, text=True, cwd=ROOT)

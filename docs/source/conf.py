@@ -67,6 +67,8 @@ nitpick_ignore_regex = [
                   r"Any|ndarray|NDArray|QuantumCircuit|T|K|V|R)"),
     (r"py:.*", r"(abc|os|argparse|io|logging|json|random|math|contextlib|weakref|"
                r"functools|itertools|signal|socket|queue|time|datetime)\..*"),
+    # rclpy's Node docstrings, which PlannerNode inherits (destroy_node names its create_*)
+    (r"py:func", r"create_\w+"),
     # type variables and private helpers that appear in signatures only
     (r"py:.*", r".*\.[A-Z]"),
     (r"py:.*", r"(.*\.)?_[A-Za-z]\w*"),
@@ -79,21 +81,23 @@ html_title = "qlattice_planner"
 
 def parameter_table() -> str:
     """The node's parameters as MyST tables, one per ``config/planner.yaml`` section:
-    name (and Nav2 alias), type, default, what a valid value is, description."""
-    from qlattice_planner.params import PARAMETERS
+    name (and Nav2 alias), type, default, what a valid value is, the field it sets, and its
+    description (:func:`qlattice_planner.params.parameter_table`)."""
+    from qlattice_planner.params import parameter_table as rows_of_schema
 
     groups: dict[str, list[str]] = {}
-    for p in PARAMETERS.values():
+    for p in rows_of_schema():
         name = f"`{p.name}`" + (f" (Nav2: `{p.alias}`)" if p.alias else "")
         default = "`" + repr(p.default).replace("|", "\\|") + "`"
         description = p.description.replace("|", "\\|")
-        row = f"| {name} | {p.kind.value} | {default} | {p.requirement} | {description} |"
+        row = (f"| {name} | {p.kind.value} | {default} | {p.requirement} | `{p.sets}` | "
+               f"{description} |")
         groups.setdefault(p.group or "other", []).append(row)
     out = []
     for group, rows in groups.items():
         out += [f"### {group[0].upper()}{group[1:]}", "",
-                "| parameter | type | default | valid values | description |",
-                "|---|---|---|---|---|", *rows, ""]
+                "| parameter | type | default | valid values | sets | description |",
+                "|---|---|---|---|---|---|", *rows, ""]
     return "\n".join(out)
 
 
@@ -144,6 +148,33 @@ def _defined_name(obj: object) -> str | None:
     return f"{module}.{qualname}" if module and qualname else None
 
 
+def _exists(node) -> bool:
+    """Whether a reference names something the code has, though no entry documents it alone:
+    a module-level name, or an attribute of the class it is written in or names (a dataclass
+    field its Attributes section describes, an instance attribute ``self.x`` its methods
+    set)."""
+    if any(_located(name) is not None for name in _candidates(node)):
+        return True
+    target = node["reftarget"].lstrip("~.")
+    module, cls = node.get("py:module") or "", node.get("py:class") or ""
+    owner_name, _, attr = (f"{cls}.{target}" if cls else target).rpartition(".")
+    owner = _located(f"{module}.{owner_name}") if owner_name else None
+    if owner is None or not inspect.isclass(owner):
+        return False
+    if hasattr(owner, attr):
+        return True
+    for klass in owner.__mro__:
+        if attr in getattr(klass, "__annotations__", {}):
+            return True
+        try:
+            source = inspect.getsource(klass)
+        except (OSError, TypeError):
+            continue
+        if re.search(rf"\bself\.{re.escape(attr)}\s*[:=]", source):
+            return True
+    return False
+
+
 def _resolve_reexport(app, env, node, contnode):
     """Resolve a reference to a name a package re-exports (``qlattice_planner.scenario.Scenario``)
     or a module imported (``Scenario`` inside ``backends``) to where it is defined and
@@ -174,7 +205,9 @@ def _resolve_reexport(app, env, node, contnode):
                                 contnode, full)
     if not isinstance(contnode, nodes.literal):
         return contnode   # a word of a type written as prose ("array of shape (h, w)"): text
-    return None           # a role written in a docstring (:func:`x`) that points nowhere
+    if _exists(node):
+        return contnode   # a real name without a documentation entry of its own: code text
+    return None           # a role written in a docstring (:func:`x`) that names nothing
 
 
 #: ``|x⟩`` (a ket) or ``|dx|`` (an absolute value): a bar that docutils would read as the

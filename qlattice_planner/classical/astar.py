@@ -92,7 +92,7 @@ def astar(scenario: Scenario, max_steps: int | None = None,
           h: np.ndarray | None = None) -> SearchResult:
     """Cheapest goal-reaching trajectory of at most ``max_steps`` (default d) primitives;
     with moving obstacles, of exactly ``max_steps`` time steps (:func:`spacetime_astar`).
-    ``h`` is :func:`heuristic` when computed already (e.g. to time the search alone)."""
+    ``h`` is the heuristic (``_heuristic``) when computed already (e.g. to time the search alone)."""
     steps_limit = scenario.depth if max_steps is None else max_steps
     if scenario.moving_obstacles:
         return spacetime_astar(scenario, steps_limit)

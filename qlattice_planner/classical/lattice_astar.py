@@ -104,7 +104,7 @@ class SuccessorTable:
         dtype = np.uint8 if widest <= 8 else np.uint16 if widest <= 16 else np.uint32
         self._dtype = dtype
         self.valid: list = []
-        #: (classes, cells) bit masks, for vectorised reads (:meth:`bits_at`)
+        #: (classes, cells) bit masks, for vectorised reads
         self.bits = np.zeros((len(primitives.by_class), n), dtype=dtype)
         #: per (class, primitive slot): dx, dy, end class, base cost, cell/end extent
         k_max = max(widest, 1)

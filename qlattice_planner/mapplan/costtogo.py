@@ -14,7 +14,7 @@ Two estimates, both classical and reported as such:
   lattice's own primitives, by Dijkstra on the reversed move graph. It solves
   the whole problem classically, so it is only the fallback for a dead end of
   the grid estimate (``MapPlanOptions.lattice_fallback``) and the local
-  potential of the final approach (:mod:`.planner`).
+  potential of the final approach (:mod:`~qlattice_planner.mapplan.planner`).
 
 Both use scipy's compiled Dijkstra (``scipy.sparse.csgraph``), multi-source from
 every goal cell (configuration), and give ``inf`` where the goal is unreachable.

@@ -1,7 +1,7 @@
 """What a whole-map plan reports: per Grover run, per segment, per plan.
 
 Each Grover run keeps the :class:`~qlattice_planner.results.Accounting` its planner
-made; a segment and a plan combine those records (:meth:`SegmentReport.accounting`,
+made; a segment and a plan combine those records (:attr:`SegmentReport.accounting`,
 :meth:`MapPlanResult.accounting`), so every counter is computed once. ``to_dict``
 of each is the command line's JSON.
 """

@@ -6,7 +6,7 @@ sweep from the current configuration, found on the grid's successor table
 (:func:`~.motions.reach`), with tables filled where those sequences pass; ``ends``
 marks the configurations they end in, and every goal set holds only those. The
 value of a segment end is its terminal cost T (:mod:`.potential`). Goal sets, in
-order (see :mod:`.planner`):
+order (see :mod:`~qlattice_planner.mapplan.planner`):
 
 1. ``goal``: the goal region's configurations inside the window, when there are any;
 2. ``progress``: the on-route ladder (:data:`ROUTE_LADDER`): ends that lower T by

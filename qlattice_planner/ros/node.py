@@ -20,7 +20,7 @@ transition the current state does not have is answered ``success: false`` and th
 node lives on (:mod:`.lifecycle`).
 
 Nothing heavy runs on the executor: maps become lattice grids on a map thread
-(:class:`~qlattice_planner.server.MapStore`), requests are planned in separate
+(:class:`~qlattice_planner.server.mapstore.MapStore`), requests are planned in separate
 processes (:class:`~qlattice_planner.server.PlannerWorker`) fed by a dispatcher
 thread; the latest request (by arrival) wins and every request gets exactly one
 status (and one action result).
