@@ -47,6 +47,10 @@ autosummary_generate = True
 autodoc_default_options = {"members": True, "show-inheritance": True}
 autodoc_member_order = "bysource"
 autodoc_typehints = "description"
+# annotations point at the fully qualified class (no ambiguity between two packages' names)
+# and show its short name
+autodoc_typehints_format = "fully-qualified"
+python_use_unqualified_type_names = True
 napoleon_google_docstring = False
 napoleon_numpy_docstring = True
 # Parameter and attribute types are prose ("array of shape (height, width)"), not references.

@@ -6,7 +6,7 @@ unbounded (x, y, class) lattice A* over a whole grid.
 
 - :mod:`.spacetime_astar` the spatiotemporal lattice A* of whole maps among moving obstacles
 - :mod:`.enumerate`      all sequences, packed codes
-- :mod:`.astar`          depth-bounded A* on a scenario
+- :mod:`~qlattice_planner.classical.astar` depth-bounded A* on a scenario
 - :mod:`.lattice_astar`  whole-grid lattice A* (the optimum of whole-map plans)
 
 May import: lattice, scenario

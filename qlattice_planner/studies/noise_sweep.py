@@ -157,7 +157,7 @@ class NoisyPoint:
         Its two-qubit depolarizing parameter (None for a device).
     rows : tuple of NoiseRow
         Per t.
-    verdict : Verdict
+    verdict : ~qlattice_planner.noise.stats.Verdict
     noise : dict
         The backend's ``noise`` field (model, simulation, trajectories, ...).
     simulated_qubits : int
