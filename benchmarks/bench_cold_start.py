@@ -5,12 +5,13 @@
 Prints a markdown table and, with ``--write``, records it in docs/benchmarks.md between the
 ``bench_cold_start`` markers.
 
-    python benchmarks/bench_cold_start.py [--repeats 9] [--baseline ../main] [--write]
+    python -m benchmarks.bench_cold_start [--repeats 9] [--baseline ../main] [--write]
 
 Every sample is a fresh interpreter (``python -c``) with ``PYTHONPATH`` naming the tree
 measured, so the two trees never share one process; the samples of both trees alternate,
 so a change of the machine's load hits both alike. ``--help`` is the wall time of the whole
-process (the target: <= 0.3 s on an idle machine). "CPU before planning" is the process's
+process (the target: <= 0.3 s on an idle machine), and its CPU time, which is what an idle
+machine's wall time would be. "CPU before planning" is the process's
 CPU time (``time.process_time``: interpreter start, imports, map loading, lattice building)
 at the moment the planner function is called, and whether Qiskit was imported by then.
 """
@@ -20,13 +21,21 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
-import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from benchmarks.common import (
+    ROOT,
+    archived_tree,
+    checkout_env,
+    checkout_python,
+    markdown_table,
+    write_section,
+)
+
 LSE = ROOT / "test" / "data" / "maps" / "lse_arena" / "lse_arena.yaml"
 MAP_ARGS = ["--map", str(LSE), "--start", "0.5,0.5,0", "--goal", "3.4,2.4,1.57",
             "--robot-radius", "0.1", "--json"]
@@ -57,23 +66,23 @@ COMMANDS = {
 }
 
 
-def _env(tree: Path) -> dict[str, str]:
-    return dict(os.environ, PYTHONPATH=str(tree))
-
-
-def help_wall_s(tree: Path) -> float:
-    """Wall time of one fresh ``python -m qlattice_planner --help``."""
+def help_s(tree: Path) -> tuple[float, float]:
+    """Wall time and CPU time (user + system) of one fresh ``python -m qlattice_planner
+    --help``: on a loaded machine the CPU time is what an idle one would take."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "qlattice_planner", "--help"], env=_env(tree),
-                   cwd=tree, capture_output=True, check=True)
-    return time.perf_counter() - t0
+    subprocess.run([checkout_python(tree), "-m", "qlattice_planner", "--help"],
+                   env=checkout_env(tree), cwd=tree, capture_output=True, check=True)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def before_planning(tree: Path, argv: list[str]) -> tuple[float, bool]:
     """CPU seconds of a fresh ``qlattice-plan argv`` before planning, and whether Qiskit
     was imported by then."""
-    done = subprocess.run([sys.executable, "-c", PROBE, *argv], env=_env(tree), cwd=tree,
-                          capture_output=True, text=True, check=True)
+    done = subprocess.run([checkout_python(tree), "-c", PROBE, *argv], env=checkout_env(tree),
+                          cwd=tree, capture_output=True, text=True, check=True)
     probe = json.loads(done.stdout.strip().splitlines()[-1])
     if probe["rc"] != 0 or "cpu_s" not in probe:
         raise RuntimeError(f"{tree}: {' '.join(argv[:2])} did not plan: {done.stderr[-300:]}")
@@ -88,11 +97,12 @@ def _spread(values: list[float]) -> str:
 def measure(trees: dict[str, Path], repeats: int) -> list[list[str]]:
     """Rows: what, then per tree the median (interquartile range) of ``repeats`` samples."""
     rows = []
-    helps: dict[str, list[float]] = {name: [] for name in trees}
+    helps: dict[str, list[tuple[float, float]]] = {name: [] for name in trees}
     for _ in range(repeats):
         for name, tree in trees.items():
-            helps[name].append(help_wall_s(tree))
-    rows.append(["`--help`, wall s"] + [_spread(helps[n]) for n in trees])
+            helps[name].append(help_s(tree))
+    rows.append(["`--help`, wall s"] + [_spread([h[0] for h in helps[n]]) for n in trees])
+    rows.append(["`--help`, CPU s"] + [_spread([h[1] for h in helps[n]]) for n in trees])
     for label, argv in COMMANDS.items():
         cpu: dict[str, list[float]] = {name: [] for name in trees}
         qiskit: dict[str, bool] = {}
@@ -109,26 +119,9 @@ def measure(trees: dict[str, Path], repeats: int) -> list[list[str]]:
 
 def table(trees: dict[str, Path], rows: list[list[str]], repeats: int) -> str:
     load = os.getloadavg()
-    head = "| | " + " | ".join(trees) + " |\n|---|" + "---|" * len(trees) + "\n"
-    body = "".join("| " + " | ".join(r) + " |\n" for r in rows)
     return (f"Median (interquartile range) of {repeats} fresh processes per cell, the trees "
             f"alternating; load average at the end {load[0]:.1f} / {load[1]:.1f} on "
-            f"{os.cpu_count()} cores.\n\n" + head + body)
-
-
-def write_section(text: str, marker: str = "bench_cold_start") -> Path:
-    """Replace (or append) the section between the marker comments of docs/benchmarks.md."""
-    doc = ROOT / "docs" / "benchmarks.md"
-    begin, end = f"<!-- {marker}:begin -->", f"<!-- {marker}:end -->"
-    content = doc.read_text()
-    block = f"{begin}\n## Cold start of the command line (bench_cold_start)\n\n{text}{end}"
-    if begin in content and end in content:
-        head, rest = content.split(begin, 1)
-        content = head + block + rest.split(end, 1)[1]
-    else:
-        content = content.rstrip() + "\n\n" + block + "\n"
-    doc.write_text(content)
-    return doc
+            f"{os.cpu_count()} cores.\n\n" + markdown_table(["", *trees], rows))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -136,15 +129,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=9)
     parser.add_argument("--baseline", type=Path, default=None,
                         help="another checkout measured side by side (e.g. ../main)")
+    parser.add_argument("--baseline-commit", default=None,
+                        help="a commit of this repository measured side by side (git archive)")
     parser.add_argument("--write", action="store_true", help="update docs/benchmarks.md")
     args = parser.parse_args(argv)
     trees = {"this tree": ROOT}
     if args.baseline is not None:
         trees[f"baseline ({args.baseline.name})"] = args.baseline.resolve()
-    text = table(trees, measure(trees, args.repeats), args.repeats)
+    with archived_tree(args.baseline_commit or "HEAD") as old:
+        if args.baseline_commit is not None and old is not None:
+            trees[f"commit {args.baseline_commit[:10]}"] = old
+        text = table(trees, measure(trees, args.repeats), args.repeats)
     print(text)
     if args.write:
-        print(f"written to {write_section(text)}")
+        doc = write_section("## Cold start of the command line (bench_cold_start)\n\n" + text,
+                            "bench_cold_start")
+        print(f"written to {doc}")
     return 0
 
 

@@ -93,3 +93,20 @@ def test_astar_in_process_is_bounded_too(capsys):
 def test_timeout_option_is_read_before_parsing(argv, limit):
     got = timeout_option(argv)
     assert got == limit or (limit is None and got is None) or math.isclose(got, limit)
+
+
+def test_the_command_as_a_process_answers_timeout_and_exits_with_1(tmp_path):
+    """As its own process (the limit then counts from the process's start) the command
+    prints one JSON object and ends with status 1 (no timing asserted here)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1]
+    done = subprocess.run([sys.executable, "-m", "qlattice_planner",
+                           *_corridor_plan(tmp_path, "--backend", "aer-statevector",
+                                           "--timeout", "1", "--json")],
+                          capture_output=True, text=True, cwd=root, timeout=300,
+                          env={**os.environ, "PYTHONPATH": str(root)})
+    doc = json.loads(done.stdout)
+    assert done.returncode == 1 and doc["status"] == "TIMEOUT" and doc["time"]["total_s"] >= 1.0

@@ -22,7 +22,7 @@ import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 #: Exit status of a command stopped at its ``--timeout`` (as for a plan that reports
 #: TIMEOUT itself: no path).
@@ -41,11 +41,15 @@ class CommandTimeout:
         The ``--timeout``.
     elapsed_s : float
         Seconds from the command's start until it stopped the work (its own clock).
+    work_started_s : float or None
+        Seconds from the command's start until the work's child was started (None: the
+        limit had passed before, e.g. while the interpreter started on a busy machine).
     """
 
     command: str
     limit_s: float
     elapsed_s: float
+    work_started_s: float | None
 
     @property
     def message(self) -> str:
@@ -54,7 +58,8 @@ class CommandTimeout:
 
     def to_dict(self) -> dict[str, Any]:
         return {"status": "TIMEOUT", "reached": False, "message": self.message,
-                "timeout_s": self.limit_s, "time": {"total_s": self.elapsed_s}}
+                "timeout_s": self.limit_s, "time": {"total_s": self.elapsed_s,
+                                                    "work_started_s": self.work_started_s}}
 
 
 def process_started_s() -> float | None:
@@ -69,6 +74,15 @@ def process_started_s() -> float | None:
     return time.perf_counter() - max(0.0, age_s)
 
 
+def exit_now(status: int) -> NoReturn:
+    """End this process at once with ``status``, its output flushed: a command that has
+    answered at its deadline does not wait for the interpreter's teardown (on a busy
+    machine that took up to 0.75 s more)."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status)
+
+
 def fork_available() -> bool:
     """Whether the work can run in a forked child (Linux, macOS)."""
     return "fork" in multiprocessing.get_all_start_methods()
@@ -81,16 +95,20 @@ def run_within(work: Callable[[], int], deadline_s: float, started_s: float, com
     after the child running it was killed."""
     if not fork_available():
         return work()
+    if time.perf_counter() >= deadline_s:  # e.g. the interpreter started too slowly
+        return CommandTimeout(command, limit_s, time.perf_counter() - started_s, None)
     ctx = multiprocessing.get_context("fork")
     receive, send = ctx.Pipe(duplex=False)
     child = ctx.Process(target=_child, args=(work, send), daemon=True)
     child.start()
+    work_started_s = time.perf_counter() - started_s
     send.close()
     try:
         if receive.poll(max(0.0, deadline_s - time.perf_counter())):
             return _replay(receive, child.pid)
         child.kill()
-        return CommandTimeout(command, limit_s, time.perf_counter() - started_s)
+        return CommandTimeout(command, limit_s, time.perf_counter() - started_s,
+                              work_started_s)
     finally:
         child.join(1.0)
         receive.close()

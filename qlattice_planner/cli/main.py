@@ -151,7 +151,7 @@ def _parse_and_run(argv: list[str], started_s: float, from_process: bool) -> int
     limit_s = timeout_option(argv)
     if limit_s is None:
         return _run(build_parser(argv).parse_args(argv))
-    from .deadline import EXIT_TIMEOUT, CommandTimeout, process_started_s, run_within
+    from .deadline import EXIT_TIMEOUT, CommandTimeout, exit_now, process_started_s, run_within
     if from_process:  # the command is this process: its limit counts from its start
         started_s = min(started_s, process_started_s() or started_s)
     answer = run_within(lambda: _answer(lambda: _run(build_parser(argv).parse_args(argv))),
@@ -162,6 +162,8 @@ def _parse_and_run(argv: list[str], started_s: float, from_process: bool) -> int
         print_json(answer.to_dict())
     else:
         print(f"no trajectory: TIMEOUT: {answer.message}")
+    if from_process:  # answered: end now, not after the interpreter's teardown
+        exit_now(EXIT_TIMEOUT)
     return EXIT_TIMEOUT
 
 
