@@ -2,6 +2,8 @@
 """Set up the project's virtual environment and run its jobs; needs only Python 3.10+.
 
     python3 tools/dev.py demo     # set up, then run the main job on the embedded scenario
+                                  # (--timeout S: the plan's limit; --ready-timeout S: how
+                                  # long to wait for the node to be active and ready)
     python3 tools/dev.py test     # set up, then run the whole test suite
     python3 tools/dev.py bench    # set up, then run the benchmarks
 
@@ -46,9 +48,10 @@ def aer_build() -> str:
 
 
 def extras() -> str:
-    """The setup.py extras to install: the Aer build, ros, noise, distributed and test, plus
+    """The setup.py extras to install: the Aer build, ros, noise, distributed, commonroad and
+    test, plus
     cmake when the system has no cmake >= 3.22 (``ft`` is tried on its own: :func:`setup_env`)."""
-    chosen = f"{AER_BUILDS[aer_build()][0]},ros,noise,distributed,test"
+    chosen = f"{AER_BUILDS[aer_build()][0]},ros,noise,distributed,commonroad,test"
     return chosen if build_interfaces.system_cmake() is not None else chosen + ",cmake"
 
 

@@ -55,6 +55,7 @@ class NodeParameters:
     is a parameter (:mod:`qlattice_planner.params.schema`) and set from it by name."""
 
     autostart: bool
+    startup_timeout: float
     planner_id: str
     map_topic: str
     map_frame: str
@@ -102,6 +103,10 @@ class Settings(NodeParameters):
     @property
     def goal_tolerance(self) -> float:
         return self.options.goal_tolerance_m
+
+    @property
+    def startup_timeout_s(self) -> float:
+        return self.startup_timeout
 
     @property
     def grid_parameters(self) -> tuple[float, int, bool, float, str]:
