@@ -11,7 +11,6 @@ May import: results, params, lattice, scenario, classical, quantum, noise
 """
 
 from .auto import (
-    AUTO_EMULATOR,
     BACKEND_NAMES,
     BackendLimits,
     aer_installed,
@@ -35,7 +34,7 @@ from .base import (
 )
 from .emulated import AerCompiledBackend, EmulatedOracleBackend, IdealBackend, success_probability
 
-__all__ = ["AUTO_EMULATOR", "BACKEND_NAMES", "MEMORY_FAILURE_MARKERS", "AerCompiledBackend",
+__all__ = ["BACKEND_NAMES", "MEMORY_FAILURE_MARKERS", "AerCompiledBackend",
            "Backend", "BackendLimits", "BudgetError", "Counts", "EmulatedOracleBackend",
            "IdealBackend", "MemoryBudgetError", "OutOfMemoryError", "QubitBudgetError",
            "ResourceEstimate", "TimeBudgetError", "aer_installed", "budgeted_backend",
