@@ -115,7 +115,7 @@ def choose_backend(circuit_qubits: int, limits: BackendLimits) -> tuple[str, str
         return emulator, (f"the {circuit_qubits}-qubit circuit fits gate_level_max_qubits "
                           f"= {limit}, but qiskit-aer is not installed: {emulated}")
     if circuit_qubits <= limit:
-        return "aer-statevector", (f"the {circuit_qubits}-qubit circuit fits "
+        return BackendName.STATEVECTOR.value, (f"the {circuit_qubits}-qubit circuit fits "
                                    f"gate_level_max_qubits = {limit}: gate-level statevector")
     return emulator, (f"the {circuit_qubits}-qubit circuit exceeds gate_level_max_qubits = "
                       f"{limit}: {emulated}")
@@ -182,18 +182,18 @@ def make_backend(name: str, scenario: Scenario, limits: BackendLimits,
         return _noisy_backend(name, scenario, limits, spec, oracle, width)
     reason = "requested"
     chosen = name
-    if name == "auto":
+    if name == BackendName.AUTO:
         chosen, reason = choose_backend(width, limits)
     backend: Backend
-    if chosen == "ideal":
+    if chosen == BackendName.IDEAL:
         backend = IdealBackend(scenario, circuit_qubits=width)
-    elif chosen == BackendName.EMULATED_ORACLE.value:
+    elif chosen == BackendName.EMULATED_ORACLE:
         backend = EmulatedOracleBackend(scenario, oracle or build_oracle(scenario))
     else:
         from .aer import make_aer_backend, resolve_device
-        device = resolve_device(limits.device) if chosen == "aer-statevector" else "CPU"
+        device = resolve_device(limits.device) if chosen == BackendName.STATEVECTOR else "CPU"
         backend = make_aer_backend(chosen, scenario, device, oracle or build_oracle(scenario))
-        if chosen == "aer-statevector" and name == "auto":
+        if chosen == BackendName.STATEVECTOR and name == BackendName.AUTO:
             reason += f" on the {device}"
     backend.requested = name
     backend.reason = reason
@@ -212,15 +212,15 @@ def _noisy_backend(name: str, scenario: Scenario, limits: BackendLimits, spec: N
     if name in AUTO_EMULATORS:
         raise ValueError(f"backend {name} is emulated (no gates to put noise on): noise "
                          f"{spec.text} needs aer-statevector, aer-mps or auto")
-    if name == "auto":
+    if name == BackendName.AUTO:
         limit = limits.gate_level_max_qubits
         if width > limit:
             raise ValueError(f"noise is simulated gate-level only: the {width}-qubit circuit "
                              f"exceeds gate_level_max_qubits = {limit} (raise it, or pass "
                              "--backend aer-mps for depolarizing noise)")
-        chosen = "aer-statevector"
+        chosen = BackendName.STATEVECTOR.value
         reason = f"noise model {spec.text}: gate-level statevector ({width} qubits)"
-    device = resolve_device(limits.device) if chosen == "aer-statevector" else "CPU"
+    device = resolve_device(limits.device) if chosen == BackendName.STATEVECTOR else "CPU"
     backend = make_noisy_backend(chosen, scenario, spec, device, oracle,
                                  trajectories=limits.shots)
     backend.requested = name
@@ -275,7 +275,7 @@ def budgeted_backend(backend: Backend, limits: BackendLimits, iterations: int | 
     """The backend with its estimate; ``auto`` falls back to the emulator when the
     gate-level choice would exceed the memory or time budget (a noisy run needs gate
     level, so it never falls back). Raises BudgetError otherwise."""
-    may_emulate = (backend.requested == "auto" and backend.name not in AUTO_EMULATORS
+    may_emulate = (backend.requested == BackendName.AUTO and backend.name not in AUTO_EMULATORS
                    and not backend.noisy)
     try:
         estimate = check_budget(backend, limits, iterations, timeout_s, counting_qubits)
@@ -288,7 +288,7 @@ def budgeted_backend(backend: Backend, limits: BackendLimits, iterations: int | 
         emulator = limits.auto_emulator
         fallback = make_backend(emulator, backend.scenario, limits,
                                 getattr(backend, "oracle", None))
-        fallback.requested = "auto"
+        fallback.requested = BackendName.AUTO.value
         fallback.reason = (f"{backend.reason}, but {exc}; emulated ({emulator}: "
                            f"{AUTO_EMULATORS[emulator]}) instead")
         return fallback, check_budget(fallback, limits, iterations, timeout_s, counting_qubits)

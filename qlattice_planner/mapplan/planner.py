@@ -45,6 +45,7 @@ from ..results import ErrorCode, Limit
 from .costtogo import grid_lattice_cost_to_go, request_cost_to_go
 from .geometry import path_length_m, path_poses, timed_path_poses
 from .goals import GoalRegion, cell_of, goal_region, start_class
+from .kinds import GoalSetKind, PotentialKind
 from .motions import successor_table
 from .options import MapPlanError, MapPlanOptions, Pose2D, ProgressInfo, ResolutionPolicy
 from .potential import LocalCostToGo, Potential, approach_cost_to_go, terminal_costs
@@ -114,7 +115,7 @@ def _segment_problem(planner: _MapPlanner, cur: Configuration, depth: int,
     goal_sets: list[GoalSet] = []
     region_goals = _region_goals(region, win)
     if region_goals is not None:   # promises perfect progress: measured worse, try more
-        goal_sets.append(GoalSet("goal", 0.0, region_goals, excess_cells=0.0))
+        goal_sets.append(GoalSet(GoalSetKind.GOAL, 0.0, region_goals, excess_cells=0.0))
     if orienting:
         goal_yaw = planner.goal.yaw_rad
         closer = orient_classes(prims, goal_yaw, cur.c) if goal_yaw is not None else []
@@ -124,11 +125,11 @@ def _segment_problem(planner: _MapPlanner, cur: Configuration, depth: int,
                 mask[c] = cells
         mask &= ends
         if mask.any():
-            goal_sets.append(GoalSet("orient", 0.0, mask))
+            goal_sets.append(GoalSet(GoalSetKind.ORIENT, 0.0, mask))
     elif planner.adaptive:
         below = (terminal < t_cur - margins(depth, prims)[-1]) & ends
         if below.any():
-            goal_sets.append(GoalSet("progress", 0.0, below, 0))
+            goal_sets.append(GoalSet(GoalSetKind.PROGRESS, 0.0, below, 0))
     else:
         goal_sets += _route_goal_sets(planner, win, terminal, t_cur, ends, depth)
     if win.scenario.moving_obstacles:
@@ -136,7 +137,7 @@ def _segment_problem(planner: _MapPlanner, cur: Configuration, depth: int,
         # wait (or step aside) until the way is clear (see :mod:`.timed`)
         hold = (terminal <= t_cur + 1e-9) & ends
         if hold.any():
-            goal_sets.append(GoalSet("hold", 0.0, hold))
+            goal_sets.append(GoalSet(GoalSetKind.HOLD, 0.0, hold))
     return win, terminal, goal_sets
 
 
@@ -155,7 +156,7 @@ def _route_goal_sets(planner: _MapPlanner, win: Window, terminal: np.ndarray, t_
     for k, (margin, most) in enumerate(route_ladder(depth, planner.prims)):
         mask = ends & (progress >= margin) & (excess <= most)
         if mask.any():
-            out.append(GoalSet("progress", margin, mask, k, most))
+            out.append(GoalSet(GoalSetKind.PROGRESS, margin, mask, k, most))
     return out
 
 
@@ -320,15 +321,15 @@ class _MapPlanner:
         h_cur = self.potential.at(self.cur)
         self.maybe_approach()
         orienting = bool(self.fixed.region.cells[self.cur.y, self.cur.x]) \
-            and self.potential.kind == "grid"
+            and self.potential.kind is PotentialKind.GRID
         searched = self.search(orienting)
         if isinstance(searched, PlanEnd):
             return searched
         win, outcome, seg_depth = searched
         self.sim_time += outcome.simulation_time_s
-        for kind, width, _ in outcome.refused:
-            self.warnings.append(f"segment {len(self.segments)}: a {kind} goal set needs "
-                                 f"{width} qubits, more than max_qubits = "
+        for skipped in outcome.refused:
+            self.warnings.append(f"segment {len(self.segments)}: a {skipped.kind} goal set "
+                                 f"needs {skipped.circuit_qubits} qubits, more than max_qubits = "
                                  f"{self.config.max_qubits}: skipped")
         if outcome.trajectory is None or not outcome.trajectory.codes:
             self.unused_runs.extend(outcome.runs)
@@ -343,7 +344,7 @@ class _MapPlanner:
         if radius > 0 and not any(p.dx == 0 and p.dy == 0 for p in self.prims):
             # no turn in place: a car turns around on arcs
             radius = max(radius, CAR_APPROACH_STEPS * self.prims.max_step_cells * self.res)
-        if radius <= 0 or self.potential.kind != "grid" or self.approach_tried or \
+        if radius <= 0 or self.potential.kind is not PotentialKind.GRID or self.approach_tried or \
                 self.potential.at(self.cur) * self.res > radius:
             return
         self.approach_tried = True
@@ -405,7 +406,7 @@ class _MapPlanner:
         """Every goal set failed: at a goal cell with the wrong heading, or a dead end of
         the grid estimate (switch to the exact cost-to-go once), else no path."""
         prims, cur = self.prims, self.cur
-        fallback = self.options.lattice_fallback and self.potential.kind == "grid"
+        fallback = self.options.lattice_fallback and self.potential.kind is PotentialKind.GRID
         if orienting and not fallback:
             assert self.goal.yaw_rad is not None
             gap = math.degrees(prims.heading_gap_rad(cur.c, self.goal.yaw_rad))
@@ -464,7 +465,7 @@ class _MapPlanner:
                 ts: float) -> PlanEnd | None:
         """Append the measured segment; the end when its end was reached before."""
         assert outcome.goal_set is not None and outcome.trajectory is not None
-        if outcome.goal_set.kind == "progress":
+        if outcome.goal_set.kind is GoalSetKind.PROGRESS:
             self.level = outcome.goal_set.level
         traj = outcome.trajectory
         seg_steps = [(win.to_global(conf), prim)
@@ -487,7 +488,7 @@ class _MapPlanner:
         self.steps_done += len(timed)
         repeated = end in self.visited
         self.cur = end
-        if outcome.goal_set.kind == "hold":   # time passed: not a loop, but bounded
+        if outcome.goal_set.kind is GoalSetKind.HOLD:   # time passed: not a loop, but bounded
             self.holds += 1
             if self.holds > MAX_HOLD_SEGMENTS:
                 return _no_path(f"waited {MAX_HOLD_SEGMENTS} segments for moving obstacles "

@@ -26,6 +26,7 @@ from ..lattice import Configuration, PrimitiveSet
 from ..maps.lattice_builder import LatticeGrid
 from .costtogo import lattice_cost_to_go, path_directions
 from .goals import GoalRegion
+from .kinds import PotentialKind
 from .motions import MoveTable
 from .segment import Window
 
@@ -87,16 +88,16 @@ class Potential:
         self.local: LocalCostToGo | None = None
 
     @property
-    def kind(self) -> str:
+    def kind(self) -> PotentialKind:
         if self.lattice_h is not None:
-            return "lattice"
-        return "grid" if self.local is None else "approach"
+            return PotentialKind.LATTICE
+        return PotentialKind.GRID if self.local is None else PotentialKind.APPROACH
 
     def alignment(self, primitives: PrimitiveSet, win: Window) -> np.ndarray | None:
         """(classes, h, w) of each class heading's angle to the direction of the grid
         path toward the goal, :data:`LOOKAHEAD_MOVES` moves ahead (rad, 0 where it
         does not move); None without headings or with an exact cost-to-go."""
-        if not primitives.has_headings or self.kind != "grid":
+        if not primitives.has_headings or self.kind is not PotentialKind.GRID:
             return None
         ox, oy = win.offset
         ys, xs = np.mgrid[oy:oy + win.grid.height, ox:ox + win.grid.width]

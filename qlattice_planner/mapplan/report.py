@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from ..results import Accounting, ErrorCode, Fidelity, Limit, status_name
+from .kinds import GoalSetKind, PotentialKind
 from .options import PlannerKind
 from .smoother import SmoothingReport
 
@@ -24,12 +25,13 @@ class RunReport:
     """One Grover search of a segment (one goal set).
 
     ``goal_set`` is ``goal`` (the goal region), ``progress`` (configurations whose
-    cost-to-go is lower by ``margin_cells``), ``orient`` (goal cells with a heading
-    closer to the goal yaw) or ``adaptive`` (a Grover adaptive search step).
+    cost-to-go is lower by ``margin_cells``; with the adaptive policy a Grover adaptive
+    search), ``orient`` (goal cells with a heading closer to the goal yaw) or ``hold``
+    (among moving obstacles: ends no worse than here).
     ``accounting`` is what its planner ran; ``time_s`` its wall time.
     """
 
-    goal_set: str
+    goal_set: GoalSetKind
     margin_cells: float
     goal_configurations: int
     found: bool
@@ -89,7 +91,7 @@ class SegmentReport:
     cost_to_go_start: float
     cost_to_go_end: float
     window: list[int]
-    goal_set: str
+    goal_set: GoalSetKind
     runs: tuple[RunReport, ...] = ()
     classical_time_s: float = 0.0
     simulation_time_s: float = 0.0
@@ -216,7 +218,7 @@ class MapPlanResult:
         construction, simulation or emulation, the classical check of each measured
         sequence); ``classical_s`` is the rest (cost-to-go, goal sets, windows,
         tables, choosing).
-    heuristic : str
+    heuristic : PotentialKind
         ``grid`` or, after a fallback, ``lattice`` (see :mod:`.costtogo`).
     fallbacks : tuple of Fallback
         Each switch to the lattice cost-to-go.
@@ -234,7 +236,7 @@ class MapPlanResult:
     goal_classes: list | None = None
     cost_to_go_start_m: float | None = None
     times: MapPlanTimes = MapPlanTimes()
-    heuristic: str = "grid"
+    heuristic: PotentialKind = PotentialKind.GRID
     fallbacks: tuple[Fallback, ...] = ()
     final_position_error_m: float | None = None
     final_yaw_error_rad: float | None = None

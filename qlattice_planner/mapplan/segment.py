@@ -34,6 +34,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 
@@ -47,6 +48,7 @@ from ..planning import IterationPolicy, PlannerConfig, PlanResult, plan
 from ..quantum.oracle import OraclePlan, goal_set_layout, layout_plan
 from ..results import ErrorCode, Limit, PlanningError
 from ..scenario import Goal, Scenario
+from .kinds import GoalSetKind
 from .motions import reach, reach_tables
 from .report import RunReport
 
@@ -159,7 +161,7 @@ class GoalSet:
     bool (classes, height, width) mask turned into goals only when searched (a segment
     usually searches one or two of its goal sets)."""
 
-    kind: str
+    kind: GoalSetKind
     margin_cells: float
     source: tuple[Goal, ...] | np.ndarray
     level: int = -1  #: index in the margin ladder (progress sets)
@@ -186,8 +188,8 @@ class SearchOutcome:
     goal_set: GoalSet | None
     runs: list[RunReport]
     simulation_time_s: float
-    #: Goal sets skipped because their circuit exceeds max_qubits: (kind, width, message).
-    refused: list[tuple[str, int | None, str]] = field(default_factory=list)
+    #: Goal sets skipped because their circuit exceeds max_qubits.
+    refused: list[RefusedGoalSet] = field(default_factory=list)
 
 
 def _run(win: Window, goal_set: GoalSet, config: PlannerConfig, deadline: float | None,
@@ -290,6 +292,32 @@ EXTRA_SEARCHES = 2
 TIE_CELLS = 0.05
 
 
+class _Candidate(NamedTuple):
+    """A sequence :func:`_best` may execute, with what the choice compares."""
+
+    revisits: int          #: configurations it reaches twice (fewest first)
+    total: float           #: cost + value(end), cells
+    end_value: float       #: value(end): the lowest wins a tie of totals
+    measured: int          #: how often its sample was measured (the most wins then)
+    trajectory: Trajectory
+
+
+class RefusedGoalSet(NamedTuple):
+    """A goal set skipped because its circuit exceeds ``max_qubits``."""
+
+    kind: GoalSetKind
+    circuit_qubits: int | None
+    message: str
+
+
+class _Found(NamedTuple):
+    """A goal set's chosen sequence (of a segment's searches, the best is executed)."""
+
+    trajectory: Trajectory
+    goal_set: GoalSet
+    scenario: Scenario
+
+
 def _best(scen: Scenario, result: PlanResult, value: Callable[[Configuration], float],
           revisits: Callable[[Trajectory], int] | None = None) -> Trajectory | None:
     """The valid measured sequence, or prefix of one ending in the goal set, with the
@@ -298,7 +326,7 @@ def _best(scen: Scenario, result: PlanResult, value: Callable[[Configuration], f
     :data:`TIE_CELLS`, the one that ends lowest (most progress). Executing a prefix
     keeps every step measured and is what a receding horizon does when the end of a
     sequence adds cost but no progress."""
-    cands: list[tuple[int, float, float, int, Trajectory]] = []
+    cands: list[_Candidate] = []
     seen: set[tuple[int, ...]] = set()
     for sample in result.samples:
         if not sample.valid or tuple(sample.codes) in seen:
@@ -310,14 +338,14 @@ def _best(scen: Scenario, result: PlanResult, value: Callable[[Configuration], f
         ends_in_goal = _goal_prefixes(scen, traj)
         for cand in ends_in_goal or [traj]:
             end = value(cand.configurations[-1])
-            cands.append((revisits(cand) if revisits is not None else 0, cand.cost + end, end,
-                          -sample.count, cand))
+            cands.append(_Candidate(revisits(cand) if revisits is not None else 0,
+                                    cand.cost + end, end, sample.count, cand))
     if not cands:
         return result.trajectory
-    fewest = min(c[0] for c in cands)
-    least = min(c[1] for c in cands if c[0] == fewest)
-    tied = [c for c in cands if c[0] == fewest and c[1] <= least + TIE_CELLS]
-    return min(tied, key=lambda c: (c[2], c[1], c[3]))[4]
+    fewest = min(c.revisits for c in cands)
+    least = min(c.total for c in cands if c.revisits == fewest)
+    tied = [c for c in cands if c.revisits == fewest and c.total <= least + TIE_CELLS]
+    return min(tied, key=lambda c: (c.end_value, c.total, -c.measured)).trajectory
 
 
 def search_segment(win: Window, goal_sets: list[GoalSet], config: PlannerConfig,
@@ -354,9 +382,9 @@ def search_segment(win: Window, goal_sets: list[GoalSet], config: PlannerConfig,
         start_value = value(win.scenario.start)
 
     runs: list[RunReport] = []
-    refused: list[tuple[str, int | None, str]] = []
+    refused: list[RefusedGoalSet] = []
     sim = 0.0
-    found: list[tuple[Trajectory, GoalSet, Scenario]] = []
+    found: list[_Found] = []
     extra = EXTRA_SEARCHES
     for goal_set in goal_sets:
         try:
@@ -365,7 +393,7 @@ def search_segment(win: Window, goal_sets: list[GoalSet], config: PlannerConfig,
         except SegmentStopError as stop:
             if stop.code is not ErrorCode.QUBIT_BUDGET:
                 raise
-            refused.append((goal_set.kind, stop.circuit_qubits, stop.message))
+            refused.append(RefusedGoalSet(goal_set.kind, stop.circuit_qubits, stop.message))
             continue
         runs.append(report)
         sim += elapsed
@@ -374,19 +402,21 @@ def search_segment(win: Window, goal_sets: list[GoalSet], config: PlannerConfig,
         best = result.trajectory if adaptive else _best(scen, result, value, revisits)
         if best is None:
             continue
-        found.append((best, goal_set, scen))
+        found.append(_Found(best, goal_set, scen))
         excess = best.cost + value(best.configurations[-1]) - start_value
-        if goal_set.kind not in ("progress", "goal") or extra == 0 \
+        if goal_set.kind not in (GoalSetKind.PROGRESS, GoalSetKind.GOAL) or extra == 0 \
                 or excess <= goal_set.excess_cells + ACCEPT_SLACK_CELLS:
             break
         extra -= 1   # worse than its goal set promised: try a less ambitious one too
     if found:
-        traj, goal_set, _ = min(found, key=lambda f: (revisits(f[0]) if revisits else 0,
-                                                      f[0].cost + value(f[0].configurations[-1])))
-        return SearchOutcome(traj, goal_set, runs, sim, refused)
+        chosen = min(found, key=lambda f: (revisits(f.trajectory) if revisits else 0,
+                                           f.trajectory.cost
+                                           + value(f.trajectory.configurations[-1])))
+        return SearchOutcome(chosen.trajectory, chosen.goal_set, runs, sim, refused)
     if refused and not runs:
-        kind, width, message = max(refused, key=lambda r: r[1] or 0)
-        raise SegmentStopError(ErrorCode.QUBIT_BUDGET, message, Limit.QUBITS, width)
+        widest = max(refused, key=lambda r: r.circuit_qubits or 0)
+        raise SegmentStopError(ErrorCode.QUBIT_BUDGET, widest.message, Limit.QUBITS,
+                               widest.circuit_qubits)
     return SearchOutcome(None, None, runs, sim, refused)
 
 
