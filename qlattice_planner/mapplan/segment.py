@@ -254,8 +254,8 @@ def _emulator(win: Window, scen: Scenario, config: PlannerConfig) -> Backend | N
 
 def _goal_prefixes(scen: Scenario, traj: Trajectory) -> list[Trajectory]:
     """The non-empty prefixes of a (followed, so valid) trajectory that end in the goal
-    set, shortest first, costed as :meth:`Scenario.follow` costs them (its tables'
-    traversal costs included, as in every other comparison). A prefix of a valid
+    set, shortest first, costed as :meth:`Scenario.follow` costs them
+    (:meth:`Scenario.sequence_cost`, as in every other comparison). A prefix of a valid
     sequence is valid, so it is cut from ``traj`` instead of followed again; with
     moving obstacles each prefix of the timed steps (waits too) is followed."""
     confs = traj.configurations
@@ -271,15 +271,8 @@ def _goal_prefixes(scen: Scenario, traj: Trajectory) -> list[Trajectory]:
     ends = [j for j in range(1, len(confs)) if scen.goal_mask[scen.lattice.index(confs[j])]]
     if not ends:
         return []
-    tables = scen.__dict__.get("static_tables")
-    steps = ([float(tables.cost[code, scen.lattice.index(conf)])
-              for code, conf in zip(traj.codes, confs[:-1])] if tables is not None
-             else [p.cost for p in traj.primitives])
-    totals, run = [], 0.0
-    for step in steps:        # the sums in the order follow() adds them
-        run += step
-        totals.append(run)
-    return [Trajectory(traj.codes[:j], traj.primitives[:j], confs[:j + 1], totals[j - 1])
+    return [Trajectory(traj.codes[:j], traj.primitives[:j], confs[:j + 1],
+                       scen.sequence_cost(traj.codes, confs, j))
             for j in ends]
 
 

@@ -4,6 +4,7 @@ start, goals, depth."""
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 
@@ -68,6 +69,10 @@ class Scenario:
         :meth:`step_tables` (V_k) instead of :attr:`tables`.
     step_duration_s : float
         Duration of one time step: every primitive, the null one included, takes one step.
+    prebuilt_tables : LatticeTables or None
+        Static tables of the same lattice, primitives and C_obs built elsewhere (e.g. once
+        per map, with a costmap's traversal costs) that :attr:`static_tables` adopts
+        instead of building them (:meth:`use_tables`); None: built from the fields.
     """
 
     lattice: Lattice
@@ -80,9 +85,14 @@ class Scenario:
     terminal_cost: np.ndarray | None = field(default=None, compare=False, repr=False)
     moving_obstacles: tuple[MovingObstacle, ...] = ()
     step_duration_s: float = DEFAULT_STEP_DURATION_S
+    prebuilt_tables: LatticeTables | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "moving_obstacles", tuple(self.moving_obstacles))
+        expected = (self.primitives.num_codes, self.lattice.num_configurations)
+        if self.prebuilt_tables is not None and self.prebuilt_tables.valid.shape != expected:
+            raise ValueError(f"tables of shape {self.prebuilt_tables.valid.shape} do not fit "
+                             f"{expected}")
         if not (isinstance(self.step_duration_s, (int, float))
                 and math.isfinite(self.step_duration_s) and self.step_duration_s > 0):
             raise ValueError(f"step_duration_s must be a finite number > 0, got "
@@ -110,7 +120,9 @@ class Scenario:
 
     @cached_property
     def static_tables(self) -> LatticeTables:
-        """V on the static C_obs, P and cost (built once, or adopted by :meth:`use_tables`)."""
+        """V on the static C_obs, P and cost: :attr:`prebuilt_tables`, or built once."""
+        if self.prebuilt_tables is not None:
+            return self.prebuilt_tables
         return build_tables(self.lattice, self.primitives, self.occupied)
 
     @property
@@ -124,15 +136,10 @@ class Scenario:
         return self.static_tables
 
     def use_tables(self, tables: LatticeTables) -> Scenario:
-        """Adopt prebuilt static tables of the same lattice, primitives and C_obs (e.g. built
-        once per map by the node) instead of building them again; the step tables of
-        moving obstacles build on them."""
-        expected = (self.primitives.num_codes, self.lattice.num_configurations)
-        if tables.valid.shape != expected:
-            raise ValueError(f"tables of shape {tables.valid.shape} do not fit {expected}")
-        self.__dict__["static_tables"] = tables
-        self.__dict__.pop("time_tables", None)
-        return self
+        """A copy that adopts prebuilt static tables of the same lattice, primitives and
+        C_obs (e.g. built once per map by the node) instead of building them again; the
+        step tables of moving obstacles build on them. This scenario is left as it is."""
+        return self.with_changes(prebuilt_tables=tables)
 
     def moving_occupancy(self, num_steps: int) -> np.ndarray:
         """``occupied[k, y, x]``: a moving obstacle occupies (x, y) during step k < num_steps."""
@@ -213,7 +220,7 @@ class Scenario:
         """Copy with some fields replaced (tables are rebuilt lazily)."""
         values = {k: getattr(self, k) for k in
                   ("lattice", "primitives", "start", "goals", "depth", "occupied", "name",
-                   "terminal_cost", "moving_obstacles", "step_duration_s")}
+                   "terminal_cost", "moving_obstacles", "step_duration_s", "prebuilt_tables")}
         values.update(changes)
         return Scenario(**values)
 
@@ -222,10 +229,10 @@ class Scenario:
 
         The primitives are walked on the static C_obs; with moving obstacles every
         step k (nulls included) must also be valid in V_k of :meth:`step_tables`,
-        and the trajectory keeps its timing (``step_codes``). The cost is read from
-        the scenario's tables once they exist, so that traversal costs of adopted
-        tables (a costmap, ``cost_weight``) count in every cost comparison, as they
-        do in the cost-bounded oracle.
+        and the trajectory keeps its timing (``step_codes``). The cost is always that
+        of :attr:`static_tables` (:meth:`sequence_cost`), so that traversal costs of
+        adopted tables (a costmap, ``cost_weight``) count in every cost comparison, as
+        they do in the cost-bounded oracle, whatever was built before.
         """
         codes = [int(c) for c in codes]
         traj = follow(self.lattice, self.primitives, self.occupied, self.start, codes)
@@ -233,12 +240,19 @@ class Scenario:
             if not self._valid_in_time(codes):
                 return None
             traj = replace(traj, step_codes=tuple(codes))
-        tables = self.__dict__.get("static_tables")
-        if traj is None or tables is None:
-            return traj
-        cost = sum(float(tables.cost[code, self.lattice.index(conf)])
-                   for code, conf in zip(traj.codes, traj.configurations[:-1]))
-        return replace(traj, cost=cost)
+        if traj is None:
+            return None
+        return replace(traj, cost=self.sequence_cost(traj.codes, traj.configurations))
+
+    def sequence_cost(self, codes: Sequence[int], configurations: Sequence[Configuration],
+                      steps: int | None = None) -> float:
+        """The cost of the first ``steps`` (all) moves: the sum of the static tables' cost of
+        each code at the configuration it starts from, in order. The one place a
+        trajectory's cost is computed (:meth:`follow`, prefixes of it)."""
+        cost = self.static_tables.cost
+        n = len(codes) if steps is None else steps
+        return float(sum(float(cost[code, self.lattice.index(conf)])
+                         for code, conf in zip(codes[:n], configurations[:n])))
 
     def _valid_in_time(self, codes: list[int]) -> bool:
         """Every step k valid in V_k (the walk on the static C_obs succeeded already)."""
