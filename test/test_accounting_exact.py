@@ -14,7 +14,7 @@ from qlattice_planner.mapplan import MapPlanOptions, Pose2D, plan_on_map
 from qlattice_planner.maps import load_map_yaml, map_to_occupied
 from qlattice_planner.params import PARAMETERS, DeprecatedNameWarning, canonical_backend, default
 from qlattice_planner.planning import PlannerConfig, plan
-from qlattice_planner.results import Accounting, Fidelity
+from qlattice_planner.results import Accounting, Fidelity, as_json
 from qlattice_planner.server.status import plan_summary
 
 DATA = Path(__file__).parent / "data"
@@ -80,7 +80,7 @@ def test_whole_map_plan_splits_calls_and_segments_by_fidelity():
         assert out["simulated_iterations"] == sum(s["simulated_iterations"]
                                                   for s in out["segments"]) + sum(
             r["simulated_iterations"] for r in out["unused_runs"])
-        status = plan_summary(result)
+        status = as_json(plan_summary(result))
         assert status["oracle_calls_by_fidelity"] == calls
         assert status["segments_by_fidelity"] == segs and status["backends_run"] == [backend]
         assert status["simulated_iterations"] == out["simulated_iterations"]

@@ -103,10 +103,11 @@ def _job_result():
 
 def test_node_status_summary_is_pinned():
     """What the node's status reports of a plan (the summary fields and the answer)."""
+    from qlattice_planner.results import as_json
     from qlattice_planner.server.status import plan_summary
     result = _job_result()
     doc = {"code": result.code, "message": result.message, "warnings": result.warnings,
-           "path": result.path, "summary": plan_summary(result.plan)}
+           "path": result.path, "summary": as_json(plan_summary(result.plan))}
     check_golden("node_status_lse_ideal", doc)
 
 

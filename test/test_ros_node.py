@@ -43,7 +43,7 @@ from qlattice_planner.scenario import config_dir  # noqa: E402
 RES = 0.5
 W, H = 4, 8
 START, GOAL = (0, 0), (1, 5)
-STATUS_KEYS = {"request_id", "interface", "backend", "backend_requested", "qubits",
+STATUS_KEYS = {"request_id", "interface", "backend", "backend_requested",
                "circuit_qubits", "simulated_qubits", "fidelity", "search_space", "policy",
                "iterations_used", "oracle_calls", "shots", "attempts", "segments",
                "planning_time_s", "error_code", "error_msg", "warnings", "map_version"}
@@ -173,7 +173,8 @@ def test_reference_map_start_goal_gives_the_path(node):
     assert status["error_code"] == "NONE", status
     assert set(status) >= STATUS_KEYS
     assert status["backend"] == "aer-statevector" and status["backend_requested"] == "auto"
-    assert status["qubits"] == status["circuit_qubits"] == status["simulated_qubits"] == 13
+    assert status["circuit_qubits"] == status["simulated_qubits"] == 13
+    assert "qubits" not in status   # no duplicate of circuit_qubits
     assert status["fidelity"] == "gate-level" and status["segments"] == 1
     assert status["search_space"] == 512 and status["policy"] == "bbht"
     assert status["shots"] == status["attempts"]

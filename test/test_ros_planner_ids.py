@@ -95,7 +95,7 @@ def test_both_planner_ids_plan_the_same_request_and_say_what_ran(node):
     assert g["circuit_qubits"] > 0 and g["backend"] != "classical", _what_ran(g)
     assert a["planner"] == "lattice-astar" and a["planner_id"] == "LatticeAStar"
     assert a["backend"] == "classical" and a["backend_requested"] is None
-    assert a["policy"] is None and a["circuit_qubits"] is None and a["qubits"] is None
+    assert a["policy"] is None and a["circuit_qubits"] is None and "qubits" not in a
     assert a["oracle_calls"] == 0 and a["shots"] == 0 and a["grover_searches"] == 0
     assert a["segments"] == 0 and a["expansions"] > 0
     assert a["cost"] <= g["cost"] * METRIC_ERROR[16] + 1e-9, (a["cost"], g["cost"])

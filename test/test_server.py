@@ -14,7 +14,7 @@ import pytest
 from qlattice_planner.mapplan import MapPlanOptions, Pose2D
 from qlattice_planner.maps.lattice_builder import LatticeGrid
 from qlattice_planner.planning import PlannerConfig
-from qlattice_planner.results import ErrorCode
+from qlattice_planner.results import ErrorCode, as_json
 from qlattice_planner.scenario import config_dir, load_primitive_file
 from qlattice_planner.server.job import PlanJob, planning_window, run_job
 from qlattice_planner.server.process import death_reason
@@ -108,7 +108,7 @@ def test_via_points_are_planned_in_order_and_joined_once():
     assert sum(len(leg.path) for leg in result.legs) - 2 == len(result.path)
     assert result.accounting.oracle_calls == sum(leg.accounting.oracle_calls for leg in result.legs)
     # the status counts every leg: calls and segments by fidelity sum to the request's totals
-    summary = plan_summary(result.plan, result.legs)
+    summary = as_json(plan_summary(result.plan, result.legs))
     assert summary["legs"] == 3 and summary["segments"] == sum(len(g.segments) for g in result.legs)
     assert sum(summary["oracle_calls_by_fidelity"].values()) == summary["oracle_calls"] == sum(
         sum(g.oracle_calls_by_fidelity.values()) for g in result.legs)

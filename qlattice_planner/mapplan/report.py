@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..results import Accounting, ErrorCode, Fidelity, Limit, status_name
+from ..results import OMIT_IF_NONE, Accounting, ErrorCode, Fidelity, Limit, as_json, status_name
 from .kinds import GoalSetKind, PotentialKind
 from .options import PlannerKind
 from .smoother import SmoothingReport
@@ -152,14 +152,10 @@ class Fallback:
     time_s: float
     reason: str
     #: Segments discarded when the plan restarted from the start (None: no restart).
-    restarted_from_start: int | None = None
+    restarted_from_start: int | None = field(default=None, metadata=OMIT_IF_NONE)
 
     def to_dict(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"segment": self.segment, "time_s": self.time_s,
-                               "reason": self.reason}
-        if self.restarted_from_start is not None:
-            out["restarted_from_start"] = self.restarted_from_start
-        return out
+        return as_json(self)
 
 
 @dataclass(frozen=True)
@@ -172,8 +168,7 @@ class ReachabilityCheck:
     configurations: int
 
     def to_dict(self) -> dict[str, Any]:
-        return {"time_s": self.time_s, "reachable": self.reachable,
-                "configurations": self.configurations}
+        return as_json(self)
 
 
 @dataclass(frozen=True)
@@ -187,8 +182,7 @@ class MapPlanTimes:
     total_s: float = 0.0
 
     def to_dict(self) -> dict[str, float]:
-        return {"cost_to_go_s": self.cost_to_go_s, "classical_s": self.classical_s,
-                "simulation_s": self.simulation_s, "total_s": self.total_s}
+        return as_json(self)
 
 
 @dataclass(frozen=True)

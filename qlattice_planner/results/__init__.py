@@ -4,6 +4,7 @@
                       :class:`Limit`, which limit ended a request
 - :mod:`.errors`      :class:`PlanningError`, the root of every project exception (a code,
                       a one-line message, a limit)
+- :mod:`.record`      :func:`as_json`: any typed record as a JSON object, one generic way
 - :mod:`.accounting`  :class:`Fidelity` and :class:`Accounting`: backends, circuit and
                       simulated width, oracle calls, shots, iterations, classical inputs,
                       summed and maximised from single runs up to whole-map plans
@@ -14,6 +15,7 @@ May import: nothing
 from .accounting import Accounting, Fidelity
 from .codes import ErrorCode, Limit, status_name
 from .errors import FixedCodeError, PlanningError
+from .record import OMIT_IF_NONE, as_json
 
-__all__ = ["Accounting", "ErrorCode", "Fidelity", "FixedCodeError", "Limit", "PlanningError",
-           "status_name"]
+__all__ = ["OMIT_IF_NONE", "Accounting", "ErrorCode", "Fidelity", "FixedCodeError", "Limit",
+           "PlanningError", "as_json", "status_name"]

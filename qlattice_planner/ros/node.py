@@ -56,7 +56,7 @@ from ..server.dispatcher import Dispatcher, Outcome, Ticket
 from ..server.job import DEFAULT_PLUGIN
 from ..server.mapstore import GridParameters, MapStore
 from ..server.memory import fixed_mmap_threshold
-from ..server.status import PathSummary, status_document, status_json
+from ..server.status import PathSummary, StatusDocument, status_document, status_json
 from ..server.worker import PlannerWorker
 from . import NODE_NAME
 from .actions import THROUGH_POSES, ActionFront, Answer
@@ -492,9 +492,6 @@ class PlannerNode(LifecycleNode):
                                   _stamp_s(path.poses[-1].header.stamp) - req.received_ns * 1e-9)
         status = status_document(outcome, req.interface, _stamp_s(req.goal.header.stamp),
                                  s.config.backend, s.config.policy.value, req.warnings, summary)
-        status["planner_id"] = outcome.ticket.planner_id
-        status["worker_pid"] = outcome.worker_pid
-        status["moving_obstacles"] = outcome.ticket.moving.summary()
         req.outcome = outcome
         if req.goal_handle is not None:  # the action result first: its client waits on nothing else
             with self._lock:
@@ -525,7 +522,7 @@ class PlannerNode(LifecycleNode):
             if rclpy.ok(context=self.context):
                 self.get_logger().error(f"publishing failed: {exc!r}")
 
-    def _publish_status(self, outcome: Outcome, status: dict, path: Path | None) -> None:
+    def _publish_status(self, outcome: Outcome, status: StatusDocument, path: Path | None) -> None:
         log, rid, code = self.get_logger(), outcome.ticket.request_id, outcome.code
         if code is ErrorCode.NONE:
             ms = 1e3 * (outcome.finished - outcome.ticket.received)
