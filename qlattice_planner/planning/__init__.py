@@ -8,8 +8,9 @@
 May import: results, params, lattice, scenario, classical, quantum, noise, backends
 """
 
+from ..params import IterationPolicy
 from .bbht import bbht_bound, optimal_iterations
-from .config import BACKENDS, IterationPolicy, PlannerConfig
+from .config import BACKENDS, PlannerConfig
 from .planner import check_counts, plan
 from .result import PlanResult, Sample
 

@@ -38,6 +38,7 @@ from ..backends import (
     BudgetError,
     Counts,
     QubitBudgetError,
+    ResourceEstimate,
     budgeted_backend,
     check_budget,
     make_backend,
@@ -45,11 +46,12 @@ from ..backends import (
 )
 from ..classical import enumerate_sequences, unpack_codes
 from ..lattice import Trajectory
+from ..params import IterationPolicy
 from ..quantum.counting import CountingResult, default_counting_qubits
 from ..results import Accounting, ErrorCode, Limit, PlanningError
 from ..scenario import Scenario
 from .bbht import BBHT_MISS_PROBABILITY, optimal_iterations, run_bbht
-from .config import IterationPolicy, PlannerConfig
+from .config import PlannerConfig
 from .result import PlanResult, Sample
 
 #: Costs closer than this are equal (float sums of primitive costs).
@@ -183,8 +185,8 @@ class _Search:
         self.samples = self.samples + more
         self.record(t, 1, runs=shots)
 
-    def result(self, num_solutions: int | None, classical: list[str], estimate,
-               t0: float) -> PlanResult:
+    def result(self, num_solutions: int | None, classical: list[str],
+               estimate: ResourceEstimate | None, t0: float) -> PlanResult:
         b = self.backend
         accounting = Accounting.of_run(
             b.fidelity, self.oracle_calls, backends=(b.name,),

@@ -49,9 +49,9 @@ class PlanResult:
     cost_history: tuple[float, ...] = ()
     counting: CountingResult | None = None
     #: The noise model as run (None: noiseless, no model given); see ``Backend.noise``.
-    noise: dict | None = None
+    noise: dict[str, Any] | None = None
     #: Class names for JSON output (see ``Scenario.json_class_names``).
-    class_names: tuple = ()
+    class_names: tuple[str | None, ...] = ()
     #: The limit that ended the request (TIME for a TIMEOUT), None otherwise.
     limit: Limit | None = None
 

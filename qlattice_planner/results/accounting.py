@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from enum import Enum
+from typing import Any
 
 
 class Fidelity(str, Enum):
@@ -102,7 +103,7 @@ class Accounting:
         return out
 
     @staticmethod
-    def of_run(fidelity: Fidelity, oracle_calls: int, **fields) -> Accounting:
+    def of_run(fidelity: Fidelity, oracle_calls: int, **fields: Any) -> Accounting:
         """One run's record: its oracle calls are all of the run's fidelity."""
         return Accounting(fidelities=(fidelity,), oracle_calls=oracle_calls,
                           oracle_calls_by_fidelity=((fidelity, oracle_calls),), **fields)

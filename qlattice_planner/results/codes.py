@@ -41,7 +41,7 @@ class ErrorCode(str, Enum):
     NO_VIAPOINTS_GIVEN = ("NO_VIAPOINTS_GIVEN", 200)  #: ComputePathThroughPoses without goals
 
     def __str__(self) -> str:
-        return self.value
+        return str(self.value)
 
 
 class Limit(str, Enum):
@@ -67,4 +67,4 @@ def status_name(code: ErrorCode, limit: Limit | None = None) -> str:
         return "FOUND"
     if code is ErrorCode.NO_VALID_PATH and limit is Limit.SEGMENTS:
         return "MAX_SEGMENTS"
-    return code.value
+    return str(code.value)
