@@ -55,7 +55,7 @@ from ..server.dispatcher import Dispatcher, Outcome
 from ..server.job import PlannerKind
 from ..server.mapstore import GridParameters, MapStore
 from ..server.request import Interface, MovingInputs, PlannerSettings, PlanRequest, RequestHead
-from ..server.status import PathSummary, status_document, status_json
+from ..server.status import PathSummary, StatusDocument, status_document, status_json
 from ..server.worker import PlannerWorker
 from . import NODE_NAME
 from .actions import THROUGH_POSES, ActionFront, Answer
@@ -496,10 +496,8 @@ class PlannerNode(LifecycleNode):
             summary = PathSummary(len(path.poses), poses[0], poses[-1],
                                   _stamp_s(path.poses[-1].header.stamp) - req.received_ns * 1e-9)
         status = status_document(outcome, req.interface.value, _stamp_s(req.goal.header.stamp),
-                                 s.config.backend, s.config.policy.value, req.warnings, summary)
-        status["planner_id"] = outcome.head.planner_id
-        status["worker_pid"] = outcome.worker_pid
-        status["moving_obstacles"] = req.moving.summary()
+                                 s.config.backend, s.config.policy.value, req.warnings, summary,
+                                 req.moving.summary())
         req.outcome = outcome
         if req.goal_handle is not None:  # the action result first: its client waits on nothing else
             with self._lock:
@@ -530,7 +528,7 @@ class PlannerNode(LifecycleNode):
             if rclpy.ok(context=self.context):
                 self.get_logger().error(f"publishing failed: {exc!r}")
 
-    def _publish_status(self, outcome: Outcome, status: dict, path: Path | None) -> None:
+    def _publish_status(self, outcome: Outcome, status: StatusDocument, path: Path | None) -> None:
         log, rid, code = self.get_logger(), outcome.head.request_id, outcome.code
         if code is ErrorCode.NONE:
             ms = 1e3 * (outcome.finished - outcome.head.received)
