@@ -192,11 +192,9 @@ def _wide_deep(tmp_path) -> Path:
 ], ids=["30000x30000-lattice", "primitive-dy-1e8"])
 def test_size_guards_answer_one_line_before_allocating(tmp_path, capsys, command, make, needle):
     """Lattices and primitives above the limits are refused while reading the file: one
-    line, exit 2, no MemoryError and no hang (the refusal takes well under a second)."""
-    t0 = time.perf_counter()
+    line, exit 2, no MemoryError and no hang (how fast: benchmarks/bench_refusals.py)."""
     assert main([command, str(make(tmp_path))]) == 2
     out, err = capsys.readouterr()
-    assert time.perf_counter() - t0 < 10.0
     assert out == "" and err.count("\n") == 1 and needle in err, err
 
 
