@@ -163,7 +163,7 @@ def test_huge_iteration_counts_never_crash():
 
 @pytest.mark.skipif(aer_installed() and "GPU" in available_devices(), reason="a GPU is present")
 def test_gpu_requested_without_one_is_one_line():
-    proc, _ = _run_cli("plan", "--device", "GPU", "--backend", "aer-statevector")
+    proc = _run_cli("plan", "--device", "GPU", "--backend", "aer-statevector")
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1
     assert "device GPU was requested" in proc.stderr
 
