@@ -20,10 +20,12 @@ Three measurements, each printed as a markdown table:
    node on aer-statevector: statuses answered / goals sent, and their codes.
 4. **The server in a real stack** (``ros_stack.py``, beside this tree's node the node of
    ``--baseline-src``, e.g. a checkout of main): a 200-goal action burst, transitions with
-   a plan in flight, requests after a timeout, map ingestion of 1, 4 and 25 M cells.
+   a plan in flight, requests after a timeout, map ingestion of 1, 4 and 25 M cells;
+   ``--busy-only``: deadline bursts, timeouts in a row and a lifecycle storm, idle and busy.
 
-    python benchmarks/bench_ros.py [--goals 20] [--backends ideal emulated-oracle aer-statevector]
+    python -m benchmarks.bench_ros [--goals 20] [--backends ideal emulated-oracle aer-statevector]
         [--baseline-src ../main] [--no-stack] [--quick-stack]
+    python benchmarks/bench_ros.py --busy-only [--baseline-src ../main] [--storm-sequences 100]
 """
 
 from __future__ import annotations
@@ -40,16 +42,12 @@ import threading
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+import numpy as np
 
-import numpy as np  # noqa: E402
-
-from qlattice_planner.demo import node_command, stop  # noqa: E402
-from qlattice_planner.ros.client import PlannerClient, cell_center, ros_environment  # noqa: E402
-from qlattice_planner.ros.conversions import map_to_occupancy_grid, occupied_to_map  # noqa: E402
-from qlattice_planner.scenario import config_dir  # noqa: E402
+from qlattice_planner.demo import node_command, stop
+from qlattice_planner.ros.client import PlannerClient, cell_center, ros_environment
+from qlattice_planner.ros.conversions import map_to_occupancy_grid, occupied_to_map
+from qlattice_planner.scenario import config_dir
 
 RES = 0.5
 WARMUP = 2
@@ -237,9 +235,22 @@ def main(argv=None) -> int:
     ap.add_argument("--stack-only", action="store_true", help="only the stack tables")
     ap.add_argument("--quick-stack", action="store_true",
                     help="stack tables without aer-mps and the 25 M-cell map")
+    ap.add_argument("--busy-only", action="store_true",
+                    help="only the busy-computer tables (deadline bursts, timeouts in a row, "
+                         "lifecycle storm), idle and with 4 busy processes")
+    ap.add_argument("--storm-sequences", type=int, default=100)
     args = ap.parse_args(argv)
-    if args.stack_only:
+    if args.busy_only:
         import ros_stack
+        env = ros_environment()
+        os.environ.update(env)
+        busy = ros_stack.run_busy(env, args.baseline_src, args.storm_sequences)
+        ros_stack.print_busy(busy)
+        if args.json:
+            print(ros_stack.main_json(busy))
+        return 0
+    if args.stack_only:
+        from benchmarks import ros_stack
         env = ros_environment()
         os.environ.update(env)
         stack = ros_stack.run(env, args.baseline_src, args.quick_stack)
@@ -293,7 +304,7 @@ def main(argv=None) -> int:
           f"| {', '.join(f'{k}: {v}' for k, v in burst['codes'].items())} | {burst['seconds']:.2f} |")
     stack = None
     if not args.no_stack:
-        import ros_stack
+        from benchmarks import ros_stack
         stack = ros_stack.run(env, args.baseline_src, args.quick_stack)
         ros_stack.print_tables(stack)
     if args.json:

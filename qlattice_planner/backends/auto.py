@@ -20,12 +20,12 @@ from __future__ import annotations
 import importlib.util
 import math
 from dataclasses import dataclass
-from functools import cached_property
 from typing import TYPE_CHECKING
 
 from ..noise.spec import NoiseSpec, parse_noise_cached
-from ..params import BackendName, canonical_backend
+from ..params import BackendName, Target, canonical_backend, check_fields, field_default
 from ..scenario import Scenario
+from . import estimates
 from .base import Backend, BudgetError, MemoryBudgetError, QubitBudgetError, ResourceEstimate, TimeBudgetError
 from .emulated import EmulatedOracleBackend, IdealBackend
 from .estimates import memory_limit_mb
@@ -35,21 +35,26 @@ if TYPE_CHECKING:
 
 #: Registry names; ``auto`` picks one of the others per problem.
 BACKEND_NAMES = BackendName.values()
-#: What ``auto`` runs by default when the gate-level circuit is too wide (or too slow) for
-#: gate level (``BackendLimits.emulator``; the ``auto_emulator`` parameter).
-AUTO_EMULATOR = BackendName.IDEAL.value
 #: The emulators ``auto`` may fall back to, and what each says it did.
 AUTO_EMULATORS = {
-    BackendName.IDEAL.value: "the marked set from the lattice's V/P tables, the circuit "
+    BackendName.IDEAL: "the marked set from the lattice's V/P tables, the circuit "
                              "width from its register layout, nothing synthesised",
-    BackendName.EMULATED_ORACLE.value: "the synthesised oracle circuit run bit by bit on "
+    BackendName.EMULATED_ORACLE: "the synthesised oracle circuit run bit by bit on "
                                        "every input",
 }
+
+
+_limit = field_default(Target.LIMITS)
 
 
 @dataclass(frozen=True)
 class BackendLimits:
     """What bounds a backend and steers ``auto`` (the planner's settings that concern it).
+
+    Every field is a parameter (:mod:`qlattice_planner.params.schema`, target
+    ``BackendLimits``): default from ``config/planner.yaml``, checked by its declaration.
+    :class:`~qlattice_planner.planning.PlannerConfig` derives from this class, so a plan's
+    config is its limits too.
 
     Attributes
     ----------
@@ -65,26 +70,32 @@ class BackendLimits:
         Aer device of the statevector backend (``CPU``, ``GPU``, ``auto``).
     noise_model : str
         Noise of the gate-level simulation (:mod:`qlattice_planner.noise.spec`).
-    trajectories : int
-        Noise trajectories of a noisy backend (the request's shots).
-    emulator : str
+    shots : int
+        Measurements per attempt; a noisy backend's noise trajectories.
+    auto_emulator : BackendName
         What ``auto`` runs when gate level is out of reach: ``ideal`` (the exact
         Grover statistics of the marked set taken from the V/P tables; the
         circuit's width from its layout) or ``emulated-oracle`` (the synthesised
         oracle run bit by bit). Both are emulations and say so.
     """
 
-    max_qubits: int = 36
-    gate_level_max_qubits: int = 20
-    gate_level_max_seconds: float = 2.0
-    max_memory_mb: float = 0.0
-    device: str = "CPU"
-    noise_model: str = ""
-    trajectories: int = 1000
-    emulator: str = AUTO_EMULATOR
+    max_qubits: int = _limit("max_qubits")
+    gate_level_max_qubits: int = _limit("gate_level_max_qubits")
+    gate_level_max_seconds: float = _limit("gate_level_max_seconds")
+    max_memory_mb: float = _limit("max_memory_mb")
+    device: str = _limit("device")
+    noise_model: str = _limit("noise_model")
+    shots: int = _limit("shots")
+    auto_emulator: BackendName = _limit("auto_emulator")
 
-    @cached_property
+    def __post_init__(self) -> None:
+        problems = check_fields(self, Target.LIMITS)
+        if problems:
+            raise ValueError("; ".join(problems))
+
+    @property
     def noise(self) -> NoiseSpec | None:
+        """The parsed :attr:`noise_model` (None: no noise)."""
         return parse_noise_cached(self.noise_model)
 
 
@@ -98,7 +109,7 @@ def choose_backend(circuit_qubits: int, limits: BackendLimits) -> tuple[str, str
     ``gate_level_max_qubits`` (and qiskit-aer is installed), else the emulator;
     returns (backend name, reason)."""
     limit = limits.gate_level_max_qubits
-    emulator = limits.emulator
+    emulator = limits.auto_emulator
     emulated = f"emulated ({emulator}: {AUTO_EMULATORS[emulator]})"
     if circuit_qubits <= limit and not aer_installed():
         return emulator, (f"the {circuit_qubits}-qubit circuit fits gate_level_max_qubits "
@@ -108,6 +119,41 @@ def choose_backend(circuit_qubits: int, limits: BackendLimits) -> tuple[str, str
                                    f"gate_level_max_qubits = {limit}: gate-level statevector")
     return emulator, (f"the {circuit_qubits}-qubit circuit exceeds gate_level_max_qubits = "
                       f"{limit}: {emulated}")
+
+
+def gate_level_time_floor(circuit_qubits: int, scenario: Scenario) -> ResourceEstimate:
+    """A lower bound of the gate-level statevector estimate over BBHT's range, without
+    synthesising the oracle: the estimate :func:`budgeted_backend` checks against
+    ``gate_level_max_seconds`` counts ``len(oracle.gates)`` operations per iteration
+    besides the diffuser's; the floor counts the oracle as a single gate. When even the
+    floor exceeds the limit, ``auto`` emulates, exactly as it would after building the
+    circuit to estimate it."""
+    iterations = max(1, math.ceil(math.sqrt(scenario.search_space)))
+    ops = 1 + 3 * scenario.depth * scenario.bits_per_step + 3
+    time_s = (iterations * ops * float(1 << circuit_qubits)
+              * estimates.STATEVECTOR_S_PER_GATE_AMPLITUDE + estimates.AER_RUN_OVERHEAD_S)
+    return ResourceEstimate(BackendName.STATEVECTOR.value, circuit_qubits,
+                            estimates.statevector_mb(circuit_qubits), time_s,
+                            f"statevector of {circuit_qubits} qubits, {iterations} iterations, "
+                            f"at least {ops} operations each (a lower bound: no circuit built)")
+
+
+def auto_bbht_choice(circuit_qubits: int, scenario: Scenario,
+                     limits: BackendLimits) -> tuple[str, str]:
+    """``auto``'s choice for a BBHT search of a circuit of this width: by the width
+    (:func:`choose_backend`), then the emulator when :func:`gate_level_time_floor`
+    already exceeds ``gate_level_max_seconds``; (name, reason). A gate-level name means
+    the exact estimate decides (:func:`budgeted_backend`, once the circuit is built)."""
+    chosen, reason = choose_backend(circuit_qubits, limits)
+    limit = limits.gate_level_max_seconds
+    if chosen != BackendName.STATEVECTOR.value or limit <= 0:
+        return chosen, reason
+    floor = gate_level_time_floor(circuit_qubits, scenario)
+    if floor.time_s <= limit:
+        return chosen, reason
+    emulator = limits.auto_emulator
+    return emulator, (f"{reason}, but {TimeBudgetError(floor, limit, 'gate_level_max_seconds')}; "
+                      f"emulated ({emulator}: {AUTO_EMULATORS[emulator]}) instead")
 
 
 def make_backend(name: str, scenario: Scenario, limits: BackendLimits,
@@ -176,7 +222,7 @@ def _noisy_backend(name: str, scenario: Scenario, limits: BackendLimits, spec: N
         reason = f"noise model {spec.text}: gate-level statevector ({width} qubits)"
     device = resolve_device(limits.device) if chosen == "aer-statevector" else "CPU"
     backend = make_noisy_backend(chosen, scenario, spec, device, oracle,
-                                 trajectories=limits.trajectories)
+                                 trajectories=limits.shots)
     backend.requested = name
     backend.reason = reason
     return backend
@@ -239,7 +285,7 @@ def budgeted_backend(backend: Backend, limits: BackendLimits, iterations: int | 
     except BudgetError as exc:
         if not may_emulate:
             raise
-        emulator = limits.emulator
+        emulator = limits.auto_emulator
         fallback = make_backend(emulator, backend.scenario, limits,
                                 getattr(backend, "oracle", None))
         fallback.requested = "auto"

@@ -7,12 +7,11 @@ readable text, or one JSON object with ``--json``.
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
 from pathlib import Path
 
 from ..classical import astar, enumerate_sequences
 from ..lattice import configuration_lists
-from ..planning import PlanStatus, plan
+from ..planning import plan
 from ..scenario import Scenario
 from .args import check_written, int_range, param_option, plot_file
 from .config import backend_options, planner_config
@@ -94,10 +93,10 @@ def cmd_astar(scenario: Scenario, args) -> int:
 
 
 def cmd_plan(scenario: Scenario, args: argparse.Namespace) -> int:
-    result = plan(scenario, planner_config(args), timeout_s=args.timeout or None)
+    result = plan(scenario, planner_config(args), timeout_s=args.planning_timeout or None)
     if args.json:
         print_json(result.to_dict())
-        return 0 if result.status is PlanStatus.FOUND else 1
+        return 0 if result.found else 1
     print_accounting(result.accounting, result.backend_reason, result.noise)
     if result.counting is not None:
         cnt = result.counting
@@ -124,7 +123,7 @@ def cmd_plan(scenario: Scenario, args: argparse.Namespace) -> int:
                             f"{scenario.name}: {result.accounting.backend}, codes per step "
                             f"{list(codes)}")
             print(f"space-time figure written to {args.plot}")
-    return 0 if result.status is PlanStatus.FOUND else 1
+    return 0 if result.found else 1
 
 
 def write_spacetime(scenario: Scenario, step_codes, path, title: str = "") -> None:
@@ -265,7 +264,7 @@ def cmd_verify(scenario: Scenario, args) -> int:
 
 def plan_options(p: argparse.ArgumentParser) -> None:
     backend_options(p)
-    param_option(p, "--policy", "iteration_policy", dest="policy")
+    param_option(p, "--policy", "iteration_policy")
     param_option(p, "--iterations", "iterations", help="Grover iterations for --policy fixed")
     param_option(p, "--schedule", "schedule",
                  help="iterations per attempt for --policy schedule, e.g. 1,2,4")
@@ -287,23 +286,4 @@ def sweep_options(p: argparse.ArgumentParser) -> None:
                    default=list(range(1, 8)), help="iteration counts, e.g. 1-7 or 1,2,4")
     p.add_argument("--plot", type=plot_file, default=None,
                    help="write the bar chart to this picture file (.png, .svg, .pdf)")
-    p.set_defaults(policy="fixed", iterations=1, schedule=[1], max_attempts=1)
-
-
-#: The scenario commands: name -> (run, help, options).
-COMMANDS: dict[str, tuple[Callable[[Scenario, argparse.Namespace], int], str,
-                          Callable[[argparse.ArgumentParser], None] | None]] = {
-    "solutions": (cmd_solutions, "enumerate every valid code sequence (classical reference)",
-                  None),
-    "astar": (cmd_astar, "cheapest trajectory by A* within the depth (classical reference); "
-              "with --map: the classical lattice A* across a whole map", astar_options),
-    "plan": (cmd_plan, "plan a trajectory by Grover search", plan_options),
-    "sweep": (cmd_sweep, "valid shots per Grover iteration count, against the sin^2 law",
-              sweep_options),
-    "resources": (cmd_resources, "qubits, transpiled gate counts and the fault-tolerant "
-                  "estimate of the oracle and of the expected search", resources_options),
-    "verify": (cmd_verify, "bit-level check of the oracle against the classical reference",
-               None),
-}
-
-__all__ = ["COMMANDS"]
+    p.set_defaults(iteration_policy="fixed", iterations=1, schedule=[1], max_attempts=1)
