@@ -136,6 +136,7 @@ def _run_cli(*args: str, timeout: float = 300.0) -> subprocess.CompletedProcess:
                           text=True, timeout=timeout)
 
 
+@pytest.mark.slow
 def test_depth_8_is_refused_before_running(tmp_path):
     from qlattice_planner.scenario import default_scenario_path
     text = default_scenario_path().read_text().replace("depth: 3", "depth: 8")
@@ -151,6 +152,7 @@ def test_depth_8_is_refused_before_running(tmp_path):
         assert proc.stdout == ""   # refused before anything ran: no plan, no progress
 
 
+@pytest.mark.slow
 def test_huge_iteration_counts_never_crash():
     """100000 iterations: instant on the emulator (no per-iteration state copies),
     refused before running on a gate-level backend (estimated hours)."""

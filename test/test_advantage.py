@@ -98,6 +98,7 @@ def test_map_segment_is_a_window_around_the_start(paper):
                     (-100.0, 1.0, None), (13.0, 13.0), 2)
 
 
+@pytest.mark.slow
 def test_cli_advantage_json_and_curve_plot(capsys, tmp_path):
     assert main(["advantage", "--json", "--repeats", "1"]) == 0
     out = json.loads(capsys.readouterr().out)

@@ -129,6 +129,7 @@ def _check_astar(spec: Spec, scenario, naive: dict):
     assert math.isclose(walk[1], res.cost, rel_tol=1e-9, abs_tol=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("build", ["objects", "yaml"])
 @given(spec=lattice_specs(), data=st.data())
 @settings(max_examples=100, deadline=None)

@@ -34,6 +34,7 @@ def _timed(out: dict) -> list[tuple[float, float, float]]:
     return [(t, p[0], p[1]) for t, p in zip(out["path_times_s"], out["path"])]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command, extra", [("plan", ("--backend", "ideal", "--seed", "2")),
                                             ("astar", ())])
 def test_whole_map_plans_never_meet_a_moving_obstacle(capsys, command, extra):
@@ -51,6 +52,7 @@ def test_whole_map_plans_never_meet_a_moving_obstacle(capsys, command, extra):
     assert any("moving obstacles" in c for c in out["classical_inputs"])
 
 
+@pytest.mark.slow
 def test_grover_and_astar_side_by_side_and_absolute_time(capsys):
     _, grover = _run(capsys, "plan", "--backend", "ideal", "--seed", "2")
     _, best = _run(capsys, "astar")

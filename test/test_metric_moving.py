@@ -71,6 +71,7 @@ path_entry = st.builds(lambda s, pts, ts, t: {**s, "path": pts, "time_step_s": t
                        st.sampled_from([0.4, 1.0, 1.5]), st.sampled_from([0.0, 0.5, -0.5]))
 
 
+@pytest.mark.slow
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow],
           phases=[Phase.explicit, Phase.reuse, Phase.generate])
 @given(entries=st.lists(st.one_of(velocity_entry, path_entry), min_size=1, max_size=2),

@@ -39,6 +39,7 @@ def _load(spec, obstacles, tmp_path_factory):
 
 # ---------------------------------------------------------------- brute force
 
+@pytest.mark.slow
 @SETTINGS
 @given(moving_cases(lattice_specs(max_depth=3, max_prims=5, max_side=5)))
 def test_solutions_match_spatiotemporal_brute_force(tmp_path_factory, case):
@@ -52,6 +53,7 @@ def test_solutions_match_spatiotemporal_brute_force(tmp_path_factory, case):
         assert math.isclose(enum.cost[pack(codes, m)], cost, abs_tol=1e-9)
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(moving_cases(lattice_specs(max_depth=3, max_prims=5, max_side=5)))
 def test_astar_is_the_cheapest_timed_solution(tmp_path_factory, case):
@@ -77,6 +79,7 @@ def test_astar_is_the_cheapest_timed_solution(tmp_path_factory, case):
     assert [(c.x, c.y, c.c) for c in res.configurations] == [walk[k] for k in moved]
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(moving_cases(lattice_specs(max_depth=3, max_prims=4, max_side=4)))
 def test_follow_checks_every_step_in_time(tmp_path_factory, case):

@@ -41,6 +41,7 @@ def _marked(oracle) -> list[int]:
     return sorted(np.flatnonzero(check.marked).tolist())
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(moving_cases(lattice_specs(max_depth=3, max_prims=5, max_side=5)))
 def test_oracle_marks_the_timed_brute_force_on_every_basis_state(tmp_path_factory, case):

@@ -244,6 +244,7 @@ def test_fake_device_run_uses_only_its_gates_and_coupling_map(small):
     assert backend.noise["device"] == "fake_torino" and backend.noise["two_qubit_gates"] == ["cz"]
 
 
+@pytest.mark.slow
 def test_noise_sweep_json_and_plot(capsys, small_file, tmp_path):
     png = tmp_path / "noise.png"
     code = main(["noise-sweep", small_file, "--p2", "1e-4,1e-1", "--devices", "none",

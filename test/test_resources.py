@@ -49,6 +49,7 @@ def _oracle_statevector(circuit: QuantumCircuit, prim_names, phase_name) -> np.n
     return out, float(rest.sum() - (np.abs(out) ** 2).sum())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("version,suffix", [(2, ".qasm"), (3, ".qasm3")])
 @pytest.mark.parametrize("depth,bound", [(3, None), (3, 5.3), (2, None)])
 def test_exported_qasm_reloads_and_its_statevector_is_the_oracle(paper, tmp_path, version, suffix,

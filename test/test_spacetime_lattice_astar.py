@@ -7,6 +7,7 @@ import itertools
 import math
 
 import numpy as np
+import pytest
 from helpers_lattice import bits_per_step, is_goal, lattice_specs
 from helpers_moving import moving_cases, naive_timed_walk, write_moving_scenario
 from hypothesis import HealthCheck, given, settings
@@ -26,6 +27,7 @@ def naive_best(spec, obstacles) -> float:
     return best
 
 
+@pytest.mark.slow
 @settings(max_examples=120, deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(moving_cases(lattice_specs(max_depth=3, max_prims=4, max_side=5)))
