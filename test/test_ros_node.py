@@ -309,8 +309,8 @@ def test_oversized_requests_are_refused_fast_and_the_node_goes_on(node):
     """Issue 7: depth 8 (a 39-qubit circuit, over max_qubits) on aer-compiled (the old name of
     emulated-oracle, still accepted) answers
     QUBIT_BUDGET; 100000 iterations are exact and instant on aer-compiled and refused from
-    the estimate on aer-statevector (TIMEOUT, "refused before running"); each within 2 s,
-    and the node plans the next goal."""
+    the estimate on aer-statevector (TIMEOUT, "refused before running": no simulation ran),
+    and the node plans the next goal (answer times: benchmarks/bench_refusals.py)."""
     cases = [(dict(backend="aer-compiled", depth=8), "QUBIT_BUDGET", "more than max_qubits"),
              (dict(backend="aer-compiled", iteration_policy="fixed", iterations=100000),
               "NONE", None),
@@ -324,7 +324,7 @@ def test_oversized_requests_are_refused_fast_and_the_node_goes_on(node):
                 assert status["error_code"] == "NONE" and path is not None, status
             else:
                 status = node.expect_failure(code, needle=needle)
-            assert status["planning_time_s"] < 2.0, status
+                assert status["simulated_iterations"] == 0, status
             node.set(backend="auto", depth=3, iteration_policy="bbht", iterations=1)
     finally:
         node.set(backend="auto", depth=3, iteration_policy="bbht", iterations=1)
