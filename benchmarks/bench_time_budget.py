@@ -20,7 +20,10 @@ aer-statevector and on ideal, so the first pair does not pay Qiskit's
 transpiler plugins, ~1.4 s once per process). ``--busy-core`` keeps one core
 busy meanwhile. The table gives, per checkout and planner: pairs reached,
 reached within the timeout, median, 90th percentile and maximum time, the
-largest overrun of the timeout, and length against the A*.
+largest overrun of the timeout, and length against the A*; and the CPU time of
+each plan (``time.process_time`` in the worker: on a loaded machine the wall time
+mostly measures the other jobs), its median, p95 and maximum, and the median over
+the pairs of its ratio to the first checkout's CPU time on the same pair.
 """
 
 from __future__ import annotations
@@ -38,7 +41,7 @@ from pathlib import Path
 from benchmarks.common import ROOT, SHARED_DATA, popen_in_checkout
 
 WORKER = r"""
-import json, math, sys
+import json, math, sys, time
 from dataclasses import replace
 from benchmarks import bench_nav2_protocol as B   # the tree's own (PYTHONPATH, cwd)
 from qlattice_planner.maps import load_map_yaml
@@ -68,14 +71,16 @@ for line in sys.stdin:
     s, g = pairs[job["pair"]]
     fn = plan_astar_on_map if job["planner"] == "astar" else plan_on_map
     try:
+        cpu = time.process_time()
         r = fn(grid, Pose2D(*s), Pose2D(*g), replace(opts, timeout_s=job["timeout"]))
         row = {"reached": bool(r.reached), "status": r.status_name, "length_m": r.length_m,
-               "time_s": r.planning_time_s, "segments": len(r.segments),
+               "time_s": r.planning_time_s, "cpu_s": time.process_time() - cpu,
+               "segments": len(r.segments),
                "oracle_calls": r.accounting.oracle_calls if r.segments else 0,
                "loops": B.loops(r.path) if r.reached else 0,
                "emulated": sorted({x.accounting.fidelity for q in r.segments for x in q.runs})}
     except MapPlanError as exc:
-        row = {"reached": False, "status": exc.code.name, "time_s": math.nan}
+        row = {"reached": False, "status": exc.code.name, "time_s": math.nan, "cpu_s": math.nan}
     print(json.dumps(row), flush=True)
 """
 
@@ -110,12 +115,15 @@ class Worker:
         self.proc.wait(timeout=30)
 
 
-def choose_pairs(worker: Worker, maps: list[str], longest: int) -> list[tuple[str, int, float]]:
-    """(map, pair, distance m) of every pair, or the ``longest`` ones over all maps."""
+def choose_pairs(worker: Worker, maps: list[str], longest: int,
+                 every: int = 1) -> list[tuple[str, int, float]]:
+    """(map, pair, distance m) of every ``every``-th pair of each map (Nav2's draw order), or
+    the ``longest`` ones over all maps."""
     out = []
     for name in maps:
         pairs = worker.ask_line({"map": name, "warm": True})["pairs"]
-        out += [(name, k, math.dist(s[:2], g[:2])) for k, (s, g) in enumerate(pairs)]
+        out += [(name, k, math.dist(s[:2], g[:2])) for k, (s, g) in enumerate(pairs)
+                if k % every == 0]
     if longest:
         out = sorted(out, key=lambda p: -p[2])[:longest]
     return out
@@ -131,7 +139,7 @@ def run(args) -> list[dict]:
         burner.start()
     workers = [Worker(t) for t in trees]
     try:
-        pairs = choose_pairs(workers[0], maps, args.longest)
+        pairs = choose_pairs(workers[0], maps, args.longest, args.every)
         for w in workers[1:]:
             choose_pairs(w, maps, 0)          # every worker loads the maps before timing
         out = Path(args.results)
@@ -154,7 +162,8 @@ def run(args) -> list[dict]:
                     fh.write(json.dumps(row) + "\n")
                     fh.flush()
                     print(f"{name} #{k} {dist:.0f} m {trees[i].name} {planner}: {row['status']} "
-                          f"{row['time_s']:.2f} s (load {row['load_1min']:.1f})", flush=True)
+                          f"{row['time_s']:.2f} s, {row['cpu_s']:.2f} s CPU "
+                          f"(load {row['load_1min']:.1f})", flush=True)
     finally:
         for w in workers:
             w.close()
@@ -171,30 +180,45 @@ def _pct(values: list[float], q: float) -> float:
 
 
 def report(rows: list[dict], timeout: float) -> str:
+    """One line per checkout and planner: wall and CPU times (median, p90, p95, max), the
+    CPU median against the first checkout's on the same pairs, lengths against the first
+    checkout's A*."""
     first = rows[0]["tree"] if rows else ""
     astar = {(r["map"], r["pair"]): r for r in rows
              if r["planner"] == "astar" and r["tree"] == first}
+    by_job = {(r["tree"], r["planner"], r["map"], r["pair"]): r for r in rows}
     lines = ["| checkout | planner | pairs | reached | within timeout | median s | p90 s | "
-             "max s | max overrun s | length / A* median | worst | loops | load 1 min |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "p95 s | max s | CPU median s | CPU p95 s | CPU max s | CPU / first checkout "
+             "(median of pair ratios) | max overrun s | length / A* median | worst | loops | "
+             "load 1 min |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     keys = sorted({(r["tree"], r["planner"]) for r in rows}, key=lambda k: (k[1], k[0]))
     for tree, planner in keys:
         rs = [r for r in rows if r["tree"] == tree and r["planner"] == planner]
         ok = [r for r in rs if r["reached"]]
         times = [r["time_s"] for r in rs]
+        cpus = [r.get("cpu_s", math.nan) for r in rs]
+        speed = [r["cpu_s"] / base["cpu_s"] for r in rs
+                 if (base := by_job.get((first, planner, r["map"], r["pair"])))
+                 and base.get("cpu_s", 0) > 0 and math.isfinite(r.get("cpu_s", math.nan))]
         within = sum(r["reached"] and r["time_s"] <= timeout for r in rs)
         over = max((t - timeout for t in times if math.isfinite(t)), default=math.nan)
         ratios = [r["length_m"] / astar[(r["map"], r["pair"])]["length_m"] for r in ok
-                  if planner != "astar" and astar.get((r["map"], r["pair"]), {}).get("reached")]
+                  if astar.get((r["map"], r["pair"]), {}).get("reached")]
         loads = [r["load_1min"] for r in rs]
         lines.append(
             f"| {Path(tree).name} | {planner} | {len(rs)} | {len(ok)} | {within} | "
-            f"{statistics.median(times):.2f} | {_pct(times, 0.9):.2f} | {max(times):.2f} | "
-            f"{max(over, 0.0):.2f} | "
-            f"{statistics.median(ratios) if ratios else math.nan:.3f} | "
-            f"{max(ratios) if ratios else math.nan:.3f} | "
+            f"{_med(times):.2f} | {_pct(times, 0.9):.2f} | {_pct(times, 0.95):.2f} | "
+            f"{max(times):.2f} | {_med(cpus):.3f} | {_pct(cpus, 0.95):.3f} | "
+            f"{max(cpus):.3f} | {_med(speed):.2f} | {max(over, 0.0):.2f} | "
+            f"{_med(ratios):.3f} | {max(ratios) if ratios else math.nan:.3f} | "
             f"{sum(r.get('loops', 0) > 0 for r in ok)} | {min(loads):.1f}-{max(loads):.1f} |")
     return "\n".join(lines)
+
+
+def _med(values: list[float]) -> float:
+    values = [v for v in values if math.isfinite(v)]
+    return statistics.median(values) if values else math.nan
 
 
 def main(argv=None) -> int:
@@ -202,6 +226,8 @@ def main(argv=None) -> int:
     ap.add_argument("--trees", default=str(ROOT), help="checkouts, comma-separated")
     ap.add_argument("--maps", default="100by100_10,100by100_15,100by100_20")
     ap.add_argument("--longest", type=int, default=30, help="the N longest pairs (0: all)")
+    ap.add_argument("--every", type=int, default=1,
+                    help="every K-th pair of each map (with --longest 0: a sample of all)")
     ap.add_argument("--timeout", type=float, default=None,
                     help="planning timeout per pair (default: planning_timeout of planner.yaml)")
     ap.add_argument("--busy-core", action="store_true", help="keep one core busy meanwhile")

@@ -114,6 +114,35 @@ def test_smoother_never_moves_a_path_into_an_obstacle_and_keeps_turns_in_place()
         assert not grid.occupied[int(y // 0.1), int(x // 0.1)]
 
 
+def test_smoother_polls_the_stop_token_and_leaves_a_free_path():
+    """A stop token answered true after a few polls ends the smoothing inside the first
+    piece: interrupted, fewer iterations than a full smoothing, the second piece exactly as
+    the planner gave it, every pose on a free cell; a token that stays false changes
+    nothing."""
+    occ = np.ones((20, 40), dtype=bool)
+    occ[8:12, 2:38] = False
+    grid = map_to_occupied(MapData(np.where(occ, 100, 0).astype(np.int8), 0.1), 0.1)
+    xs = np.linspace(0.35, 3.65, 34)
+    ys = 1.0 + 0.03 * np.where(np.arange(34) % 2 == 0, 1, -1)
+    path = [(x, y, 0.0) for x, y in zip(xs, ys)]
+    path[17:17] = [(xs[16], ys[16], 0.5)]           # two pieces: a turn in place between
+    full, full_report = smooth_path(path, grid)
+    polls = []
+
+    def stop() -> bool:
+        polls.append(1)
+        return len(polls) > 3
+
+    out, report = smooth_path(path, grid, should_stop=stop)
+    assert report.interrupted and not full_report.interrupted
+    assert report.smoothed_pieces == 1 and report.iterations < full_report.iterations
+    assert [list(p) for p in out[17:]] == [list(map(float, p)) for p in path[17:]]
+    for x, y, _ in out:
+        assert not grid.occupied[int(y // 0.1), int(x // 0.1)]
+    same, same_report = smooth_path(path, grid, should_stop=lambda: False)
+    assert same == full and same_report == full_report
+
+
 def nav2_costmap_values(occ: np.ndarray, res: float) -> np.ndarray:
     """OccupancyGrid values of a Nav2 costmap (inflation 0.55 m, inscribed 0.2 m, scaling
     3), computed by brute force over the obstacle cells."""

@@ -24,6 +24,7 @@ from qlattice_planner.mapplan.astar import plan_astar_on_map
 from qlattice_planner.mapplan.motions import successor_table
 from qlattice_planner.mapplan.segment import _goal_prefixes
 from qlattice_planner.maps import load_map_yaml, map_to_occupied
+from qlattice_planner.maps.model import MapData
 from qlattice_planner.planning import PlannerConfig
 from qlattice_planner.quantum.oracle.order import _collision_constraints, feasible_orders
 from qlattice_planner.results import ErrorCode
@@ -217,3 +218,26 @@ def test_per_grid_tables_are_kept_for_primitives_sent_again(smoothers):
     second = grid_lattice_cost_to_go(smoothers.occupied, again, None, 0.0, goals)
     assert np.array_equal(first, second)
     assert {k: id(v[1]) for k, v in costtogo._GRAPHS.items() if k[0] == "lattice"} == graphs
+
+
+def test_moving_obstacle_rasterising_polls_the_stop_token():
+    """rasterise polls should_stop before every obstacle and step: true raises
+    RasterStoppedError (no partial raster, which would miss obstacles); false changes
+    nothing against no token."""
+    from qlattice_planner.maps.moving import RasterStoppedError, parse_moving_obstacles, rasterise
+    grid = map_to_occupied(MapData(np.zeros((40, 40), dtype=np.int8), 0.1), 0.1)
+    obstacles = parse_moving_obstacles({"moving_obstacles": [
+        {"radius": 0.3, "position": [1.0, 1.0], "velocity": [0.5, 0.2]},
+        {"radius": 0.2, "position": [3.0, 2.0], "velocity": [-0.3, 0.0]}]})
+    polls = []
+
+    def stop() -> bool:
+        polls.append(1)
+        return len(polls) > 5
+
+    with pytest.raises(RasterStoppedError):
+        rasterise(grid, obstacles, 0.1, 1.0, 4, should_stop=stop)
+    assert len(polls) == 6
+    plain = rasterise(grid, obstacles, 0.1, 1.0, 4)
+    assert plain.any() and np.array_equal(
+        rasterise(grid, obstacles, 0.1, 1.0, 4, should_stop=lambda: False), plain)

@@ -22,11 +22,11 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..classical.lattice_astar import cost_per_cell, lattice_astar
+from ..classical.lattice_astar import LatticePath, cost_per_cell, lattice_astar
 from ..classical.spacetime_astar import spacetime_lattice_astar
 from ..lattice import Configuration
 from ..maps.lattice_builder import LatticeGrid
-from ..maps.moving import rasterise
+from ..maps.moving import RasterStoppedError, rasterise
 from ..results import ErrorCode, Limit
 from .costtogo import ASTAR_CORRIDOR_FACTOR, goal_directed_cost_to_go
 from .geometry import path_length_m, timed_path_poses
@@ -124,7 +124,10 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
     moving = len(options.moving_obstacles)
     if options.smooth and steps and not moving:
         # the smoother moves the poses one for one: each keeps its planned time
-        poses, smoothing = smooth_path(poses, grid, prims.has_headings)
+        poses, smoothing = smooth_path(poses, grid, prims.has_headings, should_stop)
+        if smoothing.interrupted:
+            warnings.append("smoothing stopped early (a cancel or the deadline): the rest of "
+                            "the path keeps the primitives' poses")
     ex, ey = grid.cell_center(end.x, end.y)
     total = time.perf_counter() - t0
     return MapPlanResult(
@@ -164,11 +167,15 @@ def _spacetime(grid: LatticeGrid, options: MapPlanOptions, start: Configuration,
 
     def during(k: int) -> np.ndarray:
         return rasterise(grid, options.moving_obstacles, options.robot_radius_m,
-                         options.step_duration_s, 1, first_step=k)[0]
+                         options.step_duration_s, 1, first_step=k, should_stop=should_stop)[0]
 
     heuristic = np.where(np.isfinite(h), h * cost_per_cell(prims), np.inf)
-    return spacetime_lattice_astar(grid.occupied, prims, start, goal, during, heuristic, horizon,
-                                   grid.cell_cost, options.cost_weight, should_stop=should_stop)
+    try:
+        return spacetime_lattice_astar(grid.occupied, prims, start, goal, during, heuristic,
+                                       horizon, grid.cell_cost, options.cost_weight,
+                                       should_stop=should_stop)
+    except RasterStoppedError:
+        return LatticePath(False, math.inf, stopped="should_stop")
 
 
 def _conf(prims, conf: Configuration) -> list:

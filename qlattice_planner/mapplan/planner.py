@@ -532,7 +532,7 @@ class _MapPlanner:
         smoothing = None
         if self.options.smooth and self.steps and not moving:
             # the smoother moves the poses one for one: each keeps its planned time
-            poses, smoothing = smooth_path(poses, grid, prims.has_headings)
+            poses, smoothing = smooth_path(poses, grid, prims.has_headings, self.stop_requested)
         elif self.options.smooth and moving:
             self.warnings.append("path not smoothed: with moving obstacles it keeps the "
                                  "checked cells and times of its steps")

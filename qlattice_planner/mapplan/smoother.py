@@ -27,6 +27,7 @@ an independent collision checker on the map itself.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -59,6 +60,10 @@ class SmoothingReport:
     stopped_at_obstacle: int
     length_before_m: float
     length_after_m: float
+    #: the request's stop token ended the smoothing early (a cancel or the deadline): the
+    #: pieces not smoothed yet keep the planner's poses, the one under way its last checked
+    #: iterate
+    interrupted: bool = False
 
     def to_dict(self) -> dict:
         return {"pieces": self.pieces, "smoothed_pieces": self.smoothed_pieces,
@@ -110,9 +115,12 @@ class _FreeCheck:
         return self.points_free(samples.reshape(-1, 2))
 
 
-def _smooth_piece(xy: np.ndarray, check: _FreeCheck) -> tuple[np.ndarray, int, bool]:
+def _smooth_piece(xy: np.ndarray, check: _FreeCheck,
+                  should_stop: Callable[[], bool] | None = None
+                  ) -> tuple[np.ndarray, int, bool, bool]:
     """Nav2's iteration on one piece (first and last point fixed), with refinement;
-    returns the points, the iterations run and whether an obstacle stopped it."""
+    returns the points, the iterations run, whether an obstacle stopped it and whether
+    ``should_stop`` did (polled every :data:`CHECK_EVERY` iterations)."""
     iterations = 0
     for _ in range(1 + REFINEMENTS):
         original = xy.copy()
@@ -130,12 +138,14 @@ def _smooth_piece(xy: np.ndarray, check: _FreeCheck) -> tuple[np.ndarray, int, b
             done = change < TOLERANCE or its == MAX_ITERATIONS
             if not check.points_free(new[1:-1]) or \
                     ((its % CHECK_EVERY == 0 or done) and not check.path_free(new)):
-                return last, iterations + its, True
+                return last, iterations + its, True, False
             if its % CHECK_EVERY == 0 or done:
                 last = new.copy()
+                if should_stop is not None and should_stop():
+                    return last, iterations + its, False, True
         iterations += its
         xy = last
-    return xy, iterations, False
+    return xy, iterations, False, False
 
 
 def _orient(piece: np.ndarray) -> None:
@@ -154,12 +164,16 @@ def _tuples(arr: np.ndarray) -> list[tuple[float, float, float]]:
     return [(float(p[0]), float(p[1]), float(p[2])) for p in arr]
 
 
-def smooth_path(poses, grid: LatticeGrid, keep_yaws: bool = True
+def smooth_path(poses, grid: LatticeGrid, keep_yaws: bool = True,
+                should_stop: Callable[[], bool] | None = None
                 ) -> tuple[list[tuple[float, float, float]], SmoothingReport]:
     """The smoothed path (module docstring) and what was done.
 
     ``keep_yaws``: the first pose of the path keeps its yaw (the start pose's)
     and the last keeps the goal configuration's, as on heading lattices.
+    ``should_stop`` (a request's cancel or deadline) is polled before every piece and
+    every :data:`CHECK_EVERY` iterations; when it answers true the smoothing ends there
+    (``SmoothingReport.interrupted``), every pose still checked free.
     """
     arr = np.asarray(poses, dtype=np.float64).reshape(-1, 3).copy()
     before = _length(arr[:, :2])
@@ -169,19 +183,25 @@ def smooth_path(poses, grid: LatticeGrid, keep_yaws: bool = True
     first_yaw, last_yaw = float(arr[0, 2]), float(arr[-1, 2])
     parts = pieces(arr)
     smoothed = stopped = iterations = 0
+    interrupted = False
     for a, b in parts:
         if b - a <= MIN_POSES:
             continue
+        if should_stop is not None and should_stop():
+            interrupted = True
+            break
         piece = arr[a:b + 1]
         if not check.path_free(piece[:, :2]):  # never move a piece that does not pass itself
             continue
-        xy, its, hit = _smooth_piece(piece[:, :2].copy(), check)
+        xy, its, hit, interrupted = _smooth_piece(piece[:, :2].copy(), check, should_stop)
         piece[:, :2] = xy
         _orient(piece)
         smoothed += 1
         stopped += hit
         iterations += its
+        if interrupted:
+            break
     if keep_yaws:
         arr[0, 2], arr[-1, 2] = first_yaw, last_yaw
     return _tuples(arr), SmoothingReport(len(parts), smoothed, iterations, stopped, before,
-                                _length(arr[:, :2]))
+                                         _length(arr[:, :2]), interrupted)

@@ -30,7 +30,7 @@ disc off every obstacle at every moment.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -410,12 +410,19 @@ def _mark(out: np.ndarray, grid: LatticeGrid, footprint: Footprint, pose: np.nda
     out[y0:y1 + 1, x0:x1 + 1] |= hit
 
 
+class RasterStoppedError(Exception):
+    """:func:`rasterise` was stopped by its ``should_stop`` (a cancel or deadline): there is
+    no partial raster, since one without every obstacle would not be safe to plan on."""
+
+
 def rasterise(grid: LatticeGrid, obstacles: Iterable[MetricObstacle], robot_radius_m: float,
-              step_duration_s: float, num_steps: int, first_step: int = 0) -> np.ndarray:
+              step_duration_s: float, num_steps: int, first_step: int = 0,
+              should_stop: Callable[[], bool] | None = None) -> np.ndarray:
     """``occupied[k, y, x]``: the cell is occupied during absolute step ``first_step + k``.
 
     See the module docstring for the rule. Raises MovingObstacleError when the result
-    would hold more than :data:`MAX_RASTER_ENTRIES` entries.
+    would hold more than :data:`MAX_RASTER_ENTRIES` entries, and RasterStoppedError when
+    ``should_stop`` (polled before every obstacle and step) answers true.
     """
     if not (step_duration_s > 0 and math.isfinite(step_duration_s)):
         raise MovingObstacleError(f"step_duration_s must be > 0, got {step_duration_s!r}")
@@ -431,6 +438,9 @@ def rasterise(grid: LatticeGrid, obstacles: Iterable[MetricObstacle], robot_radi
     spacing = sample_spacing_m(grid)
     for obstacle in obstacles:
         for k in range(num_steps):
+            if should_stop is not None and should_stop():
+                raise RasterStoppedError("moving-obstacle rasterising stopped (cancel or "
+                                         "deadline)")
             t0 = (first_step + k) * step_duration_s
             t1 = t0 + step_duration_s
             if t1 < obstacle.start_time_s:
