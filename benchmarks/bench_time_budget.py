@@ -149,8 +149,8 @@ def run(args) -> list[dict]:
                 order = list(range(len(workers)))
                 if n % 2:
                     order.reverse()
-                jobs = [(i, "grover") for i in order]
-                if args.astar:
+                jobs = [] if args.astar_only else [(i, "grover") for i in order]
+                if args.astar or args.astar_only:
                     jobs += [(i, "astar") for i in order]
                 for i, planner in jobs:
                     row = workers[i].ask_line({"map": name, "pair": k, "planner": planner,
@@ -232,6 +232,8 @@ def main(argv=None) -> int:
                     help="planning timeout per pair (default: planning_timeout of planner.yaml)")
     ap.add_argument("--busy-core", action="store_true", help="keep one core busy meanwhile")
     ap.add_argument("--astar", action="store_true", help="each checkout's lattice A* too")
+    ap.add_argument("--astar-only", action="store_true",
+                    help="only each checkout's lattice A* (no Grover plans)")
     ap.add_argument("--results", default=str(ROOT / "out" / "time_budget.jsonl"))
     args = ap.parse_args(argv)
     if args.timeout is None:

@@ -242,6 +242,10 @@ def test_compiled_grid_search_equals_the_scipy_fallback_and_the_full_dijkstra(re
     assert np.all(np.abs(key[fa != fb] - a.bound) < 1e-9)
     assert np.allclose(a.h[fa], full[fa], atol=1e-9) and np.allclose(b.h[fb], full[fb], atol=1e-9)
     assert np.all(a.lower_bound() <= full + 1e-9) and np.all(b.lower_bound() <= full + 1e-9)
+    written = goal_directed_cost_to_go(occ, goal, start, cost, weight, connectivity=conn,
+                                       engine=SearchEngine.COMPILED, corridor_factor=factor,
+                                       with_lower_bound=True)
+    assert written.lower is not None and np.allclose(written.lower, a.lower_bound(), atol=1e-9)
     flat = a.h.ravel()
     moving = np.flatnonzero(fa.ravel() & (a.next_cell >= 0))
     assert np.all(flat[a.next_cell[moving]] < flat[moving])

@@ -143,10 +143,11 @@ class SuccessorTable:
             entries = []
             for k, p in enumerate(prims):
                 # build_tables' rule: every swept cell free, the end cell inside the grid
-                ok = np.roll(inside, -(p.dy * stride + p.dx))
+                ok = np.empty_like(inside)
+                _and_shifted(ok, inside, p.dy * stride + p.dx, first=True)
                 for cx, cy in p.cells:
-                    ok &= np.roll(self.free, -(cy * stride + cx))
-                bits |= (ok.astype(dtype) << k)
+                    _and_shifted(ok, self.free, cy * stride + cx)
+                bits |= (ok.view(np.uint8).astype(dtype) << k)
                 self.move_dx[c, k], self.move_dy[c, k] = p.dx, p.dy
                 self.move_end[c, k], self.move_cost[c, k] = p.end_class, p.cost
                 self.move_box[c, k] = _extent(p)
@@ -202,6 +203,25 @@ class SuccessorTable:
                 base += self.cost_weight * sum(costs[index + o] for o in cells)
             out.append((index + off, c2, base, prim))
         return out
+
+
+def _and_shifted(ok: np.ndarray, mask: np.ndarray, offset: int, first: bool = False) -> None:
+    """``ok[i] &= mask[i + offset]`` in place, False where ``i + offset`` leaves the array
+    (a cell of the padded grid whose move would leave it; no copy, unlike ``np.roll``).
+    ``first``: ``ok`` is overwritten with the shifted mask instead."""
+    n = ok.size
+    if abs(offset) >= n:
+        ok[:] = False
+        return
+    if offset >= 0:
+        src, dst, rest = mask[offset:], ok[:n - offset], ok[n - offset:]
+    else:
+        src, dst, rest = mask[:n + offset], ok[-offset:], ok[:-offset]
+    if first:
+        dst[:] = src
+    else:
+        np.logical_and(dst, src, out=dst)
+    rest[:] = False
 
 
 def _extent(prim: MotionPrimitive) -> tuple[int, int, int, int]:

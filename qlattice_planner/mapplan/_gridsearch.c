@@ -125,19 +125,20 @@ static double metric8(int64_t dx, int64_t dy) {
 }
 
 static PyObject *search(PyObject *self, PyObject *args) {
-    Py_buffer free_buf, cost_buf, src_buf, dist_buf, next_buf;
-    PyObject *cost_obj, *should_stop;
+    Py_buffer free_buf, cost_buf, src_buf, dist_buf, next_buf, lower_buf;
+    PyObject *cost_obj, *should_stop, *lower_obj;
     double cost_weight, factor, margin;
     int connectivity, height, width;
     Py_ssize_t start, poll;
     (void)self;
-    if (!PyArg_ParseTuple(args, "y*iiOdiy*nddOnw*w*", &free_buf, &height, &width, &cost_obj,
+    if (!PyArg_ParseTuple(args, "y*iiOdiy*nddOnw*w*O", &free_buf, &height, &width, &cost_obj,
                           &cost_weight, &connectivity, &src_buf, &start, &factor, &margin,
-                          &should_stop, &poll, &dist_buf, &next_buf))
+                          &should_stop, &poll, &dist_buf, &next_buf, &lower_obj))
         return NULL;
     const uint8_t *free_ = (const uint8_t *)free_buf.buf;
     const double *cost = NULL;
-    int have_cost = 0;
+    int have_cost = 0, have_lower = 0;
+    double *lower = NULL;
     Py_ssize_t n = (Py_ssize_t)height * width;
     PyObject *result = NULL;
     double *dist = NULL;
@@ -150,6 +151,15 @@ static PyObject *search(PyObject *self, PyObject *args) {
         cost = (const double *)cost_buf.buf;
         if (cost_buf.len != n * (Py_ssize_t)sizeof(double)) {
             PyErr_SetString(PyExc_ValueError, "cell_cost does not match the grid");
+            goto fail;
+        }
+    }
+    if (lower_obj != Py_None) {
+        if (PyObject_GetBuffer(lower_obj, &lower_buf, PyBUF_WRITABLE) < 0) goto fail;
+        have_lower = 1;
+        lower = (double *)lower_buf.buf;
+        if (lower_buf.len != n * (Py_ssize_t)sizeof(double)) {
+            PyErr_SetString(PyExc_ValueError, "lower does not match the grid");
             goto fail;
         }
     }
@@ -248,7 +258,6 @@ static PyObject *search(PyObject *self, PyObject *args) {
             }
         }
     }
-#undef PI
     /* every unsettled cell has g + metric > bound once the start is settled (those pushed,
      * those pruned, and by consistency those behind them); else, exhausted, it is unreachable */
     if (status == 0) last_f = isfinite(bound) ? bound : INFINITY;
@@ -258,10 +267,23 @@ static PyObject *search(PyObject *self, PyObject *args) {
             next[i] = -1;
         }
     }
+    if (have_lower) {  /* a lower bound of every cell's distance, exact where settled */
+        int bounded = status == 0 && isfinite(last_f);
+        for (Py_ssize_t i = 0; i < n; i++) {
+            if (done[i] || !bounded) {
+                lower[i] = dist[i];
+            } else {
+                double b = last_f - PI((int64_t)i);
+                lower[i] = b > 0.0 ? b : 0.0;
+            }
+        }
+    }
+#undef PI
     result = Py_BuildValue("(idn)", status, last_f, settled);
 fail:
     free(done);
     free(pfree);
+    if (have_lower) PyBuffer_Release(&lower_buf);
     free(heap.data);
     if (have_cost) PyBuffer_Release(&cost_buf);
 fail_args:

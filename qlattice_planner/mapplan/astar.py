@@ -71,7 +71,7 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
     tc = time.perf_counter()
     ctg = goal_directed_cost_to_go(grid.occupied, region.cells, (sx, sy), grid.cell_cost,
                                    options.cost_weight, should_stop,
-                                   corridor_factor=ASTAR_CORRIDOR_FACTOR)
+                                   corridor_factor=ASTAR_CORRIDOR_FACTOR, with_lower_bound=True)
     h = ctg.h
     cost_to_go_s = time.perf_counter() - tc
     c0, assumed = start_class(prims, start, h, (sx, sy), options.start_class)

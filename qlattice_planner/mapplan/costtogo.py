@@ -209,11 +209,15 @@ class RequestCostToGo:
     settled: int
     engine: SearchEngine
     connectivity: int = 16
+    #: :meth:`lower_bound` as the compiled search wrote it (None: computed with numpy)
+    lower: np.ndarray | None = None
 
     def lower_bound(self) -> np.ndarray:
         """h where settled, elsewhere ``max(bound - m(cell - start), 0)``: a lower bound of
         the grid distance everywhere (an unsettled cell has h + m(cell - start) > bound),
         the lattice A*'s heuristic."""
+        if self.lower is not None:
+            return self.lower
         if not math.isfinite(self.bound) or self.stopped:
             return self.h
         outside = np.maximum(self.bound - free_space_distance(self.h.shape, self.start,
@@ -231,14 +235,17 @@ def goal_directed_cost_to_go(occupied: np.ndarray, goal_cells: np.ndarray,
                              should_stop: Callable[[], bool] | None = None,
                              connectivity: int = 16,
                              engine: SearchEngine | None = None,
-                             corridor_factor: float | None = None) -> RequestCostToGo:
+                             corridor_factor: float | None = None,
+                             with_lower_bound: bool = False) -> RequestCostToGo:
     """The grid cost-to-go of the cells a plan from ``start`` can need (module docstring):
     an A* from the goal cells toward the start (key g + |cell - start|, consistent since a
     move costs at least its length), continued after the start until the key exceeds
     ``corridor_factor * h(start) + CORRIDOR_MARGIN_CELLS`` (default
     :data:`CORRIDOR_FACTOR`). Compiled, it polls
     ``should_stop`` every :data:`STOP_POLL_CELLS` settled cells; the scipy fallback polls it
-    before and after its Dijkstra, which cannot be interrupted."""
+    before and after its Dijkstra, which cannot be interrupted. ``with_lower_bound``: the
+    compiled search also writes :meth:`RequestCostToGo.lower_bound` (no numpy pass over
+    the grid)."""
     occupied = np.asarray(occupied, dtype=bool)
     if connectivity not in METRIC_ERROR:
         raise ValueError(f"connectivity must be 8 or 16, got {connectivity!r}")
@@ -254,12 +261,14 @@ def goal_directed_cost_to_go(occupied: np.ndarray, goal_cells: np.ndarray,
             cost = np.ascontiguousarray(cell_cost, dtype=np.float64)
         dist = np.empty(hh * ww, dtype=np.float64)
         nxt = np.empty(hh * ww, dtype=np.int64)
+        lower = np.empty(hh * ww, dtype=np.float64) if with_lower_bound else None
         status, last_f, settled = _gridsearch.search(
             free, hh, ww, cost, float(cost_weight), connectivity,
             sources.astype(np.int64), sy * ww + sx, factor, CORRIDOR_MARGIN_CELLS,
-            should_stop, STOP_POLL_CELLS, dist, nxt)
+            should_stop, STOP_POLL_CELLS, dist, nxt, lower)
         return RequestCostToGo(dist.reshape(hh, ww), nxt, (sx, sy), float(last_f), bool(status),
-                               int(settled), SearchEngine.COMPILED, connectivity)
+                               int(settled), SearchEngine.COMPILED, connectivity,
+                               None if lower is None else lower.reshape(hh, ww))
     return _scipy_request(occupied, sources, (sx, sy), cell_cost, cost_weight, should_stop,
                           connectivity, factor)
 

@@ -89,10 +89,15 @@ def goal_region(grid: LatticeGrid, primitives: PrimitiveSet, goal: Pose2D,
     """The goal region (module docstring); MapPlanError when it holds no free cell."""
     gx, gy = cell_of(grid, goal, "goal")
     res = grid.lattice_resolution_m
-    xs = grid.origin_xy_m[0] + (np.arange(grid.width) + 0.5) * res
-    ys = grid.origin_xy_m[1] + (np.arange(grid.height) + 0.5) * res
-    dist = np.hypot(xs[None, :] - goal.x_m, ys[:, None] - goal.y_m)
-    near = dist <= tolerance_m + 1e-9
+    # only the box of cells the tolerance can reach (a whole-grid distance took 10-60 ms)
+    reach = int(math.ceil(tolerance_m / res)) + 2 if math.isfinite(tolerance_m) else grid.width
+    x0, x1 = max(0, gx - reach), min(grid.width, gx + reach + 1)
+    y0, y1 = max(0, gy - reach), min(grid.height, gy + reach + 1)
+    xs = grid.origin_xy_m[0] + (np.arange(x0, x1) + 0.5) * res
+    ys = grid.origin_xy_m[1] + (np.arange(y0, y1) + 0.5) * res
+    near = np.zeros((grid.height, grid.width), dtype=bool)
+    near[y0:y1, x0:x1] = np.hypot(xs[None, :] - goal.x_m, ys[:, None] - goal.y_m) \
+        <= tolerance_m + 1e-9
     near[gy, gx] = True
     cells = near & ~grid.occupied
     if not cells.any():
