@@ -9,8 +9,11 @@
 # max_planning_time, lattice_filepath, allow_unknown). Every parameter not given has its
 # config/planner.yaml default. Nav2 mode differs from the flat file in two defaults:
 # goal_topic is off (bt_navigator consumes goal_pose) and the planner id comes from
-# planner_plugins. The node hosts no global costmap: it plans on map_topic (map_server's
-# map, or a standalone costmap's global_costmap/costmap) with robot_radius inflation.
+# planner_plugins. As Nav2's planner_server, the node hosts the global costmap (the
+# global_costmap block, Nav2's names): it builds it from map_topic (map_server's map; a
+# standalone costmap's global_costmap/costmap is read back, not inflated again), publishes
+# global_costmap/costmap and costmap_raw, serves get_costmap, the three clearing services and
+# is_path_valid, and the planners plan on it.
 /**/planner_server:           # any namespace (Nav2's own file says planner_server:)
   ros__parameters:
     autostart: false                  # nav2_lifecycle_manager configures and activates it
@@ -20,6 +23,16 @@
     map_frame: map
     lattice_resolution: 0.1
     robot_radius: 0.2
+    global_costmap:                   # Nav2 bringup's global costmap (nav2_params.yaml, Jazzy)
+      resolution: 0.05
+      robot_radius: 0.22
+      footprint: "[]"                 # e.g. "[[0.3, 0.2], [0.3, -0.2], [-0.3, -0.2], [-0.3, 0.2]]"
+      plugins: ["static_layer", "inflation_layer"]
+      track_unknown_space: true
+      publish_frequency: 1.0
+      inflation_layer:
+        cost_scaling_factor: 3.0
+        inflation_radius: 0.55
     GridBased:
       plugin: "qlattice_planner::GroverLatticePlanner"
       lattice_filepath: primitives/nav2/5cm_resolution_0.5m_turning_radius_diff.json

@@ -71,3 +71,21 @@
     counting_qubits: 0                # phase bits of 'counting'; 0: ceil(log2 sqrt(N)) + 2
     noise_model: ""                   # gate-level noise: "" none, depolarizing:P1,P2, readout:P,
                                       # device:NAME (offline fake IBM device); terms joined by ';'
+    # the global costmap the node hosts (Nav2's planner_server shape; the planners plan on it):
+    # global_costmap/costmap and costmap_raw, get_costmap, the clearing services, is_path_valid
+    global_costmap:
+      resolution: 0.05                # without a map only: a static map sets size and resolution
+      robot_radius: 0.22              # round robot (m), when footprint is "[]" (Nav2's bringup)
+      footprint: "[]"                 # polygon "[[x, y], ...]" (m), robot frame; "[]": robot_radius
+      footprint_padding: 0.01         # moves the footprint's points away from the centre (m)
+      plugins: ["static_layer", "inflation_layer"]
+      track_unknown_space: true       # unknown map cells stay unknown (Nav2's global costmap)
+      lethal_cost_threshold: 100      # map values >= this are lethal
+      unknown_cost_value: 255         # map value read as unknown (-1 as unsigned char)
+      trinary_costmap: true           # other map values are free
+      publish_frequency: 1.0          # Hz: a changed costmap is published at most this often
+      inflation_layer:
+        inflation_radius: 0.55        # costs inflated up to this distance from obstacles (m)
+        cost_scaling_factor: 3.0      # 252 exp(-factor (d - inscribed)) beyond the inscribed radius
+        inflate_unknown: false
+        inflate_around_unknown: false

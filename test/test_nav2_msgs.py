@@ -191,6 +191,9 @@ def test_a_nav2_msgs_outside_the_venv_is_used_instead_of_building(tmp_path, monk
     action.mkdir(parents=True)
     (action.parent / "__init__.py").write_text("")
     (action / "__init__.py").write_text("ComputePathToPose = ComputePathThroughPoses = object()\n")
+    for kind, names in build_interfaces.NAV2_MSGS.also:  # a real Nav2 has the costmap types too
+        (action.parent / kind).mkdir()
+        (action.parent / kind / "__init__.py").write_text(" = ".join(names) + " = object()\n")
     stamp = VENV / build_interfaces.STAMP_NAME
     before = stamp.read_text() if stamp.is_file() else None
     monkeypatch.setenv("PYTHONPATH", str(tmp_path / "overlay"))

@@ -240,7 +240,7 @@ def test_planner_yaml_holds_every_parameter_default():
     from qlattice_planner.ros.node import PARAMETERS
     data = yaml.safe_load((config_dir() / "planner.yaml").read_text())
     params = data[f"/**/{NODE_NAME}"]["ros__parameters"]
-    assert set(params) == set(PARAMETERS)
+    assert set(params) - {"global_costmap"} == set(PARAMETERS)  # the costmap's: test_costmap_ros
     types = {"depth": int, "shots": int, "seed": int, "max_qubits": int, "backend": str,
              "lattice_resolution": float, "robot_radius": float, "planning_timeout": float,
              "allow_unknown": bool, "schedule": list, "primitives_file": str, "device": str,

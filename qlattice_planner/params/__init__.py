@@ -21,9 +21,9 @@ from .choices import (
     canonical_backend,
 )
 from .files import NODE_KEY, NODE_PATTERN, config_dir, default, planner_defaults
-from .schema import ALIASES, GRID_PARAMETERS, PARAMETERS, Kind, Param, check
+from .schema import ALIASES, COSTMAP_PARAMETERS, GRID_PARAMETERS, PARAMETERS, Kind, Param, check
 
-__all__ = ["ALIASES", "DEPRECATED_BACKENDS", "GRID_PARAMETERS", "NODE_KEY", "NODE_PATTERN",
-           "PARAMETERS", "BackendName", "DeprecatedNameWarning", "Device", "IterationPolicy",
+__all__ = ["ALIASES", "COSTMAP_PARAMETERS", "DEPRECATED_BACKENDS", "GRID_PARAMETERS", "NODE_KEY",
+           "NODE_PATTERN", "PARAMETERS", "BackendName", "DeprecatedNameWarning", "Device", "IterationPolicy",
            "Kind", "MapType", "Param", "canonical_backend", "check", "config_dir", "default",
            "planner_defaults"]

@@ -45,6 +45,9 @@ def planner_defaults() -> dict[str, Any]:
 
 
 def default(name: str) -> Any:
-    """One default; a copy for lists, so callers cannot change the shared value."""
-    value = planner_defaults()[name]
+    """One default; a copy for lists, so callers cannot change the shared value. A dotted name
+    (``global_costmap.resolution``) is looked up in the nested blocks, as ROS nests it."""
+    value: Any = planner_defaults()
+    for key in name.split(".") if name not in value else [name]:
+        value = value[key]
     return list(value) if isinstance(value, list) else value

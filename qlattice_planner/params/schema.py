@@ -29,6 +29,7 @@ class Kind(Enum):
     FLOAT = "number"
     STR = "string"
     INT_LIST = "list of integers"
+    STR_LIST = "list of strings"
 
 
 @dataclass(frozen=True)
@@ -80,7 +81,7 @@ class Param:
         if self.kind is Kind.STR:
             return "a non-empty string" if self.non_empty else "a string"
         what = {Kind.INT: "an integer", Kind.FLOAT: "a finite number",
-                Kind.INT_LIST: "a list of integers"}[self.kind]
+                Kind.INT_LIST: "a list of integers", Kind.STR_LIST: "a list of strings"}[self.kind]
         return what + self._range_text()
 
     def _range_text(self) -> str:
@@ -112,6 +113,8 @@ class Param:
             value = _number(text, float)
         elif self.kind is Kind.INT_LIST:
             value = [_number(v, int) for v in text.split(",") if v.strip()]
+        elif self.kind is Kind.STR_LIST:
+            value = [v.strip() for v in text.split(",") if v.strip()]
         elif self.kind is Kind.BOOL:
             value = {"true": True, "false": False}.get(text.strip().lower(), text)
         else:
@@ -162,8 +165,13 @@ def _check_int_list(p: Param, v: Any) -> tuple[bool, Any]:
     return ok, [int(x) for x in v] if ok else v
 
 
+def _check_str_list(p: Param, v: Any) -> tuple[bool, Any]:
+    v = list(v) if isinstance(v, tuple) else v
+    return isinstance(v, list) and all(isinstance(x, str) for x in v), v
+
+
 _CHECKS = {Kind.BOOL: _check_bool, Kind.INT: _check_int, Kind.FLOAT: _check_float,
-           Kind.STR: _check_str, Kind.INT_LIST: _check_int_list}
+           Kind.STR: _check_str, Kind.INT_LIST: _check_int_list, Kind.STR_LIST: _check_str_list}
 
 
 def _params(*items: Param) -> dict[str, Param]:
@@ -267,6 +275,47 @@ PARAMETERS: dict[str, Param] = _params(
     Param("noise_model", Kind.STR, "noise of the gate-level simulation (\"\": none); terms "
           "joined by ';': depolarizing:P1,P2, readout:P, device:NAME (offline fake IBM device)",
           group=_QUANTUM),
+)
+
+_COSTMAP = "the global costmap"
+_G, _INFLATION = "global_costmap.", "global_costmap.inflation_layer."
+
+#: The global costmap the node hosts, in Nav2's names and shape (``global_costmap:`` in
+#: ``config/planner.yaml``; ROS names ``global_costmap.<name>``, the inflation layer's
+#: under ``global_costmap.inflation_layer``). Declared by the costmap server, not a planner's.
+COSTMAP_PARAMETERS: dict[str, Param] = _params(
+    Param(_G + "resolution", Kind.FLOAT, "cell size (m) without a map; a static map sets the "
+          "costmap's size, resolution and origin (as Nav2's static layer)", low=1e-4,
+          high=1000.0, group=_COSTMAP),
+    Param(_G + "robot_radius", Kind.FLOAT, "radius of a round robot (m), used when footprint "
+          "is empty: Nav2's 16-gon, path checks at the centre cell", low=0.0, high=100.0,
+          group=_COSTMAP),
+    Param(_G + "footprint", Kind.STR, "robot polygon \"[[x, y], ...]\" in the robot frame (m), "
+          "at least 3 points; \"[]\": a disc of robot_radius", group=_COSTMAP),
+    Param(_G + "footprint_padding", Kind.FLOAT, "added to the footprint's coordinates away "
+          "from the centre (m)", low=0.0, high=10.0, group=_COSTMAP),
+    Param(_G + "plugins", Kind.STR_LIST, "layers, static_layer first: static_layer, "
+          "inflation_layer", group=_COSTMAP),
+    Param(_G + "track_unknown_space", Kind.BOOL, "unknown map cells stay unknown (255); false: "
+          "free", group=_COSTMAP),
+    Param(_G + "lethal_cost_threshold", Kind.INT, "map values >= this are lethal", low=0,
+          high=100, group=_COSTMAP),
+    Param(_G + "unknown_cost_value", Kind.INT, "map value (as unsigned char; -1 is 255) read as "
+          "unknown", low=0, high=255, group=_COSTMAP),
+    Param(_G + "trinary_costmap", Kind.BOOL, "map values below the lethal threshold are free "
+          "(false: scaled to 0..254)", group=_COSTMAP),
+    Param(_G + "publish_frequency", Kind.FLOAT, "Hz of the check for a changed costmap to "
+          "publish on global_costmap/costmap and costmap_raw (a static costmap changes with "
+          "its map and clears only)", low=0.0, high=1000.0, group=_COSTMAP),
+    Param(_INFLATION + "inflation_radius", Kind.FLOAT, "distance (m) from an obstacle up to "
+          "which costs are inflated", low=0.0, high=100.0, group=_COSTMAP),
+    Param(_INFLATION + "cost_scaling_factor", Kind.FLOAT, "decay rate of the inflated cost "
+          "beyond the inscribed radius: 252 exp(-factor (d - inscribed))", low=0.0,
+          high=1000.0, group=_COSTMAP),
+    Param(_INFLATION + "inflate_unknown", Kind.BOOL, "unknown cells take any inflated cost "
+          "(false: only inscribed and lethal)", group=_COSTMAP),
+    Param(_INFLATION + "inflate_around_unknown", Kind.BOOL, "unknown cells are inflated "
+          "around like obstacles", group=_COSTMAP),
 )
 
 #: Nav2 (Smac planner) parameter names accepted as aliases of ours.

@@ -4,12 +4,13 @@ Importing this package does not import rclpy; the modules do:
 
 - :mod:`.conversions`  messages <-> lattice objects (OccupancyGrid, poses, Path, markers)
 - :mod:`.parameters`   ROS descriptors of the parameter declarations, validated settings
+- :mod:`.costmap_server` the global costmap's topics and services (Nav2's names)
 - :mod:`.node`         the ``qlattice_planner_node`` executable (a lifecycle planner server)
 - :mod:`.client`       a separate-process test and demo client
 - :mod:`.demo_client`  the ``qlattice_planner_demo`` executable (reference scenario over DDS)
 
 May import: results, params, lattice, maps, scenario, classical, quantum, noise, backends,
-    planning, mapplan, server, plots
+    planning, mapplan, server, plots, costmap
 """
 
 #: Name of the node (and the top key of ``config/planner.yaml``).

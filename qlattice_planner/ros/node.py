@@ -61,6 +61,7 @@ from ..server.worker import PlannerWorker
 from . import NODE_NAME
 from .actions import THROUGH_POSES, ActionFront, Answer
 from .conversions import PlanarPose, RequestError, occupancy_grid_to_map, pose_to_planar, poses_to_path
+from .costmap_server import CostmapServer
 from .lifecycle import guard_change_state
 from .markers import MapMarkers
 from .parameters import PARAMETERS, Settings
@@ -115,6 +116,8 @@ class PlannerNode(LifecycleNode):
         self._path_pub = self._status_pub = self._marker_pub = None
         self._topics = MutuallyExclusiveCallbackGroup()
         self._front = ActionFront(self, self._on_action_goal, self._on_action_cancel)
+        self._costmap = CostmapServer(self, lambda: self._start, lambda: self._settings.values[
+            "allow_unknown"])  # ValueError: bad global_costmap parameters
         self._requests: dict[bytes, Request] = {}
         self.finished = threading.Event()   # set after shutdown: main() returns
         guard_change_state(self)
@@ -240,6 +243,7 @@ class PlannerNode(LifecycleNode):
         self._dispatcher = Dispatcher(self._maps, self._job_settings, self._on_outcome, worker)
         self._dispatcher.start()
         self._front.create()
+        self._costmap.create()
         threading.Thread(target=self._announce_ready, name="qlattice-ready", daemon=True).start()
         frequency = s.values["expected_planner_frequency"]
         if frequency <= 0:  # Nav2 planner_server's warning, word for word
@@ -347,7 +351,7 @@ class PlannerNode(LifecycleNode):
         except RequestError as exc:
             maps.set_map(None, params, error=exc.message)
             return
-        maps.set_map(map_data, params)
+        maps.set_map(self._costmap.on_map(map_data), params)  # the planners plan on the costmap
 
     def _on_map_built(self, state) -> None:
         """On the map thread: log, and publish the lattice (or clear it for a bad map)."""
@@ -540,6 +544,7 @@ class PlannerNode(LifecycleNode):
         self._front.active = False
         self._drop_inputs()
         self._stop_planning("the planner is shutting down")
+        self._costmap.destroy()
         super().destroy_node()
 
 
