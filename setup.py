@@ -71,6 +71,9 @@ setup(
         # Offline fault-tolerant resource estimates (Microsoft's resource estimator, the
         # qdk package that was qsharp): the resources and advantage commands.
         "ft": ["qdk[qiskit]>=1.31,<2"],
+        # What Nav2's own tools/planner_benchmarking/metrics.py and process_data.py import
+        # beyond ROS (benchmarks/bench_nav2_metrics.py; navigation2 itself is not installed).
+        "nav2bench": ["transforms3d>=0.4", "tabulate>=0.9", "seaborn>=0.13"],
         # CommonRoad scenarios in, solutions out (qlattice-plan commonroad). commonroad-io is
         # pinned: 2026.1 (pip's default) breaks the drivability checker 2025.4.0 (it imports
         # commonroad.geometry.shape) and pip check does not notice; triangle is only an optional

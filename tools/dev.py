@@ -48,10 +48,10 @@ def aer_build() -> str:
 
 
 def extras() -> str:
-    """The setup.py extras to install: the Aer build, ros, noise, distributed, commonroad and
-    test, plus
+    """The setup.py extras to install: the Aer build, ros, noise, distributed, commonroad,
+    nav2bench and test, plus
     cmake when the system has no cmake >= 3.22 (``ft`` is tried on its own: :func:`setup_env`)."""
-    chosen = f"{AER_BUILDS[aer_build()][0]},ros,noise,distributed,commonroad,test"
+    chosen = f"{AER_BUILDS[aer_build()][0]},ros,noise,distributed,commonroad,nav2bench,test"
     return chosen if build_interfaces.system_cmake() is not None else chosen + ",cmake"
 
 
