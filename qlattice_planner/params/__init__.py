@@ -41,8 +41,8 @@ from .schema import (
     parameter_table,
 )
 
-__all__ = ["ALIASES", "COSTMAP_PARAMETERS", "DEPRECATED_BACKENDS", "GRID_PARAMETERS", "NODE_KEY", "NODE_PATTERN",
-           "PARAMETERS", "BackendName", "DeprecatedNameWarning", "Device", "FieldForm",
+__all__ = ["ALIASES", "COSTMAP_PARAMETERS", "DEPRECATED_BACKENDS", "GRID_PARAMETERS", "NODE_KEY",
+           "NODE_PATTERN", "PARAMETERS", "BackendName", "DeprecatedNameWarning", "Device", "FieldForm",
            "IterationPolicy", "Kind", "MapType", "Param", "ParameterRow", "ResolutionPolicy",
            "Target", "canonical_backend", "check", "check_fields", "config_dir", "default",
            "field_default", "fields_of", "parameter_table", "planner_defaults"]

@@ -22,6 +22,7 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable
+from typing import Any
 
 from nav2_msgs.msg import Costmap as CostmapMsg
 from nav2_msgs.srv import (
@@ -145,7 +146,9 @@ class CostmapServer:
         self._load_ns = self._update_ns = 0
         self._dirty = False
         self._entities: list = []
-        self._grid_pub = self._raw_pub = self._timer = None
+        self._grid_pub: Any = None
+        self._raw_pub: Any = None
+        self._timer: Any = None
 
     # ----------------------------------------------------------------- entities
 
