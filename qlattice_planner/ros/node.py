@@ -63,6 +63,7 @@ from ..server.worker import PlannerWorker
 from . import NODE_NAME
 from .actions import THROUGH_POSES, ActionFront, Answer
 from .conversions import PlanarPose, RequestError, occupancy_grid_to_map, pose_to_planar, poses_to_path
+from .costmap_server import CostmapServer
 from .lifecycle import guard_change_state
 from .markers import MapMarkers
 from .parameters import PARAMETERS, Settings
@@ -122,6 +123,8 @@ class PlannerNode(LifecycleNode):
         self._path_pub = self._status_pub = self._marker_pub = None
         self._topics = MutuallyExclusiveCallbackGroup()
         self._front = ActionFront(self, self._on_action_goal, self._on_action_cancel)
+        self._costmap = CostmapServer(self, lambda: self._start, lambda: self._settings
+                                      .allow_unknown)  # ValueError: bad global_costmap parameters
         self._requests: dict[bytes, Request] = {}   # action goals not answered, by goal id
         self._records: dict[int, Request] = {}      # every request not answered, by id
         self.finished = threading.Event()   # set after shutdown: main() returns
@@ -222,6 +225,7 @@ class PlannerNode(LifecycleNode):
             self._stop_planning("the planner failed to configure")
             return TransitionCallbackReturn.FAILURE
         self._front.create()
+        self._costmap.create()
         frequency = s.expected_planner_frequency
         if frequency <= 0:  # Nav2 planner_server's warning, word for word
             self.get_logger().warning(
@@ -349,7 +353,7 @@ class PlannerNode(LifecycleNode):
         maps = self._maps
         if maps is None:  # a map still in flight while the node is cleaned up
             return
-        maps.set_map(lambda: _map_of(msg), self._grid_parameters())
+        maps.set_map(lambda: self._costmap.on_map(_map_of(msg)), self._grid_parameters())
 
     def _on_map_built(self, state) -> None:
         """On the map thread: log, and publish the lattice (or clear it for a bad map)."""
@@ -550,6 +554,7 @@ class PlannerNode(LifecycleNode):
         self._drop_inputs()
         self._stop_planning("the planner is shutting down")
         self._front.destroy()
+        self._costmap.destroy()
         super().destroy_node()
 
 
