@@ -6,7 +6,10 @@ CommonRoad's own time steps); a move costs its duration plus its comfort term
 (:data:`~.lattice.MOVE_COMFORT`), so the cost is CommonRoad's JB1 (time) up to the
 tie-break. The heuristic is ``duration x`` :meth:`~.lattice.RoadLattice.steps_to_goal`, a
 lower bound of the time still needed (every move costs at least its duration), so the
-first goal state popped is the cheapest trajectory within the horizon. Ties of f go to the
+first goal state popped is the cheapest trajectory within the horizon. A move that meets
+the goal at one of its own time steps (:meth:`~.lattice.RoadLattice.moves_reach_goal`:
+goal time windows narrower than a primitive) reaches a goal state too; the trajectory is
+cut there. The start itself never counts (a solution needs a state after the initial one). Ties of f go to the
 larger cost so far (the deeper state).
 """
 
@@ -66,6 +69,8 @@ def road_astar(lattice: RoadLattice, start: tuple[int, int, int], first_step: in
     parent: dict[State, tuple[State, MoveKind]] = {}
     tie = itertools.count()
     heap = [(dur * lattice.steps_to_goal(start, first_step), -0.0, next(tie), s0)]
+    #: states entered by a move that met the goal during its step (the trajectory ends there)
+    arrived: set[State] = set()
     expansions = 0
     while heap:
         _, neg_g, _, s = heapq.heappop(heap)
@@ -73,7 +78,7 @@ def road_astar(lattice: RoadLattice, start: tuple[int, int, int], first_step: in
         if g > best.get(s, math.inf) + 1e-12:
             continue
         config, k = s[:3], s[3]
-        if lattice.at_goal(np.array([config]), k)[0]:
+        if s in arrived or (k > 0 and lattice.at_goal(np.array([config]), k)[0]):
             return AStarOutcome(_unwind(parent, s), g, expansions, time.perf_counter() - t0, "")
         expansions += 1
         if expansions > max_expansions:
@@ -84,6 +89,7 @@ def road_astar(lattice: RoadLattice, start: tuple[int, int, int], first_step: in
             return AStarOutcome((), math.inf, expansions, time.perf_counter() - t0, "timeout")
         ok = lattice.valid_moves(np.array([config]), k)[0]
         targets = lattice.move_targets(np.array([config]))[0]
+        reach = lattice.moves_reach_goal(np.array([config]), k)[0] if ok.any() else ok
         for mv in np.nonzero(ok)[0]:
             kind = MOVES[int(mv)]
             nxt: State = (int(targets[mv, 0]), int(targets[mv, 1]), int(targets[mv, 2]), k + 1)
@@ -91,7 +97,9 @@ def road_astar(lattice: RoadLattice, start: tuple[int, int, int], first_step: in
             if ng < best.get(nxt, math.inf) - 1e-12:
                 best[nxt] = ng
                 parent[nxt] = (s, kind)
-                h = dur * lattice.steps_to_goal(nxt[:3], k + 1)
+                if reach[mv]:
+                    arrived.add(nxt)
+                h = 0.0 if reach[mv] else dur * lattice.steps_to_goal(nxt[:3], k + 1)
                 heapq.heappush(heap, (ng + h, -ng, next(tie), nxt))
     return AStarOutcome((), math.inf, expansions, time.perf_counter() - t0, "")
 

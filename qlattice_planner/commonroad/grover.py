@@ -14,9 +14,9 @@ A segment from configuration (j0, m0, f) at lattice step k0 searches d steps:
    :meth:`~qlattice_planner.scenario.Scenario.use_step_tables`), so the oracle marks exactly
    the code sequences valid at CommonRoad's own time steps.
 4. Goal set (classical, from the reach): the window ends that meet the CommonRoad goal at
-   step k0 + d; else the ends with the best value (lattice cost so far + duration x the
-   lower bound of steps still needed + a lateral term toward the goal's lanes) among those
-   from which braking to a stop stays valid for :data:`SAFE_STOP_STEPS` steps.
+   step k0 + d, or whose last move meets it at one of its own time steps; else the ends
+   with the best value (lattice cost so far + duration x the lower bound of steps still
+   needed + a lateral term toward the goal's lanes) among those from which braking to a stop stays valid for :data:`SAFE_STOP_STEPS` steps.
 5. Grover: :func:`~qlattice_planner.planning.plan` on that scenario with the caller's
    :class:`~qlattice_planner.planning.PlannerConfig` (``auto``: gate-level statevector when
    the circuit is narrow enough, else the ``ideal`` emulation, as its accounting says).
@@ -74,12 +74,15 @@ class _Reach:
     levels: list[np.ndarray]            # (n_q, 3) configurations of each level
     valid: list[np.ndarray]             # (n_q, moves) validity of level q's moves in step k0+q
     cost: list[np.ndarray]              # (n_q,) least lattice cost to each configuration
+    arrived: np.ndarray                 # (n_d,) the last level's ends entered by a move that
+    #                                     met the goal during its step
 
 
 def _reach(lattice: RoadLattice, start: tuple[int, int, int], k0: int, depth: int) -> _Reach:
     levels = [np.array([start], dtype=np.int64)]
     valid, cost = [], [np.zeros(1)]
     move_cost = np.array([lattice.move_cost(k) for k in MOVES])
+    arrived = np.zeros(0, dtype=bool)
     for q in range(depth):
         ok = lattice.valid_moves(levels[q], k0 + q)
         valid.append(ok)
@@ -94,7 +97,13 @@ def _reach(lattice: RoadLattice, start: tuple[int, int, int], k0: int, depth: in
         np.minimum.at(least, inv.ravel(), costs)
         levels.append(uniq)
         cost.append(least)
-    return _Reach(levels, valid, cost)
+        if q == depth - 1:
+            hits = lattice.moves_reach_goal(levels[q], k0 + q)[ok]
+            arrived = np.zeros(len(uniq), dtype=bool)
+            np.logical_or.at(arrived, inv.ravel(), hits)
+    if len(arrived) != len(levels[depth]):
+        arrived = np.zeros(len(levels[depth]), dtype=bool)
+    return _Reach(levels, valid, cost, arrived)
 
 
 @dataclass(frozen=True)
@@ -207,7 +216,7 @@ def _code(win: _Window, window_class: int, kind: MoveKind) -> int:
 def _goal_set(lattice: RoadLattice, reach: _Reach, k0: int, depth: int
               ) -> tuple[str, np.ndarray]:
     ends, cost = reach.levels[depth], reach.cost[depth]
-    at_goal = lattice.at_goal(ends, k0 + depth)
+    at_goal = lattice.at_goal(ends, k0 + depth) | reach.arrived
     if at_goal.any():
         return "goal", ends[at_goal]
     safe = _safe_stop(lattice, ends, k0 + depth)
@@ -240,7 +249,7 @@ def _safe_stop(lattice: RoadLattice, ends: np.ndarray, step: int) -> np.ndarray:
     alive = np.ones(len(ends), dtype=bool)
     order = [MOVES.index(k) for k in (MoveKind.BRAKE_HARD, MoveKind.BRAKE, MoveKind.SLOW_DOWN,
                                       MoveKind.KEEP)]
-    for q in range(SAFE_STOP_STEPS):
+    for q in range(min(SAFE_STOP_STEPS, lattice.max_steps - step)):   # nothing known beyond
         ok = lattice.valid_moves(cur, step + q)
         targets = lattice.move_targets(cur)
         pick = np.full(len(cur), -1)
@@ -302,8 +311,6 @@ def plan_grover(lattice: RoadLattice, depth: int, config: PlannerConfig, deadlin
     k = 0
     steps: list[RoadStep] = []
     reports: list[SegmentReport] = []
-    if lattice.at_goal(np.array([cur]), 0)[0]:
-        return steps, reports, ""
     while k < lattice.max_steps:
         if deadline is not None and time.perf_counter() > deadline:
             return steps, reports, "timeout"
@@ -313,9 +320,12 @@ def plan_grover(lattice: RoadLattice, depth: int, config: PlannerConfig, deadlin
             return steps, reports, report.message or "a segment measured no valid sequence"
         for step in seg:
             steps.append(step)
-            nxt = lattice.move_targets(np.array([step.config]))[0, MOVES.index(step.move)]
+            here = np.array([step.config])
+            mv = MOVES.index(step.move)
+            nxt = lattice.move_targets(here)[0, mv]
             cur, k = (int(nxt[0]), int(nxt[1]), int(nxt[2])), step.step + 1
-            if lattice.at_goal(np.array([cur]), k)[0]:
+            if lattice.moves_reach_goal(here, step.step)[0, mv] or \
+                    lattice.at_goal(np.array([cur]), k)[0]:
                 return steps, reports, ""
     return steps, reports, f"no goal within the horizon of {lattice.max_steps} steps"
 

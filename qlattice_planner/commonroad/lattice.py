@@ -17,6 +17,7 @@ A move (a primitive of :mod:`qlattice_planner.vehicle.primitives`) from configur
 - road: the vehicle's rectangle (grown by :data:`ROAD_MARGIN_LENGTH_M` and
   :data:`ROAD_MARGIN_WIDTH_M`) lies inside the drivable area at every station cell the move
   passes, on the lateral cells it starts and ends on;
+- friction: the KS model's friction circle holds along the road (curves included);
 - traffic: at each of its n time steps, the disc cover of the vehicle's rectangle at the
   primitive's state does not meet the disc cover of any obstacle at that time step (the
   real footprint against the obstacles' real shapes at CommonRoad's own time steps; discs
@@ -50,6 +51,9 @@ CLEARANCE_M = 0.1
 GOAL_MARGIN_M = 0.15
 GOAL_MARGIN_MPS = 0.1
 GOAL_MARGIN_RAD = 0.01
+#: Share of a_max the friction circle (longitudinal and lateral acceleration) may use: the
+#: KS feasibility test rejects any state beyond a_max.
+FRICTION_SHARE = 0.9
 #: Lateral cells each side of the reference path.
 LATERAL_HALF_CELLS = 24
 #: The moves in the order of their index in the validity arrays.
@@ -201,8 +205,27 @@ class RoadLattice:
             if kind.lateral_cells:
                 ok[:, mv] &= self._road_clear(targets[:, mv, 1], j0, j1)
         if ok.any():
+            ok &= self._within_friction(configs)
+        if ok.any():
             ok &= ~self._collides(configs, ok, step)
         return ok
+
+    def _within_friction(self, configs: np.ndarray) -> np.ndarray:
+        """(B, moves): the KS model's friction circle holds at every state of the move as
+        driven along the road (:func:`~.solution.plane_states`: a curve adds its curvature
+        to the primitive's), with :data:`FRICTION_SHARE` of the vehicle's a_max."""
+        states = self.move_states(configs)
+        ref = self.problem.reference
+        kappa = np.interp(states[..., 0], ref.station_m, ref.curvature_per_m)
+        scale = 1.0 - kappa * states[..., 1]
+        wheelbase = self.primitives.vehicle.wheelbase_m
+        tan_delta = np.tan(states[..., 2]) + wheelbase * kappa / scale
+        lateral = (states[..., 3] * scale) ** 2 * tan_delta / wheelbase
+        accel = np.array([k.class_change for k in MOVES]) * self.spec.speed_step_mps \
+            / self.spec.duration_s
+        limit = FRICTION_SHARE * self.primitives.vehicle.acceleration_max_mps2
+        total = lateral ** 2 + (accel[None, :, None]) ** 2
+        return np.nan_to_num(total, nan=np.inf).max(axis=2) <= limit ** 2
 
     def _collides(self, configs: np.ndarray, ok: np.ndarray, step: int) -> np.ndarray:
         states = self.move_states(configs)
@@ -281,6 +304,39 @@ class RoadLattice:
                 col = np.clip(configs[:, 0], 0, self.num_station_cells - 1)
                 ok &= cells[row, col]
             out |= ok
+        return out
+
+    def moves_reach_goal(self, configs: np.ndarray, step: int) -> np.ndarray:
+        """(B, moves) bool: some state of the move (at a CommonRoad time step inside lattice
+        step ``step``) meets a goal state: goal time windows narrower than a primitive, and
+        goal regions a move passes through, end the trajectory there (it is cut at that
+        state)."""
+        import shapely
+        configs = np.asarray(configs, dtype=np.int64).reshape(-1, 3)
+        states = self.move_states(configs)                      # (B, moves, n, 5)
+        n = self.spec.steps_per_primitive
+        times = self.time_step(step) + 1 + np.arange(n)
+        x, y, heading = self.centers(states[..., 0], states[..., 1], states[..., 4])
+        out = np.zeros(states.shape[:2], dtype=bool)
+        present = self.exists[configs[:, 2]]
+        for goal in self.problem.goals:
+            ok = np.broadcast_to(present[..., None], states.shape[:3]).copy()
+            if goal.time_steps is not None:
+                ok &= (times >= goal.time_steps[0]) & (times <= goal.time_steps[1])
+            if not ok.any():
+                continue
+            if goal.velocity_mps is not None:
+                lo, hi = goal.velocity_mps
+                ok &= (states[..., 3] >= lo + GOAL_MARGIN_MPS) & \
+                    (states[..., 3] <= hi - GOAL_MARGIN_MPS)
+            if goal.orientation_rad is not None:
+                lo, hi = goal.orientation_rad
+                ok &= angle_in(heading, (lo + GOAL_MARGIN_RAD, hi - GOAL_MARGIN_RAD))
+            if goal.position is not None and ok.any():
+                inner = goal.position.buffer(-GOAL_MARGIN_M)
+                ok &= np.nan_to_num(shapely.contains_xy(inner, np.nan_to_num(x),
+                                                        np.nan_to_num(y))).astype(bool)
+            out |= ok.any(axis=2)
         return out
 
     @cached_property

@@ -15,7 +15,8 @@ slow_down / brake /     i - 1/2/3   0            a = -k speed_step / T
 brake_hard
 shift_left / _right     i           +1 / -1      steering-rate pattern +r,0,-r,-r,0,+r (dt-aligned,
                                                  antisymmetric: heading and steering end at 0),
-                                                 r found by bisection for one lateral cell
+                                                 r found by bisection for one lateral cell,
+                                                 at most 0.7 x the steering-rate limit
 ======================  ==========  ===========  ==============================================
 
 Every primitive starts and ends aligned with the road at zero steering, so any two chain;
@@ -46,6 +47,9 @@ from .ks import KSParameters, integrate_ks
 
 #: Version of the primitive file format.
 FILE_FORMAT = 1
+#: Share of the steering-rate limit a lateral shift may use: the rest is left for the road's
+#: own curvature changes when the shift is driven along a curve.
+SHIFT_RATE_SHARE = 0.7
 #: Bisection iterations for the steering rate of a lateral shift (error < 1e-9 rad/s).
 BISECTION_STEPS = 30
 
@@ -198,7 +202,8 @@ def _shift(spec: RoadLatticeSpec, vehicle: KSParameters, i: int, kind: MoveKind
            ) -> RoadPrimitive | None:
     speed = spec.speed_mps(i)
     pattern = _shift_pattern(spec.steps_per_primitive)
-    limit = min(vehicle.steering_rate_max_rad_s, -vehicle.steering_rate_min_rad_s)
+    limit = SHIFT_RATE_SHARE * min(vehicle.steering_rate_max_rad_s,
+                                   -vehicle.steering_rate_min_rad_s)
     target = spec.lateral_cell_m
 
     def run(rate: float) -> np.ndarray:
