@@ -16,7 +16,8 @@ A segment from configuration (j0, m0, f) at lattice step k0 searches d steps:
 4. Goal set (classical, from the reach): the window ends that meet the CommonRoad goal at
    step k0 + d, or whose last move meets it at one of its own time steps; else the ends
    with the best value (lattice cost so far + duration x the lower bound of steps still
-   needed + a lateral term toward the goal's lanes) among those from which braking to a stop stays valid for :data:`SAFE_STOP_STEPS` steps.
+   needed + a lateral term toward the goal's lanes) among those from which braking to a
+   stop stays valid for :data:`SAFE_STOP_STEPS` steps.
 5. Grover: :func:`~qlattice_planner.planning.plan` on that scenario with the caller's
    :class:`~qlattice_planner.planning.PlannerConfig` (``auto``: gate-level statevector when
    the circuit is narrow enough, else the ``ideal`` emulation, as its accounting says).
