@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..lattice import Configuration, Lattice, LatticeTables, MotionPrimitive, PrimitiveSet, StepTables
-from ..planning import PlannerConfig, PlanStatus, plan
+from ..planning import PlannerConfig, plan
 from ..scenario import Goal, Scenario
 from ..vehicle import MoveKind
 from .astar import RoadStep
@@ -282,7 +282,7 @@ def grover_segment(lattice: RoadLattice, start: tuple[int, int, int], k0: int, d
     result = plan(win.scenario, config, timeout_s=remaining, should_cancel=should_cancel)
     acc = result.accounting
     steps: list[RoadStep] = []
-    found = result.status is PlanStatus.FOUND and result.trajectory is not None
+    found = result.found and result.trajectory is not None
     if found and result.trajectory is not None:
         steps = _decode(lattice, win, result.trajectory.step_codes or result.trajectory.codes)
     report = SegmentReport(
