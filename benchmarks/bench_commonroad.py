@@ -2,18 +2,19 @@
 """CommonRoad benchmark: the road lattice's A* and Grover planners on real scenarios, every
 trajectory checked by the drivability checker.
 
-    python benchmarks/bench_commonroad.py [--scenarios DIR] [--planners astar,grover]
+    python -m benchmarks.bench_commonroad [--scenarios DIR] [--planners astar,grover]
         [--timeout 30] [--depth 3] [--limit N] [--json]
 
 Scenarios are the ``*.xml`` files of ``--scenarios`` (default: ``$QLATTICE_COMMONROAD_DIR``,
-else ``../shared/data/commonroad`` beside the checkout); none there: the benchmark says so
-and exits 0. No scenario is bundled (their licences and sources belong with the data).
+else ``commonroad/`` of the developers' data set, :data:`benchmarks.common.SHARED_DATA`);
+none there: the benchmark says so and exits 0. No scenario is bundled (their licences and
+sources belong with the data).
 
 Per planner: scenarios planned, solved (found a trajectory), checker-valid (every check of
 ``commonroad_dc.feasibility.solution_checker`` passed), planning time median / p95 (the
 planner's own time, scenario loading and the checker not included; loading is shown
-apart), JB1 cost median of the valid ones; for Grover the circuit widths of its segments
-and the share that ran gate-level. The table per scenario says why each failed (which check,
+apart; one tiny plan warms the process up first), JB1 cost median of the valid ones; for
+Grover the circuit widths of its segments and the share that ran gate-level. The table per scenario says why each failed (which check,
 or what the planner reported).
 """
 
@@ -23,13 +24,12 @@ import argparse
 import json
 import os
 import statistics
-import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchmarks.common import SHARED_DATA
 
-DEFAULT_DIR = Path(__file__).resolve().parents[2] / "shared" / "data" / "commonroad"
+DEFAULT_DIR = SHARED_DATA / "commonroad"
 
 
 def scenario_dir(arg: Path | None) -> Path:
@@ -119,6 +119,8 @@ def main(argv: list[str] | None = None) -> int:
         print("bench_commonroad: the commonroad extra is not installed: skipped")
         return 0
     planners = [p.strip() for p in args.planners.split(",") if p.strip()]
+    from qlattice_planner.server.process import warm_up
+    warm_up()    # the imports and caches of the first plan are not any scenario's time
     rows = []
     for path in files:
         for planner in planners:

@@ -35,6 +35,7 @@ SCRIPTS = {
     "bench_noise": ["--ref-trajectories", "128"],  # about 15 min on the 2-core machine
     "bench_advantage": [],
     "bench_tasks": ["--repeats", "3"],   # 1 vs 2 workers: wants a quiet machine
+    "bench_commonroad": [],               # skips without CommonRoad scenarios
 }
 
 
@@ -54,6 +55,7 @@ def main(argv: list[str] | None = None) -> int:
                                              "--checkpoint", "out/nav2_protocol_quick.jsonl"],
                      "bench_mapplan_profile": ["--repeats", "1"],
                      "bench_tasks": ["--repeats", "1", "--spin", "4", "--no-protocol"],
+                     "bench_commonroad": ["--limit", "2"],
                      "bench_aer_settings": ["--repeats", "1", "--max-qubits", "20"],
                      "bench_oracle_calls": ["--runs", "40", "--gate-level-runs", "5",
                                             "--scenarios", "5"],

@@ -235,7 +235,7 @@ def _goal_set(lattice: RoadLattice, reach: _Reach, k0: int, depth: int
 def _lateral_gap(lattice: RoadLattice, ends: np.ndarray) -> np.ndarray:
     """Lateral cells from each end to the nearest lateral row of a goal position (0 without)."""
     gaps = []
-    for cells in lattice._goal_cells:
+    for cells in lattice.goal_cells:
         if cells is None or not cells.any():
             return np.zeros(len(ends))
         rows = np.nonzero(cells.any(axis=1))[0] - LATERAL_HALF_CELLS

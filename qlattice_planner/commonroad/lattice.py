@@ -263,7 +263,7 @@ class RoadLattice:
 
     # ------------------------------------------------------------------ goal
     @cached_property
-    def _goal_cells(self) -> list[np.ndarray | None]:
+    def goal_cells(self) -> list[np.ndarray | None]:
         """Per goal state: (2 LATERAL_HALF_CELLS + 1, station cells) bool of configurations
         whose position is in its shape (None: the goal has no position)."""
         import shapely
@@ -289,7 +289,7 @@ class RoadLattice:
         inside = (np.abs(configs[:, 1]) <= LATERAL_HALF_CELLS) & \
             (configs[:, 0] >= 0) & (configs[:, 0] < self.num_station_cells)
         out = np.zeros(len(configs), dtype=bool)
-        for goal, cells in zip(self.problem.goals, self._goal_cells):
+        for goal, cells in zip(self.problem.goals, self.goal_cells):
             ok = inside.copy()
             if goal.time_steps is not None:
                 ok &= goal.time_steps[0] <= t <= goal.time_steps[1]
@@ -344,7 +344,7 @@ class RoadLattice:
         """Per goal state: the station cells its position covers along the route (the whole
         lattice without a position): the bound the A* heuristic counts on."""
         out = []
-        for cells in self._goal_cells:
+        for cells in self.goal_cells:
             if cells is None or not cells.any():
                 out.append((0.0, float(self.num_station_cells)))
                 continue
