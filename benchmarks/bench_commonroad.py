@@ -14,8 +14,8 @@ Per planner: scenarios planned, solved (found a trajectory), checker-valid (ever
 ``commonroad_dc.feasibility.solution_checker`` passed), planning time median / p95 (the
 planner's own time, scenario loading and the checker not included; loading is shown
 apart; one tiny plan warms the process up first), JB1 cost median of the valid ones; for
-Grover the circuit widths of its segments and the share that ran gate-level. The table per scenario says why each failed (which check,
-or what the planner reported).
+Grover the circuit widths of its segments and the share that ran gate-level. The table per
+scenario says why each failed (which check, or what the planner reported).
 """
 
 from __future__ import annotations
