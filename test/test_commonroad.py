@@ -194,3 +194,41 @@ def test_cli_exit_codes(scenarios, capsys):
     far = cr_helpers.write_scenario(scen, pps, scenarios["dir"] / "far.xml")
     assert main(["commonroad", str(far), "--planner", "astar"]) == 1   # 270 m in 3 s: none
     assert "not_found" in capsys.readouterr().out
+
+
+def test_grover_segment_marks_exactly_the_valid_sequences(scenarios):
+    """The segment's scenario (window lattice, adopted step tables) has exactly the
+    solutions a brute-force walk of all 8^d code sequences on the road lattice finds: each
+    move valid in its own step by RoadLattice.valid_moves, the end in the goal set."""
+    import itertools
+
+    from qlattice_planner.classical import enumerate_sequences
+    from qlattice_planner.commonroad import grover
+    from qlattice_planner.commonroad.lattice import MOVES
+    problem = crp.load_problem(scenarios["slower"])
+    lattice = RoadLattice.build(problem, crp.primitives_for(0.1))
+    start, k0, depth = (0, 0, lattice.start_class), 1, 3
+    reach = grover._reach(lattice, start, k0, depth)
+    _, goals = grover._goal_set(lattice, reach, k0, depth)
+    win = grover._window(lattice, reach, start, k0, depth, goals)
+    goal_set = {tuple(g) for g in goals.tolist()}
+    count = 0
+    for codes in itertools.product(range(8), repeat=depth):
+        cur, ok = np.array(start), True
+        for q, code in enumerate(codes):
+            wclass = int(cur[2]) - win.class_lo
+            if not 0 <= wclass < len(win.codes) or code > len(win.codes[wclass]) or \
+                    (code == 0 and int(cur[2]) != win.frame_class):
+                ok = False
+                break
+            mv = MOVES.index(win.move_of(wclass, code))
+            if not lattice.valid_moves(cur[None], k0 + q)[0, mv]:
+                ok = False
+                break
+            cur = lattice.move_targets(cur[None])[0, mv]
+        count += ok and tuple(int(v) for v in cur) in goal_set
+    assert count > 0
+    assert enumerate_sequences(win.scenario).num_solutions == count
+    other = next(c for c in range(len(win.codes)) if c + win.class_lo != win.frame_class)
+    assert not win.scenario.step_tables(0).valid[0, other * win.scenario.lattice.width
+                                                 * win.scenario.lattice.height]
