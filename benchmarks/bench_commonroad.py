@@ -10,7 +10,7 @@ else ``commonroad/`` of the developers' data set, :data:`benchmarks.common.SHARE
 none there: the benchmark says so and exits 0. No scenario is bundled (their licences and
 sources belong with the data).
 
-Per planner: scenarios planned, solved (found a trajectory), checker-valid (every check of
+Per planner: scenarios planned (files without a planning problem are listed, not counted), solved (found a trajectory), checker-valid (every check of
 ``commonroad_dc.feasibility.solution_checker`` passed), planning time median / p95 (the
 planner's own time, scenario loading and the checker not included; loading is shown
 apart; one tiny plan warms the process up first), JB1 cost median of the valid ones; for
@@ -69,7 +69,7 @@ def run_one(path: Path, planner: str, timeout_s: float, depth: int, seed: int) -
 
 
 def summary(rows: list[dict], planner: str) -> dict:
-    mine = [r for r in rows if r["planner"] == planner]
+    mine = [r for r in rows if r["planner"] == planner and r["status"] != "input_error"]
     timed = [r["planning_time_s"] for r in mine if "planning_time_s" in r]
     valid = [r for r in mine if r["status"] == "solved"]
     found = [r for r in mine if r["status"] in ("solved", "invalid")]

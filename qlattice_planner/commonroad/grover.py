@@ -318,6 +318,8 @@ def plan_grover(lattice: RoadLattice, depth: int, config: PlannerConfig, deadlin
         seg, report = grover_segment(lattice, cur, k, depth, config, deadline, should_cancel)
         reports.append(report)
         if not seg:
+            if deadline is not None and time.perf_counter() > deadline:
+                return steps, reports, "timeout"
             return steps, reports, report.message or "a segment measured no valid sequence"
         for step in seg:
             steps.append(step)
