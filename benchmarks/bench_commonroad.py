@@ -10,7 +10,8 @@ else ``commonroad/`` of the developers' data set, :data:`benchmarks.common.SHARE
 none there: the benchmark says so and exits 0. No scenario is bundled (their licences and
 sources belong with the data).
 
-Per planner: scenarios planned (files without a planning problem are listed, not counted), solved (found a trajectory), checker-valid (every check of
+Per planner: scenarios planned (files without a planning problem are listed, not counted),
+solved (found a trajectory), checker-valid (every check of
 ``commonroad_dc.feasibility.solution_checker`` passed), planning time median / p95 (the
 planner's own time, scenario loading and the checker not included; loading is shown
 apart; one tiny plan warms the process up first), JB1 cost median of the valid ones; for
