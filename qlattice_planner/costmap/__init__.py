@@ -6,7 +6,7 @@
 - :mod:`.costmap`    :class:`Costmap` (the master grid) and :func:`build_costmap`
 - :mod:`.validity`   footprint collision checks and :func:`check_path` (IsPathValid)
 
-May import: maps
+May import: results, maps
 """
 
 from .costmap import ClearKind, Costmap, CostmapError, CostmapSettings, build_costmap, costmap_plugins

@@ -17,6 +17,7 @@ from enum import Enum
 import numpy as np
 
 from ..maps import MapData
+from ..results import ErrorCode, FixedCodeError
 from .costs import OCCUPANCY_OF_COST, occupancy_to_costs
 from .footprint import Footprint
 from .layers import InflationSettings, StaticLayerSettings, inflation_layer, static_layer
@@ -26,8 +27,10 @@ STATIC_LAYER, INFLATION_LAYER = "static_layer", "inflation_layer"
 KNOWN_PLUGINS = (STATIC_LAYER, INFLATION_LAYER)
 
 
-class CostmapError(ValueError):
+class CostmapError(FixedCodeError, ValueError):
     """A costmap setting that cannot be used; the message is one line."""
+
+    CODE = ErrorCode.INVALID_PARAMETER
 
 
 class ClearKind(Enum):
