@@ -5,6 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -33,10 +34,16 @@ def test_changes_are_exact_lines():
     assert "['GridBased', 'LatticeAStar']" in out and bench.METRICS_PLANNERS[0] not in out
     with pytest.raises(SystemExit, match="exactly once"):
         bench.patched(out, *bench.METRICS_PLANNERS, "metrics.py")
-    summed = bench.patched(bench.PROCESS_SUM[0], *bench.PROCESS_SUM, "process_data.py")
-    costs = [200, 200]  # uint8 costs summed in Python wrap at 256 under NumPy 2; not here
-    import numpy as np
-    scope = {"np": np, "costs": [np.uint8(c) for c in costs], "k": 0, "num_of_planners": 1,
-             "average_path_costs": [[]]}
-    exec(summed.strip(), scope)
-    assert scope["average_path_costs"] == [[200.0]]
+
+
+def test_average_cost_is_summed_in_int64():
+    """process_data.py's line sums uint8 costs, which wrap at 256 under NumPy 2; the copy's does
+    not (both lines run here on the same costs)."""
+    averages = []
+    for line in bench.PROCESS_SUM:
+        scope = {"np": np, "costs": [np.uint8(200), np.uint8(200)], "k": 0,
+                 "num_of_planners": 1, "average_path_costs": [[]]}
+        with np.errstate(over="ignore"):
+            exec(line.strip(), scope)
+        averages.append(scope["average_path_costs"][0][0])
+    assert averages == [(400 - 256) / 2, 200.0]

@@ -105,10 +105,6 @@ class Settings(NodeParameters):
         return self.options.goal_tolerance_m
 
     @property
-    def startup_timeout_s(self) -> float:
-        return self.startup_timeout
-
-    @property
     def grid_parameters(self) -> tuple[float, int, bool, float, str]:
         """lattice_resolution, occupied_threshold, allow_unknown, robot_radius, map_type."""
         return (self.lattice_resolution, self.occupied_threshold, self.allow_unknown,
