@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Nav2 Jazzy's own planner benchmark client code against the node serving its own costmap.
 
-    python benchmarks/bench_nav2_metrics.py --navigation2 PATH [--pairs 100]
+    python -m benchmarks.bench_nav2_metrics --navigation2 PATH [--pairs 100]
         [--max-planning-time 5] [--timeout 3600] [--keep DIR]
 
 ``PATH`` (or the environment variable ``QLATTICE_NAVIGATION2``) is a local git repository of
@@ -55,8 +55,7 @@ import threading
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from benchmarks.common import ROOT
 
 #: navigation2 tag 1.3.13 (Jazzy), the commit of the bundled interfaces (interfaces/nav2_msgs).
 PINNED = "f4108e5b1c2bce804a1aa0c7be6673a8eb4a1501"
@@ -290,8 +289,8 @@ def run(git: list[str], args: argparse.Namespace) -> int:
         sys.stdout.flush()
         subprocess.run([sys.executable, str(bench / "process_data.py")], cwd=work,
                        env=client_env, check=True, timeout=600)
-        subprocess.run([sys.executable, __file__, "--summarise", str(work)], env=client_env,
-                       check=True, timeout=600)
+        subprocess.run([sys.executable, "-m", "benchmarks.bench_nav2_metrics", "--summarise",
+                        str(work)], env=client_env, cwd=ROOT, check=True, timeout=600)
     finally:
         standin.close()
         stop(node)

@@ -14,7 +14,7 @@ MemoryError, no run); a wall-clock bound there failed on a busy machine (12.4 s 
   ``sweep`` on a 30000x30000 lattice and a primitive of dy = 1e8 (in process: the refusal
   itself).
 
-    python benchmarks/bench_refusals.py [--repeats 3]
+    python -m benchmarks.bench_refusals [--repeats 3]
 
 Quote the load (``uptime``) beside the figures: they are a single machine's wall times.
 """
@@ -34,7 +34,8 @@ from pathlib import Path
 
 import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
+from benchmarks.common import ROOT
+
 CONFIG = ROOT / "config"
 
 

@@ -8,16 +8,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from benchmarks import bench_nav2_metrics as bench
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "benchmarks"))
-import bench_nav2_metrics as bench  # noqa: E402
 
 
 def test_skips_in_one_line_without_a_repository(tmp_path):
     env = {"PATH": "/usr/bin:/bin", "PYTHONPATH": str(ROOT)}
     for args in ([], ["--navigation2", str(tmp_path)]):
-        proc = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_nav2_metrics.py"),
-                               *args], capture_output=True, text=True, env=env, timeout=120)
+        proc = subprocess.run([sys.executable, "-m", "benchmarks.bench_nav2_metrics", *args],
+                              capture_output=True, text=True, env=env, cwd=ROOT, timeout=120)
         assert proc.returncode == 0, proc.stderr
         assert proc.stdout.count("\n") == 1 and "skipped" in proc.stdout, proc.stdout
 
