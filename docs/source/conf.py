@@ -57,6 +57,23 @@ napoleon_numpy_docstring = True
 napoleon_use_param = False
 napoleon_use_rtype = False
 napoleon_use_ivar = True
+
+
+def _unimportable(names: list[str]) -> list[str]:
+    """The ROS interface modules this environment cannot import (not built yet, e.g. a
+    checkout whose bundled nav2_msgs gained messages since setup ran): autodoc mocks them so
+    that the pages of the modules that import them still build."""
+    missing = []
+    for name in names:
+        try:
+            importlib.import_module(name)
+        except ImportError:
+            missing.append(name)
+    return missing
+
+
+autodoc_mock_imports = _unimportable(["nav2_msgs.msg", "nav2_msgs.srv", "nav2_msgs.action",
+                                      "autoware_perception_msgs.msg"])
 # Every cross-reference must resolve (sphinx -W turns a broken one into an error).
 nitpicky = True
 nitpick_ignore_regex = [
