@@ -15,7 +15,7 @@ the PyPI CMake, which ``tools/dev.py`` adds only when the system has no cmake >=
 
 from glob import glob
 
-from setuptools import find_packages, setup
+from setuptools import Extension, find_packages, setup
 
 PACKAGE = "qlattice_planner"
 
@@ -32,6 +32,7 @@ setup(
         (f"share/{PACKAGE}/config/primitives", glob("config/primitives/*.yaml")),
         (f"share/{PACKAGE}/config/primitives/nav2",
          glob("config/primitives/nav2/*.json") + glob("config/primitives/nav2/*.md")),
+        (f"share/{PACKAGE}/config/primitives/car", glob("config/primitives/car/*.json")),
         (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
     ],
     install_requires=[
@@ -70,10 +71,26 @@ setup(
         # Offline fault-tolerant resource estimates (Microsoft's resource estimator, the
         # qdk package that was qsharp): the resources and advantage commands.
         "ft": ["qdk[qiskit]>=1.31,<2"],
+        # CommonRoad scenarios in, solutions out (qlattice-plan commonroad). commonroad-io is
+        # pinned: 2026.1 (pip's default) breaks the drivability checker 2025.4.0 (it imports
+        # commonroad.geometry.shape) and pip check does not notice; triangle is only an optional
+        # extra of the checker, but its road-boundary check and valid_solution need it.
+        "commonroad": ["commonroad-io==2024.3", "commonroad-drivability-checker==2025.4.0",
+                       "triangle", "commonroad-route-planner", "commonroad-vehicle-models"],
+        # The suite, its style checks and the documentation build (Sphinx + MyST, sphinx -W).
         "test": ["pytest>=8", "hypothesis>=6", "ruff", "mypy", "types-PyYAML",
-                 "colcon-common-extensions", "colcon-ros", "qiskit-qasm3-import>=0.6"],
+                 "colcon-common-extensions", "colcon-ros", "qiskit-qasm3-import>=0.6",
+                 "sphinx>=7", "myst-parser>=3"],
     },
-    zip_safe=True,
+    # Two small C extensions (Python's C API only, no dependency): the goal-directed grid
+    # search of the cost-to-go and the lattice A*'s loop. Optional: without a compiler the
+    # build goes on and the fallbacks run (qlattice_planner.mapplan.costtogo's scipy search,
+    # qlattice_planner.classical.lattice_astar's Python loop; tested equal).
+    ext_modules=[Extension(f"{PACKAGE}.mapplan._gridsearch",
+                           [f"{PACKAGE}/mapplan/_gridsearch.c"], optional=True),
+                 Extension(f"{PACKAGE}.classical._latticesearch",
+                           [f"{PACKAGE}/classical/_latticesearch.c"], optional=True)],
+    zip_safe=False,
     maintainer="qlattice_planner developers",
     maintainer_email="dev@qlattice.invalid",
     description="State-lattice trajectory planning by Grover search on Qiskit Aer, as a ROS 2 node.",

@@ -73,6 +73,9 @@ class Scenario:
         Static tables of the same lattice, primitives and C_obs built elsewhere (e.g. once
         per map, with a costmap's traversal costs) that :attr:`static_tables` adopts
         instead of building them (:meth:`use_tables`); None: built from the fields.
+    prebuilt_step_tables : StepTables or None
+        V_k of the steps 0..d-1 built elsewhere over those tables (:meth:`use_step_tables`);
+        None: built from the moving obstacles.
     """
 
     lattice: Lattice
@@ -86,6 +89,7 @@ class Scenario:
     moving_obstacles: tuple[MovingObstacle, ...] = ()
     step_duration_s: float = DEFAULT_STEP_DURATION_S
     prebuilt_tables: LatticeTables | None = field(default=None, compare=False, repr=False)
+    prebuilt_step_tables: StepTables | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "moving_obstacles", tuple(self.moving_obstacles))
@@ -93,6 +97,10 @@ class Scenario:
         if self.prebuilt_tables is not None and self.prebuilt_tables.valid.shape != expected:
             raise ValueError(f"tables of shape {self.prebuilt_tables.valid.shape} do not fit "
                              f"{expected}")
+        steps = self.prebuilt_step_tables
+        if steps is not None and steps.valid.shape != (self.depth,) + expected:
+            raise ValueError(f"step tables of shape {steps.valid.shape} do not fit "
+                             f"{(self.depth,) + expected}")
         if not (isinstance(self.step_duration_s, (int, float))
                 and math.isfinite(self.step_duration_s) and self.step_duration_s > 0):
             raise ValueError(f"step_duration_s must be a finite number > 0, got "
@@ -141,13 +149,24 @@ class Scenario:
         step tables of moving obstacles build on them. This scenario is left as it is."""
         return self.with_changes(prebuilt_tables=tables)
 
+    def use_step_tables(self, steps: StepTables) -> Scenario:
+        """A copy that adopts V_k of the steps 0..d-1 built by the caller over the adopted
+        static tables (e.g. a road lattice whose traffic test runs on the obstacles' real
+        shapes at their own time steps, not on cells). :meth:`follow`, the enumeration and
+        the oracle then read them, nulls included, as they read the tables of moving
+        obstacles. This scenario is left as it is."""
+        return self.with_changes(prebuilt_step_tables=steps)
+
     def moving_occupancy(self, num_steps: int) -> np.ndarray:
         """``occupied[k, y, x]``: a moving obstacle occupies (x, y) during step k < num_steps."""
         return occupancy_during(self.lattice, self.moving_obstacles, num_steps)
 
     @cached_property
     def time_tables(self) -> StepTables:
-        """V_k for the steps 0..d-1 of the trajectory (:mod:`qlattice_planner.lattice.spacetime`)."""
+        """V_k for the steps 0..d-1 of the trajectory (:mod:`qlattice_planner.lattice.spacetime`):
+        :attr:`prebuilt_step_tables`, or built once."""
+        if self.prebuilt_step_tables is not None:
+            return self.prebuilt_step_tables
         return build_step_tables(self.lattice, self.primitives, self.static_tables,
                                  self.moving_occupancy(self.depth))
 
@@ -156,6 +175,9 @@ class Scenario:
         e.g. for A*, is built each time)."""
         if num_steps == self.depth:
             return self.time_tables
+        if self.prebuilt_step_tables is not None:
+            raise ValueError(f"scenario {self.name!r}: adopted step tables cover {self.depth} "
+                             f"steps, not {num_steps}")
         return build_step_tables(self.lattice, self.primitives, self.static_tables,
                                  self.moving_occupancy(num_steps))
 
@@ -220,7 +242,8 @@ class Scenario:
         """Copy with some fields replaced (tables are rebuilt lazily)."""
         values = {k: getattr(self, k) for k in
                   ("lattice", "primitives", "start", "goals", "depth", "occupied", "name",
-                   "terminal_cost", "moving_obstacles", "step_duration_s", "prebuilt_tables")}
+                   "terminal_cost", "moving_obstacles", "step_duration_s", "prebuilt_tables",
+                   "prebuilt_step_tables")}
         values.update(changes)
         return Scenario(**values)
 
@@ -236,7 +259,7 @@ class Scenario:
         """
         codes = [int(c) for c in codes]
         traj = follow(self.lattice, self.primitives, self.occupied, self.start, codes)
-        if traj is not None and self.moving_obstacles:
+        if traj is not None and (self.moving_obstacles or self.prebuilt_step_tables is not None):
             if not self._valid_in_time(codes):
                 return None
             traj = replace(traj, step_codes=tuple(codes))
