@@ -17,9 +17,10 @@ May import: results, params, lattice
 """
 
 from .errors import ScenarioError, StartOccupiedError
-from .loader import DEFAULT_CLASS, load_primitive_file, load_scenario, parse_scenario
+from .loader import load_primitive_file, load_scenario, parse_scenario
 from .model import Goal, Scenario
 from .paths import config_dir, default_scenario_path
+from .values import DEFAULT_CLASS
 
 __all__ = ["DEFAULT_CLASS", "Goal", "Scenario", "ScenarioError", "StartOccupiedError",
            "config_dir", "default_scenario_path", "load_primitive_file", "load_scenario",

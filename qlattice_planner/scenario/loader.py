@@ -75,7 +75,7 @@ def parse_classes(value: Any, key: str = "lattice.classes") -> tuple[str, ...]:
     return tuple(names)
 
 
-def _end_class(e: dict, k: str, classes: tuple[str, ...], has_classes: bool) -> int:
+def _end_class(e: dict[str, Any], k: str, classes: tuple[str, ...], has_classes: bool) -> int:
     """A primitive's ``to`` class: required with classes, absent (or the default) without."""
     if has_classes:
         if "to" not in e:
@@ -230,7 +230,7 @@ SCENARIO_KEYS = frozenset({"lattice", "primitives", "start", "goals", "depth", "
 REQUIRED_KEYS = ("lattice", "primitives", "start", "goals", "depth")
 
 
-def _check_keys(data: dict) -> None:
+def _check_keys(data: dict[str, Any]) -> None:
     """No unknown top-level key, every required one present."""
     unknown = set(data) - SCENARIO_KEYS
     if unknown:
@@ -258,7 +258,7 @@ def _parse_lattice(value: Any) -> tuple[Lattice, tuple[str, ...] | None]:
     return lattice, classes
 
 
-def _scenario_primitives(data: dict, classes: tuple[str, ...] | None,
+def _scenario_primitives(data: dict[str, Any], classes: tuple[str, ...] | None,
                          base_dir: Path) -> PrimitiveSet:
     """The ``primitives`` section: inline, or a primitive file relative to ``base_dir``."""
     if not isinstance(data["primitives"], str):

@@ -4,9 +4,10 @@ start, goals, depth."""
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -119,8 +120,9 @@ class Scenario:
 
     @staticmethod
     def from_obstacles(lattice: Lattice, primitives: PrimitiveSet, start: Configuration,
-                       goals, depth: int, obstacles=(), name: str = "scenario",
-                       moving_obstacles=(),
+                       goals: Iterable[Goal], depth: int, obstacles: Iterable[Cell] = (),
+                       name: str = "scenario",
+                       moving_obstacles: Iterable[MovingObstacle] = (),
                        step_duration_s: float = DEFAULT_STEP_DURATION_S) -> Scenario:
         return Scenario(lattice, primitives, start, tuple(goals), depth,
                         occupancy_grid(lattice, obstacles), name,
@@ -222,7 +224,7 @@ class Scenario:
         return mask
 
     @property
-    def json_class_names(self) -> tuple:
+    def json_class_names(self) -> tuple[str | None, ...]:
         """Class of a configuration as written in JSON output: its name, or None
         when the lattice has no classes (mirroring the scenario file)."""
         if self.lattice.classes == (DEFAULT_CLASS,):
@@ -238,7 +240,7 @@ class Scenario:
         """Number of primitive-code sequences, 2**(m*d)."""
         return 1 << (self.bits_per_step * self.depth)
 
-    def with_changes(self, **changes) -> Scenario:
+    def with_changes(self, **changes: Any) -> Scenario:
         """Copy with some fields replaced (tables are rebuilt lazily)."""
         values = {k: getattr(self, k) for k in
                   ("lattice", "primitives", "start", "goals", "depth", "occupied", "name",
@@ -247,7 +249,7 @@ class Scenario:
         values.update(changes)
         return Scenario(**values)
 
-    def follow(self, codes) -> Trajectory | None:
+    def follow(self, codes: Iterable[int]) -> Trajectory | None:
         """Decode a code sequence (nulls allowed); None if any step is invalid.
 
         The primitives are walked on the static C_obs; with moving obstacles every
@@ -299,7 +301,7 @@ class Scenario:
         cost-bounded oracle compares with its bound."""
         return trajectory.cost + self.terminal(trajectory.configurations[-1])
 
-    def is_solution(self, codes) -> bool:
+    def is_solution(self, codes: Iterable[int]) -> bool:
         """Valid and ends in a goal: the classical check of a measured sequence."""
         traj = self.follow(codes)
         return traj is not None and bool(self.goal_mask[self.lattice.index(traj.configurations[-1])])

@@ -46,7 +46,7 @@ def heading_class_names(num_headings: int) -> tuple[str, ...]:
     return tuple(f"h{i}" for i in range(num_headings))
 
 
-def _heading(meta: dict, index: int, headings: int) -> float:
+def _heading(meta: dict[str, Any], index: int, headings: int) -> float:
     """Heading of a class: the file's ``heading_angles`` entry, else index * 2 pi / n."""
     angles = meta.get("heading_angles")
     if isinstance(angles, list) and len(angles) == headings and \
@@ -59,7 +59,7 @@ def _heading(meta: dict, index: int, headings: int) -> float:
 class _Metadata:
     """The checked ``lattice_metadata`` of a file: its raw object, resolution and headings."""
 
-    raw: dict
+    raw: dict[str, Any]
     resolution_m: float
     headings: int
 

@@ -29,13 +29,13 @@ def read_number(value: Any, key: str) -> float:
     return float(value)
 
 
-def read_mapping(value: Any, key: str) -> dict:
+def read_mapping(value: Any, key: str) -> dict[str, Any]:
     if not isinstance(value, dict):
         raise ScenarioError(key, f"must be a mapping, got {type(value).__name__}")
     return value
 
 
-def read_list(value: Any, key: str) -> list:
+def read_list(value: Any, key: str) -> list[Any]:
     if not isinstance(value, list):
         raise ScenarioError(key, f"must be a list, got {type(value).__name__}")
     return value
