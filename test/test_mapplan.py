@@ -15,6 +15,7 @@ from qlattice_planner.lattice import Configuration, PrimitiveSet, make_primitive
 from qlattice_planner.mapplan import (
     MapPlanError,
     MapPlanOptions,
+    PlannerKind,
     Pose2D,
     plan_on_map,
     trajectory_poses,
@@ -26,6 +27,7 @@ from qlattice_planner.planning import PlannerConfig
 from qlattice_planner.results import ErrorCode, Limit
 from qlattice_planner.scenario import config_dir, load_primitive_file
 from qlattice_planner.server.job import PlanJob, run_job
+from qlattice_planner.server.request import Interface, PlanRequest, RequestHead
 
 DATA = Path(__file__).parent / "data"
 DIFF = config_dir() / "primitives" / "nav2" / "5cm_resolution_0.5m_turning_radius_diff.json"
@@ -200,12 +202,13 @@ def test_out_of_range_or_non_finite_poses_are_invalid_pose(lse_grid, diff, x, y,
 
 
 def test_the_overflowing_goal_is_answered_invalid_pose_by_a_job(lse_grid, diff):
-    job = PlanJob(1, 1, 1, Pose2D(0.5, 0.5, 0.0), Pose2D(1e308, -1e308),
-                  MapPlanOptions(diff, config=IDEAL), None)
+    head = RequestHead(1, Interface.ACTION, "GridBased", PlannerKind.GROVER, 0.0)
+    request = PlanRequest(head, Pose2D(0.5, 0.5, 0.0), Pose2D(1e308, -1e308))
+    job = PlanJob(request, 1, 1, MapPlanOptions(diff, config=IDEAL), None)
     result = run_job(lse_grid, job)
     assert result.code is ErrorCode.INVALID_POSE and "1e+308" in result.message
-    near = run_job(lse_grid, replace(job, goal=Pose2D(-1e6, 1e6)))   # in range, off the map
-    assert near.code is ErrorCode.GOAL_OUTSIDE_MAP
+    near = run_job(lse_grid, replace(job, request=replace(request, goal=Pose2D(-1e6, 1e6))))
+    assert near.code is ErrorCode.GOAL_OUTSIDE_MAP   # in range, off the map
 
 
 @pytest.fixture(scope="module")

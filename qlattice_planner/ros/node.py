@@ -12,15 +12,18 @@ Interfaces (while active):
   ``~/lattice_markers``.
 
 Lifecycle (rclpy.lifecycle, driven by the standard services or by ``autostart``):
-configure validates the parameters, starts the planning processes and creates the
-action servers; activate opens them and the subscriptions; deactivate answers every
-goal in flight (action result and status) before it closes them; cleanup and
-shutdown stop the planning processes; after shutdown the process exits. A
-transition the current state does not have is answered ``success: false`` and the
-node lives on (:mod:`.lifecycle`).
+configure starts the planning processes and succeeds only once one is warm (FAILURE
+with one line after ``startup_timeout``): **active means ready**; activate (also only
+with a warm process) opens the actions and the subscriptions; deactivate answers
+every goal in flight (action result and status) before it closes them; cleanup and
+shutdown stop the planning processes; after shutdown the process exits. The action
+servers and publishers are made once and destroyed only with the node, after the
+executor stopped: no transition destroys an entity the executor may be adding to
+its wait set. A transition the current state does not have is answered
+``success: false`` and the node lives on (:mod:`.lifecycle`).
 
 Nothing heavy runs on the executor: maps become lattice grids on a map thread
-(:class:`~qlattice_planner.server.MapStore`), requests are planned in separate
+(:class:`~qlattice_planner.server.mapstore.MapStore`), requests are planned in separate
 processes (:class:`~qlattice_planner.server.PlannerWorker`) fed by a dispatcher
 thread; the latest request (by arrival) wins and every request gets exactly one
 status (and one action result).
@@ -60,6 +63,7 @@ from ..server.worker import PlannerWorker
 from . import NODE_NAME
 from .actions import THROUGH_POSES, ActionFront, Answer
 from .conversions import PlanarPose, RequestError, occupancy_grid_to_map, pose_to_planar, poses_to_path
+from .costmap_server import CostmapServer
 from .lifecycle import guard_change_state
 from .markers import MapMarkers
 from .parameters import PARAMETERS, Settings
@@ -119,6 +123,8 @@ class PlannerNode(LifecycleNode):
         self._path_pub = self._status_pub = self._marker_pub = None
         self._topics = MutuallyExclusiveCallbackGroup()
         self._front = ActionFront(self, self._on_action_goal, self._on_action_cancel)
+        self._costmap = CostmapServer(self, lambda: self._start, lambda: self._settings
+                                      .allow_unknown)  # ValueError: bad global_costmap parameters
         self._requests: dict[bytes, Request] = {}   # action goals not answered, by goal id
         self._records: dict[int, Request] = {}      # every request not answered, by id
         self.finished = threading.Event()   # set after shutdown: main() returns
@@ -219,6 +225,7 @@ class PlannerNode(LifecycleNode):
             self._stop_planning("the planner failed to configure")
             return TransitionCallbackReturn.FAILURE
         self._front.create()
+        self._costmap.create()
         frequency = s.expected_planner_frequency
         if frequency <= 0:  # Nav2 planner_server's warning, word for word
             self.get_logger().warning(
@@ -250,7 +257,7 @@ class PlannerNode(LifecycleNode):
         dispatcher = self._dispatcher
         if dispatcher is None:
             return False
-        timeout_s = self._settings.startup_timeout_s
+        timeout_s = self._settings.startup_timeout
         t0 = time.monotonic()
         worker = dispatcher.worker
         if not worker.wait_ready(timeout_s, abort=lambda: not rclpy.ok(context=self.context)):
@@ -346,7 +353,7 @@ class PlannerNode(LifecycleNode):
         maps = self._maps
         if maps is None:  # a map still in flight while the node is cleaned up
             return
-        maps.set_map(lambda: _map_of(msg), self._grid_parameters())
+        maps.set_map(lambda: self._costmap.on_map(_map_of(msg)), self._grid_parameters())
 
     def _on_map_built(self, state) -> None:
         """On the map thread: log, and publish the lattice (or clear it for a bad map)."""
@@ -547,6 +554,7 @@ class PlannerNode(LifecycleNode):
         self._drop_inputs()
         self._stop_planning("the planner is shutting down")
         self._front.destroy()
+        self._costmap.destroy()
         super().destroy_node()
 
 

@@ -32,6 +32,11 @@ from .values import DEFAULT_CLASS
 DEFAULT_STEP_DURATION_S = 1.0
 
 
+#: The fields that step tables are built from: a copy that changes one drops adopted ones.
+STEP_TABLE_INPUTS = frozenset({"lattice", "primitives", "occupied", "depth", "moving_obstacles",
+                               "prebuilt_tables"})
+
+
 @dataclass(frozen=True)
 class Goal:
     """A goal cell; ``c`` None means any class."""
@@ -75,8 +80,9 @@ class Scenario:
         per map, with a costmap's traversal costs) that :attr:`static_tables` adopts
         instead of building them (:meth:`use_tables`); None: built from the fields.
     prebuilt_step_tables : StepTables or None
-        V_k of the steps 0..d-1 built elsewhere over those tables (:meth:`use_step_tables`);
-        None: built from the moving obstacles.
+        V_k of the steps 0..d-1 built elsewhere over the static tables (e.g. traffic tested
+        on the obstacles' real shapes: :meth:`use_step_tables`); None: built from the
+        moving obstacles.
     """
 
     lattice: Lattice
@@ -99,9 +105,9 @@ class Scenario:
             raise ValueError(f"tables of shape {self.prebuilt_tables.valid.shape} do not fit "
                              f"{expected}")
         steps = self.prebuilt_step_tables
-        if steps is not None and steps.valid.shape != (self.depth,) + expected:
+        if steps is not None and steps.valid.shape != (self.depth, *expected):
             raise ValueError(f"step tables of shape {steps.valid.shape} do not fit "
-                             f"{(self.depth,) + expected}")
+                             f"{(self.depth, *expected)}")
         if not (isinstance(self.step_duration_s, (int, float))
                 and math.isfinite(self.step_duration_s) and self.step_duration_s > 0):
             raise ValueError(f"step_duration_s must be a finite number > 0, got "
@@ -152,11 +158,11 @@ class Scenario:
         return self.with_changes(prebuilt_tables=tables)
 
     def use_step_tables(self, steps: StepTables) -> Scenario:
-        """A copy that adopts V_k of the steps 0..d-1 built by the caller over the adopted
-        static tables (e.g. a road lattice whose traffic test runs on the obstacles' real
-        shapes at their own time steps, not on cells). :meth:`follow`, the enumeration and
-        the oracle then read them, nulls included, as they read the tables of moving
-        obstacles. This scenario is left as it is."""
+        """A copy that adopts V_k of the steps 0..d-1 built by the caller over the static
+        tables (e.g. a road lattice whose traffic test runs on the obstacles' real shapes at
+        their own time steps, not on cells). :meth:`follow`, the enumeration and the oracle
+        then read them, nulls included, as they read the tables of moving obstacles. This
+        scenario is left as it is."""
         return self.with_changes(prebuilt_step_tables=steps)
 
     def moving_occupancy(self, num_steps: int) -> np.ndarray:
@@ -241,11 +247,14 @@ class Scenario:
         return 1 << (self.bits_per_step * self.depth)
 
     def with_changes(self, **changes: Any) -> Scenario:
-        """Copy with some fields replaced (tables are rebuilt lazily)."""
+        """Copy with some fields replaced (tables are rebuilt lazily). Adopted step tables
+        stay only while nothing they were built from changes."""
         values = {k: getattr(self, k) for k in
                   ("lattice", "primitives", "start", "goals", "depth", "occupied", "name",
                    "terminal_cost", "moving_obstacles", "step_duration_s", "prebuilt_tables",
                    "prebuilt_step_tables")}
+        if STEP_TABLE_INPUTS.intersection(changes):
+            values["prebuilt_step_tables"] = None
         values.update(changes)
         return Scenario(**values)
 

@@ -18,7 +18,6 @@ from typing import Any
 from ..mapplan import Fallback, MapPlanResult, MapPlanTimes, PlannerKind
 from ..results import OMIT_IF_NONE, Accounting, ErrorCode, Fidelity, as_json
 from .dispatcher import Outcome
-from .request import MovingInputs
 
 
 @dataclass(frozen=True)
@@ -153,10 +152,8 @@ class StatusDocument:
 
 def status_document(outcome: Outcome, interface: str, goal_stamp_s: float,
                     backend_requested: str, policy: str, warnings: list[str],
-                    path: PathSummary | None,
-                    moving: dict[str, Any] | None = None) -> StatusDocument:
-    """The status of one answered request (see :class:`StatusDocument`); ``moving`` is
-    the summary of the moving obstacles it planned around (``MovingInputs.summary``)."""
+                    path: PathSummary | None, moving_obstacles: dict[str, Any]) -> StatusDocument:
+    """The status of one answered request (see :class:`StatusDocument`)."""
     ticket, result = outcome.head, outcome.result
     summary = plan_summary(None if result is None else result.plan,
                            () if result is None else result.legs)
@@ -177,7 +174,7 @@ def status_document(outcome: Outcome, interface: str, goal_stamp_s: float,
         planning_time_s=outcome.finished - ticket.received, map_version=outcome.map_version,
         replans=outcome.replans, planner=ticket.kind, warnings=tuple(notes), summary=summary,
         planner_id=ticket.planner_id, worker_pid=outcome.worker_pid,
-        moving_obstacles=MovingInputs().summary() if moving is None else moving,
+        moving_obstacles=moving_obstacles,
         search_time_s=None if result is None else result.planning_time_s,
         planning_window=tuple(result.windows) if result is not None and result.windows else None,
         path=path)
