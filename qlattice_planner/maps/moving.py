@@ -410,9 +410,12 @@ def _mark(out: np.ndarray, grid: LatticeGrid, footprint: Footprint, pose: np.nda
     out[y0:y1 + 1, x0:x1 + 1] |= hit
 
 
-class RasterStoppedError(Exception):
+class RasterStoppedError(FixedCodeError):
     """:func:`rasterise` was stopped by its ``should_stop`` (a cancel or deadline): there is
-    no partial raster, since one without every obstacle would not be safe to plan on."""
+    no partial raster, since one without every obstacle would not be safe to plan on. The
+    caller, which knows which of the two stopped it, answers CANCELED or TIMEOUT."""
+
+    CODE = ErrorCode.CANCELED
 
 
 def rasterise(grid: LatticeGrid, obstacles: Iterable[MetricObstacle], robot_radius_m: float,

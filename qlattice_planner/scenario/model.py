@@ -4,9 +4,10 @@ start, goals, depth."""
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -125,8 +126,9 @@ class Scenario:
 
     @staticmethod
     def from_obstacles(lattice: Lattice, primitives: PrimitiveSet, start: Configuration,
-                       goals, depth: int, obstacles=(), name: str = "scenario",
-                       moving_obstacles=(),
+                       goals: Iterable[Goal], depth: int, obstacles: Iterable[Cell] = (),
+                       name: str = "scenario",
+                       moving_obstacles: Iterable[MovingObstacle] = (),
                        step_duration_s: float = DEFAULT_STEP_DURATION_S) -> Scenario:
         return Scenario(lattice, primitives, start, tuple(goals), depth,
                         occupancy_grid(lattice, obstacles), name,
@@ -181,7 +183,7 @@ class Scenario:
         e.g. for A*, is built each time)."""
         if num_steps == self.depth:
             return self.time_tables
-        if self.__dict__.get("adopted_step_tables"):
+        if self.prebuilt_step_tables is not None:
             raise ValueError(f"scenario {self.name!r}: adopted step tables cover {self.depth} "
                              f"steps, not {num_steps}")
         return build_step_tables(self.lattice, self.primitives, self.static_tables,
@@ -228,7 +230,7 @@ class Scenario:
         return mask
 
     @property
-    def json_class_names(self) -> tuple:
+    def json_class_names(self) -> tuple[str | None, ...]:
         """Class of a configuration as written in JSON output: its name, or None
         when the lattice has no classes (mirroring the scenario file)."""
         if self.lattice.classes == (DEFAULT_CLASS,):
@@ -244,7 +246,7 @@ class Scenario:
         """Number of primitive-code sequences, 2**(m*d)."""
         return 1 << (self.bits_per_step * self.depth)
 
-    def with_changes(self, **changes) -> Scenario:
+    def with_changes(self, **changes: Any) -> Scenario:
         """Copy with some fields replaced (tables are rebuilt lazily). Adopted step tables
         stay only while nothing they were built from changes."""
         values = {k: getattr(self, k) for k in
@@ -256,7 +258,7 @@ class Scenario:
         values.update(changes)
         return Scenario(**values)
 
-    def follow(self, codes) -> Trajectory | None:
+    def follow(self, codes: Iterable[int]) -> Trajectory | None:
         """Decode a code sequence (nulls allowed); None if any step is invalid.
 
         The primitives are walked on the static C_obs; with moving obstacles every
@@ -268,7 +270,7 @@ class Scenario:
         """
         codes = [int(c) for c in codes]
         traj = follow(self.lattice, self.primitives, self.occupied, self.start, codes)
-        if traj is not None and (self.moving_obstacles or self.__dict__.get("adopted_step_tables")):
+        if traj is not None and (self.moving_obstacles or self.prebuilt_step_tables is not None):
             if not self._valid_in_time(codes):
                 return None
             traj = replace(traj, step_codes=tuple(codes))
@@ -308,7 +310,7 @@ class Scenario:
         cost-bounded oracle compares with its bound."""
         return trajectory.cost + self.terminal(trajectory.configurations[-1])
 
-    def is_solution(self, codes) -> bool:
+    def is_solution(self, codes: Iterable[int]) -> bool:
         """Valid and ends in a goal: the classical check of a measured sequence."""
         traj = self.follow(codes)
         return traj is not None and bool(self.goal_mask[self.lattice.index(traj.configurations[-1])])
