@@ -574,14 +574,14 @@ def test_parameter_calls_are_answered_while_a_plan_runs(node):
         handle = c.send_action_goal(*xy(CORRIDOR_GOAL))
         c.spin_for(0.5)
         assert len(c.statuses) == n_status, "the corridor plan must still be running"
-        for value in (3, 4, 3):
-            assert c.set_parameters({"max_attempts": value})[0].successful
+        for value in (2.0, 3.0, 1.0):  # a parameter no plan depends on: no re-plan
+            assert c.set_parameters({"expected_planner_frequency": value})[0].successful
         assert len(c.statuses) == n_status, "a parameter call waited for the plan"
         c.cancel_action(handle)
         status, result = c.action_result(handle, timeout_s=60.0)
         assert status == GoalStatus.STATUS_CANCELED, result.error_msg
     finally:
-        node.set(backend="auto", depth=3, planning_timeout=5.0, max_attempts=5)
+        node.set(backend="auto", depth=3, planning_timeout=5.0, expected_planner_frequency=1.0)
         node.restore()
 
 
