@@ -25,7 +25,7 @@ Two estimates, both classical and reported as such:
   lattice's own primitives, by Dijkstra on the reversed move graph. It solves
   the whole problem classically, so it is only the fallback for a dead end of
   the grid estimate (``MapPlanOptions.lattice_fallback``) and the local
-  potential of the final approach (:mod:`.planner`).
+  potential of the final approach (:mod:`~qlattice_planner.mapplan.planner`).
 
 The scipy searches are multi-source from every goal cell (configuration) and give
 ``inf`` where the goal is unreachable; their graph of a map is built once and kept

@@ -1,7 +1,7 @@
 """What a whole-map plan reports: per Grover run, per segment, per plan.
 
 Each Grover run keeps the :class:`~qlattice_planner.results.Accounting` its planner
-made; a segment and a plan combine those records (:meth:`SegmentReport.accounting`,
+made; a segment and a plan combine those records (:attr:`SegmentReport.accounting`,
 :meth:`MapPlanResult.accounting`), so every counter is computed once. ``to_dict``
 of each is the command line's JSON.
 """
@@ -14,7 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from ..results import Accounting, ErrorCode, Fidelity, Limit, status_name
+from ..results import OMIT_IF_NONE, Accounting, ErrorCode, Fidelity, Limit, as_json, status_name
+from .kinds import GoalSetKind, PotentialKind
 from .options import PlannerKind
 from .smoother import SmoothingReport
 
@@ -24,12 +25,13 @@ class RunReport:
     """One Grover search of a segment (one goal set).
 
     ``goal_set`` is ``goal`` (the goal region), ``progress`` (configurations whose
-    cost-to-go is lower by ``margin_cells``), ``orient`` (goal cells with a heading
-    closer to the goal yaw) or ``adaptive`` (a Grover adaptive search step).
+    cost-to-go is lower by ``margin_cells``; with the adaptive policy a Grover adaptive
+    search), ``orient`` (goal cells with a heading closer to the goal yaw) or ``hold``
+    (among moving obstacles: ends no worse than here).
     ``accounting`` is what its planner ran; ``time_s`` its wall time.
     """
 
-    goal_set: str
+    goal_set: GoalSetKind
     margin_cells: float
     goal_configurations: int
     found: bool
@@ -89,7 +91,7 @@ class SegmentReport:
     cost_to_go_start: float
     cost_to_go_end: float
     window: list[int]
-    goal_set: str
+    goal_set: GoalSetKind
     runs: tuple[RunReport, ...] = ()
     classical_time_s: float = 0.0
     simulation_time_s: float = 0.0
@@ -150,14 +152,10 @@ class Fallback:
     time_s: float
     reason: str
     #: Segments discarded when the plan restarted from the start (None: no restart).
-    restarted_from_start: int | None = None
+    restarted_from_start: int | None = field(default=None, metadata=OMIT_IF_NONE)
 
     def to_dict(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"segment": self.segment, "time_s": self.time_s,
-                               "reason": self.reason}
-        if self.restarted_from_start is not None:
-            out["restarted_from_start"] = self.restarted_from_start
-        return out
+        return as_json(self)
 
 
 @dataclass(frozen=True)
@@ -170,8 +168,7 @@ class ReachabilityCheck:
     configurations: int
 
     def to_dict(self) -> dict[str, Any]:
-        return {"time_s": self.time_s, "reachable": self.reachable,
-                "configurations": self.configurations}
+        return as_json(self)
 
 
 @dataclass(frozen=True)
@@ -185,8 +182,7 @@ class MapPlanTimes:
     total_s: float = 0.0
 
     def to_dict(self) -> dict[str, float]:
-        return {"cost_to_go_s": self.cost_to_go_s, "classical_s": self.classical_s,
-                "simulation_s": self.simulation_s, "total_s": self.total_s}
+        return as_json(self)
 
 
 @dataclass(frozen=True)
@@ -216,7 +212,7 @@ class MapPlanResult:
         construction, simulation or emulation, the classical check of each measured
         sequence); ``classical_s`` is the rest (cost-to-go, goal sets, windows,
         tables, choosing).
-    heuristic : str
+    heuristic : PotentialKind
         ``grid`` or, after a fallback, ``lattice`` (see :mod:`.costtogo`).
     fallbacks : tuple of Fallback
         Each switch to the lattice cost-to-go.
@@ -234,7 +230,7 @@ class MapPlanResult:
     goal_classes: list | None = None
     cost_to_go_start_m: float | None = None
     times: MapPlanTimes = MapPlanTimes()
-    heuristic: str = "grid"
+    heuristic: PotentialKind = PotentialKind.GRID
     fallbacks: tuple[Fallback, ...] = ()
     final_position_error_m: float | None = None
     final_yaw_error_rad: float | None = None

@@ -4,6 +4,7 @@ start, goals, depth."""
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 
@@ -28,6 +29,11 @@ from .values import DEFAULT_CLASS
 
 #: Duration of one time step when a scenario gives none (seconds).
 DEFAULT_STEP_DURATION_S = 1.0
+
+
+#: The fields that step tables are built from: a copy that changes one drops adopted ones.
+STEP_TABLE_INPUTS = frozenset({"lattice", "primitives", "occupied", "depth", "moving_obstacles",
+                               "prebuilt_tables"})
 
 
 @dataclass(frozen=True)
@@ -68,6 +74,14 @@ class Scenario:
         :meth:`step_tables` (V_k) instead of :attr:`tables`.
     step_duration_s : float
         Duration of one time step: every primitive, the null one included, takes one step.
+    prebuilt_tables : LatticeTables or None
+        Static tables of the same lattice, primitives and C_obs built elsewhere (e.g. once
+        per map, with a costmap's traversal costs) that :attr:`static_tables` adopts
+        instead of building them (:meth:`use_tables`); None: built from the fields.
+    prebuilt_step_tables : StepTables or None
+        V_k of the steps 0..d-1 built elsewhere over the static tables (e.g. traffic tested
+        on the obstacles' real shapes: :meth:`use_step_tables`); None: built from the
+        moving obstacles.
     """
 
     lattice: Lattice
@@ -80,9 +94,19 @@ class Scenario:
     terminal_cost: np.ndarray | None = field(default=None, compare=False, repr=False)
     moving_obstacles: tuple[MovingObstacle, ...] = ()
     step_duration_s: float = DEFAULT_STEP_DURATION_S
+    prebuilt_tables: LatticeTables | None = field(default=None, compare=False, repr=False)
+    prebuilt_step_tables: StepTables | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "moving_obstacles", tuple(self.moving_obstacles))
+        expected = (self.primitives.num_codes, self.lattice.num_configurations)
+        if self.prebuilt_tables is not None and self.prebuilt_tables.valid.shape != expected:
+            raise ValueError(f"tables of shape {self.prebuilt_tables.valid.shape} do not fit "
+                             f"{expected}")
+        steps = self.prebuilt_step_tables
+        if steps is not None and steps.valid.shape != (self.depth, *expected):
+            raise ValueError(f"step tables of shape {steps.valid.shape} do not fit "
+                             f"{(self.depth, *expected)}")
         if not (isinstance(self.step_duration_s, (int, float))
                 and math.isfinite(self.step_duration_s) and self.step_duration_s > 0):
             raise ValueError(f"step_duration_s must be a finite number > 0, got "
@@ -110,7 +134,9 @@ class Scenario:
 
     @cached_property
     def static_tables(self) -> LatticeTables:
-        """V on the static C_obs, P and cost (built once, or adopted by :meth:`use_tables`)."""
+        """V on the static C_obs, P and cost: :attr:`prebuilt_tables`, or built once."""
+        if self.prebuilt_tables is not None:
+            return self.prebuilt_tables
         return build_tables(self.lattice, self.primitives, self.occupied)
 
     @property
@@ -124,28 +150,18 @@ class Scenario:
         return self.static_tables
 
     def use_tables(self, tables: LatticeTables) -> Scenario:
-        """Adopt prebuilt static tables of the same lattice, primitives and C_obs (e.g. built
-        once per map by the node) instead of building them again; the step tables of
-        moving obstacles build on them."""
-        expected = (self.primitives.num_codes, self.lattice.num_configurations)
-        if tables.valid.shape != expected:
-            raise ValueError(f"tables of shape {tables.valid.shape} do not fit {expected}")
-        self.__dict__["static_tables"] = tables
-        self.__dict__.pop("time_tables", None)
-        self.__dict__.pop("adopted_step_tables", None)
-        return self
+        """A copy that adopts prebuilt static tables of the same lattice, primitives and
+        C_obs (e.g. built once per map by the node) instead of building them again; the
+        step tables of moving obstacles build on them. This scenario is left as it is."""
+        return self.with_changes(prebuilt_tables=tables)
 
     def use_step_tables(self, steps: StepTables) -> Scenario:
-        """Adopt V_k of the steps 0..d-1 built by the caller over the adopted static tables
-        (e.g. a road lattice whose traffic test runs on the obstacles' real shapes at their
-        own time steps, not on cells). :meth:`follow`, the enumeration and the oracle then
-        read them, nulls included, as they read the tables of moving obstacles."""
-        expected = (self.depth,) + self.static_tables.valid.shape
-        if steps.valid.shape != expected:
-            raise ValueError(f"step tables of shape {steps.valid.shape} do not fit {expected}")
-        self.__dict__["time_tables"] = steps
-        self.__dict__["adopted_step_tables"] = True
-        return self
+        """A copy that adopts V_k of the steps 0..d-1 built by the caller over the static
+        tables (e.g. a road lattice whose traffic test runs on the obstacles' real shapes at
+        their own time steps, not on cells). :meth:`follow`, the enumeration and the oracle
+        then read them, nulls included, as they read the tables of moving obstacles. This
+        scenario is left as it is."""
+        return self.with_changes(prebuilt_step_tables=steps)
 
     def moving_occupancy(self, num_steps: int) -> np.ndarray:
         """``occupied[k, y, x]``: a moving obstacle occupies (x, y) during step k < num_steps."""
@@ -153,7 +169,10 @@ class Scenario:
 
     @cached_property
     def time_tables(self) -> StepTables:
-        """V_k for the steps 0..d-1 of the trajectory (:mod:`qlattice_planner.lattice.spacetime`)."""
+        """V_k for the steps 0..d-1 of the trajectory (:mod:`qlattice_planner.lattice.spacetime`):
+        :attr:`prebuilt_step_tables`, or built once."""
+        if self.prebuilt_step_tables is not None:
+            return self.prebuilt_step_tables
         return build_step_tables(self.lattice, self.primitives, self.static_tables,
                                  self.moving_occupancy(self.depth))
 
@@ -226,10 +245,14 @@ class Scenario:
         return 1 << (self.bits_per_step * self.depth)
 
     def with_changes(self, **changes) -> Scenario:
-        """Copy with some fields replaced (tables are rebuilt lazily)."""
+        """Copy with some fields replaced (tables are rebuilt lazily). Adopted step tables
+        stay only while nothing they were built from changes."""
         values = {k: getattr(self, k) for k in
                   ("lattice", "primitives", "start", "goals", "depth", "occupied", "name",
-                   "terminal_cost", "moving_obstacles", "step_duration_s")}
+                   "terminal_cost", "moving_obstacles", "step_duration_s", "prebuilt_tables",
+                   "prebuilt_step_tables")}
+        if STEP_TABLE_INPUTS.intersection(changes):
+            values["prebuilt_step_tables"] = None
         values.update(changes)
         return Scenario(**values)
 
@@ -238,10 +261,10 @@ class Scenario:
 
         The primitives are walked on the static C_obs; with moving obstacles every
         step k (nulls included) must also be valid in V_k of :meth:`step_tables`,
-        and the trajectory keeps its timing (``step_codes``). The cost is read from
-        the scenario's tables once they exist, so that traversal costs of adopted
-        tables (a costmap, ``cost_weight``) count in every cost comparison, as they
-        do in the cost-bounded oracle.
+        and the trajectory keeps its timing (``step_codes``). The cost is always that
+        of :attr:`static_tables` (:meth:`sequence_cost`), so that traversal costs of
+        adopted tables (a costmap, ``cost_weight``) count in every cost comparison, as
+        they do in the cost-bounded oracle, whatever was built before.
         """
         codes = [int(c) for c in codes]
         traj = follow(self.lattice, self.primitives, self.occupied, self.start, codes)
@@ -249,12 +272,19 @@ class Scenario:
             if not self._valid_in_time(codes):
                 return None
             traj = replace(traj, step_codes=tuple(codes))
-        tables = self.__dict__.get("static_tables")
-        if traj is None or tables is None:
-            return traj
-        cost = sum(float(tables.cost[code, self.lattice.index(conf)])
-                   for code, conf in zip(traj.codes, traj.configurations[:-1]))
-        return replace(traj, cost=cost)
+        if traj is None:
+            return None
+        return replace(traj, cost=self.sequence_cost(traj.codes, traj.configurations))
+
+    def sequence_cost(self, codes: Sequence[int], configurations: Sequence[Configuration],
+                      steps: int | None = None) -> float:
+        """The cost of the first ``steps`` (all) moves: the sum of the static tables' cost of
+        each code at the configuration it starts from, in order. The one place a
+        trajectory's cost is computed (:meth:`follow`, prefixes of it)."""
+        cost = self.static_tables.cost
+        n = len(codes) if steps is None else steps
+        return float(sum(float(cost[code, self.lattice.index(conf)])
+                         for code, conf in zip(codes[:n], configurations[:n])))
 
     def _valid_in_time(self, codes: list[int]) -> bool:
         """Every step k valid in V_k (the walk on the static C_obs succeeded already)."""
