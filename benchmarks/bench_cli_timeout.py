@@ -132,8 +132,7 @@ def main(argv: list[str] | None = None) -> int:
                               "answers"], rows, "lrrrrrrrl"))
     print(text)
     if args.write:
-        doc = write_section("## The command line's --timeout under load (bench_cli_timeout)\n\n"
-                            + text, "bench_cli_timeout")
+        doc = write_section(text, "bench_cli_timeout")
         print(f"written to {doc}")
     return 0
 

@@ -142,8 +142,7 @@ def main(argv: list[str] | None = None) -> int:
         text = table(trees, measure(trees, args.repeats), args.repeats)
     print(text)
     if args.write:
-        doc = write_section("## Cold start of the command line (bench_cold_start)\n\n" + text,
-                            "bench_cold_start")
+        doc = write_section(text, "bench_cold_start")
         print(f"written to {doc}")
     return 0
 

@@ -95,7 +95,7 @@ class BackendLimits:
 
     @property
     def noise(self) -> NoiseSpec | None:
-        """The parsed :attr:`noise_model` (None: no noise)."""
+        """The parsed ``noise_model`` (None: no noise)."""
         return parse_noise_cached(self.noise_model)
 
 

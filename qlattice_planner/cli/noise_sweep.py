@@ -3,7 +3,7 @@
 P(valid) of the gate-level circuit under depolarizing noise against t and the
 two-qubit error P2, per offline fake IBM device, and the largest P2 that still
 beats random guessing, beside M/N, the noiseless sin^2 law and the error budget.
-Every point is a task (``--workers``, ``--cluster``, ``--checkpoint``: :mod:`.tasks`); the
+Every point is a task (``--workers``, ``--cluster``, ``--checkpoint``: :mod:`qlattice_planner.cli.tasks`); the
 ``--json`` output is the same for any worker count. Progress goes to stderr when it is a
 terminal (tqdm), never into ``--json`` output.
 """

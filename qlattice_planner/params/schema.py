@@ -92,7 +92,7 @@ class Param:
     target : Target
         The settings object the value goes to.
     field : str
-        The field of :attr:`target` it sets ("" : the parameter's own name).
+        The field of ``target`` it sets ("" : the parameter's own name).
     form : FieldForm
         How the value becomes the field's value.
     enum : type or None
@@ -120,7 +120,7 @@ class Param:
 
     @property
     def field_name(self) -> str:
-        """The field of :attr:`target` this parameter sets."""
+        """The field of ``target`` this parameter sets."""
         return self.field or self.name
 
     def to_field(self, value: Any) -> Any:
@@ -169,7 +169,7 @@ class Param:
     def check(self, value: Any) -> Any:
         """The value as a plain Python value of this parameter's type; ValueError (one
         line naming the parameter) when it is not valid. A deprecated value is
-        accepted as its new one, with a warning (:attr:`rename`)."""
+        accepted as its new one, with a warning (``rename``)."""
         if self.rename is not None and isinstance(value, str):
             value = self.rename(value)
         ok, out = _CHECKS[self.kind](self, value)

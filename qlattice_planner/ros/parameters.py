@@ -93,7 +93,7 @@ class Settings(NodeParameters):
 
     @property
     def start_class(self) -> int | None:
-        """The class index of :attr:`start_class_name` (None: by the start's yaw)."""
+        """The class index of ``start_class_name`` (None: by the start's yaw)."""
         return self.options.start_class
 
     @property
