@@ -23,18 +23,10 @@ import json
 import os
 import resource
 import statistics
-import subprocess
 import time
 from pathlib import Path
 
-from benchmarks.common import (
-    ROOT,
-    archived_tree,
-    checkout_env,
-    checkout_python,
-    markdown_table,
-    write_section,
-)
+from benchmarks.common import ROOT, archived_tree, markdown_table, run_in_checkout, write_section
 
 LSE = ROOT / "test" / "data" / "maps" / "lse_arena" / "lse_arena.yaml"
 MAP_ARGS = ["--map", str(LSE), "--start", "0.5,0.5,0", "--goal", "3.4,2.4,1.57",
@@ -71,8 +63,7 @@ def help_s(tree: Path) -> tuple[float, float]:
     --help``: on a loaded machine the CPU time is what an idle one would take."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    subprocess.run([checkout_python(tree), "-m", "qlattice_planner", "--help"],
-                   env=checkout_env(tree), cwd=tree, capture_output=True, check=True)
+    run_in_checkout(tree, ["-m", "qlattice_planner", "--help"], check=True)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -81,8 +72,7 @@ def help_s(tree: Path) -> tuple[float, float]:
 def before_planning(tree: Path, argv: list[str]) -> tuple[float, bool]:
     """CPU seconds of a fresh ``qlattice-plan argv`` before planning, and whether Qiskit
     was imported by then."""
-    done = subprocess.run([checkout_python(tree), "-c", PROBE, *argv], env=checkout_env(tree),
-                          cwd=tree, capture_output=True, text=True, check=True)
+    done = run_in_checkout(tree, ["-c", PROBE, *argv], check=True)
     probe = json.loads(done.stdout.strip().splitlines()[-1])
     if probe["rc"] != 0 or "cpu_s" not in probe:
         raise RuntimeError(f"{tree}: {' '.join(argv[:2])} did not plan: {done.stderr[-300:]}")

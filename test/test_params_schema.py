@@ -49,7 +49,9 @@ SPECIAL = {"primitives_file": "primitives/nav2/5cm_resolution_1m_turning_radius_
 
 def _yaml_parameters() -> dict:
     data = yaml.safe_load((config_dir() / "planner.yaml").read_text())
-    return data["/**/qlattice_planner"]["ros__parameters"]
+    values = data["/**/qlattice_planner"]["ros__parameters"]
+    values.pop("global_costmap")  # the hosted costmap's block (COSTMAP_PARAMETERS), no planner's
+    return values
 
 
 def _other_value(p: Param):

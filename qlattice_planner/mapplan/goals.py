@@ -16,12 +16,9 @@ import numpy as np
 
 from ..lattice import PrimitiveSet
 from ..maps.lattice_builder import LatticeGrid
+from ..maps.moving import MAX_COORDINATE_M
 from ..results import ErrorCode
 from .options import MapPlanError, Pose2D
-
-#: The largest |x| or |y| (m) of a pose the planner takes: beyond it a cell index
-#: overflows or loses its metre (float64 resolution), so such poses are refused.
-MAX_POSE_COORDINATE_M = 1e6
 
 
 @dataclass(frozen=True)
@@ -57,15 +54,15 @@ class GoalRegion:
 
 def check_pose(pose: Pose2D, what: str) -> None:
     """MapPlanError ``INVALID_POSE`` for a pose with a non-finite coordinate or one
-    beyond :data:`MAX_POSE_COORDINATE_M`: where poses enter the map planners."""
+    beyond :data:`MAX_COORDINATE_M`: where poses enter the map planners."""
     values = (pose.x_m, pose.y_m) + (() if pose.yaw_rad is None else (pose.yaw_rad,))
     if not all(math.isfinite(v) for v in values):
         raise MapPlanError(ErrorCode.INVALID_POSE, f"{what} pose ({pose.x_m:.6g}, {pose.y_m:.6g}, "
                                                    f"yaw {pose.yaw_rad}) is not finite")
-    if max(abs(pose.x_m), abs(pose.y_m)) > MAX_POSE_COORDINATE_M:
+    if max(abs(pose.x_m), abs(pose.y_m)) > MAX_COORDINATE_M:
         raise MapPlanError(ErrorCode.INVALID_POSE,
                            f"{what} pose rejected: position ({pose.x_m:.6g}, {pose.y_m:.6g}) m "
-                           f"lies beyond the planner's range of +-{MAX_POSE_COORDINATE_M:g} m")
+                           f"lies beyond the planner's range of +-{MAX_COORDINATE_M:g} m")
 
 
 def cell_of(grid: LatticeGrid, pose: Pose2D, what: str) -> tuple[int, int]:
@@ -89,10 +86,15 @@ def goal_region(grid: LatticeGrid, primitives: PrimitiveSet, goal: Pose2D,
     """The goal region (module docstring); MapPlanError when it holds no free cell."""
     gx, gy = cell_of(grid, goal, "goal")
     res = grid.lattice_resolution_m
-    xs = grid.origin_xy_m[0] + (np.arange(grid.width) + 0.5) * res
-    ys = grid.origin_xy_m[1] + (np.arange(grid.height) + 0.5) * res
-    dist = np.hypot(xs[None, :] - goal.x_m, ys[:, None] - goal.y_m)
-    near = dist <= tolerance_m + 1e-9
+    # only the box of cells the tolerance can reach (a whole-grid distance took 10-60 ms)
+    reach = int(math.ceil(tolerance_m / res)) + 2 if math.isfinite(tolerance_m) else grid.width
+    x0, x1 = max(0, gx - reach), min(grid.width, gx + reach + 1)
+    y0, y1 = max(0, gy - reach), min(grid.height, gy + reach + 1)
+    xs = grid.origin_xy_m[0] + (np.arange(x0, x1) + 0.5) * res
+    ys = grid.origin_xy_m[1] + (np.arange(y0, y1) + 0.5) * res
+    near = np.zeros((grid.height, grid.width), dtype=bool)
+    near[y0:y1, x0:x1] = np.hypot(xs[None, :] - goal.x_m, ys[:, None] - goal.y_m) \
+        <= tolerance_m + 1e-9
     near[gy, gx] = True
     cells = near & ~grid.occupied
     if not cells.any():
