@@ -33,7 +33,11 @@
        Optional, for the fault-tolerant estimates of resources and advantage (no rosdep key
        either): pip install "qdk[qiskit]>=1.31,<2"
        Optional, for studies on more than one worker or a cluster (qlattice_planner.tasks):
-       pip install "dask[distributed]>=2024.1" -->
+       pip install "dask[distributed]>=2024.1"
+       Optional, for qlattice-plan commonroad (no rosdep keys): pip install commonroad-io==2024.3
+       commonroad-drivability-checker==2025.4.0 triangle commonroad-route-planner
+       commonroad-vehicle-models (imported as commonroad, commonroad-dc, commonroad-route-planner,
+       vehiclemodels; shapely comes with them) -->
 
   <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>

@@ -15,7 +15,10 @@ PYTHON_KEYS = {"numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "pyth
                "PIL": "python3-pil", "matplotlib": "python3-matplotlib", "tqdm": "python3-tqdm",
                "qiskit": None, "qiskit_aer": None, "qiskit_ibm_runtime": None,
                "qdk": None,          # optional (the [ft] extra), imported lazily
-               "distributed": None}  # optional (the [distributed] extra), imported lazily
+               "distributed": None,  # optional (the [distributed] extra), imported lazily
+               # optional (the [commonroad] extra), imported lazily
+               "commonroad": None, "commonroad_dc": None, "commonroad_route_planner": None,
+               "vehiclemodels": None, "shapely": None}
 ROS_PACKAGES = ("rclpy", "launch", "launch_ros", "ament_index_python")
 
 

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from ..results import ErrorCode, FixedCodeError
 from .frenet import ReferencePath
 
 #: A route's reference path is extended straight by this much at both ends (m).
@@ -23,8 +24,10 @@ ROUTE_EXTENSION_M = 30.0
 LANELET_MERGE_M = 0.05
 
 
-class CommonRoadInputError(ValueError):
+class CommonRoadInputError(FixedCodeError, ValueError):
     """The scenario or planning problem cannot be planned: says what is wrong."""
+
+    CODE = ErrorCode.INVALID_PARAMETER
 
 
 @dataclass(frozen=True)
