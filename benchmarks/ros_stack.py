@@ -28,6 +28,7 @@ e.g. a checkout of ``main``) started the same way:
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import subprocess
@@ -41,6 +42,9 @@ import numpy as np
 from benchmarks.common import ROOT
 
 BURST_GOALS = 200
+#: Seconds a node may take to log "ready" (a configure waits for a warm planning process:
+#: minutes on a loaded machine).
+NODE_START_TIMEOUT_S = 400
 RES = 0.5
 
 
@@ -64,7 +68,7 @@ class Node:
                                                                   *extra]),
                                      env=env, stdout=self.log, stderr=subprocess.STDOUT,
                                      cwd=src)  # python -m puts the cwd first on sys.path
-        deadline = time.monotonic() + 120
+        deadline = time.monotonic() + NODE_START_TIMEOUT_S
         self.src = src
         while "ready" not in Path(self.log.name).read_text():
             if self.proc.poll() is not None or time.monotonic() > deadline:
@@ -332,7 +336,7 @@ def print_timeouts(rows: list[dict]) -> None:
 #: Busy-looping processes beside the node (the issue's "4 busy processes on 2 cores").
 BUSY_PROCESSES = 4
 #: Storm sequences of the baseline tree (its node is expected to die within a few).
-BASELINE_STORM = 10
+BASELINE_STORM = 5
 #: Slack the answer of a request may take past its planning_timeout (README: limit + 0.25 s).
 ANSWER_SLACK_S = 0.25
 
@@ -450,14 +454,21 @@ def run_busy(env: dict, baseline: Path | None, storm_sequences: int = 100) -> di
         with Busy(n):
             for name, src in trees:
                 for goals in (50, 200):
-                    out["bursts"].append(dict(tree=name, load=load,
-                                              **deadline_burst(src, env, goals)))
-                out["timeouts"].append(dict(tree=name, load=load, **timeouts_in_a_row(src, env)))
+                    _row(out["bursts"], dict(tree=name, load=load,
+                                             **_guarded(deadline_burst, src, env, goals)))
+                _row(out["timeouts"], dict(tree=name, load=load,
+                                           **_guarded(timeouts_in_a_row, src, env)))
     with Busy(BUSY_PROCESSES):
         for name, src in trees:   # the baseline: a few sequences show whether it survives
             n = storm_sequences if name == "branch" else min(BASELINE_STORM, storm_sequences)
-            out["storm"].append(dict(tree=name, load="busy", **_guarded(storm, src, env, n)))
+            _row(out["storm"], dict(tree=name, load="busy", **_guarded(storm, src, env, n)))
     return out
+
+
+def _row(rows: list[dict], row: dict) -> None:
+    """Keep a row and show it at once on stderr (a long run's partial results)."""
+    rows.append(row)
+    print(json.dumps(row), file=sys.stderr, flush=True)
 
 
 def _guarded(fn, *args) -> dict:
@@ -475,6 +486,9 @@ def print_busy(out: dict) -> None:
           "| newest SUCCEEDED | drain (s) |")
     print("|---|---|---:|---:|---:|---:|---|---:|")
     for r in out["bursts"]:
+        if "error" in r:
+            print(f"| {r['tree']} | {r['load']} | - | - | - | - | {r['error']} | - |")
+            continue
         print(f"| {r['tree']} | {r['load']} | {r['goals']} | {r['results']} / {r['accepted']} | "
               f"{r['within']} / {r['goals']} | {r['max_answer_s']:.2f} | "
               f"{'yes' if r['newest_succeeded'] else 'no'} | {r['drain_s']:.1f} |")
@@ -484,6 +498,9 @@ def print_busy(out: dict) -> None:
           "normal after (s) | after / before | normal goals NONE |")
     print("|---|---|---|---:|---:|---:|---:|---|")
     for r in out["timeouts"]:
+        if "error" in r:
+            print(f"| {r['tree']} | {r['load']} | {r['error']} | - | - | - | - | - |")
+            continue
         print(f"| {r['tree']} | {r['load']} | {', '.join(r['codes'])} | {r['timeout_max_s']:.2f} | "
               f"{r['before_s']:.3f} | {r['after_s']:.3f} | {r['ratio']:.2f} | {r['normals_ok']} |")
     print("\n### Random lifecycle transition sequences, goals at 50 Hz on both actions (busy)\n")
@@ -501,3 +518,72 @@ def print_busy(out: dict) -> None:
 
 def main_json(out: dict) -> str:
     return json.dumps(out)
+
+
+# --------------------------------------------------------------------------- stop CPU (ROS-free)
+
+def _cpu_s(pid: int) -> float:
+    """utime + stime of a process (s), from /proc."""
+    with open(f"/proc/{pid}/stat") as fh:
+        fields = fh.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+class _StopAfter:
+    """An ``abort()`` that turns true after ``run_s`` and notes the process's CPU then."""
+
+    def __init__(self, run_s: float, times) -> None:
+        self.t0, self.run_s, self.times = time.monotonic(), run_s, times
+        self.cpu_at_stop_s: float | None = None
+
+    def __call__(self) -> bool:
+        if time.monotonic() - self.t0 < self.run_s:
+            return False
+        if self.cpu_at_stop_s is None and self.times.pid is not None:
+            self.cpu_at_stop_s = _cpu_s(self.times.pid)
+        return True
+
+
+def stop_cpu(stops: int = 10, run_s: float = 0.5) -> dict:
+    """CPU a planning process spends between its stop token being set and its answer: the
+    corridor (4 x 1000 cells, aer-statevector, no plan-side timeout) is stopped after
+    ``run_s`` of planning, ``stops`` times; the process is the same every time."""
+    from qlattice_planner.mapplan import MapPlanOptions, PlannerKind, Pose2D
+    from qlattice_planner.maps.lattice_builder import LatticeGrid
+    from qlattice_planner.planning import PlannerConfig
+    from qlattice_planner.scenario import config_dir, load_primitive_file
+    from qlattice_planner.server.job import PlanJob
+    from qlattice_planner.server.request import Interface, PlanRequest, RequestHead
+    from qlattice_planner.server.worker import PlannerWorker, RunInfo, WorkerError
+    prims = load_primitive_file(config_dir() / "primitives" / "paper_velocity.yaml")
+    options = MapPlanOptions(prims, depth=3, config=PlannerConfig(backend="aer-statevector",
+                                                                  seed=1), goal_tolerance_m=0.0)
+    w = PlannerWorker()
+    w.start()
+    w.wait_ready(600.0)
+    w.set_map(1, LatticeGrid(np.zeros((1000, 4), dtype=bool), RES))
+    cpu_ms, pids = [], set()
+    try:
+        for i in range(stops):
+            head = RequestHead(i, Interface.ACTION, "GridBased", PlannerKind.GROVER,
+                               time.monotonic())
+            job = PlanJob(PlanRequest(head, Pose2D(0.25, 0.25), Pose2D(0.75, 497.75)), 1, 1,
+                          options, None)
+            times = RunInfo()
+            abort = _StopAfter(run_s, times)
+            with contextlib.suppress(WorkerError):
+                w.run(job, None, abort=abort, times=times)
+            while w.stopped_in_place < i + 1 and w.killed_after_grace == 0:
+                time.sleep(0.005)
+            if abort.cpu_at_stop_s is not None and times.pid is not None:
+                cpu_ms.append(1e3 * (_cpu_s(times.pid) - abort.cpu_at_stop_s))
+                pids.add(times.pid)
+    finally:
+        w.close()
+    cpu_ms.sort()
+    return dict(stops=stops, stopped_in_place=w.stopped_in_place, killed=w.killed_after_grace,
+                processes=len(pids), cpu_median_ms=cpu_ms[len(cpu_ms) // 2], cpu_max_ms=cpu_ms[-1])
+
+
+if __name__ == "__main__":
+    print(json.dumps(stop_cpu()))

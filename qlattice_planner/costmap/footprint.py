@@ -16,12 +16,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..results import ErrorCode, FixedCodeError
+
 #: Points of the polygon Nav2 makes from ``robot_radius``.
 RADIUS_POLYGON_POINTS = 16
 
 
-class FootprintError(ValueError):
+class FootprintError(FixedCodeError, ValueError):
     """A footprint parameter that is not a polygon; the message is one line."""
+
+    CODE = ErrorCode.INVALID_PARAMETER
 
 
 @dataclass(frozen=True)

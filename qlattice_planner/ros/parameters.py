@@ -93,7 +93,7 @@ class Settings(NodeParameters):
 
     @property
     def start_class(self) -> int | None:
-        """The class index of :attr:`start_class_name` (None: by the start's yaw)."""
+        """The class index of ``start_class_name`` (None: by the start's yaw)."""
         return self.options.start_class
 
     @property
@@ -103,10 +103,6 @@ class Settings(NodeParameters):
     @property
     def goal_tolerance(self) -> float:
         return self.options.goal_tolerance_m
-
-    @property
-    def startup_timeout_s(self) -> float:
-        return self.startup_timeout
 
     @property
     def grid_parameters(self) -> tuple[float, int, bool, float, str]:
