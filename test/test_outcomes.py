@@ -20,10 +20,16 @@ from qlattice_planner.scenario import ScenarioError, StartOccupiedError
 
 def _project_exceptions() -> list[type[BaseException]]:
     """Every exception class defined in a module of the package (imported to see them);
-    warning categories are not errors."""
+    warning categories are not errors. A module whose import needs a ROS interface this
+    environment has not built (an external module missing) is left out, not failed."""
     found = []
     for info in pkgutil.walk_packages(qlattice_planner.__path__, "qlattice_planner."):
-        module = importlib.import_module(info.name)
+        try:
+            module = importlib.import_module(info.name)
+        except ModuleNotFoundError as exc:
+            if (exc.name or "").startswith("qlattice_planner"):
+                raise
+            continue
         for _, cls in inspect.getmembers(module, inspect.isclass):
             if issubclass(cls, BaseException) and not issubclass(cls, Warning) \
                     and cls.__module__ == info.name:
