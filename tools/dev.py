@@ -10,7 +10,7 @@
 The environment lives in ``.venv`` and is reused while ``setup.py`` is unchanged.
 ``QLATTICE_AER=gpu`` installs qiskit-aer-gpu (CUDA 12) instead of the CPU qiskit-aer. Setup also
 builds the bundled ``nav2_msgs`` and ``autoware_perception_msgs`` interface packages into it
-(``tools/build_interfaces.py``; once, about 30-40 s each on 2 cores) unless real ones are
+(``tools/build_interfaces.py``; once, about one to two minutes each on 2 cores) unless real ones are
 importable. Both print their
 progress as they go.
 """
