@@ -6,6 +6,7 @@ lattice, depth 4, planning_timeout 5 s)."""
 from __future__ import annotations
 
 import math
+import time
 from pathlib import Path
 
 import numpy as np
@@ -67,12 +68,19 @@ def test_a_2_m_plan_on_a_5000_by_5000_map(tmp_path_factory):
         assert c.send_map(map_to_occupancy_grid(big_map(seed=2)), timeout_s=120.0)
         during = rss_mb(h.proc.pid)
         assert c.send_map(reference_map(), timeout_s=30.0)
+        # the small map's lattice and hosted costmap are built on the node's map thread after
+        # the big one's (seconds at load): wait, bounded, until the big ones are let go
+        settle_until = time.monotonic() + 90.0
         c.spin_for(2.0)
         after = rss_mb(h.proc.pid)
+        while after >= before + 40 and time.monotonic() < settle_until:
+            c.spin_for(1.0)
+            after = rss_mb(h.proc.pid)
         print(f"node RSS {before:.0f} MB -> {during:.0f} MB (two 5000x5000 maps) -> {after:.0f} MB;"
               f" planning process {worker:.0f} MB")
         # one map is 25 MB (int8): the middleware keeps one receive buffer of that size
-        # (bounded: two big maps leave no more than one); the node keeps no copy
+        # (bounded: two big maps leave no more than one); the node keeps no copy of a map
+        # it no longer plans on (neither its lattice nor its hosted costmap)
         assert after < before + 40, (before, during, after)
 
 

@@ -85,6 +85,11 @@ def test_a_crossing_car_is_waited_for_or_avoided_never_met(moving_node, tmp_path
         while c.now_ns() < t0:  # plan from t0 on: the car is on its way to the crossing
             c.spin_for(0.02)
         status, path = c.request(*xy(GOAL), timeout_s=120.0)
+        for _ in range(5):  # on a loaded machine discovery can lag the publisher's "ready"
+            if status["moving_obstacles"]["received"] > 0:
+                break
+            c.spin_for(2.0)
+            status, path = c.request(*xy(GOAL), timeout_s=120.0)
     finally:
         _stop(pub)
     assert status["error_code"] == "NONE", status

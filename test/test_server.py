@@ -263,7 +263,9 @@ def test_pool_kill_9_busy_idle_and_timeouts(worker):
         w.run(_job(3, 2, _centre(0, 0), FAR, _options("aer-statevector"),
                       None), time.monotonic() + 1.0)
     assert caught.value.code is ErrorCode.TIMEOUT
-    assert "told to stop at the deadline" in caught.value.message
+    # stopped within the answer grace ("stopped the plan at the deadline") or after it, in
+    # the background ("told to stop at the deadline"): the process is not killed either way
+    assert "stop" in caught.value.message and "at the deadline" in caught.value.message
     w.set_map(3, small)
     assert w.run(_job(4, 3, _centre(0, 0), _centre(1, 5), _options(), 5.0),
                  time.monotonic() + 30.0).code is ErrorCode.NONE

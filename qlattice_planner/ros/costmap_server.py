@@ -149,6 +149,9 @@ class CostmapServer:
         self._grid_pub: Any = None
         self._raw_pub: Any = None
         self._timer: Any = None
+        #: False while the node's own map input is ``global_costmap/costmap`` (a standalone
+        #: costmap owns that topic): publishing there would feed the node its own output.
+        self.publish_grid = True
 
     # ----------------------------------------------------------------- entities
 
@@ -196,7 +199,7 @@ class CostmapServer:
     # ----------------------------------------------------------------- the map
 
     def on_map(self, map_data: MapData) -> MapData:
-        """A new static map: the costmap built from it, returned as what the planners plan on."""
+        """A new static map: the costmap built from it (published, served), and returned."""
         t0 = time.perf_counter()
         costmap = build_costmap(map_data, self.settings)
         now = self._node.get_clock().now().nanoseconds
@@ -228,7 +231,8 @@ class CostmapServer:
             return
         frame = self.settings.global_frame
         try:
-            self._grid_pub.publish(occupancy_message(costmap, update_ns, frame))
+            if self.publish_grid:
+                self._grid_pub.publish(occupancy_message(costmap, update_ns, frame))
             self._raw_pub.publish(costmap_message(costmap, load_ns, update_ns, frame))
         except Exception as exc:  # e.g. the context shut down while publishing
             self._node.get_logger().error(f"global costmap: publishing failed: {exc!r}")

@@ -64,7 +64,7 @@ from ..server.worker import PlannerWorker
 from . import NODE_NAME
 from .actions import THROUGH_POSES, ActionFront, Answer
 from .conversions import PlanarPose, RequestError, occupancy_grid_to_map, pose_to_planar, poses_to_path
-from .costmap_server import CostmapServer
+from .costmap_server import COSTMAP_TOPIC, CostmapServer
 from .lifecycle import guard_change_state
 from .markers import MapMarkers
 from .parameters import PARAMETERS, Settings
@@ -237,6 +237,7 @@ class PlannerNode(LifecycleNode):
             self._stop_planning("the planner failed to configure")
             return TransitionCallbackReturn.FAILURE
         self._front.create()
+        self._costmap.publish_grid = s.map_topic.lstrip("/") != COSTMAP_TOPIC
         self._costmap.create()
         frequency = s.expected_planner_frequency
         if frequency <= 0:  # Nav2 planner_server's warning, word for word
@@ -365,7 +366,13 @@ class PlannerNode(LifecycleNode):
         maps = self._maps
         if maps is None:  # a map still in flight while the node is cleaned up
             return
-        maps.set_map(lambda: self._costmap.on_map(_map_of(msg)), self._grid_parameters())
+        maps.set_map(lambda: self._hosted_costmap(_map_of(msg)), self._grid_parameters())
+
+    def _hosted_costmap(self, map_data: MapData) -> MapData:
+        """Build the hosted global costmap from a new map (published and served to Nav2's
+        clients) and return the map itself, which the planners plan on as before."""
+        self._costmap.on_map(map_data)
+        return map_data
 
     def _on_map_built(self, state) -> None:
         """On the map thread: log, and publish the lattice (or clear it for a bad map)."""
