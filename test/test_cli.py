@@ -353,12 +353,14 @@ def test_colcon_build_installs_runnable_package(tmp_path):
                                    cwd=tmp_path, env=node_env, stdout=fh, stderr=subprocess.STDOUT)
     try:
         deadline = time.monotonic() + 60
-        while "ready" not in log.read_text() and started.poll() is None \
+        primitives = str((share / "config" / "primitives").resolve())
+        # the processes' "ready" lines come before configure's summary naming the primitives
+        while primitives not in log.read_text() and started.poll() is None \
                 and time.monotonic() < deadline:
             time.sleep(0.2)
         assert "ready" in log.read_text(), log.read_text()
         # defaults and primitives come from the install tree, not from this checkout
-        assert str((share / "config" / "primitives").resolve()) in log.read_text(), log.read_text()
+        assert primitives in log.read_text(), log.read_text()
     finally:
         started.send_signal(signal.SIGINT)
         try:

@@ -73,7 +73,7 @@ def moving_node(tmp_path_factory):
 def test_a_crossing_car_is_waited_for_or_avoided_never_met(moving_node, tmp_path):
     c = moving_node.client
     topic = c.namespace + "/objects"
-    t0 = c.now_ns() + 3_000_000_000
+    t0 = c.now_ns() + 15_000_000_000   # room for discovery on a loaded machine (below)
     spec = {"t0_ns": t0, "rate_hz": 10, "horizon_s": 8.0, "time_step_s": 0.5, "cars": [CAR]}
     pub = _publisher(topic, spec, tmp_path / "publisher.log")
     try:
@@ -82,14 +82,16 @@ def test_a_crossing_car_is_waited_for_or_avoided_never_met(moving_node, tmp_path
             time.sleep(0.1)
         assert pub.poll() is None, (tmp_path / "publisher.log").read_text()
         c.spin_for(1.0)
+        # discovery can lag the publisher's "ready" on a loaded machine: probe (plans thrown
+        # away) until the node has received the objects, before t0
+        while c.now_ns() < t0 - 2_000_000_000:
+            probe, _ = c.request(*xy(GOAL), timeout_s=120.0)
+            if probe["moving_obstacles"]["received"] > 0:
+                break
+            c.spin_for(1.0)
         while c.now_ns() < t0:  # plan from t0 on: the car is on its way to the crossing
             c.spin_for(0.02)
         status, path = c.request(*xy(GOAL), timeout_s=120.0)
-        for _ in range(5):  # on a loaded machine discovery can lag the publisher's "ready"
-            if status["moving_obstacles"]["received"] > 0:
-                break
-            c.spin_for(2.0)
-            status, path = c.request(*xy(GOAL), timeout_s=120.0)
     finally:
         _stop(pub)
     assert status["error_code"] == "NONE", status
