@@ -346,7 +346,7 @@ class PlannerClient:
             raise TimeoutError("parameter service did not answer")
         return future.result()
 
-    def set_parameters(self, values: dict, timeout_s: float = 10.0) -> list:
+    def set_parameters(self, values: dict, timeout_s: float = 30.0) -> list:
         """Set parameters one by one; the SetParametersResult of each."""
         client = self.param_client()
         if not client.wait_for_services(timeout_sec=timeout_s):
@@ -355,7 +355,7 @@ class PlannerClient:
                   for name, value in values.items()]
         return list(self._wait_future(client.set_parameters(params), timeout_s).results)
 
-    def get_parameters(self, names: list[str], timeout_s: float = 10.0) -> dict:
+    def get_parameters(self, names: list[str], timeout_s: float = 30.0) -> dict:
         client = self.param_client()
         if not client.wait_for_services(timeout_sec=timeout_s):
             raise TimeoutError("parameter services not available")
