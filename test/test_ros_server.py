@@ -34,6 +34,7 @@ from test_ros_node import (  # noqa: E402
     corridor_map,
     node_process,
     path_cells,
+    pid_alive,
     reference_map,
     wait_for,
     wait_for_log,
@@ -44,16 +45,6 @@ from qlattice_planner.maps.lattice_builder import LatticeGrid  # noqa: E402
 from qlattice_planner.ros.burst import send_burst  # noqa: E402
 
 BURST = 200
-
-
-def _alive(pid: int | None) -> bool:
-    if pid is None:
-        return False
-    try:
-        with open(f"/proc/{pid}/stat") as fh:
-            return fh.read().split(")")[-1].split()[0] != "Z"
-    except OSError:
-        return False
 
 
 def _descendants(pid: int) -> set[int]:
@@ -196,7 +187,7 @@ def test_transitions_answer_the_goal_in_flight(tmp_path_factory, transition):
         assert "The expected planner frequency parameter is 0.0000 Hz" in h.log.read_text()
         c.send_start(*xy(START))
         workers, forkserver = _worker_pids(h.log)
-        assert len(workers) == 2 and all(_alive(p) for p in workers), h.log.read_text()
+        assert len(workers) == 2 and all(pid_alive(p) for p in workers), h.log.read_text()
         handle, result, n_status = _goal_in_flight(c)
         below = _descendants(h.proc.pid)
         assert set(workers) | {forkserver} <= below
@@ -212,8 +203,8 @@ def test_transitions_answer_the_goal_in_flight(tmp_path_factory, transition):
             h.proc.wait(timeout=60.0)
             assert h.proc.returncode == 0, h.log.read_text()
             # its planning processes end with it (reaped by the init process: give it time)
-            assert wait_for(lambda: not any(_alive(p) for p in below), 30.0), \
-                [p for p in below if _alive(p)]
+            assert wait_for(lambda: not any(pid_alive(p) for p in below), 30.0), \
+                [p for p in below if pid_alive(p)]
             return
         assert c.lifecycle_state() == "inactive"
         rejected = c.send_action_goal(*xy(GOAL))
