@@ -4,7 +4,7 @@
     python -m benchmarks.bench_nav2_protocol [--pairs 100] [--real-pairs 20]
         [--maps 100by100_10,100by100_15,100by100_20] [--real-maps ...]
         [--checkpoint out/nav2_protocol.jsonl] [--workers N | --cluster ADDRESS] [--seed 0]
-        [--json] [--busy-core]
+        [--json] [--busy-core | --busy N]
         [--baseline /work/main --baseline-pairs 20] [--report] [--pictures docs/images]
 
 The pairs follow Nav2's ``tools/planner_benchmarking/metrics.py`` (navigation2
@@ -38,11 +38,17 @@ existing scheduler; each pair's Grover seed comes from ``--seed`` and the job's 
 row is appended to ``--checkpoint`` (JSON lines, fsynced) as it arrives, so an interrupted
 run resumes where it stopped; ``--report`` prints the tables from what was recorded, and
 ``--json`` prints the rows in job order without the measured times (the same output for
-any worker count). With ``--busy-core`` a second process keeps one core busy for the whole
-run (the 2-core machine under load). Each worker process first warms up as the node's
-planning processes do (``server.process``: a tiny plan on aer-statevector and on ideal),
-so that no pair pays the one-time import of Qiskit's transpiler plugins (~1.4 s) that the
-node pays at start.
+any worker count). With ``--busy N`` N busy-looping processes run beside the planners for
+the whole run (``--busy 4``: the issue's "4 busy processes on 2 cores"; ``--busy-core`` is
+``--busy 1``); the default checkpoint is then ``out/nav2_protocol_busyN.jsonl``. The 1-minute
+load average is sampled every :data:`LOAD_SAMPLE_S` seconds of the run and printed (min /
+median / max) above the tables: on a shared machine no run is idle, so every figure states its
+load. The tables give per planner id (GridBased: the Grover planner; LatticeAStar: our lattice
+A*; main: ``--baseline``'s Grover planner) the success within :data:`TARGET_S` seconds (reached
+and planned in at most that), the median and 95th percentile planning time. Each worker
+process first warms up as the node's planning processes do (``server.process``: a tiny plan
+on aer-statevector and on ideal), so that no pair pays the one-time import of Qiskit's
+transpiler plugins (~1.4 s) that the node pays at start.
 """
 
 from __future__ import annotations
@@ -50,7 +56,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import multiprocessing
 import os
 import random
 import statistics
@@ -61,7 +66,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.common import ROOT, SHARED_DATA, popen_in_checkout
+from benchmarks.common import ROOT, SHARED_DATA, busy_cores, popen_in_checkout
 from benchmarks.nav2_protocol_metrics import (
     MAX_COST,
     MIN_DISTANCE,
@@ -83,6 +88,12 @@ REAL_MAPS = {"turtlebot3_world": "map.yaml", "nav2_smoothers_world": "smoothers_
              "nav2_depot": "depot.yaml", "nav2_warehouse": "warehouse.yaml",
              "lse_arena": "lse_arena.yaml"}
 BANDS = (("2 m", 2.0), ("5 m", 5.0), ("20 m", 20.0))
+#: Nav2's planner ids of the planners (config/nav2_params.yaml); ``main``: the baseline's Grover.
+PLANNER_IDS = {"grover": "GridBased", "astar": "LatticeAStar", "main": "main GridBased"}
+#: The success bound of issue 23 (Nav2's max_planning_time in its benchmark runs).
+TARGET_S = 5.0
+#: Seconds between two samples of the load average during a run.
+LOAD_SAMPLE_S = 5.0
 
 
 # ------------------------------------------------------------------ pairs
@@ -136,9 +147,31 @@ def band_pairs(cost: np.ndarray, map_data, band_m: float, n: int, usable, seed: 
 
 # ------------------------------------------------------------------ the runs
 
-def _burn() -> None:  # pragma: no cover - a busy core
-    while True:
-        pass
+class LoadSampler:
+    """The 1-minute load average every :data:`LOAD_SAMPLE_S` seconds while it runs."""
+
+    def __init__(self) -> None:
+        import threading
+        self.samples: list[float] = [os.getloadavg()[0]]
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self) -> None:
+        while not self._stop.wait(LOAD_SAMPLE_S):
+            self.samples.append(os.getloadavg()[0])
+
+    def __enter__(self) -> LoadSampler:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join()
+        self.samples.append(os.getloadavg()[0])
+
+    def summary(self) -> dict[str, float]:
+        return {"min": min(self.samples), "median": statistics.median(self.samples),
+                "max": max(self.samples)}
 
 
 def load_results(path: Path) -> dict[tuple[str, str, int, str], PairRow]:
@@ -239,7 +272,8 @@ def run_baseline(args, jobs: list[dict], checkpoint: Checkpoint) -> None:
 def checkpoint_arguments(args) -> dict:
     """What the recorded rows depend on: a checkpoint written with others is refused."""
     return {"pairs": args.pairs, "real_pairs": args.real_pairs, "maps": args.maps,
-            "real_maps": args.real_maps, "timeout": args.timeout, "seed": args.seed}
+            "real_maps": args.real_maps, "timeout": args.timeout, "seed": args.seed,
+            "busy": args.busy}
 
 
 def collect_jobs(args, out: Path) -> tuple[list[PairJob], list[dict]]:
@@ -289,11 +323,7 @@ def run(args) -> list[PairRow]:
     out = Path(args.checkpoint)
     out.parent.mkdir(parents=True, exist_ok=True)
     checkpoint = Checkpoint(out, "nav2-protocol", checkpoint_arguments(args))
-    burner = None
-    if args.busy_core:
-        burner = multiprocessing.Process(target=_burn, daemon=True)
-        burner.start()
-    try:
+    with busy_cores(args.busy), LoadSampler() as load:
         jobs, baseline = collect_jobs(args, out)
         options = EngineOptions(workers=args.workers, cluster=args.cluster, label="nav2-protocol")
         with TaskEngine(options, checkpoint) as engine:
@@ -301,9 +331,7 @@ def run(args) -> list[PairRow]:
                               None if args.json else _log)
         if args.baseline:
             run_baseline(args, baseline, checkpoint)
-    finally:
-        if burner is not None:
-            burner.terminate()
+    _write_run_meta(out, load.summary(), args)
     return rows
 
 
@@ -326,9 +354,30 @@ def _write_meta(out: Path, name: str, redrawn: int, notes, args) -> None:
     meta = out.with_suffix(".meta.json")
     data = json.loads(meta.read_text()) if meta.is_file() else {}
     data[name] = {"redrawn": redrawn, "notes": list(notes), "load_1min": os.getloadavg()[0],
-                  "busy_core": bool(args.busy_core), "pairs": args.pairs,
+                  "busy_processes": args.busy, "pairs": args.pairs,
                   "date": time.strftime("%Y-%m-%d %H:%M")}
     meta.write_text(json.dumps(data, indent=1))
+
+
+def _write_run_meta(out: Path, load: dict[str, float], args) -> None:
+    """The run's load average (min / median / max of the samples) and busy processes."""
+    meta = out.with_suffix(".meta.json")
+    data = json.loads(meta.read_text()) if meta.is_file() else {}
+    data["run"] = {"load_1min": load, "busy_processes": args.busy, "cores": os.cpu_count(),
+                   "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
+    meta.write_text(json.dumps(data, indent=1))
+
+
+def run_header(results: Path) -> str:
+    """The line above the tables: when, how loaded, how many busy processes."""
+    meta = results.with_suffix(".meta.json")
+    run = json.loads(meta.read_text()).get("run") if meta.is_file() else None
+    if not run:
+        return "(no run metadata: load not recorded)"
+    load = run["load_1min"]
+    return (f"{run['date']}, {run['cores']} cores, {run['busy_processes']} busy processes "
+            f"beside the planners; 1-minute load average min / median / max "
+            f"{load['min']:.1f} / {load['median']:.1f} / {load['max']:.1f}")
 
 
 # ------------------------------------------------------------------ the report
@@ -338,14 +387,20 @@ def _med(values) -> float:
     return statistics.median(values) if values else math.nan
 
 
+def _p95(values) -> float:
+    """The 95th percentile (nearest rank) of the finite ``values``."""
+    values = sorted(v for v in values if v is not None and math.isfinite(v))
+    return values[max(0, math.ceil(0.95 * len(values)) - 1)] if values else math.nan
+
+
 def report(results: Path) -> str:
     rows = load_results(results)
     groups: dict[tuple[str, str], dict[int, dict[str, PairRow]]] = {}
     for (m, band, k, pname), row in rows.items():
         groups.setdefault((m, band), {}).setdefault(k, {})[pname] = row
-    lines = ["| map | band | pairs | planner | success | avg length m | avg time s | "
-             "median time s | max time s | avg cost | max cost | loops |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [f"| map | band | pairs | planner id | success | within {TARGET_S:g} s | avg length m "
+             "| avg time s | median time s | p95 time s | max time s | avg cost | max cost | loops |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     ratios = ["| map | band | pairs both reached | length / A* median | worst | time / A* median "
               "| Grover faster | gate-level oracle calls | main: reached, length / A* median, time "
               "/ A* median |", "|---|---|---|---|---|---|---|---|---|"]
@@ -356,10 +411,13 @@ def report(results: Path) -> str:
                 continue
             ok = [r for r in rs if r.reached]
             times = [r.time_s for r in rs if math.isfinite(r.time_s)] or [math.nan]
+            within = sum(r.time_s <= TARGET_S for r in ok)
             lines.append(
-                f"| {m} | {band} | {len(rs)} | {pname} | {100 * len(ok) / len(rs):.0f} % | "
+                f"| {m} | {band} | {len(rs)} | {PLANNER_IDS[pname]} | "
+                f"{100 * len(ok) / len(rs):.0f} % | {100 * within / len(rs):.0f} % | "
                 f"{statistics.mean(r.length_m for r in ok) if ok else math.nan:.2f} | "
-                f"{statistics.mean(times):.3f} | {_med(times):.3f} | {max(times):.3f} | "
+                f"{statistics.mean(times):.3f} | {_med(times):.3f} | {_p95(times):.3f} | "
+                f"{max(times):.3f} | "
                 f"{statistics.mean(r.avg_cost for r in ok) if ok else math.nan:.1f} | "
                 f"{statistics.mean(r.max_cost for r in ok) if ok else math.nan:.1f} | "
                 f"{sum(r.loops > 0 for r in ok)} |")
@@ -373,7 +431,7 @@ def report(results: Path) -> str:
             ratios.append(f"| {m} | {band} | {len(both)} | {_med(lr):.3f} | {max(lr):.3f} | "
                           f"{_med(tr):.2f} | {sum(t < 1 for t in tr)} of {len(tr)} | "
                           f"{100 * gate / max(calls, 1):.1f} % | {_main_cell(pairs)} |")
-    return "\n".join(lines) + "\n\n" + "\n".join(ratios)
+    return run_header(results) + "\n\n" + "\n".join(lines) + "\n\n" + "\n".join(ratios)
 
 
 def _main_cell(pairs: dict[int, dict[str, PairRow]]) -> str:
@@ -451,9 +509,10 @@ def main(argv=None) -> int:
     ap.add_argument("--real-pairs", type=int, default=20, help="pairs per band on real maps")
     ap.add_argument("--maps", default=",".join(NAV2_MAPS))
     ap.add_argument("--real-maps", default=",".join(REAL_MAPS))
-    ap.add_argument("--checkpoint", default=str(ROOT / "out" / "nav2_protocol.jsonl"),
+    ap.add_argument("--checkpoint", default=None,
                     help="JSON lines of every planned pair, fsynced (a rerun with the same "
-                         "arguments resumes; out/ is not committed)")
+                         "arguments resumes; out/ is not committed; default "
+                         "out/nav2_protocol.jsonl, with --busy N out/nav2_protocol_busyN.jsonl)")
     ap.add_argument("--workers", type=int, default=None,
                     help="worker processes (default: the cores; 1: in this process)")
     ap.add_argument("--cluster", default=None, help="address of an existing Dask scheduler")
@@ -466,7 +525,9 @@ def main(argv=None) -> int:
     ap.add_argument("--timeout", type=float, default=None,
                     help="planning timeout per pair (default: planning_timeout of planner.yaml; "
                          "0: none)")
-    ap.add_argument("--busy-core", action="store_true", help="keep one core busy meanwhile")
+    ap.add_argument("--busy-core", action="store_true", help="--busy 1")
+    ap.add_argument("--busy", type=int, default=0, metavar="N",
+                    help="N busy-looping processes beside the planners for the whole run")
     ap.add_argument("--baseline", default="", help="checkout whose Grover planner runs the same "
                     "pairs (e.g. /work/main), recorded as planner 'main'")
     ap.add_argument("--baseline-pairs", type=int, default=20,
@@ -476,6 +537,10 @@ def main(argv=None) -> int:
     ap.add_argument("--pictures", default="", help="write PNGs of 3 typical and the 3 worst "
                     "pairs into this folder")
     args = ap.parse_args(argv)
+    args.busy = max(args.busy, int(args.busy_core))
+    if args.checkpoint is None:
+        suffix = f"_busy{args.busy}" if args.busy else ""
+        args.checkpoint = str(ROOT / "out" / f"nav2_protocol{suffix}.jsonl")
     if args.timeout is None:
         from qlattice_planner.params import default
         args.timeout = float(default("planning_timeout"))

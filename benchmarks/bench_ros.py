@@ -21,7 +21,8 @@ Three measurements, each printed as a markdown table:
 4. **The server in a real stack** (``ros_stack.py``, beside this tree's node the node of
    ``--baseline-src``, e.g. a checkout of main): a 200-goal action burst, transitions with
    a plan in flight, requests after a timeout, map ingestion of 1, 4 and 25 M cells;
-   ``--busy-only``: deadline bursts, timeouts in a row and a lifecycle storm, idle and busy.
+   ``--busy-only``: deadline bursts, timeouts in a row and a lifecycle storm, idle and busy
+   (``ros_busy.py``, which runs each of them alone too).
 
     python -m benchmarks.bench_ros [--goals 20] [--backends ideal emulated-oracle aer-statevector]
         [--baseline-src ../main] [--no-stack] [--quick-stack]
@@ -241,13 +242,10 @@ def main(argv=None) -> int:
     ap.add_argument("--storm-sequences", type=int, default=100)
     args = ap.parse_args(argv)
     if args.busy_only:
-        import ros_stack
-        env = ros_environment()
-        os.environ.update(env)
-        busy = ros_stack.run_busy(env, args.baseline_src, args.storm_sequences)
-        ros_stack.print_busy(busy)
-        if args.json:
-            print(ros_stack.main_json(busy))
+        from benchmarks import ros_busy
+        for what in ("bursts", "timeouts", "storm"):
+            extra = ["--baseline-src", str(args.baseline_src)] if args.baseline_src else []
+            ros_busy.main([what, *extra, "--sequences", str(args.storm_sequences)])
         return 0
     if args.stack_only:
         from benchmarks import ros_stack
