@@ -2,7 +2,7 @@
 """Nav2 Jazzy's own planner benchmark client code against the node serving its own costmap.
 
     python -m benchmarks.bench_nav2_metrics --navigation2 PATH [--pairs 100]
-        [--max-planning-time 5] [--timeout 3600] [--keep DIR]
+        [--max-planning-time 5] [--timeout 3600] [--keep DIR] [--busy N]
 
 ``PATH`` (or the environment variable ``QLATTICE_NAVIGATION2``) is a local git repository of
 ros-navigation/navigation2 (a checkout or a bare clone) that holds the pinned commit
@@ -38,7 +38,9 @@ project's map_server reader, publishes it on ``map`` (latched) and answers once 
 then sleeps 2 s before reading the costmap, which a 4-million-cell costmap on a busy machine
 might not have finished). Printed: process_data.py's table as it prints it, then success per
 planner, how many pairs metrics.py drew (it draws a pair again whenever a planner fails), and
-per planner the plans within 5 s.
+per planner the plans within 5 s; the node's TIMEOUT answers and "no planning process was
+ready" answers (counted in its log); the 1-minute load average (min / median / max, sampled
+every 5 s while metrics.py ran) and ``--busy``'s busy-looping processes beside it.
 """
 
 from __future__ import annotations
@@ -55,7 +57,7 @@ import threading
 import time
 from pathlib import Path
 
-from benchmarks.common import ROOT
+from benchmarks.common import ROOT, LoadSampler, busy_cores
 
 #: navigation2 tag 1.3.13 (Jazzy), the commit of the bundled interfaces (interfaces/nav2_msgs).
 PINNED = "f4108e5b1c2bce804a1aa0c7be6673a8eb4a1501"
@@ -256,6 +258,15 @@ def summarise(work: Path) -> None:
               f"of {len(times)} | {median:.3f} | {max(times, default=float('nan')):.3f} |")
 
 
+def node_answers(work: Path) -> str:
+    """The node's TIMEOUT and "no planning process was ready" answers, from its log."""
+    log = (work / "node.log").read_text(errors="replace")
+    timeouts = sum(": TIMEOUT:" in line for line in log.splitlines())
+    not_ready = log.count("no planning process was ready")
+    return (f"node answers: {timeouts} TIMEOUT, {not_ready} 'no planning process was ready' "
+            "(counted in its log)")
+
+
 def run(git: list[str], args: argparse.Namespace) -> int:
     from qlattice_planner.demo import stop
     from qlattice_planner.ros.client import ros_environment
@@ -272,11 +283,13 @@ def run(git: list[str], args: argparse.Namespace) -> int:
          env.get("PYTHONPATH", "")]))
     try:
         t0 = time.monotonic()
-        with open(work / "metrics.log", "w") as fh:
+        with open(work / "metrics.log", "w") as fh, busy_cores(args.busy), \
+                LoadSampler() as load:
             proc = subprocess.run([sys.executable, str(bench / "metrics.py")], cwd=work,
                                   env=client_env, stdout=fh, stderr=subprocess.STDOUT,
                                   timeout=args.timeout)
         took = time.monotonic() - t0
+        loads = load.summary()
         if proc.returncode != 0:
             print((work / "metrics.log").read_text(errors="replace")[-3000:])
             print(f"bench_nav2_metrics: metrics.py exited {proc.returncode}")
@@ -284,7 +297,9 @@ def run(git: list[str], args: argparse.Namespace) -> int:
         print(f"metrics.py (navigation2 {PINNED[:10]}, planners {list(PLANNERS)}, "
               f"random_pairs {args.pairs}) ran {took:.0f} s; map loads served: "
               f"{len(standin.loads)}; both planners' max_planning_time {args.max_planning_time:g} s; "
-              f"load average at the end {os.getloadavg()[0]:.1f}")
+              f"{args.busy} busy processes beside it; 1-minute load average min / median / "
+              f"max {loads['min']:.1f} / {loads['median']:.1f} / {loads['max']:.1f}; "
+              f"{node_answers(work)}")
         print("process_data.py (its Average cost summed in int64 in the copy):")
         sys.stdout.flush()
         subprocess.run([sys.executable, str(bench / "process_data.py")], cwd=work,
@@ -310,6 +325,8 @@ def main(argv: list[str] | None = None) -> int:
                         "draws a pair again whenever a planner fails, so on a loaded machine a "
                         "higher limit lets it finish")
     parser.add_argument("--keep", help="work folder to keep (logs, pickles)")
+    parser.add_argument("--busy", type=int, default=0, metavar="N",
+                        help="N busy-looping processes beside the node while metrics.py runs")
     parser.add_argument("--summarise", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.summarise:

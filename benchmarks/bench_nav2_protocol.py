@@ -41,7 +41,7 @@ run resumes where it stopped; ``--report`` prints the tables from what was recor
 any worker count). With ``--busy N`` N busy-looping processes run beside the planners for
 the whole run (``--busy 4``: the issue's "4 busy processes on 2 cores"; ``--busy-core`` is
 ``--busy 1``); the default checkpoint is then ``out/nav2_protocol_busyN.jsonl``. The 1-minute
-load average is sampled every :data:`LOAD_SAMPLE_S` seconds of the run and printed (min /
+load average is sampled every 5 seconds of the run (``LoadSampler``) and printed (min /
 median / max) above the tables: on a shared machine no run is idle, so every figure states its
 load. The tables give per planner id (GridBased: the Grover planner; LatticeAStar: our lattice
 A*; main: ``--baseline``'s Grover planner) the success within :data:`TARGET_S` seconds (reached
@@ -66,7 +66,13 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.common import ROOT, SHARED_DATA, busy_cores, popen_in_checkout
+from benchmarks.common import (
+    ROOT,
+    SHARED_DATA,
+    LoadSampler,
+    busy_cores,
+    popen_in_checkout,
+)
 from benchmarks.nav2_protocol_metrics import (
     MAX_COST,
     MIN_DISTANCE,
@@ -92,8 +98,6 @@ BANDS = (("2 m", 2.0), ("5 m", 5.0), ("20 m", 20.0))
 PLANNER_IDS = {"grover": "GridBased", "astar": "LatticeAStar", "main": "main GridBased"}
 #: The success bound of issue 23 (Nav2's max_planning_time in its benchmark runs).
 TARGET_S = 5.0
-#: Seconds between two samples of the load average during a run.
-LOAD_SAMPLE_S = 5.0
 
 
 # ------------------------------------------------------------------ pairs
@@ -146,33 +150,6 @@ def band_pairs(cost: np.ndarray, map_data, band_m: float, n: int, usable, seed: 
 
 
 # ------------------------------------------------------------------ the runs
-
-class LoadSampler:
-    """The 1-minute load average every :data:`LOAD_SAMPLE_S` seconds while it runs."""
-
-    def __init__(self) -> None:
-        import threading
-        self.samples: list[float] = [os.getloadavg()[0]]
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-
-    def _run(self) -> None:
-        while not self._stop.wait(LOAD_SAMPLE_S):
-            self.samples.append(os.getloadavg()[0])
-
-    def __enter__(self) -> LoadSampler:
-        self._thread.start()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self._stop.set()
-        self._thread.join()
-        self.samples.append(os.getloadavg()[0])
-
-    def summary(self) -> dict[str, float]:
-        return {"min": min(self.samples), "median": statistics.median(self.samples),
-                "max": max(self.samples)}
-
 
 def load_results(path: Path) -> dict[tuple[str, str, int, str], PairRow]:
     """The rows a run recorded in its checkpoint, by (map, band, pair, planner)."""

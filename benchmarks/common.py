@@ -179,6 +179,38 @@ def busy_cores(n: int, settle_s: float = 1.0) -> Iterator[list[int]]:
             p.wait()
 
 
-__all__ = ["BENCHMARKS_MD", "ROOT", "SHARED_DATA", "archived_tree", "busy_cores", "checkout_env",
-           "checkout_python", "markdown_table", "median_s", "median_time", "popen_in_checkout",
-           "run_in_checkout", "shared_data", "suite_helper", "write_section"]
+class LoadSampler:
+    """The 1-minute load average (``os.getloadavg``) at the start, every ``every_s`` seconds
+    and at the end of the block: a benchmark on a shared machine states the load of its
+    figures."""
+
+    def __init__(self, every_s: float = 5.0) -> None:
+        import threading
+        self.every_s = every_s
+        self.samples: list[float] = [os.getloadavg()[0]]
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self) -> None:
+        while not self._stop.wait(self.every_s):
+            self.samples.append(os.getloadavg()[0])
+
+    def __enter__(self) -> LoadSampler:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join()
+        self.samples.append(os.getloadavg()[0])
+
+    def summary(self) -> dict[str, float]:
+        """min / median / max of the samples."""
+        return {"min": min(self.samples), "median": statistics.median(self.samples),
+                "max": max(self.samples)}
+
+
+__all__ = ["BENCHMARKS_MD", "ROOT", "SHARED_DATA", "LoadSampler", "archived_tree", "busy_cores",
+           "checkout_env", "checkout_python", "markdown_table", "median_s", "median_time",
+           "popen_in_checkout", "run_in_checkout", "shared_data", "suite_helper",
+           "write_section"]

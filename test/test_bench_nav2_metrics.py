@@ -47,3 +47,26 @@ def test_average_cost_is_summed_in_int64():
             exec(line.strip(), scope)
         averages.append(scope["average_path_costs"][0][0])
     assert averages == [(400 - 256) / 2, 200.0]
+
+
+def test_node_answers_are_counted_from_its_log(tmp_path):
+    lines = ["[WARN] [1.0] [planner_server]: request 3: TIMEOUT: planning_timeout 5 s reached",
+             "[INFO] [2.0] [planner_server]: request 4: NONE in 0.3 s",
+             "[WARN] [3.0] [planner_server]: request 5: TIMEOUT: no planning process was ready "
+             "(2 starting)",
+             "[INFO] [4.0] [planner_server]: a plan mentioning TIMEOUT in its text"]
+    (tmp_path / "node.log").write_text("\n".join(lines) + "\n")
+    assert bench.node_answers(tmp_path).startswith(
+        "node answers: 2 TIMEOUT, 1 'no planning process was ready'")
+
+
+def test_the_load_sampler_states_the_start_and_end_of_its_block():
+    import os
+
+    from benchmarks.common import LoadSampler
+    with LoadSampler(every_s=0.01) as load:
+        sum(range(10000))
+    summary = load.summary()
+    assert len(load.samples) >= 2
+    assert summary["min"] <= summary["median"] <= summary["max"]
+    assert all(v >= 0 for v in summary.values()) and os.getloadavg()[0] >= 0
