@@ -193,7 +193,8 @@ for item in job:
     for k, (s, g) in item["pairs"]:
         try:
             r = plan_on_map(grid, Pose2D(*s), Pose2D(*g), opts)
-            row = {"reached": bool(r.reached), "status": r.status.value, "length_m": r.length_m,
+            status = getattr(r, "status_name", None) or r.status.value  # older trees: .status
+            row = {"reached": bool(r.reached), "status": status, "length_m": r.length_m,
                    "time_s": r.planning_time_s, "segments": len(r.segments),
                    "oracle_calls": r.oracle_calls, "path": r.path,
                    "gate_level_oracle_calls": sum(x.accounting.oracle_calls for q in r.segments
