@@ -190,8 +190,11 @@ def storm(src: Path, env: dict, sequences: int, rate_hz: float) -> dict:
     try:
         c.wait_for_action(60.0, through_poses=True)
         setup(c)
-        report = lifecycle_storm(c, sequences, cell(1, 5), [(*cell(1, 5), 0.0)],
-                                 rate_hz=rate_hz, seed=sequences)
+        report = lifecycle_storm(
+            c, sequences, cell(1, 5), [(*cell(1, 5), 0.0)], rate_hz=rate_hz, seed=sequences,
+            on_sequence=lambda done, n: print(f"storm: {done} of {sequences} sequences, {n} "
+                                              f"transitions, load {os.getloadavg()[0]:.1f}",
+                                              file=sys.stderr, flush=True))
         alive = node.proc.poll() is None
         return dict(sequences=report.sequences, transitions=report.transitions,
                     failed=len(report.failed_transitions), sent=report.goals_sent,

@@ -301,10 +301,10 @@ def _transition(client: Any, name: str, timeout_s: float) -> bool:
     return bool(future.done() and future.result().success)
 
 
-def _sequences(client: Any, sequences: int, rng: random.Random,
-               timeout_s: float) -> tuple[int, list[str]]:
+def _sequences(client: Any, sequences: int, rng: random.Random, timeout_s: float,
+               on_sequence: Any = None) -> tuple[int, list[str]]:
     transitions, failed = 0, []
-    for _ in range(sequences):
+    for done in range(1, sequences + 1):
         state = "active"
         while True:
             name = rng.choice(NEXT_TRANSITIONS[state])
@@ -316,6 +316,8 @@ def _sequences(client: Any, sequences: int, rng: random.Random,
             client.spin_for(rng.uniform(0.0, MAX_DWELL_S))
             if state == "active":
                 break
+        if on_sequence is not None:
+            on_sequence(done, transitions)
     return transitions, failed
 
 
@@ -334,16 +336,18 @@ def _drain_statuses(client: Any, quiet_s: float = 0.5, limit_s: float = 10.0) ->
 def lifecycle_storm(client: Any, sequences: int, goal: tuple[float, float],
                     via: list[tuple[float, float, float]], rate_hz: float = 50.0,
                     seed: int = 0, transition_timeout_s: float = 120.0,
-                    answer_timeout_s: float = 60.0) -> StormReport:
+                    answer_timeout_s: float = 60.0, on_sequence: Any = None) -> StormReport:
     """Run ``sequences`` random transition sequences (see the module docstring) on an
     active node through ``client`` (a :class:`~.client.PlannerClient`); goals to ``goal``
     and through the first point of ``via`` at ``rate_hz`` on each action, each action's
-    from a sender process of its own."""
+    from a sender process of its own. ``on_sequence(done, transitions)`` is called after
+    each sequence (a long run's progress)."""
     rng = random.Random(seed)
     t0 = time.monotonic()
     procs = _start_senders(client, goal, (via[0][0], via[0][1]), rate_hz, answer_timeout_s)
     try:
-        transitions, failed = _sequences(client, sequences, rng, transition_timeout_s)
+        transitions, failed = _sequences(client, sequences, rng, transition_timeout_s,
+                                         on_sequence)
     except BaseException:
         _end(procs)
         raise
