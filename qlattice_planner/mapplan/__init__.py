@@ -4,7 +4,9 @@
 - :mod:`.costtogo`  the classical cost-to-go (grid Dijkstra; exact lattice fallback)
 - :mod:`.goals`     the goal region and the start configuration
 - :mod:`.segment`   one Grover segment: window, goal sets, margin ladder, choice
-- :mod:`.planner`   :func:`plan_on_map`, the segment loop
+- :mod:`.state`     a request's inputs (frozen) and the plan state the segments change
+- :mod:`.problem`   one segment's window, terminal cost and goal sets
+- :mod:`.planner`   :func:`plan_on_map`, the segment loop and its steps
 - :mod:`.geometry`  path poses in metres from the primitives' own geometry
 - :mod:`.report`    per run / segment / plan reports, ``to_dict`` for JSON
 - :mod:`.motions`   per-primitive validity over a whole grid (lattice A*, reach, fallback)
