@@ -76,8 +76,8 @@ def run_pair(grid, prims, s, g, options, with_astar: bool) -> dict:
     r = plan_on_map(grid, s, g, options)
     out = {"reached": r.reached, "length": r.length_m, "time": r.planning_time_s,
            "classical": r.classical_time_s, "simulation": r.simulation_time_s,
-           "segments": len(r.segments), "oracle": r.oracle_calls,
-           "qubits": max((seg.circuit_qubits for seg in r.segments), default=0),
+           "segments": len(r.segments), "oracle": r.accounting.oracle_calls,
+           "qubits": max((seg.accounting.circuit_qubits for seg in r.segments), default=0),
            "fallbacks": len(r.fallbacks), "status": r.status_name}
     tol = options.goal_tolerance_m
     if r.reached:
@@ -265,7 +265,7 @@ def gate_level() -> None:
     r = plan_on_map(grid, Pose2D(0.4, 0.4), Pose2D(3.6, 2.6), MapPlanOptions(prims, depth=2,
                                                                            config=cfg))
     el = time.perf_counter() - t
-    runs = [x for s in r.segments for x in s.runs]
+    runs = [x.accounting for s in r.segments for x in s.runs]
     print(f"\nGate-level plan (aer-statevector, every segment): lse_arena, 4-connected moves, "
           f"lattice 0.25 m, depth 2: {r.status_name}, {len(r.segments)} segments, "
           f"{len(runs)} Grover runs, circuit qubits max {max(x.circuit_qubits for x in runs)}, "

@@ -433,7 +433,7 @@ def map_rows(repeats: int, counts: tuple[int, ...] = (0, 1, 2, 4, 8)) -> list[di
             t0 = time.perf_counter()
             r = plan_on_map(grid, s_pose, g_pose, opts)
             times.append(time.perf_counter() - t0)
-            calls.append(r.oracle_calls)
+            calls.append(r.accounting.oracle_calls)
             if r.reached:
                 ok += 1
                 timed = [(t, p[0], p[1]) for t, p in zip(r.path_times_s, r.path)]

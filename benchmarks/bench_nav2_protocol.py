@@ -185,7 +185,7 @@ for item in job:
             r = plan_on_map(grid, Pose2D(*s), Pose2D(*g), opts)
             row = {"reached": bool(r.reached), "status": r.status.value, "length_m": r.length_m,
                    "time_s": r.planning_time_s, "segments": len(r.segments),
-                   "oracle_calls": r.oracle_calls, "path": r.path,
+                   "oracle_calls": r.accounting.oracle_calls, "path": r.path,
                    "gate_level_oracle_calls": sum(x.accounting.oracle_calls for q in r.segments
                        for x in q.runs if x.accounting.fidelity == "gate-level")}
         except MapPlanError as exc:

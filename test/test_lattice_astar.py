@@ -184,7 +184,7 @@ def test_astar_on_map_answers_like_the_grover_planner(diff, smoothers):
     q = plan_on_map(grid, s, g, options)
     assert a.reached and q.reached and a.planner.value == "lattice-astar"
     assert a.cost <= q.cost + 1e-9 and not a.segments and a.expansions > 0
-    assert a.oracle_calls == 0 and a.accounting.fidelities == ()
+    assert a.accounting.oracle_calls == 0 and a.accounting.fidelities == ()
     region = goal_region(grid, diff, g, options.goal_tolerance_m, 0.0)
     end = grid.world_to_cell(*a.path[-1][:2])
     assert region.cells[end[1], end[0]] and a.final_yaw_error_rad <= math.radians(12)

@@ -96,7 +96,7 @@ def test_fixed_pairs_on_real_maps_reach_the_goal_collision_free(diff, map_file, 
     assert best.found and cost >= best.cost - 1e-9
     # report facts: every segment was measured from Grover runs
     assert all(seg.runs and seg.runs[-1].found is not None for seg in result.segments)
-    assert result.oracle_calls > 0 and result.simulation_time_s > 0
+    assert result.accounting.oracle_calls > 0 and result.simulation_time_s > 0
     assert result.planning_time_s == pytest.approx(result.classical_time_s +
                                                    result.simulation_time_s)
 
@@ -125,7 +125,7 @@ def test_lse_arena_plans_on_every_kind_of_backend(backend):
     config = PlannerConfig(backend=backend, policy="bbht", shots=16, seed=5)
     result = plan_on_map(grid, s, g, MapPlanOptions(prims, depth=2, config=config))
     check_plan(result, map_data, s, g, 0.25, RADIUS, prims)
-    runs = [r for seg in result.segments for r in seg.runs]
+    runs = [r.accounting for seg in result.segments for r in seg.runs]
     assert runs and all(r.backend == backend for r in runs)
     assert max(r.circuit_qubits for r in runs) <= 16
     if backend == "aer-statevector":
@@ -245,7 +245,7 @@ def test_kinematically_unreachable_goal_answers_before_any_segment():
                          MapPlanOptions(prims, depth=2, config=config))
     assert result.code is ErrorCode.NO_VALID_PATH and not result.reached
     assert "reachability check" in result.message
-    assert not result.segments and result.oracle_calls == 0
+    assert not result.segments and result.accounting.oracle_calls == 0
     assert result.reachability_check.reachable is False
     # without the check the segments find it out themselves: no configuration the
     # primitives reach from the start lowers the cost-to-go (every goal set is empty, so
@@ -271,6 +271,6 @@ def test_auto_segments_over_the_gate_level_time_are_emulated():
         result = plan_on_map(grid, s, g, MapPlanOptions(prims, depth=2, config=config))
         check_plan(result, map_data, s, g, 0.25, RADIUS, prims)
         runs = [r for seg in result.segments for r in seg.runs]
-        assert runs and {r.backend for r in runs} == {expected}
+        assert runs and {r.accounting.backend for r in runs} == {expected}
         assert all(("gate_level_max_seconds" in r.backend_reason) == (seconds < 1)
                    for r in runs)

@@ -124,9 +124,9 @@ def test_via_points_are_planned_in_order_and_joined_once():
     summary = as_json(plan_summary(result.plan, result.legs))
     assert summary["legs"] == 3 and summary["segments"] == sum(len(g.segments) for g in result.legs)
     assert sum(summary["oracle_calls_by_fidelity"].values()) == summary["oracle_calls"] == sum(
-        sum(g.oracle_calls_by_fidelity.values()) for g in result.legs)
+        sum(g.accounting.calls_by_fidelity.values()) for g in result.legs)
     assert sum(summary["segments_by_fidelity"].values()) == summary["segments"]
-    assert summary["backends_run"] == sorted({b for g in result.legs for b in g.backends_run})
+    assert summary["backends_run"] == sorted({b for g in result.legs for b in g.accounting.backends})
     # a leg that fails fails the request and says which
     occ = np.zeros((20, 4), dtype=bool)
     occ[9, 0] = True

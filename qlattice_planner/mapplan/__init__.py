@@ -18,6 +18,7 @@ May import: results, params, lattice, maps, scenario, classical, quantum, noise,
     planning
 """
 
+from ..params import ResolutionPolicy
 from .geometry import path_length_m, path_poses, trajectory_poses
 from .options import (
     MapPlanError,
@@ -25,7 +26,6 @@ from .options import (
     PlannerKind,
     Pose2D,
     ProgressInfo,
-    ResolutionPolicy,
     options_from_parameters,
 )
 from .planner import plan_on_map

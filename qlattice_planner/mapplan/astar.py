@@ -23,18 +23,20 @@ from collections.abc import Callable
 import numpy as np
 
 from ..classical.lattice_astar import LatticePath, cost_per_cell, lattice_astar
-from ..classical.spacetime_astar import spacetime_lattice_astar
+from ..classical.spacetime_astar import TimedLatticePath, spacetime_lattice_astar
 from ..lattice import Configuration
 from ..maps.lattice_builder import LatticeGrid
 from ..maps.moving import RasterStoppedError, rasterise
+from ..params import ResolutionPolicy
 from ..results import ErrorCode, Limit
 from .costtogo import ASTAR_CORRIDOR_FACTOR, goal_directed_cost_to_go
 from .geometry import path_length_m, timed_path_poses
-from .goals import cell_of, goal_region, start_class
+from .goals import GoalRegion, cell_of, goal_region, start_class
 from .motions import successor_table
-from .options import MapPlanError, MapPlanOptions, PlannerKind, Pose2D, ResolutionPolicy
+from .options import MapPlanError, MapPlanOptions, PlannerKind, Pose2D
 from .report import MapPlanResult, MapPlanTimes
 from .smoother import smooth_path
+from .state import configuration_list
 
 
 def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: MapPlanOptions,
@@ -133,7 +135,7 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
     return MapPlanResult(
         code, limit=ended_by, reached=bool(found is not None and found.found),
         path=[list(p) for p in poses], length_m=path_length_m(poses),
-        start_configuration=_conf(prims, origin), goal_cell=list(region.goal_cell),
+        start_configuration=configuration_list(prims, origin), goal_cell=list(region.goal_cell),
         goal_classes=[prims.classes[c] for c in region.classes],
         cost_to_go_start_m=h0 * res if math.isfinite(h0) else None,
         times=MapPlanTimes(cost_to_go_s, total, 0.0, total),
@@ -151,8 +153,9 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
                           if moving else ()))
 
 
-def _spacetime(grid: LatticeGrid, options: MapPlanOptions, start: Configuration, region,
-               h: np.ndarray, should_stop: Callable[[], bool]):
+def _spacetime(grid: LatticeGrid, options: MapPlanOptions, start: Configuration,
+               region: GoalRegion, h: np.ndarray, should_stop: Callable[[], bool]
+               ) -> LatticePath | TimedLatticePath:
     """The spatiotemporal lattice A* among the moving obstacles. Waits cost nothing, so
     its states repeat a configuration at every step: the horizon is bounded by twice the
     steps of the static lattice A*'s path plus four segments of ``depth`` (a path that
@@ -166,8 +169,9 @@ def _spacetime(grid: LatticeGrid, options: MapPlanOptions, start: Configuration,
     horizon = 2 * len(static.steps) + 4 * options.depth
 
     def during(k: int) -> np.ndarray:
-        return rasterise(grid, options.moving_obstacles, options.robot_radius_m,
-                         options.step_duration_s, 1, first_step=k, should_stop=should_stop)[0]
+        frames = rasterise(grid, options.moving_obstacles, options.robot_radius_m,
+                           options.step_duration_s, 1, first_step=k, should_stop=should_stop)
+        return np.asarray(frames[0], dtype=bool)
 
     heuristic = np.where(np.isfinite(h), h * cost_per_cell(prims), np.inf)
     try:
@@ -176,11 +180,6 @@ def _spacetime(grid: LatticeGrid, options: MapPlanOptions, start: Configuration,
                                        should_stop=should_stop)
     except RasterStoppedError:
         return LatticePath(False, math.inf, stopped="should_stop")
-
-
-def _conf(prims, conf: Configuration) -> list:
-    name = prims.classes[conf.c] if prims.has_headings or len(prims.classes) > 1 else None
-    return [conf.x, conf.y, name]
 
 
 def goal_configurations(grid: LatticeGrid, options: MapPlanOptions, goal: Pose2D) -> np.ndarray:

@@ -40,11 +40,16 @@ import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import Enum
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..lattice import PrimitiveSet
 from .motions import MoveTable
+
+if TYPE_CHECKING:
+    # scipy ships no type information: the matrix is an untyped (Any) object to mypy
+    from scipy.sparse import csr_matrix
 
 #: (dx, dy, cells passed on the way) of the grid moves, one of each mirror pair.
 _MOVES_8 = ((1, 0, ()), (0, 1, ()), (1, 1, ((1, 0), (0, 1))), (1, -1, ((1, 0), (0, -1))))
@@ -54,7 +59,7 @@ _MOVES_16 = _MOVES_8 + ((2, 1, ((1, 0), (1, 1))), (1, 2, ((0, 1), (1, 1))),
 METRIC_ERROR = {8: math.hypot(1.0, math.sqrt(2.0) - 1.0),
                 16: math.hypot(1.0, math.sqrt(5.0) - 2.0)}
 #: Built graphs: key -> (weak reference to the occupancy array, CSR matrix).
-_GRAPHS: dict[tuple, tuple[Any, Any]] = {}
+_GRAPHS: dict[tuple[object, ...], tuple[weakref.ref[np.ndarray], csr_matrix]] = {}
 
 
 def _move_ok(free: np.ndarray, dx: int, dy: int,
@@ -69,14 +74,14 @@ def _move_ok(free: np.ndarray, dx: int, dy: int,
     def at(cx: int, cy: int) -> np.ndarray:
         return fp[pad + cy:pad + cy + h, pad + cx:pad + cx + w]
 
-    ok = free & at(dx, dy)
+    ok: np.ndarray = free & at(dx, dy)
     for cx, cy in via:  # no corner cutting: the cells the segment passes through
         ok = ok & at(cx, cy)
     return ok
 
 
 def _grid_graph(occupied: np.ndarray, cell_cost: np.ndarray | None, cost_weight: float,
-                connectivity: int):
+                connectivity: int) -> csr_matrix:
     """The CSR graph of the grid moves (cached per occupancy array), built row by row
     from one (cells, moves) table: no sort, no coo conversion."""
     from scipy.sparse import csr_matrix
@@ -324,9 +329,10 @@ def free_space_distance(shape: tuple[int, int], start: tuple[int, int],
     a, b = np.abs(xs - sx).astype(np.float64), np.abs(ys - sy).astype(np.float64)
     a, b = np.maximum(a, b), np.minimum(a, b)
     if connectivity == 8:
-        return (a - b) + b * math.sqrt(2.0)
+        return np.asarray((a - b) + b * math.sqrt(2.0), dtype=np.float64)
     s5, s2 = math.sqrt(5.0), math.sqrt(2.0)
-    return np.where(2.0 * b <= a, b * s5 + (a - 2.0 * b), (a - b) * s5 + (2.0 * b - a) * s2)
+    return np.asarray(np.where(2.0 * b <= a, b * s5 + (a - 2.0 * b),
+                               (a - b) * s5 + (2.0 * b - a) * s2), dtype=np.float64)
 
 
 def request_cost_to_go(occupied: np.ndarray, goal_cells: np.ndarray, start: tuple[int, int],
@@ -352,7 +358,7 @@ def path_directions(next_cell: np.ndarray, width: int, xs: np.ndarray, ys: np.nd
         ahead = next_cell[at]
         at = np.where(ahead >= 0, ahead, at)
     ay, ax = np.divmod(at, width)
-    angle = np.arctan2(ay - ys, ax - xs).astype(np.float64)
+    angle: np.ndarray = np.arctan2(ay - ys, ax - xs).astype(np.float64)
     angle[at == start] = np.nan
     return angle
 
@@ -373,7 +379,7 @@ def lattice_cost_to_go(moves: MoveTable, goal_configs: np.ndarray) -> np.ndarray
     return np.asarray(dist, dtype=np.float64).reshape(n_classes, h, w)
 
 
-def grid_lattice_cost_to_go(occupied: np.ndarray, primitives, cell_cost: np.ndarray | None,
+def grid_lattice_cost_to_go(occupied: np.ndarray, primitives: PrimitiveSet, cell_cost: np.ndarray | None,
                             cost_weight: float, goal_configs: np.ndarray) -> np.ndarray:
     """:func:`lattice_cost_to_go` of a whole grid, its reversed move graph built once per
     occupancy array (the reachability check and the final approach of every request
@@ -395,7 +401,7 @@ def grid_lattice_cost_to_go(occupied: np.ndarray, primitives, cell_cost: np.ndar
     return np.asarray(dist, dtype=np.float64).reshape(n_classes, h, w)
 
 
-def _cache(key: tuple, occupied: np.ndarray, graph) -> None:
+def _cache(key: tuple[object, ...], occupied: np.ndarray, graph: csr_matrix) -> None:
     try:
         _GRAPHS[key] = (weakref.ref(occupied), graph)
         weakref.finalize(occupied, _GRAPHS.pop, key, None)
@@ -403,7 +409,7 @@ def _cache(key: tuple, occupied: np.ndarray, graph) -> None:
         _GRAPHS.pop(key, None)
 
 
-def _lattice_graph(moves: MoveTable):
+def _lattice_graph(moves: MoveTable) -> csr_matrix:
     """The reversed move graph over (class, y, x): an edge from each move's end to its
     start, weighted by its cost (Dijkstra from the goals walks moves backwards)."""
     from scipy.sparse import coo_matrix

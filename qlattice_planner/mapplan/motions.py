@@ -17,7 +17,6 @@ from __future__ import annotations
 import weakref
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any
 
 import numpy as np
 
@@ -87,7 +86,7 @@ class MoveTable:
 
 #: Successor tables per grid: (id of the occupancy array, primitives, weight, id of the cell
 #: costs) -> (weak reference to the occupancy array, table).
-_TABLES: dict[tuple, tuple[Any, SuccessorTable]] = {}
+_TABLES: dict[tuple[object, ...], tuple[weakref.ref[np.ndarray], SuccessorTable]] = {}
 
 
 def successor_table(grid: LatticeGrid, primitives: PrimitiveSet,

@@ -9,6 +9,7 @@ from enum import Enum
 from typing import Any
 
 from ..lattice import PrimitiveSet
+from ..maps.moving import MetricObstacle
 from ..params import ResolutionPolicy, Target, check_fields, field_default, fields_of
 from ..planning import PlannerConfig
 from ..results import ErrorCode, PlanningError
@@ -118,7 +119,7 @@ class MapPlanOptions:
     final_approach_m: float = _default("final_approach_m")
     #: Moving obstacles in metres, times in seconds from the plan start
     #: (:mod:`qlattice_planner.maps.moving`); the segments search in space-time.
-    moving_obstacles: tuple = ()
+    moving_obstacles: tuple[MetricObstacle, ...] = ()
     #: Seconds of every primitive step, waits included (``step_duration``).
     step_duration_s: float = _default("step_duration_s")
     #: The vehicle's radius the moving obstacles are rasterised with (``robot_radius``).

@@ -39,13 +39,14 @@ import numpy as np
 
 from ..lattice import Configuration, Trajectory
 from ..maps.lattice_builder import LatticeGrid
+from ..params import ResolutionPolicy
 from ..results import ErrorCode, Limit
 from .costtogo import grid_lattice_cost_to_go, request_cost_to_go
 from .geometry import path_length_m, path_poses, timed_path_poses
 from .goals import GoalRegion, cell_of, goal_region, start_class
 from .kinds import GoalSetKind, PotentialKind
 from .motions import successor_table
-from .options import MapPlanError, MapPlanOptions, Pose2D, ProgressInfo, ResolutionPolicy
+from .options import MapPlanError, MapPlanOptions, Pose2D, ProgressInfo
 from .potential import LocalCostToGo, Potential, approach_cost_to_go
 from .problem import segment_problem
 from .report import Fallback, MapPlanResult, MapPlanTimes, ReachabilityCheck, SegmentReport

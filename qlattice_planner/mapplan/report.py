@@ -19,6 +19,10 @@ from .kinds import GoalSetKind, PotentialKind
 from .options import PlannerKind
 from .smoother import SmoothingReport
 
+#: A configuration as the reports write it: [x, y, class name] (the name None on
+#: lattices of one class without headings).
+ConfigurationList = list[int | str | None]
+
 
 @dataclass(frozen=True)
 class RunReport:
@@ -44,26 +48,6 @@ class RunReport:
     #: Why this backend ran (``auto``: the circuit width, or gate_level_max_seconds).
     backend_reason: str = ""
 
-    @property
-    def backend(self) -> str:
-        return self.accounting.backend
-
-    @property
-    def circuit_qubits(self) -> int:
-        return self.accounting.circuit_qubits
-
-    @property
-    def simulated_qubits(self) -> int:
-        return self.accounting.simulated_qubits
-
-    @property
-    def fidelity(self) -> str:
-        return self.accounting.fidelity
-
-    @property
-    def oracle_calls(self) -> int:
-        return self.accounting.oracle_calls
-
     def to_dict(self) -> dict[str, Any]:
         acc = self.accounting
         return {"goal_set": self.goal_set, "margin_cells": self.margin_cells,
@@ -83,10 +67,10 @@ class SegmentReport:
     """One executed segment: where it started and ended, and every Grover run it took."""
 
     index: int
-    start: list
-    end: list
+    start: ConfigurationList
+    end: ConfigurationList
     codes: list[int]
-    configurations: list[list]
+    configurations: list[ConfigurationList]
     cost: float
     cost_to_go_start: float
     cost_to_go_end: float
@@ -106,18 +90,6 @@ class SegmentReport:
     @property
     def accounting(self) -> Accounting:
         return Accounting.combine(r.accounting for r in self.runs)
-
-    @property
-    def circuit_qubits(self) -> int:
-        return self.accounting.circuit_qubits
-
-    @property
-    def simulated_qubits(self) -> int:
-        return self.accounting.simulated_qubits
-
-    @property
-    def oracle_calls(self) -> int:
-        return self.accounting.oracle_calls
 
     def to_dict(self) -> dict[str, Any]:
         acc = self.accounting
@@ -154,9 +126,6 @@ class Fallback:
     #: Segments discarded when the plan restarted from the start (None: no restart).
     restarted_from_start: int | None = field(default=None, metadata=OMIT_IF_NONE)
 
-    def to_dict(self) -> dict[str, Any]:
-        return as_json(self)
-
 
 @dataclass(frozen=True)
 class ReachabilityCheck:
@@ -166,9 +135,6 @@ class ReachabilityCheck:
     time_s: float
     reachable: bool
     configurations: int
-
-    def to_dict(self) -> dict[str, Any]:
-        return as_json(self)
 
 
 @dataclass(frozen=True)
@@ -180,9 +146,6 @@ class MapPlanTimes:
     classical_s: float = 0.0
     simulation_s: float = 0.0
     total_s: float = 0.0
-
-    def to_dict(self) -> dict[str, float]:
-        return as_json(self)
 
 
 @dataclass(frozen=True)
@@ -225,9 +188,9 @@ class MapPlanResult:
     path: list[list[float]] = field(default_factory=list)
     length_m: float = 0.0
     segments: tuple[SegmentReport, ...] = ()
-    start_configuration: list | None = None
+    start_configuration: ConfigurationList | None = None
     goal_cell: list[int] | None = None
-    goal_classes: list | None = None
+    goal_classes: list[str] | None = None
     cost_to_go_start_m: float | None = None
     times: MapPlanTimes = MapPlanTimes()
     heuristic: PotentialKind = PotentialKind.GRID
@@ -284,16 +247,6 @@ class MapPlanResult:
         return status_name(self.code, self.limit)
 
     @property
-    def oracle_calls(self) -> int:
-        return self.accounting.oracle_calls
-
-    @property
-    def oracle_calls_by_fidelity(self) -> dict[str, int]:
-        """Oracle calls per fidelity (``gate-level``, ``emulated``): they sum to
-        ``oracle_calls``."""
-        return self.accounting.calls_by_fidelity
-
-    @property
     def segments_by_fidelity(self) -> dict[str, int]:
         """Executed segments per fidelity of their Grover runs: ``gate-level``,
         ``emulated``, or ``mixed`` (runs of both, e.g. ``auto`` falling back)."""
@@ -306,28 +259,19 @@ class MapPlanResult:
         return out
 
     @property
-    def backends_run(self) -> list[str]:
-        """Every backend that ran a Grover search of the plan, sorted."""
-        return list(self.accounting.backends)
-
-    @property
-    def grover_runs(self) -> int:
-        return self.accounting.attempts
-
-    @property
-    def shots(self) -> int:
-        return self.accounting.shots
-
-    @property
     def planning_time_s(self) -> float:
+        """``times.total_s``: the name every planner's result answers (PlanResult,
+        JobResult, the CommonRoad result), read alike by the benchmarks."""
         return self.times.total_s
 
     @property
     def simulation_time_s(self) -> float:
+        """``times.simulation_s`` (the name of the Grover planner's own time everywhere)."""
         return self.times.simulation_s
 
     @property
     def classical_time_s(self) -> float:
+        """``times.classical_s`` (the name of the classical time everywhere)."""
         return self.times.classical_s
 
     @property
@@ -354,24 +298,23 @@ class MapPlanResult:
             "final_yaw_error_rad": self.final_yaw_error_rad,
             "num_segments": len(self.segments),
             "num_discarded_segments": len(self.discarded_segments),
-            "reachability_check": (None if self.reachability_check is None
-                                   else self.reachability_check.to_dict()),
+            "reachability_check": as_json(self.reachability_check),
             "unused_runs": [r.to_dict() for r in self.unused_runs],
             "refused_circuit_qubits": self.refused_circuit_qubits,
-            "circuit_qubits": _max_median([s.circuit_qubits for s in self.segments]),
-            "simulated_qubits": _max_median([s.simulated_qubits for s in self.segments]),
+            "circuit_qubits": _max_median([s.accounting.circuit_qubits for s in self.segments]),
+            "simulated_qubits": _max_median([s.accounting.simulated_qubits for s in self.segments]),
             "fidelity": [f.value for f in acc.fidelities],
-            "backends_run": self.backends_run,
-            "oracle_calls_by_fidelity": self.oracle_calls_by_fidelity,
+            "backends_run": list(acc.backends),
+            "oracle_calls_by_fidelity": acc.calls_by_fidelity,
             "segments_by_fidelity": self.segments_by_fidelity,
             "grover_runs": acc.attempts, "oracle_calls": acc.oracle_calls,
             "simulated_iterations": acc.simulated_iterations,
             "shots": acc.shots, "heuristic": self.heuristic,
-            "fallbacks": [f.to_dict() for f in self.fallbacks],
+            "fallbacks": as_json(self.fallbacks),
             "cost": self.cost, "expansions": self.expansions,
-            "smoothing": None if self.smoothing is None else self.smoothing.to_dict(),
+            "smoothing": as_json(self.smoothing),
             "classical_inputs": list(self.classical_inputs),
-            "time": self.times.to_dict(),
+            "time": as_json(self.times),
             "segments": [s.to_dict() for s in self.segments],
             **({"moving_obstacles": self.moving_obstacles, "step_duration_s": self.step_duration_s,
                 "path_steps": self.path_steps, "duration_s": self.path_steps * self.step_duration_s,

@@ -31,6 +31,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..maps.lattice_builder import LatticeGrid
 
@@ -64,11 +65,6 @@ class SmoothingReport:
     #: pieces not smoothed yet keep the planner's poses, the one under way its last checked
     #: iterate
     interrupted: bool = False
-
-    def to_dict(self) -> dict:
-        return {"pieces": self.pieces, "smoothed_pieces": self.smoothed_pieces,
-                "iterations": self.iterations, "stopped_at_obstacle": self.stopped_at_obstacle,
-                "length_before_m": self.length_before_m, "length_after_m": self.length_after_m}
 
 
 def _length(xy: np.ndarray) -> float:
@@ -164,7 +160,7 @@ def _tuples(arr: np.ndarray) -> list[tuple[float, float, float]]:
     return [(float(p[0]), float(p[1]), float(p[2])) for p in arr]
 
 
-def smooth_path(poses, grid: LatticeGrid, keep_yaws: bool = True,
+def smooth_path(poses: ArrayLike, grid: LatticeGrid, keep_yaws: bool = True,
                 should_stop: Callable[[], bool] | None = None
                 ) -> tuple[list[tuple[float, float, float]], SmoothingReport]:
     """The smoothed path (module docstring) and what was done.

@@ -29,11 +29,7 @@ from ..results import ErrorCode, Limit
 from .goals import GoalRegion
 from .options import MapPlanOptions, Pose2D, ProgressInfo
 from .potential import Potential
-from .report import Fallback, ReachabilityCheck, RunReport, SegmentReport
-
-#: A configuration as the reports write it: [x, y, class name] (the name None on
-#: lattices of one class without headings).
-ConfigurationList = list[int | str | None]
+from .report import ConfigurationList, Fallback, ReachabilityCheck, RunReport, SegmentReport
 
 
 @dataclass(frozen=True)
