@@ -26,6 +26,19 @@ cannot see), the plan switches once to the exact (x, y, heading) cost-to-go over
 the primitives (classical, reported in ``fallbacks``) if ``lattice_fallback`` is
 set. Every primitive step of the result was measured from a Grover run; none is
 classical.
+
+The code follows the steps: :func:`plan_on_map` holds the loop, each step is a
+function of the request's frozen :class:`~.state.PlanInputs` and the
+:class:`~.state.PlanState` it updates, returning how the plan ended or None:
+
+- :func:`prepare` (step 1) -> inputs and the state at the start;
+  :func:`initial_end`: the answer when no segment is needed to know it;
+- :func:`check_stop` (step 3's limits), then :func:`step` (step 2): the final
+  approach (:func:`try_final_approach`), :func:`search` (the segment problem of
+  :mod:`~qlattice_planner.mapplan.problem` searched by :mod:`.segment`), then
+  :func:`execute` or, when every goal set failed, :func:`no_segment`
+  (re-orientation, :func:`switch_to_lattice`);
+- :func:`finish` (step 4): the result.
 """
 
 from __future__ import annotations

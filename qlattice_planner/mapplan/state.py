@@ -1,6 +1,7 @@
-"""What one :func:`~.planner.plan_on_map` request plans from, and what changes as it plans.
+"""What a :func:`~qlattice_planner.mapplan.planner.plan_on_map` request plans from, and what
+changes as it plans.
 
-The segment loop (:mod:`.planner`) reads two records:
+The segment loop (:mod:`qlattice_planner.mapplan.planner`) reads two records:
 
 - :class:`PlanInputs` (frozen): the request and the facts found once before the first
   segment (goal region, start configuration, the grid cost-to-go's time, the successor
