@@ -265,11 +265,11 @@ def gate_level() -> None:
     r = plan_on_map(grid, Pose2D(0.4, 0.4), Pose2D(3.6, 2.6), MapPlanOptions(prims, depth=2,
                                                                            config=cfg))
     el = time.perf_counter() - t
-    runs = [x.accounting for s in r.segments for x in s.runs]
+    runs = [x for s in r.segments for x in s.runs]
     print(f"\nGate-level plan (aer-statevector, every segment): lse_arena, 4-connected moves, "
           f"lattice 0.25 m, depth 2: {r.status_name}, {len(r.segments)} segments, "
-          f"{len(runs)} Grover runs, circuit qubits max {max(x.circuit_qubits for x in runs)}, "
-          f"fidelity {sorted({x.fidelity for x in runs})}, {r.length_m:.2f} m, {el:.2f} s "
+          f"{len(runs)} Grover runs, circuit qubits max {max(x.accounting.circuit_qubits for x in runs)}, "
+          f"fidelity {sorted({x.accounting.fidelity for x in runs})}, {r.length_m:.2f} m, {el:.2f} s "
           f"(simulation {r.simulation_time_s:.2f} s).")
 
 
