@@ -27,16 +27,15 @@ from ..classical.spacetime_astar import TimedLatticePath, spacetime_lattice_asta
 from ..lattice import Configuration
 from ..maps.lattice_builder import LatticeGrid
 from ..maps.moving import RasterStoppedError, rasterise
-from ..params import ResolutionPolicy
 from ..results import ErrorCode, Limit
 from .costtogo import ASTAR_CORRIDOR_FACTOR, goal_directed_cost_to_go
 from .geometry import path_length_m, timed_path_poses
-from .goals import GoalRegion, cell_of, goal_region, start_class
+from .goals import GoalRegion, goal_region, start_class
 from .motions import successor_table
-from .options import MapPlanError, MapPlanOptions, PlannerKind, Pose2D
+from .options import MapPlanOptions, PlannerKind, Pose2D
 from .report import MapPlanResult, MapPlanTimes
 from .smoother import smooth_path
-from .state import configuration_list
+from .state import check_request, configuration_list
 
 
 def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: MapPlanOptions,
@@ -47,21 +46,9 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
     """
     t0 = time.perf_counter()
     prims, res = options.primitives, grid.lattice_resolution_m
-    warnings: list[str] = []
-    note = prims.resolution_mismatch(res)
-    if note:
-        if options.resolution_policy is ResolutionPolicy.REFUSE:
-            raise MapPlanError(ErrorCode.INVALID_PARAMETER,
-                               note + "; refused (resolution_policy: refuse)")
-        warnings.append(note)
-    sx, sy = cell_of(grid, start, "start")
-    if grid.occupied[sy, sx]:
-        raise MapPlanError(ErrorCode.START_OCCUPIED, f"start ({start.x_m:.3f}, {start.y_m:.3f}) m "
-                           f"lies in occupied lattice cell ({sx}, {sy})")
-    region = goal_region(grid, prims, goal, options.goal_tolerance_m,
-                         options.goal_yaw_tolerance_rad)
-    if goal.yaw_rad is not None and not prims.has_headings:
-        warnings.append("goal yaw ignored: the primitives have no heading classes")
+    checked = check_request(grid, start, goal, options)
+    warnings, region = list(checked.warnings), checked.region
+    sx, sy = checked.start_cell
     deadline = None if options.timeout_s is None else t0 + options.timeout_s
     code, message = ErrorCode.NONE, ""
     ended_by: Limit | None = None   # the limit that ended the search, if one did

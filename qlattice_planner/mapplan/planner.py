@@ -52,14 +52,13 @@ import numpy as np
 
 from ..lattice import Configuration, Trajectory
 from ..maps.lattice_builder import LatticeGrid
-from ..params import ResolutionPolicy
 from ..results import ErrorCode, Limit
 from .costtogo import grid_lattice_cost_to_go, request_cost_to_go
 from .geometry import path_length_m, path_poses, timed_path_poses
-from .goals import GoalRegion, cell_of, goal_region, start_class
+from .goals import GoalRegion, start_class
 from .kinds import GoalSetKind, PotentialKind
 from .motions import successor_table
-from .options import MapPlanError, MapPlanOptions, Pose2D, ProgressInfo
+from .options import MapPlanOptions, Pose2D, ProgressInfo
 from .potential import LocalCostToGo, Potential, approach_cost_to_go
 from .problem import segment_problem
 from .report import Fallback, MapPlanResult, MapPlanTimes, ReachabilityCheck, SegmentReport
@@ -71,7 +70,15 @@ from .segment import (
     search_segment,
 )
 from .smoother import smooth_path
-from .state import FinalApproach, PlanEnd, PlanInputs, PlanState, StopToken, no_path
+from .state import (
+    FinalApproach,
+    PlanEnd,
+    PlanInputs,
+    PlanState,
+    StopToken,
+    check_request,
+    no_path,
+)
 from .timed import timed_steps
 
 #: "Hold" segments in a row (waiting for moving obstacles) before a plan gives up.
@@ -110,21 +117,9 @@ def prepare(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: MapPlanOpti
     """Check the request, build the goal region and the grid cost-to-go, pick the start
     class and run the reachability check where the map is small enough: the request's
     inputs and the state at its start."""
-    prims, warnings = options.primitives, []
-    note = prims.resolution_mismatch(grid.lattice_resolution_m)
-    if note:
-        if options.resolution_policy is ResolutionPolicy.REFUSE:
-            raise MapPlanError(ErrorCode.INVALID_PARAMETER,
-                               note + "; refused (resolution_policy: refuse)")
-        warnings.append(note)
-    sx, sy = cell_of(grid, start, "start")
-    if grid.occupied[sy, sx]:
-        raise MapPlanError(ErrorCode.START_OCCUPIED, f"start ({start.x_m:.3f}, "
-                           f"{start.y_m:.3f}) m lies in occupied lattice cell ({sx}, {sy})")
-    region = goal_region(grid, prims, goal, options.goal_tolerance_m,
-                         options.goal_yaw_tolerance_rad)
-    if goal.yaw_rad is not None and not prims.has_headings:
-        warnings.append("goal yaw ignored: the primitives have no heading classes")
+    checked = check_request(grid, start, goal, options)
+    prims, warnings, region = options.primitives, list(checked.warnings), checked.region
+    sx, sy = checked.start_cell
     tc = time.perf_counter()
     h, next_cell, _ = request_cost_to_go(grid.occupied, region.cells, (sx, sy), grid.cell_cost,
                                          options.cost_weight, stop.requested)

@@ -25,10 +25,11 @@ import numpy as np
 from ..classical.lattice_astar import SuccessorTable
 from ..lattice import Configuration, MotionPrimitive, PrimitiveSet
 from ..maps.lattice_builder import LatticeGrid
+from ..params import ResolutionPolicy
 from ..planning import IterationPolicy, PlannerConfig
 from ..results import ErrorCode, Limit
-from .goals import GoalRegion
-from .options import MapPlanOptions, Pose2D, ProgressInfo
+from .goals import GoalRegion, cell_of, goal_region
+from .options import MapPlanError, MapPlanOptions, Pose2D, ProgressInfo
 from .potential import Potential
 from .report import ConfigurationList, Fallback, ReachabilityCheck, RunReport, SegmentReport
 
@@ -70,6 +71,45 @@ def configuration_list(primitives: PrimitiveSet, conf: Configuration) -> Configu
     name = primitives.classes[conf.c] if primitives.has_headings or len(primitives.classes) > 1 \
         else None
     return [conf.x, conf.y, name]
+
+
+@dataclass(frozen=True)
+class CheckedRequest:
+    """What the checks every map planner makes first found: the start cell, the goal
+    region and the notes (a resolution mismatch, an ignored goal yaw)."""
+
+    start_cell: tuple[int, int]
+    region: GoalRegion
+    warnings: tuple[str, ...]
+
+
+def check_request(grid: LatticeGrid, start: Pose2D, goal: Pose2D,
+                  options: MapPlanOptions) -> CheckedRequest:
+    """The request's start cell and goal region, checked.
+
+    Raises
+    ------
+    MapPlanError
+        INVALID_PARAMETER for primitives made for another resolution under
+        ``resolution_policy: refuse``; the pose errors of :func:`~.goals.cell_of` and
+        :func:`~.goals.goal_region`; START_OCCUPIED.
+    """
+    prims, warnings = options.primitives, []
+    note = prims.resolution_mismatch(grid.lattice_resolution_m)
+    if note:
+        if options.resolution_policy is ResolutionPolicy.REFUSE:
+            raise MapPlanError(ErrorCode.INVALID_PARAMETER,
+                               note + "; refused (resolution_policy: refuse)")
+        warnings.append(note)
+    sx, sy = cell_of(grid, start, "start")
+    if grid.occupied[sy, sx]:
+        raise MapPlanError(ErrorCode.START_OCCUPIED, f"start ({start.x_m:.3f}, "
+                           f"{start.y_m:.3f}) m lies in occupied lattice cell ({sx}, {sy})")
+    region = goal_region(grid, prims, goal, options.goal_tolerance_m,
+                         options.goal_yaw_tolerance_rad)
+    if goal.yaw_rad is not None and not prims.has_headings:
+        warnings.append("goal yaw ignored: the primitives have no heading classes")
+    return CheckedRequest((sx, sy), region, tuple(warnings))
 
 
 @dataclass(frozen=True)
