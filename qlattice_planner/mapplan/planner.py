@@ -243,7 +243,7 @@ def try_final_approach(inputs: PlanInputs, state: PlanState) -> None:
                                     int(math.ceil(radius / res)) + prims.max_step_cells)
     if math.isfinite(local.at(state.cur)):
         state.approach = FinalApproach(source, radius, local.time_s)
-        potential.local = local
+        state.potential = potential.with_local(local)
         state.descend_afresh()
 
 
@@ -328,7 +328,7 @@ def switch_to_lattice(inputs: PlanInputs, state: PlanState, orienting: bool,
         state.exact_h = grid_lattice_cost_to_go(
             grid.occupied, prims, grid.cell_cost, options.cost_weight,
             inputs.region.configurations(len(prims.classes)))
-    state.potential.lattice_h = state.exact_h
+    state.potential = state.potential.with_lattice(state.exact_h)
     spent = time.perf_counter() - tf
     reason = (f"no segment of depth {depth} from {inputs.conf(state.cur)} "
               + ("turns closer to the goal heading" if orienting

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -78,14 +78,25 @@ def approach_cost_to_go(grid: LatticeGrid, primitives: PrimitiveSet, region: Goa
     return LocalCostToGo((x0, y0), h, time.perf_counter() - t0)
 
 
+@dataclass(frozen=True, eq=False)
 class Potential:
-    """The cost-to-go in use (module docstring)."""
+    """The cost-to-go in use (module docstring): the grid estimate h[y, x] with each cell's
+    next cell on its grid path, and, once adopted, the final approach's ``local`` and the
+    exact ``lattice_h``[c, y, x] (which then answers everywhere). A plan that adopts one
+    holds the new Potential :meth:`with_local` / :meth:`with_lattice` return."""
 
-    def __init__(self, grid_h: np.ndarray, next_cell: np.ndarray) -> None:
-        self.grid_h = grid_h
-        self.next_cell = next_cell
-        self.lattice_h: np.ndarray | None = None
-        self.local: LocalCostToGo | None = None
+    grid_h: np.ndarray
+    next_cell: np.ndarray
+    lattice_h: np.ndarray | None = None
+    local: LocalCostToGo | None = None
+
+    def with_local(self, local: LocalCostToGo) -> Potential:
+        """This potential with the final approach's exact cost-to-go near the goal."""
+        return replace(self, local=local)
+
+    def with_lattice(self, lattice_h: np.ndarray) -> Potential:
+        """This potential with the exact lattice cost-to-go over the whole map."""
+        return replace(self, lattice_h=lattice_h)
 
     @property
     def kind(self) -> PotentialKind:
