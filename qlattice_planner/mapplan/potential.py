@@ -82,7 +82,7 @@ def approach_cost_to_go(grid: LatticeGrid, primitives: PrimitiveSet, region: Goa
 class Potential:
     """The cost-to-go in use (module docstring): the grid estimate h[y, x] with each cell's
     next cell on its grid path, and, once adopted, the final approach's ``local`` and the
-    exact ``lattice_h``[c, y, x] (which then answers everywhere). A plan that adopts one
+    exact ``lattice_h`` over (c, y, x), which then answers everywhere. A plan that adopts one
     holds the new Potential :meth:`with_local` / :meth:`with_lattice` return."""
 
     grid_h: np.ndarray
