@@ -59,8 +59,8 @@ def main(argv: list[str] | None = None) -> int:
             res = plan(sc, PlannerConfig(backend="aer-statevector", policy="bbht", seed=seed,
                                          max_qubits=64))
             times.append(time.perf_counter() - t0)
-            calls.append(res.oracle_calls)
-            simulated = res.simulated_qubits
+            calls.append(res.accounting.oracle_calls)
+            simulated = res.accounting.simulated_qubits
         est = AerStatevectorBackend(sc).estimate(math.ceil(math.sqrt(sc.search_space))).time_s
         t0 = time.perf_counter()
         none = plan(sc.with_changes(goals=(Goal(w - 1, 0),)),
@@ -70,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
         if med <= args.budget:
             widest_ok = max(widest_ok, width)
         rows.append((f"{w}x{h} d{d}", width, simulated, sc.search_space, med, max(times),
-                     statistics.median(calls), none_s, none.oracle_calls, est))
+                     statistics.median(calls), none_s, none.accounting.oracle_calls, est))
         if med > args.stop_after:
             break
     limit = default("gate_level_max_seconds")

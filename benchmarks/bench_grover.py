@@ -100,10 +100,10 @@ def one_plan(path: str, backend: str) -> None:
     res = plan(scenario, PlannerConfig(backend=backend, seed=1, max_qubits=64,
                                        max_memory_mb=20000))
     wall = time.perf_counter() - t0
-    print(json.dumps({"status": res.status_name, "circuit": res.circuit_qubits,
-                      "simulated": res.simulated_qubits, "fidelity": res.fidelity,
-                      "space": res.search_space, "calls": res.oracle_calls,
-                      "iterations": res.iterations_used, "seconds": wall}))
+    print(json.dumps({"status": res.status_name, "circuit": res.accounting.circuit_qubits,
+                      "simulated": res.accounting.simulated_qubits, "fidelity": res.accounting.fidelity,
+                      "space": res.accounting.search_space, "calls": res.accounting.oracle_calls,
+                      "iterations": res.accounting.iterations_used, "seconds": wall}))
 
 
 def ladder(timeout_s: float) -> list[dict]:

@@ -143,7 +143,7 @@ def lattice_rows(repeats: int, tmp: Path) -> list[dict]:
             result = plan(sc.with_changes(), PlannerConfig(backend="aer-statevector",
                                                            policy="bbht", seed=seed))
             times.append(time.perf_counter() - t0)
-            calls.append(result.oracle_calls)
+            calls.append(result.accounting.oracle_calls)
             if result.found:
                 ok += 1
                 codes = list(result.trajectory.step_codes or result.trajectory.codes)

@@ -33,6 +33,7 @@ from dataclasses import replace
 
 from benchmarks.common import ROOT, archived_tree, run_in_checkout
 from qlattice_planner.noise.spec import NoiseSpec
+from qlattice_planner.results import as_json
 from qlattice_planner.scenario import Goal, default_scenario_path, load_scenario
 from qlattice_planner.studies.noise_report import NoiseSweepReport, run_report
 from qlattice_planner.studies.noise_sweep import NoiseSweep, log_grid
@@ -170,7 +171,10 @@ def reference_threshold(k: int, seed: int, per_decade: int) -> dict:
     newer = "batch" in inspect.signature(run_report).parameters   # main's has no rounds
     typed = run_report(sweep, CURVE_P2, [], log_grid(per_decade=per_decade),
                        **({"seed": seed, "batch": 1} if newer else {}))
-    report = typed.to_dict() if hasattr(typed, "to_dict") else typed   # main's gives a dict
+    if hasattr(typed, "to_dict"):      # an older tree's report
+        report = typed.to_dict()
+    else:                              # a dict (older still), or a typed record
+        report = typed if isinstance(typed, dict) else as_json(typed)
     first = report["points"][0]["rows"]
     return {"report": report, "seconds": time.perf_counter() - t0,
             "cx": first[1]["two_qubit_gates"] - first[0]["two_qubit_gates"]}

@@ -59,7 +59,7 @@ def mean_calls(scenario, backend: str, policy: str, runs: int,
     for seed in range(runs):
         res = plan(scenario, PlannerConfig(backend=backend, policy=policy, seed=seed),
                    backend=runner)
-        calls.append(res.oracle_calls)
+        calls.append(res.accounting.oracle_calls)
         found += res.found
     mean = statistics.mean(calls)
     if with_error:

@@ -23,7 +23,7 @@ from qlattice_planner.planning import PlannerConfig, plan
 from qlattice_planner.planning.bbht import BBHT_CAPPED_ROUNDS, bbht_bound, bbht_expected_bound, bbht_ranges
 from qlattice_planner.quantum.counting import counting_distribution, precision_bound
 from qlattice_planner.quantum.oracle import build_oracle, oracle_layout
-from qlattice_planner.results import ErrorCode
+from qlattice_planner.results import ErrorCode, as_json
 from qlattice_planner.scenario import Goal
 
 pytestmark = pytest.mark.aer
@@ -38,8 +38,8 @@ WIDTHS = {"aer-statevector": (13, "gate-level"), "aer-mps": (13, "gate-level"),
 def test_reference_fields_on_every_backend(paper, name):
     simulated, fidelity = WIDTHS[name]
     res = plan(paper, PlannerConfig(backend=name, policy="optimal", shots=50, seed=2))
-    out = res.to_dict()
-    assert out["circuit_qubits"] == out["qubits"] == 13
+    out = as_json(res)
+    assert out["circuit_qubits"] == 13 and "qubits" not in out
     assert out["simulated_qubits"] == simulated and out["fidelity"] == fidelity
     assert out["backend"] == name and out["backend_reason"] == "requested"
     assert any("M = 16 from classical enumeration" in s for s in out["classical_inputs"])
@@ -52,29 +52,29 @@ def test_bbht_takes_nothing_classical_and_adaptive_reports_its_width(paper, name
     res = plan(paper, PlannerConfig(backend=name, policy="bbht", seed=1))
     assert res.code is ErrorCode.NONE
     gate_level = name == "aer-statevector"
-    assert (res.classical_inputs == []) == gate_level
+    assert (res.accounting.classical_inputs == ()) == gate_level
     if name != "aer-statevector":  # the gate-level adaptive run takes half a minute
         res = plan(paper, PlannerConfig(backend=name, policy="adaptive", seed=1))
         # the widest circuit run: the plain oracle's 13 qubits; the cost-bounded ones rank
         # their budget class per configuration and are not wider here
         widths = [oracle_layout(paper).num_qubits] + [
             oracle_layout(paper, cost_below=c).num_qubits for c in res.cost_history]
-        assert res.circuit_qubits == max(widths) == 13 and res.simulated_qubits == 0
+        assert res.accounting.circuit_qubits == max(widths) == 13 and res.accounting.simulated_qubits == 0
 
 
 def test_auto_chooses_by_circuit_width_and_says_why(paper):
     res = plan(paper, PlannerConfig(backend="auto", policy="bbht", seed=3))
-    assert res.backend == "aer-statevector" and res.backend_requested == "auto"
-    assert "fits gate_level_max_qubits" in res.backend_reason and res.fidelity == "gate-level"
+    assert res.accounting.backend == "aer-statevector" and res.backend_requested == "auto"
+    assert "fits gate_level_max_qubits" in res.backend_reason and res.accounting.fidelity == "gate-level"
     res = plan(paper, PlannerConfig(backend="auto", gate_level_max_qubits=12, seed=3))
-    assert res.backend == "ideal" and "exceeds gate_level_max_qubits = 12" in \
-        res.backend_reason and res.fidelity == "emulated"
+    assert res.accounting.backend == "ideal" and "exceeds gate_level_max_qubits = 12" in \
+        res.backend_reason and res.accounting.fidelity == "emulated"
     assert "marked set from the lattice's V/P tables" in res.backend_reason
     # the width reported is the gate-level circuit's, from its layout (nothing synthesised)
-    assert res.circuit_qubits == oracle_layout(paper).num_qubits == 13
+    assert res.accounting.circuit_qubits == oracle_layout(paper).num_qubits == 13
     res = plan(paper, PlannerConfig(backend="auto", auto_emulator="emulated-oracle",
                                     gate_level_max_qubits=12, seed=3))
-    assert res.backend == "emulated-oracle" and "run bit by bit" in res.backend_reason
+    assert res.accounting.backend == "emulated-oracle" and "run bit by bit" in res.backend_reason
     with pytest.warns(FutureWarning, match="aer-compiled"):  # the old name, with a warning
         cfg = PlannerConfig(backend="auto", auto_emulator="aer-compiled", seed=3)
     assert cfg.auto_emulator == "emulated-oracle"
@@ -83,7 +83,7 @@ def test_auto_chooses_by_circuit_width_and_says_why(paper):
 def test_auto_falls_back_to_the_emulator_when_gate_level_would_be_too_slow(paper):
     cfg = PlannerConfig(backend="auto", policy="fixed", iterations=5000, shots=10, seed=1)
     res = plan(paper, cfg, timeout_s=5.0)
-    assert res.backend == "ideal" and "more than the time limit" in res.backend_reason
+    assert res.accounting.backend == "ideal" and "more than the time limit" in res.backend_reason
 
 
 def test_auto_keeps_gate_level_within_gate_level_max_seconds(paper):
@@ -94,14 +94,14 @@ def test_auto_keeps_gate_level_within_gate_level_max_seconds(paper):
     worst = sv.estimate(math.ceil(math.sqrt(paper.search_space))).time_s
     res = plan(paper, PlannerConfig(backend="auto", policy="bbht", seed=3,
                                     gate_level_max_seconds=2.0 * worst))
-    assert res.backend == "aer-statevector"
+    assert res.accounting.backend == "aer-statevector"
     res = plan(paper, PlannerConfig(backend="auto", policy="bbht", seed=3,
                                     gate_level_max_seconds=0.5 * worst))
-    assert res.backend == "ideal" and res.fidelity == "emulated"
+    assert res.accounting.backend == "ideal" and res.accounting.fidelity == "emulated"
     assert "more than gate_level_max_seconds" in res.backend_reason, res.backend_reason
     res = plan(paper, PlannerConfig(backend="auto", policy="bbht", seed=3,
                                     gate_level_max_seconds=0.0))
-    assert res.backend == "aer-statevector"
+    assert res.accounting.backend == "aer-statevector"
 
 
 @pytest.mark.parametrize("name", ["aer-statevector", "aer-mps", "emulated-oracle", "ideal", "auto"])
@@ -206,19 +206,19 @@ def test_bbht_over_200_seeds_matches_its_exact_law(paper):
     runs that succeed without any Grover iteration (only t = 0 rounds) as theory says."""
     runs = [plan(paper, PlannerConfig(backend="ideal", policy="bbht", seed=s)) for s in range(200)]
     assert all(r.code is ErrorCode.NONE for r in runs)
-    calls = np.array([r.oracle_calls for r in runs], dtype=float)
+    calls = np.array([r.accounting.oracle_calls for r in runs], dtype=float)
     dist, p_zero = bbht_exact(16, 512)
     assert dist.sum() == pytest.approx(1.0, abs=1e-9)
     k = np.arange(dist.size)
     mean, sd = (k * dist).sum(), math.sqrt(((k - (k * dist).sum()) ** 2 * dist).sum())
     assert calls.mean() <= bbht_expected_bound(16, 512)
     assert abs(calls.mean() - mean) <= 4 * sd / math.sqrt(len(runs)), (calls.mean(), mean)
-    no_iteration = sum(1 for r in runs if max(r.iterations_used) == 0)
-    assert all(r.oracle_calls == sum(r.iterations_used) for r in runs)
+    no_iteration = sum(1 for r in runs if max(r.accounting.iterations_used) == 0)
+    assert all(r.accounting.oracle_calls == sum(r.accounting.iterations_used) for r in runs)
     expected = 200 * p_zero
     assert abs(no_iteration - expected) <= 4 * math.sqrt(200 * p_zero * (1 - p_zero)) + 1
     # every other success used at least one Grover iteration
-    assert all(max(r.iterations_used) >= 1 for r in runs if r.oracle_calls > 0)
+    assert all(max(r.accounting.iterations_used) >= 1 for r in runs if r.accounting.oracle_calls > 0)
 
 
 def test_bbht_bound_is_reached_only_without_solutions():
@@ -299,6 +299,6 @@ def test_counting_policy_reports_its_circuit_and_estimate(paper):
     res = plan(paper, PlannerConfig(backend="ideal", policy="counting", counting_qubits=7, seed=4))
     assert res.code is ErrorCode.NONE
     assert res.counting.oracle_calls == 127 and res.counting.circuit_qubits == 14
-    assert res.circuit_qubits == 14 and res.estimated_solutions == res.counting.estimate
-    assert res.oracle_calls == 127 + sum(res.iterations_used)
-    assert success_probability(res.iterations_used[0], 16, 512) > 0.5
+    assert res.accounting.circuit_qubits == 14 and res.estimated_solutions == res.counting.estimate
+    assert res.accounting.oracle_calls == 127 + sum(res.accounting.iterations_used)
+    assert success_probability(res.accounting.iterations_used[0], 16, 512) > 0.5

@@ -46,15 +46,15 @@ def test_statevector_bbht_simulates_fewer_iterations_than_a_device_calls(paper):
     run none."""
     for seed in range(3):
         res = plan(paper, PlannerConfig(backend="aer-statevector", policy="bbht", seed=seed))
-        assert res.simulated_iterations <= max(res.iterations_used)
-        assert res.oracle_calls == sum(res.iterations_used)
-        assert res.accounting.calls_by_fidelity == {"gate-level": res.oracle_calls,
+        assert res.accounting.simulated_iterations <= max(res.accounting.iterations_used)
+        assert res.accounting.oracle_calls == sum(res.accounting.iterations_used)
+        assert res.accounting.calls_by_fidelity == {"gate-level": res.accounting.oracle_calls,
                                                      "emulated": 0}
-        out = res.to_dict()
-        assert out["simulated_iterations"] == res.simulated_iterations
+        out = as_json(res)
+        assert out["simulated_iterations"] == res.accounting.simulated_iterations
     for name in ("emulated-oracle", "ideal"):
         res = plan(paper, PlannerConfig(backend=name, policy="bbht", seed=1))
-        assert res.simulated_iterations == 0 and res.oracle_calls > 0
+        assert res.accounting.simulated_iterations == 0 and res.accounting.oracle_calls > 0
 
 
 @pytest.mark.aer
@@ -128,4 +128,4 @@ def test_counting_estimate_is_the_counting_circuits(paper):
                                     counting_qubits=4))
     assert res.counting is not None and res.counting.circuit_qubits == 14
     assert res.estimate.simulated_qubits == 14 and "counting circuit" in res.estimate.basis
-    assert res.simulated_iterations >= res.counting.oracle_calls == 15
+    assert res.accounting.simulated_iterations >= res.counting.oracle_calls == 15

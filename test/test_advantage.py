@@ -10,6 +10,7 @@ from qlattice_planner.classical import astar, enumerate_sequences
 from qlattice_planner.cli import main
 from qlattice_planner.planning.bbht import bbht_expected_calls, known_m_expected_calls
 from qlattice_planner.quantum import fault_tolerant as ft
+from qlattice_planner.results import as_json
 from qlattice_planner.studies.advantage import (
     AdvantageRow,
     PointCounts,
@@ -47,7 +48,7 @@ def test_reference_point(paper):
         assert r.quantum_s == pytest.approx(r.bbht_calls * r.iteration_runtime_s)
         assert r.break_even_s == pytest.approx(r.quantum_s / r.astar_expansions)
         assert r.astar_speedup == pytest.approx(r.quantum_s / r.astar_s)
-    json.dumps(r.to_dict())
+    json.dumps(as_json(r))
 
 
 def test_points_are_pure_functions_of_their_spec():

@@ -20,12 +20,12 @@ def test_plan_json_contract(capsys):
     code, out = run_json(capsys, "plan", "--backend", "emulated-oracle", "--policy", "optimal",
                          "--shots", "1000", "--seed", "4", "--json")
     assert code == 0
-    for key in ("backend", "qubits", "search_space", "num_solutions", "policy",
+    for key in ("backend", "circuit_qubits", "search_space", "num_solutions", "policy",
                 "iterations_used", "oracle_calls", "attempts", "shots", "valid_shots",
                 "samples", "trajectory"):
         assert key in out
     assert out["backend"] == "emulated-oracle" and out["search_space"] == 512
-    assert out["circuit_qubits"] == out["qubits"] == 13 and out["simulated_qubits"] == 0
+    assert out["circuit_qubits"] == 13 and "qubits" not in out and out["simulated_qubits"] == 0
     assert out["fidelity"] == "emulated" and len(out["classical_inputs"]) == 2
     assert out["num_solutions"] == 16 and out["iterations_used"] == [4]
     assert out["shots"] == 1000 and out["valid_shots"] >= 990

@@ -20,6 +20,7 @@ from qlattice_planner.noise.circuits import cx_u_block, saved_circuit
 from qlattice_planner.noise.model import apply_readout
 from qlattice_planner.noise.stats import Estimate, Verdict
 from qlattice_planner.planning import PlannerConfig
+from qlattice_planner.results import as_json
 from qlattice_planner.scenario import Goal
 from qlattice_planner.studies.noise_report import find_threshold
 from qlattice_planner.studies.noise_sweep import NoisyPoint, log_grid
@@ -312,7 +313,7 @@ def test_verdict_states_its_confidence_trajectories_and_p_value():
     tail = sum(math.comb(k, i) * guess ** i * (1 - guess) ** (k - i)
                for i in range(successes, k + 1))
     assert v.best_t == 1 and v.p_value == pytest.approx(min(1.0, 3 * tail), rel=1e-9)
-    out = v.to_dict()
+    out = as_json(v)
     assert out["confidence"] == CONFIDENCE and out["p_value"] == v.p_value
     assert out["samples"] == out["trajectories"] == k
     assert "95% confidence" in v.text and "K = 32 shots, one per noise trajectory" in v.text

@@ -37,6 +37,7 @@ from qlattice_planner.quantum.oracle import (
 )
 from qlattice_planner.quantum.oracle.order import feasible_orders as _feasible_orders
 from qlattice_planner.quantum.resources import circuit_resources, verify_oracle
+from qlattice_planner.results import as_json
 from qlattice_planner.scenario import Goal, Scenario, config_dir, load_primitive_file, load_scenario
 
 NAV2_DIFF = config_dir() / "primitives" / "nav2" / "5cm_resolution_0.5m_turning_radius_diff.json"
@@ -110,7 +111,7 @@ def test_unreachable_goal_marks_nothing(paper):
 def test_verify_report(paper):
     report = verify_oracle(paper)
     assert report.ok and report.marked == 16 and report.dirty_qubits == ()
-    assert report.phase_errors == 0 and report.to_dict()["ok"] is True
+    assert report.phase_errors == 0 and as_json(report)["ok"] is True
 
 
 def test_bitsim_detects_a_dirty_qubit():

@@ -47,10 +47,10 @@ def test_every_policy_returns_a_valid_goal_trajectory(paper, paper_spec, policy)
     assert walk is not None and is_goal(paper_spec, walk[0][-1])
     assert [list(c) for c in walk[0]] == traj.as_lists()
     assert math.isclose(walk[1], traj.cost)
-    assert res.attempts == len(res.iterations_used) >= 1
+    assert res.accounting.attempts == len(res.accounting.iterations_used) >= 1
     shots = 1 if policy == "bbht" else cfg.shots   # BBHT measures once per round
-    assert res.oracle_calls == sum(res.iterations_used) * shots
-    assert res.shots == res.attempts * shots
+    assert res.accounting.oracle_calls == sum(res.accounting.iterations_used) * shots
+    assert res.accounting.shots == res.accounting.attempts * shots
     assert sum(s.count for s in res.samples) == shots
     assert res.valid_shots == sum(s.count for s in res.samples if s.valid)
     assert (res.num_solutions == 16) == (policy == "optimal")
@@ -67,21 +67,22 @@ def test_invalid_results_trigger_retries_up_to_max_attempts(paper):
     cfg = PlannerConfig(backend="ideal", policy="fixed", iterations=0, shots=1, seed=3,
                         max_attempts=6)
     res = plan(paper, cfg)
-    assert 1 <= res.attempts <= 6 and res.iterations_used == [0] * res.attempts
+    acc = res.accounting
+    assert 1 <= acc.attempts <= 6 and acc.iterations_used == (0,) * acc.attempts
     if res.code is ErrorCode.NONE:
         assert paper.is_solution(res.samples[0].codes)
     else:
-        assert res.attempts == 6 and res.trajectory is None
+        assert res.accounting.attempts == 6 and res.trajectory is None
     retried = [plan(paper, PlannerConfig(backend="ideal", policy="fixed", iterations=0, shots=1,
                                          seed=s, max_attempts=4)) for s in range(40)]
-    assert any(r.attempts > 1 for r in retried)
-    assert all(r.attempts == 4 for r in retried if r.code is not ErrorCode.NONE)
+    assert any(r.accounting.attempts > 1 for r in retried)
+    assert all(r.accounting.attempts == 4 for r in retried if r.code is not ErrorCode.NONE)
 
 
 def test_schedule_stops_at_first_success(paper):
     res = plan(paper, PlannerConfig(backend="ideal", policy="schedule", schedule=(4, 1, 2),
                                     shots=100, seed=0))
-    assert res.iterations_used == [4] and res.code is ErrorCode.NONE
+    assert res.accounting.iterations_used == (4,) and res.code is ErrorCode.NONE
 
 
 def test_bbht_reports_no_valid_trajectory_within_bound(paper):
@@ -90,26 +91,26 @@ def test_bbht_reports_no_valid_trajectory_within_bound(paper):
     res = plan(far, PlannerConfig(backend="emulated-oracle", policy="bbht", seed=1))
     assert res.code is ErrorCode.NO_VALID_PATH
     assert "no valid trajectory within depth 2" in res.message
-    assert res.oracle_calls == sum(res.iterations_used) <= bbht_bound(far.search_space)
-    assert res.shots == res.attempts == len(res.iterations_used)
+    assert res.accounting.oracle_calls == sum(res.accounting.iterations_used) <= bbht_bound(far.search_space)
+    assert res.accounting.shots == res.accounting.attempts == len(res.accounting.iterations_used)
     # the range grows by 6/5 up to sqrt(N); it stops after the capped rounds all failed
     ranges = bbht_ranges(far.search_space)
-    assert res.attempts == len(ranges) - 1 + BBHT_CAPPED_ROUNDS
-    assert all(t < r for t, r in zip(res.iterations_used, ranges + [ranges[-1]] * 99))
+    assert res.accounting.attempts == len(ranges) - 1 + BBHT_CAPPED_ROUNDS
+    assert all(t < r for t, r in zip(res.accounting.iterations_used, ranges + [ranges[-1]] * 99))
 
 
 def test_bbht_finds_solutions_with_single_shots(paper):
     found = [plan(paper, PlannerConfig(backend="ideal", policy="bbht", seed=s))
              for s in range(30)]
     assert all(r.code is ErrorCode.NONE for r in found)
-    assert all(r.shots == r.attempts for r in found)
-    assert np.median([r.oracle_calls for r in found]) <= 4.5 * math.sqrt(512 / 16)
+    assert all(r.accounting.shots == r.accounting.attempts for r in found)
+    assert np.median([r.accounting.oracle_calls for r in found]) <= 4.5 * math.sqrt(512 / 16)
 
 
 def test_optimal_with_no_solution_runs_nothing(paper):
     far = paper.with_changes(goals=(Goal(3, 7),), depth=1)
     res = plan(far, PlannerConfig(backend="ideal", policy="optimal"))
-    assert res.code is ErrorCode.NO_VALID_PATH and res.attempts == 0 and res.num_solutions == 0
+    assert res.code is ErrorCode.NO_VALID_PATH and res.accounting.attempts == 0 and res.num_solutions == 0
 
 
 def test_timeout_and_cancel(paper):

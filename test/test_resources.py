@@ -18,6 +18,7 @@ from qlattice_planner.quantum.resources import (
     load_qasm,
     oracle_resources,
 )
+from qlattice_planner.results import as_json
 from qlattice_planner.scenario import Goal
 from qlattice_planner.studies.costs import count_solutions, plan_cost
 
@@ -88,7 +89,7 @@ def test_resources_are_typed_and_name_what_they_count(paper):
     r = oracle_resources(paper)
     assert r.qubits == 13 and dict(r.registers)["phase"] == 1 and r.mark == "match"
     assert 0 < r.oracle.cx <= 450 and r.iteration.cx > r.oracle.cx
-    assert json.loads(json.dumps(r.to_dict()))["oracle"]["cx"] == r.oracle.cx
+    assert json.loads(json.dumps(as_json(r)))["oracle"]["cx"] == r.oracle.cx
 
 
 @pytest.mark.parametrize("depth,goal,bound", [(3, (1, 5), None), (3, (1, 5), 5.3),

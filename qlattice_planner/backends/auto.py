@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING
 
 from ..noise.spec import NoiseSpec, parse_noise_cached
 from ..params import BackendName, Target, canonical_backend, check_fields, field_default
+from ..results import as_json
 from ..scenario import Scenario
 from . import estimates
 from .base import Backend, BudgetError, MemoryBudgetError, QubitBudgetError, ResourceEstimate, TimeBudgetError
@@ -198,7 +199,7 @@ def make_backend(name: str, scenario: Scenario, limits: BackendLimits,
     backend.requested = name
     backend.reason = reason
     if spec is not None:
-        backend.zero_noise = {**spec.to_dict(), "simulation": "every error probability is 0: the "
+        backend.zero_noise = {**as_json(spec), "simulation": "every error probability is 0: the "
                          "noiseless simulation, exactly (same seed, same counts)"}
     return backend
 

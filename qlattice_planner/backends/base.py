@@ -20,7 +20,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -137,9 +137,6 @@ class ResourceEstimate:
     memory_mb: float
     time_s: float
     basis: str
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
 
 class Backend(ABC):

@@ -56,6 +56,7 @@ from ..noise.spec import NoiseSpec
 from ..quantum.counting import CountingResult, bit_reversed_outcome, counting_circuit, counting_result
 from ..quantum.grover import IterationBlock, line_routed_block
 from ..quantum.oracle import Oracle
+from ..results import as_json
 from ..scenario import Scenario
 from . import estimates
 from .aer import _AerGateLevelBackend, counts_to_int
@@ -328,9 +329,9 @@ class NoisyAerBackend(_AerGateLevelBackend):
     @property
     def noise(self) -> dict:
         """The noise model as run: for the ``noise`` field of results."""
-        return {**self.noise_spec.to_dict(), "simulation": self.simulation_text,
+        return {**as_json(self.noise_spec), "simulation": self.simulation_text,
                 "trajectories": 0 if self.exact else self.trajectories_run,
-                "transpiled": {str(t): v.to_dict() for t, v in sorted(self._tallies.items())}}
+                "transpiled": {str(t): as_json(v) for t, v in sorted(self._tallies.items())}}
 
     @property
     def description(self) -> str:

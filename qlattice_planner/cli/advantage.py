@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 from ..quantum import fault_tolerant as ft
+from ..results import as_json
 from ..scenario import Scenario
 from ..studies.advantage import (
     NAV2_DIFF,
@@ -160,7 +161,7 @@ def cmd_advantage(scenario: Scenario, args: argparse.Namespace) -> int:
     if not args.json and sys.stderr.isatty() and len(specs) > 1:
         def progress(label: str) -> None:
             print(f"advantage: {label}", file=sys.stderr, flush=True)
-    arguments = {"points": [_point_key(s) for s in specs], "assumptions": assumptions.to_dict(),
+    arguments = {"points": [_point_key(s) for s in specs], "assumptions": as_json(assumptions),
                  "estimator": ft.estimator_version()}
     with task_engine(args, "advantage", arguments, "advantage") as engine:
         curve = advantage_curve(specs, assumptions, args.repeats, progress, engine)
@@ -169,7 +170,7 @@ def cmd_advantage(scenario: Scenario, args: argparse.Namespace) -> int:
         plot_advantage(curve, args.plot)
         check_written(args.plot)
     if args.json:
-        print_json({**curve.to_dict(), "estimator": ft.estimator_version(),
+        print_json({**as_json(curve), "estimator": ft.estimator_version(),
                     "plot": None if args.plot is None else str(args.plot)})
         return 0
     if not ft.available():

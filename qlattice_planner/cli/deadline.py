@@ -20,9 +20,11 @@ import sys
 import time
 import traceback
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any, ClassVar, NoReturn
+
+from ..results import NOT_IN_JSON, ErrorCode, json_key
 
 #: Exit status of a command stopped at its ``--timeout`` (as for a plan that reports
 #: TIMEOUT itself: no path).
@@ -30,8 +32,27 @@ EXIT_TIMEOUT = 1
 
 
 @dataclass(frozen=True)
+class CommandTime:
+    """Where a stopped command's time went (its own clock, from its start).
+
+    Attributes
+    ----------
+    total_s : float
+        Seconds until it stopped the work.
+    work_started_s : float or None
+        Seconds until the work's child was started (None: the limit had passed before,
+        e.g. while the interpreter started on a busy machine).
+    """
+
+    total_s: float
+    work_started_s: float | None
+
+
+@dataclass(frozen=True)
 class CommandTimeout:
-    """A command stopped at its ``--timeout``: what it prints.
+    """A command stopped at its ``--timeout``: what it prints (its ``as_json`` is the
+    ``--json`` object: ``status`` TIMEOUT, ``reached`` false, the message, the limit as
+    ``timeout_s`` and the ``time``).
 
     Attributes
     ----------
@@ -39,27 +60,29 @@ class CommandTimeout:
         The subcommand (``plan``, ``astar``).
     limit_s : float
         The ``--timeout``.
-    elapsed_s : float
-        Seconds from the command's start until it stopped the work (its own clock).
-    work_started_s : float or None
-        Seconds from the command's start until the work's child was started (None: the
-        limit had passed before, e.g. while the interpreter started on a busy machine).
+    time : CommandTime
     """
 
-    command: str
-    limit_s: float
-    elapsed_s: float
-    work_started_s: float | None
+    JSON_PROPERTIES: ClassVar[dict[str, str]] = {
+        "status": "status", "reached": "reached", "message": "message"}
+
+    command: str = field(metadata=NOT_IN_JSON)
+    limit_s: float = field(metadata=json_key("timeout_s"))
+    time: CommandTime
+
+    @property
+    def status(self) -> ErrorCode:
+        return ErrorCode.TIMEOUT
+
+    @property
+    def reached(self) -> bool:
+        """Never: no path was planned."""
+        return False
 
     @property
     def message(self) -> str:
         return (f"planning exceeded {self.limit_s:g} s: the {self.command} command stopped "
-                f"its work at its --timeout, {self.elapsed_s:.3f} s after it started")
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"status": "TIMEOUT", "reached": False, "message": self.message,
-                "timeout_s": self.limit_s, "time": {"total_s": self.elapsed_s,
-                                                    "work_started_s": self.work_started_s}}
+                f"its work at its --timeout, {self.time.total_s:.3f} s after it started")
 
 
 def process_started_s() -> float | None:
@@ -96,7 +119,7 @@ def run_within(work: Callable[[], int], deadline_s: float, started_s: float, com
     if not fork_available():
         return work()
     if time.perf_counter() >= deadline_s:  # e.g. the interpreter started too slowly
-        return CommandTimeout(command, limit_s, time.perf_counter() - started_s, None)
+        return CommandTimeout(command, limit_s, CommandTime(time.perf_counter() - started_s, None))
     ctx = multiprocessing.get_context("fork")
     receive, send = ctx.Pipe(duplex=False)
     child = ctx.Process(target=_child, args=(work, send), daemon=True)
@@ -107,8 +130,8 @@ def run_within(work: Callable[[], int], deadline_s: float, started_s: float, com
         if receive.poll(max(0.0, deadline_s - time.perf_counter())):
             return _replay(receive, child.pid)
         child.kill()
-        return CommandTimeout(command, limit_s, time.perf_counter() - started_s,
-                              work_started_s)
+        return CommandTimeout(command, limit_s,
+                              CommandTime(time.perf_counter() - started_s, work_started_s))
     finally:
         child.join(1.0)
         receive.close()

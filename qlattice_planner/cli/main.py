@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from ..params import DeprecatedNameWarning
+from ..results import as_json
 from .args import join_negative_values
 from .output import EXIT_USAGE, UsageError, print_json
 
@@ -162,7 +163,7 @@ def _parse_and_run(argv: list[str], started_s: float, from_process: bool) -> int
     if not isinstance(answer, CommandTimeout):
         return answer
     if "--json" in argv:
-        print_json(answer.to_dict())
+        print_json(as_json(answer))
     else:
         print(f"no trajectory: TIMEOUT: {answer.message}")
     if from_process:  # answered: end now, not after the interpreter's teardown

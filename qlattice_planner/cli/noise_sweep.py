@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 
 from ..noise.spec import DEFAULT_P1_RATIO
 from ..params import Device
+from ..results import as_json
 from ..scenario import Scenario
 from .args import check_written, int_range, plot_file, positive_int
 from .output import print_json
@@ -111,7 +112,7 @@ def cmd_noise_sweep(scenario: Scenario, args: argparse.Namespace) -> int:
                                                   f"qubits, {args.trajectories} trajectories")
         check_written(args.plot)
     if args.json:
-        print_json(report.to_dict())
+        print_json(as_json(report))
         return 0
     _print_report(report)
     if args.plot:

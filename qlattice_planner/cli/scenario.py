@@ -12,6 +12,7 @@ from pathlib import Path
 from ..classical import astar, enumerate_sequences
 from ..lattice import configuration_lists
 from ..planning import plan
+from ..results import as_json
 from ..scenario import Scenario
 from .args import check_written, int_range, param_option, plot_file
 from .config import backend_options, planner_config
@@ -95,7 +96,7 @@ def cmd_astar(scenario: Scenario, args) -> int:
 def cmd_plan(scenario: Scenario, args: argparse.Namespace) -> int:
     result = plan(scenario, planner_config(args), timeout_s=args.planning_timeout or None)
     if args.json:
-        print_json(result.to_dict())
+        print_json(as_json(result))
         return 0 if result.found else 1
     print_accounting(result.accounting, result.backend_reason, result.noise)
     if result.counting is not None:
@@ -104,9 +105,10 @@ def cmd_plan(scenario: Scenario, args: argparse.Namespace) -> int:
               f"{cnt.confidence:.0%} interval [{cnt.interval_low}, {cnt.interval_high}]), "
               f"{cnt.counting_qubits} phase bits, {cnt.oracle_calls} oracle calls, "
               f"{cnt.circuit_qubits}-qubit circuit")
-    print(f"policy {result.policy}, search space {result.search_space}, iterations "
-          f"{result.iterations_used}, {result.attempts} attempt(s), {result.shots} "
-          f"measurement(s), {result.valid_shots} valid in the last, {result.oracle_calls} "
+    acc = result.accounting
+    print(f"policy {result.policy}, search space {acc.search_space}, iterations "
+          f"{list(acc.iterations_used)}, {acc.attempts} attempt(s), {acc.shots} "
+          f"measurement(s), {result.valid_shots} valid in the last, {acc.oracle_calls} "
           f"oracle calls, {result.planning_time_s:.3f} s")
     if result.trajectory is None:
         print(f"no trajectory: {result.message}")
@@ -170,7 +172,7 @@ def cmd_sweep(scenario: Scenario, args: argparse.Namespace) -> int:
         plot_sweep(sweep, args.plot, title=f"{scenario.name}: {sweep.accounting.backend}")
         check_written(args.plot)
     if args.json:
-        print_json(sweep.to_dict())
+        print_json(as_json(sweep))
         return 0
     print_accounting(sweep.accounting, sweep.backend_reason, sweep.noise)
     print(f"M = {sweep.num_solutions} of N = {sweep.accounting.search_space} (classical "
@@ -179,8 +181,8 @@ def cmd_sweep(scenario: Scenario, args: argparse.Namespace) -> int:
     for r in sweep.rows:
         print(f"  {r.iterations:2d}  {r.valid_shots:5d}  {r.expected_valid:8.1f}")
     print(f"trajectories at t = {sweep.best.iterations}:")
-    for codes, count in sweep.trajectory_counts:
-        print(f"  {list(codes)}: {count}")
+    for tc in sweep.trajectory_counts:
+        print(f"  {list(tc.primitives)}: {tc.count}")
     if args.plot:
         print(f"plot written to {args.plot}")
     return 0
@@ -199,7 +201,7 @@ def cmd_resources(scenario: Scenario, args) -> int:
         version = export_qasm(oracle, args.qasm, args.qasm_version)
         written = {"path": str(args.qasm), "openqasm": version}
     if args.json:
-        print_json({**cost.to_dict(), "qasm": written})
+        print_json({**as_json(cost), "qasm": written})
         return 0
     r = cost.resources
     print(f"qubits {r.qubits} (registers: {dict(r.registers)}; mark: {r.mark})")
@@ -251,7 +253,7 @@ def cmd_verify(scenario: Scenario, args) -> int:
     from ..quantum.resources import verify_oracle
     report = verify_oracle(scenario)
     if args.json:
-        print_json(report.to_dict())
+        print_json(as_json(report))
     else:
         state = "OK" if report.ok else "MISMATCH"
         print(f"{state}: oracle marks {report.marked} of {report.search_space} sequences, "

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 from qiskit import QuantumCircuit
@@ -51,9 +51,6 @@ class GateTally:
     one_qubit_gates: int
     two_qubit_gates: int
     fidelity: float
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
 
 GateError = Callable[[str, tuple[int, ...]], float]

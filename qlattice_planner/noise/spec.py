@@ -19,9 +19,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
+from typing import ClassVar
 
+from ..results import json_meta
 from .devices import canonical_device_name
 from .errors import NoiseSpecError
 
@@ -45,12 +47,16 @@ class NoiseSpec:
         Flip probability of every measured bit (0..1).
     device : str or None
         Name of a fake device of ``qiskit_ibm_runtime.fake_provider`` (e.g.
-        ``fake_torino``); its own noise model replaces the three numbers.
+        ``fake_torino``); its own noise model replaces the three numbers (left out of
+        its JSON object, which is ``model``, the canonical text, and the numbers or the
+        device).
     """
 
-    p1: float = 0.0
-    p2: float = 0.0
-    readout: float = 0.0
+    JSON_PROPERTIES: ClassVar[dict[str, str]] = {"model": "text"}
+
+    p1: float = field(default=0.0, metadata=json_meta(omit_when="device"))
+    p2: float = field(default=0.0, metadata=json_meta(omit_when="device"))
+    readout: float = field(default=0.0, metadata=json_meta(omit_when="device"))
     device: str | None = None
 
     @property
@@ -73,12 +79,6 @@ class NoiseSpec:
     def with_p2(self, p2: float, p1_ratio: float) -> NoiseSpec:
         """The same readout with two-qubit error ``p2`` and one-qubit error ``p1_ratio * p2``."""
         return replace(self, p1=p1_ratio * p2, p2=p2, device=None)
-
-    def to_dict(self) -> dict:
-        """``model`` (the canonical text) and the numbers, or the device."""
-        if self.device is not None:
-            return {"model": self.text, "device": self.device}
-        return {"model": self.text, **asdict(self)}
 
 
 def _probability(term: str, text: str) -> float:

@@ -24,10 +24,13 @@ the observed valid fraction at one of the t compared (exact binomial tail).
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, field
 from statistics import NormalDist
+from typing import ClassVar
 
 import numpy as np
+
+from ..results import json_key, json_meta
 
 #: Two-sided confidence level of every interval.
 CONFIDENCE = 0.95
@@ -63,9 +66,6 @@ class Estimate:
     high: float
     samples: int
     basis: str
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
 
 def from_trajectories(values: np.ndarray, z: float) -> Estimate:
@@ -107,12 +107,25 @@ class Verdict:
         distribution, scored as ``estimate.samples`` shots).
     """
 
+    JSON_PROPERTIES: ClassVar[dict[str, str]] = {
+        "confidence": "confidence", "p_value": "p_value", "verdict": "word"}
+
     best_t: int
-    estimate: Estimate
+    estimate: Estimate = field(metadata=json_meta(flatten=True))
     random_guess: float
     beats_random: bool
-    compared: int
+    compared: int = field(metadata=json_key("compared_t"))
     trajectories: int | None = None
+
+    @property
+    def confidence(self) -> float:
+        """The two-sided confidence level of the interval (:data:`CONFIDENCE`)."""
+        return CONFIDENCE
+
+    @property
+    def word(self) -> str:
+        """``beats random`` or ``does not beat random``."""
+        return "beats random" if self.beats_random else "does not beat random"
 
     @property
     def p_value(self) -> float:
@@ -123,21 +136,13 @@ class Verdict:
     @property
     def text(self) -> str:
         e = self.estimate
-        word = "beats random" if self.beats_random else "does not beat random"
+        word = self.word
         unit = ("shots, one per noise trajectory" if self.trajectories is not None
                 else "shots")
         return (f"{word}: P(valid) {e.p_valid:.4f} [{e.low:.4f}, {e.high:.4f}] at t = "
                 f"{self.best_t} vs M/N {self.random_guess:.4f} ({CONFIDENCE:.0%} confidence, "
                 f"Bonferroni over {self.compared} t, K = {e.samples} {unit}, "
                 f"p = {self.p_value:.2g})")
-
-    def to_dict(self) -> dict:
-        return {"best_t": self.best_t, **self.estimate.to_dict(),
-                "random_guess": self.random_guess, "beats_random": self.beats_random,
-                "compared_t": self.compared, "confidence": CONFIDENCE,
-                "trajectories": self.trajectories,
-                "p_value": self.p_value,
-                "verdict": "beats random" if self.beats_random else "does not beat random"}
 
 
 def p_value(p_valid: float, samples: int, random_guess: float, compared: int = 1) -> float:

@@ -12,7 +12,7 @@ from matplotlib.axes import Axes
 from .common import save_figure, subplots
 
 if TYPE_CHECKING:
-    from ..studies.t_sweep import SweepRow, TSweep
+    from ..studies.t_sweep import SweepRow, TrajectoryCount, TSweep
 
 
 def _valid_shots(ax: Axes, rows: Sequence[SweepRow], title: str) -> None:
@@ -28,11 +28,10 @@ def _valid_shots(ax: Axes, rows: Sequence[SweepRow], title: str) -> None:
     ax.set_title(title or "valid shots per iteration count")
 
 
-def _trajectory_split(ax: Axes, split: Sequence[tuple[tuple[int, ...], int]],
-                      best_t: int) -> None:
+def _trajectory_split(ax: Axes, split: Sequence[TrajectoryCount], best_t: int) -> None:
     """One bar per valid trajectory (its non-null codes) with its shots at the best t."""
-    labels = ["-".join(map(str, codes)) for codes, _ in split]
-    ax.bar(range(len(split)), [k for _, k in split], color="#55a868")
+    labels = ["-".join(map(str, tc.primitives)) for tc in split]
+    ax.bar(range(len(split)), [tc.count for tc in split], color="#55a868")
     ax.set_xticks(range(len(split)), labels, rotation=60, fontsize=8)
     ax.set_xlabel("trajectory (non-null primitive codes)")
     ax.set_ylabel("shots")

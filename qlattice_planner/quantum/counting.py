@@ -30,7 +30,7 @@ multi-controlled Z; a Z on the control fixes the diffuser's global phase
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from functools import lru_cache
 from typing import TYPE_CHECKING
 
@@ -86,9 +86,6 @@ class CountingResult:
     circuit_qubits: int
     textbook_qubits: int
     fidelity: str
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
 
 #: Confidence level of every counting interval.

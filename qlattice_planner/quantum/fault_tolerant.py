@@ -33,12 +33,12 @@ from __future__ import annotations
 import importlib.util
 import os
 import warnings
-from dataclasses import asdict, dataclass, replace
-from typing import Any
+from dataclasses import dataclass, field, replace
+from typing import Any, ClassVar
 
 from qiskit import QuantumCircuit, transpile
 
-from ..results import ErrorCode, FixedCodeError
+from ..results import ErrorCode, FixedCodeError, json_key
 
 #: The estimator's predefined physical qubit models (gate- or Majorana-based,
 #: ns or us gate times, 1e-3 / 1e-4 / 1e-6 error rates).
@@ -84,6 +84,9 @@ class Assumptions:
         rotation synthesis), in (0, 1).
     """
 
+    JSON_PROPERTIES: ClassVar[dict[str, str]] = {
+        "estimator": "estimator", "layout": "layout", "circuit": "circuit"}
+
     qubit_model: str = "qubit_gate_ns_e3"
     qec_scheme: str = "surface_code"
     error_budget: float = 1e-3
@@ -102,12 +105,22 @@ class Assumptions:
         return {"qubitParams": {"name": self.qubit_model},
                 "qecScheme": {"name": self.qec_scheme}, "errorBudget": self.error_budget}
 
-    def to_dict(self) -> dict[str, Any]:
-        return {**asdict(self), "estimator": estimator_version(),
-                "layout": "the estimator's sequential layout (PSSPC): T states from "
-                          "distillation factories, logical depth at least the T count",
-                "circuit": "transpiled by qlattice_planner to Clifford+T with Toffolis "
-                           "(h s sdg t tdg x y z cx ccx, level 1), counted as given"}
+    @property
+    def estimator(self) -> str:
+        """The estimator and its version."""
+        return estimator_version()
+
+    @property
+    def layout(self) -> str:
+        """How the estimator lays the circuit out."""
+        return ("the estimator's sequential layout (PSSPC): T states from distillation "
+                "factories, logical depth at least the T count")
+
+    @property
+    def circuit(self) -> str:
+        """What circuit the estimator counts."""
+        return ("transpiled by qlattice_planner to Clifford+T with Toffolis "
+                "(h s sdg t tdg x y z cx ccx, level 1), counted as given")
 
 
 @dataclass(frozen=True)
@@ -167,8 +180,11 @@ class FaultTolerantEstimate:
     physical_qubits_algorithm, physical_qubits_factories : int
     """
 
+    JSON_PROPERTIES: ClassVar[dict[str, str]] = {
+        "t_count": "t_count", "toffoli_count": "toffoli_count"}
+
     what: str
-    counts: LogicalCounts
+    counts: LogicalCounts = field(metadata=json_key("logical_counts"))
     logical_qubits: int
     physical_qubits: int
     runtime_s: float
@@ -187,15 +203,6 @@ class FaultTolerantEstimate:
     def t_count(self) -> int:
         return self.counts.t_count
 
-    def to_dict(self) -> dict[str, Any]:
-        return {"what": self.what, "logical_qubits": self.logical_qubits,
-                "physical_qubits": self.physical_qubits, "runtime_s": self.runtime_s,
-                "code_distance": self.code_distance, "t_count": self.t_count,
-                "toffoli_count": self.toffoli_count, "t_states": self.t_states,
-                "t_factories": self.t_factories, "logical_depth": self.logical_depth,
-                "physical_qubits_algorithm": self.physical_qubits_algorithm,
-                "physical_qubits_factories": self.physical_qubits_factories,
-                "logical_counts": asdict(self.counts)}
 
 
 def _qdk():

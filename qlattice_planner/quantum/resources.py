@@ -9,14 +9,15 @@ circuit is what :func:`export_qasm` writes.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from qiskit import QuantumCircuit, qasm2, qasm3, transpile
 
 from ..classical import enumerate_sequences
+from ..results import as_json, json_meta
 from ..scenario import Scenario
 from .bitsim import run_oracle
 from .grover import grover_iteration
@@ -42,7 +43,7 @@ class GateCounts:
     cx: int
     u: int
     depth: int
-    ops: tuple[tuple[str, int], ...]
+    ops: tuple[tuple[str, int], ...] = field(metadata=json_meta(mapping=True))
 
     @staticmethod
     def of(circuit: QuantumCircuit) -> GateCounts:
@@ -50,13 +51,11 @@ class GateCounts:
         return GateCounts(ops.get("cx", 0), ops.get("u", 0), int(circuit.depth()),
                           tuple(sorted(ops.items())))
 
-    def to_dict(self) -> dict[str, Any]:
-        return {"cx": self.cx, "u": self.u, "depth": self.depth, "ops": dict(self.ops)}
 
-
-def transpile_counts(circuit: QuantumCircuit) -> dict:
+def transpile_counts(circuit: QuantumCircuit) -> dict[str, Any]:
     """CX, U, depth and op counts of :func:`counted_circuit` (a dict, for benchmarks)."""
-    return GateCounts.of(counted_circuit(circuit)).to_dict()
+    counts: dict[str, Any] = as_json(GateCounts.of(counted_circuit(circuit)))
+    return counts
 
 
 @dataclass(frozen=True)
@@ -72,20 +71,15 @@ class OracleResources:
     mark : str
         How the last step is marked (``match``, ``lookahead``, ``direct``).
     oracle, iteration : GateCounts
-        The oracle; one Grover iteration (the oracle and the diffuser).
+        The oracle; one Grover iteration (the oracle and the diffuser; its JSON without
+        the op list).
     """
 
     qubits: int
-    registers: tuple[tuple[str, int], ...]
+    registers: tuple[tuple[str, int], ...] = field(metadata=json_meta(mapping=True))
     mark: str
     oracle: GateCounts
-    iteration: GateCounts
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"qubits": self.qubits, "registers": dict(self.registers), "mark": self.mark,
-                "oracle": self.oracle.to_dict(),
-                "iteration": {"cx": self.iteration.cx, "u": self.iteration.u,
-                              "depth": self.iteration.depth}}
+    iteration: GateCounts = field(metadata=json_meta(select=("cx", "u", "depth")))
 
 
 def oracle_resources(scenario: Scenario, oracle: Oracle | None = None) -> OracleResources:
@@ -97,9 +91,10 @@ def oracle_resources(scenario: Scenario, oracle: Oracle | None = None) -> Oracle
         GateCounts.of(counted_circuit(grover_iteration(oracle))))
 
 
-def circuit_resources(scenario: Scenario, oracle: Oracle | None = None) -> dict:
+def circuit_resources(scenario: Scenario, oracle: Oracle | None = None) -> dict[str, Any]:
     """:func:`oracle_resources` as a dict (the ``resources`` command's JSON core)."""
-    return oracle_resources(scenario, oracle).to_dict()
+    resources: dict[str, Any] = as_json(oracle_resources(scenario, oracle))
+    return resources
 
 
 def qasm_text(circuit: QuantumCircuit, version: int) -> str:
@@ -146,6 +141,8 @@ class OracleVerification:
     the qubits it leaves changed and ``phase_errors`` the basis states left with a
     phase (relative phases that do not cancel)."""
 
+    JSON_PROPERTIES: ClassVar[dict[str, str]] = {"ok": "ok"}
+
     search_space: int
     num_solutions: int
     marked: int
@@ -158,13 +155,6 @@ class OracleVerification:
     @property
     def ok(self) -> bool:
         return not (self.missing or self.extra or self.dirty_qubits or self.phase_errors)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"ok": self.ok, "search_space": self.search_space,
-                "num_solutions": self.num_solutions, "marked": self.marked,
-                "missing": self.missing, "extra": self.extra,
-                "dirty_qubits": list(self.dirty_qubits), "phase_errors": self.phase_errors,
-                "qubits": self.qubits}
 
 
 def verify_oracle(scenario: Scenario, oracle: Oracle | None = None) -> OracleVerification:

@@ -4,7 +4,8 @@
                       :class:`Limit`, which limit ended a request
 - :mod:`.errors`      :class:`PlanningError`, the root of every project exception (a code,
                       a one-line message, a limit)
-- :mod:`.record`      :func:`as_json`: any typed record as a JSON object, one generic way
+- :mod:`.record`      :func:`as_json`: any typed record as a JSON object, one generic way;
+                      :func:`json_meta`, a field's export rules
 - :mod:`.accounting`  :class:`Fidelity` and :class:`Accounting`: backends, circuit and
                       simulated width, oracle calls, shots, iterations, classical inputs,
                       summed and maximised from single runs up to whole-map plans
@@ -15,7 +16,8 @@ May import: nothing
 from .accounting import Accounting, Fidelity
 from .codes import ErrorCode, Limit, status_name
 from .errors import FixedCodeError, PlanningError
-from .record import OMIT_IF_NONE, as_json
+from .record import NOT_IN_JSON, OMIT_IF_NONE, as_json, json_key, json_meta
 
-__all__ = ["OMIT_IF_NONE", "Accounting", "ErrorCode", "Fidelity", "FixedCodeError", "Limit",
-           "PlanningError", "as_json", "status_name"]
+__all__ = ["NOT_IN_JSON", "OMIT_IF_NONE", "Accounting", "ErrorCode", "Fidelity",
+           "FixedCodeError", "Limit", "PlanningError", "as_json", "json_key", "json_meta",
+           "status_name"]

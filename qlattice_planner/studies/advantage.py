@@ -45,10 +45,10 @@ import math
 import statistics
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from enum import Enum
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -59,6 +59,7 @@ from ..quantum.grover import grover_iteration
 from ..quantum.oracle import build_oracle
 from ..quantum.oracle.machine import plain_machine, reachable
 from ..quantum.resources import counted_circuit
+from ..results import as_json, json_key
 from ..scenario import Goal, Scenario, config_dir, load_primitive_file
 from ..tasks import Codec, EngineOptions, Task, TaskEngine
 from .costs import ExpectedCalls, count_solutions
@@ -258,6 +259,10 @@ class AdvantageRow(PointCounts):
     classical interquartile range.
     """
 
+    JSON_PROPERTIES: ClassVar[dict[str, str]] = {
+        "sqrt_b_max": "sqrt_b_max", "astar_speedup": "astar_speedup",
+        "random_speedup": "random_speedup"}
+
     paper_condition: bool
     astar_s_per_expansion: float
     check_s_per_guess: float
@@ -285,9 +290,10 @@ class AdvantageRow(PointCounts):
             return None
         return self.quantum_s / self.random_s
 
-    def to_dict(self) -> dict[str, Any]:
-        return {**asdict(self), "sqrt_b_max": math.sqrt(self.b_max),
-                "astar_speedup": self.astar_speedup, "random_speedup": self.random_speedup}
+    @property
+    def sqrt_b_max(self) -> float:
+        """The paper's condition's right-hand side."""
+        return math.sqrt(self.b_max)
 
 
 def _seconds(fn: Callable[[], object]) -> float:
@@ -343,7 +349,7 @@ def point_counts(spec: ProblemSpec | Scenario,
         search.mean_branching, oracle.num_qubits,
         int(counted_circuit(iteration).count_ops().get("cx", 0)), calls.bbht, calls.known_m,
         search.expansions, search.found, calls.random, oracle_states(scenario), runtime, phys,
-        t_count, assumptions.to_dict() if ft.available() else {"estimator": "not installed"})
+        t_count, as_json(assumptions) if ft.available() else {"estimator": "not installed"})
 
 
 def classical_times(spec: ProblemSpec | Scenario, counts: PointCounts, repeats: int = 5,
@@ -433,9 +439,6 @@ class Crossover:
     extrapolated_n: float | None
     slopes: tuple[float, float] | None
 
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
-
 
 def crossover(rows: Sequence[AdvantageRow], against: str) -> Crossover:
     """:class:`Crossover` of the quantum search against ``astar`` or ``random``."""
@@ -466,12 +469,8 @@ class AdvantageCurve:
     """Every evaluated point and the crossovers against A* and random sampling."""
 
     rows: tuple[AdvantageRow, ...]
-    astar: Crossover
-    random: Crossover
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"rows": [r.to_dict() for r in self.rows], "crossover_astar": self.astar.to_dict(),
-                "crossover_random": self.random.to_dict()}
+    astar: Crossover = field(metadata=json_key("crossover_astar"))
+    random: Crossover = field(metadata=json_key("crossover_random"))
 
 
 def advantage_curve(specs: Sequence[ProblemSpec | Scenario],

@@ -14,8 +14,7 @@ result says so.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -25,6 +24,7 @@ from ..quantum.grover import grover_iteration
 from ..quantum.oracle import Oracle, build_oracle
 from ..quantum.oracle.machine import oracle_machine
 from ..quantum.resources import OracleResources, oracle_resources
+from ..results import json_key, json_meta
 from ..scenario import Scenario
 
 
@@ -56,7 +56,7 @@ class ExpectedCalls:
     num_solutions: int
     bbht: float | None
     known_m: float | None
-    random: float | None
+    random: float | None = field(metadata=json_key("random_sampling"))
     basis: str
 
     @staticmethod
@@ -67,11 +67,6 @@ class ExpectedCalls:
                              known_m_expected_calls(num_solutions, space),
                              space / num_solutions, basis)
 
-    def to_dict(self) -> dict[str, Any]:
-        return {"search_space": self.search_space, "num_solutions": self.num_solutions,
-                "bbht": self.bbht, "known_m": self.known_m, "random_sampling": self.random,
-                "basis": self.basis}
-
 
 @dataclass(frozen=True)
 class FaultTolerantCost:
@@ -81,14 +76,7 @@ class FaultTolerantCost:
     oracle_call: ft.FaultTolerantEstimate
     iteration: ft.FaultTolerantEstimate
     search: ft.FaultTolerantEstimate | None
-    search_calls: int | None
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"assumptions": self.assumptions.to_dict(),
-                "oracle_call": self.oracle_call.to_dict(),
-                "iteration": self.iteration.to_dict(),
-                "search": None if self.search is None else self.search.to_dict(),
-                "search_oracle_calls": self.search_calls}
+    search_calls: int | None = field(metadata=json_key("search_oracle_calls"))
 
 
 @dataclass(frozen=True)
@@ -96,16 +84,10 @@ class PlanCost:
     """What a plan of one scenario costs: the gate-level circuit, the expected calls
     and, when the estimator is installed, the fault-tolerant estimate."""
 
-    resources: OracleResources
-    calls: ExpectedCalls
+    resources: OracleResources = field(metadata=json_meta(flatten=True))
+    calls: ExpectedCalls = field(metadata=json_key("expected_oracle_calls"))
     fault_tolerant: FaultTolerantCost | None
     fault_tolerant_note: str
-
-    def to_dict(self) -> dict[str, Any]:
-        return {**self.resources.to_dict(), "expected_oracle_calls": self.calls.to_dict(),
-                "fault_tolerant": (None if self.fault_tolerant is None
-                                   else self.fault_tolerant.to_dict()),
-                "fault_tolerant_note": self.fault_tolerant_note}
 
 
 def fault_tolerant_cost(oracle: Oracle, calls: ExpectedCalls,

@@ -12,13 +12,14 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
-from typing import Any
+from dataclasses import dataclass, field, replace
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 
 from ..noise.spec import DEFAULT_P1_RATIO, NoiseSpec
 from ..noise.stats import CONFIDENCE, z_value
+from ..results import NOT_IN_JSON, json_key, json_meta
 from ..tasks import Codec, EngineOptions, Task, TaskEngine
 from .noise_sweep import (
     Baseline,
@@ -32,6 +33,25 @@ from .noise_sweep import (
 #: How a point goes into a checkpoint and comes back exactly.
 POINT_CODEC: Codec[NoisyPoint] = Codec(encode=NoisyPoint.to_record,
                                        decode=NoisyPoint.from_record)
+
+
+class EvaluatedPoint(NamedTuple):
+    """One grid point of the threshold search: its P2 and its verdict's figures."""
+
+    p2: float
+    best_t: int
+    p_valid: float
+    low: float
+    high: float
+    beats_random: bool
+    p_value: float
+    samples: int
+
+    @staticmethod
+    def of(p2: float, point: NoisyPoint) -> EvaluatedPoint:
+        v = point.verdict
+        return EvaluatedPoint(p2, v.best_t, v.estimate.p_valid, v.estimate.low,
+                              v.estimate.high, v.beats_random, v.p_value, v.estimate.samples)
 
 
 @dataclass(frozen=True)
@@ -65,30 +85,29 @@ class Threshold:
         Rounds of the search (each of at most ``batch`` new points).
     """
 
-    last_beating: float | None
-    first_failing: float | None
-    estimate: float | None
+    JSON_PROPERTIES: ClassVar[dict[str, str]] = {
+        "evaluated": "evaluated_points", "confidence": "confidence"}
+
+    last_beating: float | None = field(metadata=json_key("last_beating_p2"))
+    first_failing: float | None = field(metadata=json_key("first_failing_p2"))
+    estimate: float | None = field(metadata=json_key("estimate_p2"))
     factor: float | None
-    evaluated: tuple[tuple[float, NoisyPoint], ...]
+    evaluated: tuple[tuple[float, NoisyPoint], ...] = field(metadata=NOT_IN_JSON)
     monotone: bool
     budget_p2: float | None
     samples: int = 0
-    exact: bool = False
+    exact: bool = field(default=False, metadata=NOT_IN_JSON)
     rounds: int = 0
 
-    def to_dict(self) -> dict:
-        evaluated = []
-        for p2, point in self.evaluated:
-            v = point.verdict
-            evaluated.append({"p2": p2, "best_t": v.best_t, "p_valid": v.estimate.p_valid,
-                              "low": v.estimate.low, "high": v.estimate.high,
-                              "beats_random": v.beats_random, "p_value": v.p_value,
-                              "samples": v.estimate.samples})
-        return {"last_beating_p2": self.last_beating, "first_failing_p2": self.first_failing,
-                "estimate_p2": self.estimate, "factor": self.factor,
-                "evaluated": evaluated, "monotone": self.monotone,
-                "budget_p2": self.budget_p2, "samples": self.samples,
-                "confidence": CONFIDENCE, "rounds": self.rounds}
+    @property
+    def evaluated_points(self) -> tuple[EvaluatedPoint, ...]:
+        """Every grid point the search ran, by P2, with its verdict's figures."""
+        return tuple(EvaluatedPoint.of(p2, point) for p2, point in self.evaluated)
+
+    @property
+    def confidence(self) -> float:
+        """The confidence level of every verdict."""
+        return CONFIDENCE
 
     @property
     def text(self) -> str:
@@ -210,14 +229,17 @@ def budget_wins(point: NoisyPoint, spec_of: Callable[[float], NoiseSpec], random
 class NoiseSweepReport:
     """A whole noise sweep: what ran, its references, the points, the threshold.
 
-    ``to_dict`` is the ``--json`` output: a function of the inputs (the seed among
+    Its ``as_json`` is the ``--json`` output: a function of the inputs (the seed among
     them), identical for any worker count; ``seconds`` (wall time) stays out of it.
     """
+
+    JSON_PROPERTIES: ClassVar[dict[str, str]] = {
+        "confidence": "confidence", "threshold_text": "threshold_text"}
 
     scenario: str
     depth: int
     circuit_qubits: int
-    baseline: Baseline
+    baseline: Baseline = field(metadata=json_meta(flatten=True))
     trajectories: int
     p1_ratio: float
     readout: float
@@ -225,7 +247,17 @@ class NoiseSweepReport:
     points: tuple[NoisyPoint, ...]
     devices: tuple[NoisyPoint, ...]
     threshold: Threshold | None
-    seconds: float = 0.0
+    seconds: float = field(default=0.0, metadata=NOT_IN_JSON)
+
+    @property
+    def confidence(self) -> str:
+        """How every verdict's interval is set."""
+        return (f"{CONFIDENCE * 100:.0f} %, Bonferroni-corrected over the t compared at "
+                "the best t")
+
+    @property
+    def threshold_text(self) -> str | None:
+        return None if self.threshold is None else self.threshold.text
 
     @property
     def compute_seconds(self) -> float:
@@ -234,18 +266,6 @@ class NoiseSweepReport:
         if self.threshold is not None:
             seen.update({p.label: p.seconds for _, p in self.threshold.evaluated})
         return float(sum(seen.values()))
-
-    def to_dict(self) -> dict[str, Any]:
-        th = self.threshold
-        return {"scenario": self.scenario, "depth": self.depth,
-                "circuit_qubits": self.circuit_qubits, **self.baseline.to_dict(),
-                "trajectories": self.trajectories, "p1_ratio": self.p1_ratio,
-                "readout": self.readout, "seed": self.seed,
-                "confidence": "95 %, Bonferroni-corrected over the t compared at the best t",
-                "points": [p.to_dict() for p in self.points],
-                "devices": [p.to_dict() for p in self.devices],
-                "threshold": th.to_dict() if th is not None else None,
-                "threshold_text": th.text if th is not None else None}
 
 
 def run_report(sweep: NoiseSweep, p2_values: Sequence[float], devices: Sequence[str],

@@ -21,8 +21,8 @@ import hashlib
 import time
 import zlib
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
-from typing import TYPE_CHECKING
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -33,6 +33,7 @@ from ..noise.spec import NoiseSpec
 from ..noise.stats import Estimate, Verdict, from_trajectories, verdict, wilson, z_value
 from ..planning.bbht import optimal_iterations
 from ..quantum.oracle import Oracle, build_oracle
+from ..results import NOT_IN_JSON, as_json, json_key
 from ..scenario import Scenario
 
 if TYPE_CHECKING:
@@ -76,15 +77,9 @@ class Baseline:
     random_guess: float
     optimal_t: int
     iterations: list[int]
-    sin2: list[float]
-    gate_level: list[float]
-    marked: np.ndarray = field(repr=False)
-
-    def to_dict(self) -> dict:
-        return {"search_space": self.search_space, "num_solutions": self.num_solutions,
-                "random_guess": self.random_guess, "optimal_t": self.optimal_t,
-                "iterations": self.iterations, "sin2_law": self.sin2,
-                "noiseless_gate_level": self.gate_level}
+    sin2: list[float] = field(metadata=json_key("sin2_law"))
+    gate_level: list[float] = field(metadata=json_key("noiseless_gate_level"))
+    marked: np.ndarray = field(repr=False, metadata=NOT_IN_JSON)
 
 
 def default_iterations(scenario: Scenario) -> list[int]:
@@ -141,9 +136,6 @@ class NoiseRow:
     excess: float
     budget_excess: float
 
-    def to_dict(self) -> dict:
-        return asdict(self)
-
 
 @dataclass(frozen=True)
 class NoisyPoint:
@@ -168,14 +160,14 @@ class NoisyPoint:
         the JSON report (which is a function of the inputs alone).
     """
 
-    label: str
+    label: str = field(metadata=json_key("model"))
     p2: float | None
     rows: tuple[NoiseRow, ...]
     verdict: Verdict
-    noise: dict
+    noise: dict[str, Any]
     simulated_qubits: int
     seed: int = 0
-    seconds: float = 0.0
+    seconds: float = field(default=0.0, metadata=NOT_IN_JSON)
 
     def row(self, t: int) -> NoiseRow:
         return next(r for r in self.rows if r.iterations == t)
@@ -184,17 +176,11 @@ class NoisyPoint:
     def best_row(self) -> NoiseRow:
         return self.row(self.verdict.best_t)
 
-    def to_dict(self) -> dict:
-        """The report's JSON of the point (no wall time)."""
-        return {"model": self.label, "p2": self.p2, "rows": [r.to_dict() for r in self.rows],
-                "verdict": self.verdict.to_dict(), "noise": self.noise,
-                "simulated_qubits": self.simulated_qubits, "seed": self.seed}
-
     def to_record(self) -> dict:
         """Everything, for a checkpoint: :meth:`from_record` gives the point back exactly."""
         v = self.verdict
-        return {"label": self.label, "p2": self.p2, "rows": [r.to_dict() for r in self.rows],
-                "verdict": {"best_t": v.best_t, "estimate": v.estimate.to_dict(),
+        return {"label": self.label, "p2": self.p2, "rows": as_json(self.rows),
+                "verdict": {"best_t": v.best_t, "estimate": as_json(v.estimate),
                             "random_guess": v.random_guess, "beats_random": v.beats_random,
                             "compared": v.compared, "trajectories": v.trajectories},
                 "noise": self.noise, "simulated_qubits": self.simulated_qubits,
@@ -333,7 +319,7 @@ class NoiseSweep:
                                      self.oracle, self.trajectories, self.simulation)
         return {"model": spec.text, "simulated_qubits": backend.simulated_qubits,
                 "noise": backend.noise,
-                "rows": [t.to_dict() for _, t in sorted(backend.transpiled(self.iterations)
+                "rows": [as_json(t) for _, t in sorted(backend.transpiled(self.iterations)
                                                         .items())]}
 
     def run(self, spec: NoiseSpec, seed: int | None = None) -> NoisyPoint:

@@ -8,13 +8,13 @@ enumeration, to score the runs, never to steer them.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from ..backends import ResourceEstimate, check_budget, make_backend, success_probability
 from ..classical import enumerate_sequences, unpack_codes
 from ..planning import PlannerConfig
-from ..results import Accounting
+from ..results import Accounting, json_meta
 from ..scenario import Scenario
 
 
@@ -29,6 +29,22 @@ class SweepRow:
 
 
 @dataclass(frozen=True)
+class TrajectoryCount:
+    """One valid trajectory (its non-null codes, or its codes per step among moving
+    obstacles) and its shots at the best t."""
+
+    primitives: tuple[int, ...]
+    count: int
+
+
+#: The :class:`~qlattice_planner.results.Accounting` items at the top of the ``sweep``
+#: command's JSON object.
+SWEEP_ACCOUNTING_KEYS = ("backend", "circuit_qubits", "simulated_qubits", "fidelity",
+                         "classical_inputs", "search_space", "oracle_calls",
+                         "simulated_iterations")
+
+
+@dataclass(frozen=True)
 class TSweep:
     """A whole t-sweep: what ran, the rows, and the valid trajectories at the best t.
 
@@ -37,37 +53,19 @@ class TSweep:
     shots at the best t, most frequent first.
     """
 
-    accounting: Accounting
+    accounting: Accounting = field(metadata=json_meta(select=SWEEP_ACCOUNTING_KEYS, flatten=True))
     backend_requested: str
     backend_reason: str
     simulation: str
     estimate: ResourceEstimate
     num_solutions: int
     rows: tuple[SweepRow, ...]
-    trajectory_counts: tuple[tuple[tuple[int, ...], int], ...]
-    noise: dict | None
+    trajectory_counts: tuple[TrajectoryCount, ...]
+    noise: dict[str, Any] | None
 
     @property
     def best(self) -> SweepRow:
         return max(self.rows, key=lambda r: r.valid_shots)
-
-    def to_dict(self) -> dict[str, Any]:
-        """The ``sweep`` command's JSON object."""
-        acc = self.accounting
-        return {"backend": acc.backend, "backend_requested": self.backend_requested,
-                "backend_reason": self.backend_reason, "qubits": acc.circuit_qubits,
-                "circuit_qubits": acc.circuit_qubits, "simulated_qubits": acc.simulated_qubits,
-                "fidelity": acc.fidelity, "classical_inputs": list(acc.classical_inputs),
-                "simulation": self.simulation, "estimate": self.estimate.to_dict(),
-                "num_solutions": self.num_solutions, "search_space": acc.search_space,
-                "oracle_calls": acc.oracle_calls,
-                "simulated_iterations": acc.simulated_iterations,
-                "rows": [{"iterations": r.iterations, "shots": r.shots,
-                          "valid_shots": r.valid_shots, "expected_valid": r.expected_valid}
-                         for r in self.rows],
-                "trajectory_counts": [{"primitives": list(codes), "count": k}
-                                      for codes, k in self.trajectory_counts],
-                "noise": self.noise}
 
 
 def t_sweep(scenario: Scenario, config: PlannerConfig, iterations: Sequence[int],
@@ -96,4 +94,6 @@ def t_sweep(scenario: Scenario, config: PlannerConfig, iterations: Sequence[int]
         classical_inputs=tuple(backend.classical_inputs))
     return TSweep(accounting, backend.requested, backend.reason, backend.description, estimate,
                   enum.num_solutions, rows,
-                  tuple(sorted(split.items(), key=lambda kv: (-kv[1], kv[0]))), backend.noise)
+                  tuple(TrajectoryCount(codes, k)
+                        for codes, k in sorted(split.items(), key=lambda kv: (-kv[1], kv[0]))),
+                  backend.noise)
