@@ -20,8 +20,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..lattice import Configuration
+from ..lattice import Configuration, LatticeTables
 from ..scenario import Scenario
+
+#: A search state: (configuration index, step).
+_Key = tuple[int, int]
 
 
 @dataclass(frozen=True)
@@ -80,7 +83,8 @@ def _heuristic(scenario: Scenario) -> np.ndarray:
     gx = np.array([g.x for g in scenario.goals], dtype=float)
     gy = np.array([g.y for g in scenario.goals], dtype=float)
     dist = np.hypot(xs[:, None] - gx[None, :], ys[:, None] - gy[None, :]).min(axis=1)
-    return ratio * dist
+    h: np.ndarray = ratio * dist
+    return h
 
 
 def heuristic(scenario: Scenario) -> np.ndarray:
@@ -133,8 +137,8 @@ def astar(scenario: Scenario, max_steps: int | None = None,
                         branching_expansions=branching)
 
 
-def _result(scenario: Scenario, key, parent, cost: float, expansions: int, successors: int,
-            branching: int) -> SearchResult:
+def _result(scenario: Scenario, key: _Key, parent: dict[_Key, tuple[_Key, int]], cost: float,
+            expansions: int, successors: int, branching: int) -> SearchResult:
     codes: list[int] = []
     states = [key[0]]
     while key in parent:
@@ -194,8 +198,9 @@ def spacetime_astar(scenario: Scenario, num_steps: int | None = None) -> SearchR
     return SearchResult(found=False, cost=math.inf, expansions=expansions)
 
 
-def _timed_result(scenario: Scenario, key, parent, cost: float, expansions: int,
-                  num_steps: int, tables) -> SearchResult:
+def _timed_result(scenario: Scenario, key: _Key, parent: dict[_Key, tuple[_Key, int]],
+                  cost: float, expansions: int, num_steps: int,
+                  tables: LatticeTables) -> SearchResult:
     """The result of a spatiotemporal search: codes of every step, waits included (the
     steps after the arrival too: waits at the goal)."""
     codes = [0] * num_steps

@@ -13,6 +13,7 @@ the vehicle is where); without them every step reads the same static tables.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,7 +47,8 @@ class Enumeration:
         (what a cost-bounded oracle compares with its bound)."""
         if scenario.terminal_cost is None:
             return self.cost
-        return self.cost + scenario.terminal_cost[self.final]
+        total: np.ndarray = self.cost + scenario.terminal_cost[self.final]
+        return total
 
     @property
     def search_space(self) -> int:
@@ -72,7 +74,7 @@ def unpack_codes(index: int, bits_per_step: int, depth: int) -> list[int]:
     return [(index >> (bits_per_step * k)) & mask for k in range(depth)]
 
 
-def pack_codes(codes, bits_per_step: int) -> int:
+def pack_codes(codes: Iterable[int], bits_per_step: int) -> int:
     """Code per step (step 0 first) -> sequence index."""
     return sum(int(c) << (bits_per_step * k) for k, c in enumerate(codes))
 

@@ -25,6 +25,7 @@ tests check against the exact lattice Dijkstra.
 
 from __future__ import annotations
 
+import array
 import gc
 import heapq
 import importlib
@@ -38,6 +39,10 @@ from typing import Any
 import numpy as np
 
 from ..lattice import Configuration, MotionPrimitive, PrimitiveSet
+
+#: One primitive's move on the padded grid: (end offset, end class, base cost, primitive,
+#: the offsets of its swept cells).
+_Move = tuple[int, int, float, MotionPrimitive, tuple[int, ...]]
 
 
 class LoopEngine(Enum):
@@ -96,11 +101,13 @@ class SuccessorTable:
 
     def __init__(self, occupied: np.ndarray, primitives: PrimitiveSet,
                  cell_cost: np.ndarray | None = None, cost_weight: float = 0.0) -> None:
-        import array
         occ = np.asarray(occupied, dtype=bool)
+        self.height: int
+        self.width: int
         self.height, self.width = occ.shape
         self.primitives = primitives
         self.pad = pad = max(1, primitives.max_step_cells)
+        self.stride: int
         self.stride = stride = self.width + 2 * pad
         free = np.zeros((self.height + 2 * pad, stride), dtype=bool)
         free[pad:pad + self.height, pad:pad + self.width] = ~occ
@@ -121,7 +128,8 @@ class SuccessorTable:
         widest = max((len(p) for p in primitives.by_class), default=0)
         dtype = np.uint8 if widest <= 8 else np.uint16 if widest <= 16 else np.uint32
         self._dtype = dtype
-        self.valid: list = []
+        #: per class: its bit masks over the padded cells, as bytes or an array of ints
+        self.valid: list[bytes | array.array[int]] = []
         #: (classes, cells) bit masks, for vectorised reads
         self.bits = np.zeros((len(primitives.by_class), n), dtype=dtype)
         #: per (class, primitive slot): dx, dy, end class, base cost, cell/end extent
@@ -140,7 +148,7 @@ class SuccessorTable:
         self.moves: list[Any] = []
         for c, prims in enumerate(primitives.by_class):
             bits = self.bits[c]
-            entries = []
+            entries: list[_Move] = []
             for k, p in enumerate(prims):
                 # build_tables' rule: every swept cell free, the end cell inside the grid
                 ok = np.empty_like(inside)
@@ -183,12 +191,14 @@ class SuccessorTable:
 
     def valid_bits(self, c: int) -> np.ndarray:
         """The bit masks of class c over the padded cells."""
-        return self.bits[c]
+        bits: np.ndarray = self.bits[c]
+        return bits
 
     def move_mask(self, index: np.ndarray, classes: np.ndarray) -> np.ndarray:
         """bool (states, slots): primitive slot k of each state's class is valid there."""
         bits = self.bits[classes, index].astype(np.int64)
-        return ((bits[:, None] >> np.arange(self.move_dx.shape[1])[None, :]) & 1) == 1
+        mask: np.ndarray = ((bits[:, None] >> np.arange(self.move_dx.shape[1])[None, :]) & 1) == 1
+        return mask
 
     def cell(self, index: int) -> tuple[int, int]:
         y, x = divmod(index, self.stride)
@@ -234,10 +244,10 @@ def _extent(prim: MotionPrimitive) -> tuple[int, int, int, int]:
 class _MaskDecoder:
     """The successor entries of a bit mask, for classes with too many primitives for a table."""
 
-    def __init__(self, entries: list[tuple]) -> None:
+    def __init__(self, entries: list[_Move]) -> None:
         self.entries = entries
 
-    def __getitem__(self, mask: int) -> tuple:
+    def __getitem__(self, mask: int) -> tuple[_Move, ...]:
         return tuple(e for k, e in enumerate(self.entries) if mask >> k & 1)
 
 

@@ -27,7 +27,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..lattice import Configuration, MotionPrimitive, PrimitiveSet
+from ..lattice import Cell, Configuration, MotionPrimitive, PrimitiveSet
+
+#: A search state: (x, y, class, step).
+_State = tuple[int, int, int, int]
+#: Per class: each moving primitive with the cells it must find free (its swept cells,
+#: the end included, the start excluded).
+_ClassMoves = list[list[tuple[MotionPrimitive, tuple[Cell, ...]]]]
 
 
 @dataclass(frozen=True)
@@ -52,11 +58,11 @@ class TimedLatticePath:
         return sum(1 for _, p in self.steps if p.is_null)
 
 
-def _static_moves(occupied: np.ndarray, primitives: PrimitiveSet):
+def _static_moves(occupied: np.ndarray, primitives: PrimitiveSet) -> _ClassMoves:
     """Per class: the primitives with their swept cells (start excluded) and end offset."""
-    out = []
+    out: _ClassMoves = []
     for c in range(len(primitives.classes)):
-        moves = []
+        moves: list[tuple[MotionPrimitive, tuple[Cell, ...]]] = []
         for prim in primitives.by_class[c]:
             if prim.is_null:
                 continue
@@ -86,7 +92,7 @@ class _Moves:
             self._occ[k] = np.asarray(self.occupied_during(k), dtype=bool)
         return self._occ[k]
 
-    def _inside_free(self, x: int, y: int, cells) -> bool:
+    def _inside_free(self, x: int, y: int, cells: tuple[Cell, ...]) -> bool:
         for cx, cy in cells:
             px, py = x + cx, y + cy
             if not (0 <= px < self.w and 0 <= py < self.h) or not self.free[py, px]:
@@ -99,7 +105,7 @@ class _Moves:
         return prim.cost + self.cost_weight * sum(float(self.cell_cost[y + cy, x + cx])
                                                   for cx, cy in prim.cells)
 
-    def of(self, x: int, y: int, c: int, k: int) -> list[tuple[tuple, float, MotionPrimitive]]:
+    def of(self, x: int, y: int, c: int, k: int) -> list[tuple[_State, float, MotionPrimitive]]:
         busy = self.occ(k)
         if busy[y, x]:  # the vehicle's own cell at boundary k is taken during step k
             return []
@@ -130,7 +136,7 @@ def spacetime_lattice_astar(occupied: np.ndarray, primitives: PrimitiveSet,
     moves = _Moves(occupied, primitives, occupied_during, cell_cost, cost_weight)
     s0 = (start.x, start.y, start.c, 0)
     best = {s0: 0.0}
-    parent: dict[tuple, tuple[tuple, MotionPrimitive]] = {}
+    parent: dict[_State, tuple[_State, MotionPrimitive]] = {}
     h0 = float(heur[start.c, start.y, start.x])
     heap = [(h0, -0.0, 0, s0)] if math.isfinite(h0) else []
     expansions = 0
@@ -160,8 +166,9 @@ def spacetime_lattice_astar(occupied: np.ndarray, primitives: PrimitiveSet,
     return TimedLatticePath(False, math.inf, expansions=expansions, time_s=time.perf_counter() - t0)
 
 
-def _unwind(parent, s, cost: float, expansions: int, elapsed: float) -> TimedLatticePath:
-    steps = []
+def _unwind(parent: dict[_State, tuple[_State, MotionPrimitive]], s: _State, cost: float,
+            expansions: int, elapsed: float) -> TimedLatticePath:
+    steps: list[tuple[Configuration, MotionPrimitive]] = []
     end = s
     while s in parent:
         prev, prim = parent[s]

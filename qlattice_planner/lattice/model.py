@@ -10,7 +10,7 @@ circuit registers.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 
 #: Most configurations (cells x classes) of one lattice whose tables are built whole:
@@ -81,7 +81,7 @@ def _segment_cells(x0: float, y0: float, x1: float, y1: float, eps: float) -> se
     return out
 
 
-def polyline_cells(points, eps: float = 1e-9) -> tuple[Cell, ...]:
+def polyline_cells(points: Iterable[Sequence[float]], eps: float = 1e-9) -> tuple[Cell, ...]:
     """Every cell the polyline through ``points`` (cells, start first) touches, the start
     cell left out, in travel order (a cell touched twice is listed once).
 

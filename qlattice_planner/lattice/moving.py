@@ -18,6 +18,7 @@ outside the lattice occupy nothing, so an obstacle may enter or leave it.
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,7 +31,7 @@ MAX_VELOCITY_CELLS = MAX_PRIMITIVE_STEP_CELLS
 MAX_OCCUPANCY_POINTS = 1 << 26
 
 
-def _cells(values, what: str) -> tuple[Cell, ...]:
+def _cells(values: Iterable[Sequence[int]], what: str) -> tuple[Cell, ...]:
     out = []
     for cell in values:
         x, y = cell
@@ -168,7 +169,8 @@ class StepOccupancy:
         return "occupancy"
 
     def _step(self, k: int) -> np.ndarray:
-        return self.during[min(max(k, 0), self.during.shape[0] - 1)]
+        step: np.ndarray = self.during[min(max(k, 0), self.during.shape[0] - 1)]
+        return step
 
     def cells_at(self, boundary: int) -> tuple[Cell, ...]:
         ys, xs = np.nonzero(self._step(boundary))
@@ -193,7 +195,8 @@ class StepOccupancy:
         return int(sum(np.count_nonzero(self._step(k)) for k in range(num_steps)))
 
 
-def occupancy_during(lattice: Lattice, obstacles, num_steps: int) -> np.ndarray:
+def occupancy_during(lattice: Lattice, obstacles: Iterable[MovingObstacle | StepOccupancy],
+                     num_steps: int) -> np.ndarray:
     """``occupied[k, y, x]``: some moving obstacle occupies cell (x, y) during step k.
 
     Built with numpy from every obstacle's (step, cell) points; points outside

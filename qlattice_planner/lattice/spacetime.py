@@ -58,7 +58,8 @@ class StepTables:
         """V_k, shape (num_codes, num_configurations)."""
         if not 0 <= step < self.num_steps:
             raise IndexError(f"step {step} outside 0..{self.num_steps - 1}")
-        return self.valid[step]
+        valid: np.ndarray = self.valid[step]
+        return valid
 
     def at(self, step: int) -> LatticeTables:
         """The tables of step ``step``: V_k with the static P and cost (the static tables

@@ -7,11 +7,12 @@ these tables and the node rebuilds them on every new map.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
 
-from .model import Lattice, PrimitiveSet
+from .model import Cell, Lattice, PrimitiveSet
 
 
 @dataclass(frozen=True)
@@ -36,10 +37,10 @@ class LatticeTables:
 
     @property
     def num_codes(self) -> int:
-        return self.valid.shape[0]
+        return int(self.valid.shape[0])
 
 
-def occupancy_grid(lattice: Lattice, obstacles) -> np.ndarray:
+def occupancy_grid(lattice: Lattice, obstacles: Iterable[Cell]) -> np.ndarray:
     """Boolean array ``occupied[y, x]`` from an iterable of (x, y) cells."""
     occupied = np.zeros((lattice.height, lattice.width), dtype=bool)
     cells = np.asarray(list(obstacles), dtype=np.int64).reshape(-1, 2)

@@ -6,6 +6,7 @@ classical check of every measured sequence.
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,13 +59,16 @@ class Trajectory:
             return tuple(range(len(self.configurations)))
         return (0,) + tuple(k + 1 for k, code in enumerate(self.step_codes) if code != 0)
 
-    def as_lists(self, class_names=None) -> list[list]:
+    def as_lists(self, class_names: Sequence[str | None] | None = None
+                 ) -> list[list[int | str | None]]:
         """Configurations as ``[x, y, class]`` lists (for JSON); the class as its
         name when ``class_names`` is given (None entries for class-less lattices)."""
         return configuration_lists(self.configurations, class_names)
 
 
-def configuration_lists(configurations, class_names=None) -> list[list]:
+def configuration_lists(configurations: Iterable[Configuration],
+                        class_names: Sequence[str | None] | None = None
+                        ) -> list[list[int | str | None]]:
     """``[x, y, class]`` per configuration, with the class name where names are given."""
     if class_names is None:
         return [[c.x, c.y, c.c] for c in configurations]
@@ -72,7 +76,7 @@ def configuration_lists(configurations, class_names=None) -> list[list]:
 
 
 def follow(lattice: Lattice, primitives: PrimitiveSet, occupied: np.ndarray,
-           start: Configuration, codes) -> Trajectory | None:
+           start: Configuration, codes: Iterable[int]) -> Trajectory | None:
     """Apply codes from ``start``; None when any step is invalid.
 
     A step is invalid when its code is unused for the current class, or when

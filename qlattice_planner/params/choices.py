@@ -10,6 +10,8 @@ class _Choice(str, Enum):
     """A closed set of strings: a member is its value, as text, in JSON and as a dict key
     (``hash`` of the value, so a table keyed by the strings finds the member too)."""
 
+    _value_: str   # every member's value is its text (so mypy types ``value`` as str)
+
     __hash__ = str.__hash__
 
     def __str__(self) -> str:

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from qiskit import QuantumCircuit
-from qiskit.circuit import ControlledGate, Gate
+from qiskit.circuit import ControlledGate, Gate, Operation
 from qiskit.circuit.library import XGate
 from qiskit.quantum_info import Operator
 
@@ -24,7 +24,8 @@ from qiskit.quantum_info import Operator
 PHASE_TOLERANCE = 1e-9
 
 
-_MONOMIALS: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+#: (name, qubits, parameters) of a gate -> its (permutation, phase), computed once.
+_MONOMIALS: dict[tuple[str, int, tuple[float, ...]], tuple[np.ndarray, np.ndarray]] = {}
 
 
 def _monomial(op: Gate) -> tuple[np.ndarray, np.ndarray]:
@@ -47,7 +48,7 @@ def _monomial_of(matrix: np.ndarray, name: str) -> tuple[np.ndarray, np.ndarray]
     return rows.astype(np.int64), phases
 
 
-def _is_x_family(op) -> bool:
+def _is_x_family(op: Operation) -> bool:
     return isinstance(op, XGate) or (isinstance(op, ControlledGate)
                                      and isinstance(op.base_gate, XGate))
 

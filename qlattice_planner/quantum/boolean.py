@@ -69,7 +69,8 @@ class Cube:
         inputs = np.asarray(inputs, dtype=np.int64)
         mask = sum(1 << var for var, _ in self.literals)
         want = sum(val << var for var, val in self.literals)
-        return (inputs & mask) == want
+        value: np.ndarray = (inputs & mask) == want
+        return value
 
 
 def esop_cost(cubes: list[Cube]) -> int:
@@ -83,6 +84,11 @@ def evaluate_esop(cubes: list[Cube], inputs: np.ndarray) -> np.ndarray:
     return out
 
 
+#: A cube as (variable, value) literals; samples as projected integer inputs.
+_Literals = tuple[tuple[int, int], ...]
+_Samples = frozenset[int]
+
+
 class _Synth:
     """The recursion of the module doc on samples as two sets of projected inputs.
 
@@ -94,9 +100,10 @@ class _Synth:
     def __init__(self, node_budget: int, exhaustive_samples: int) -> None:
         self.budget = node_budget
         self.exhaustive_samples = exhaustive_samples
-        self.memo: dict = {}
+        self.memo: dict[tuple[tuple[int, ...], _Samples, _Samples], list[_Literals]] = {}
 
-    def solve(self, ones: frozenset, zeros: frozenset, variables: tuple[int, ...]) -> list:
+    def solve(self, ones: _Samples, zeros: _Samples, variables: tuple[int, ...]
+              ) -> list[_Literals]:
         """Cubes (literal tuples) of f on its samples; f has both values somewhere."""
         keys = [(variables, ones, zeros)]
         hit = self.memo.get(keys[0])
@@ -118,14 +125,14 @@ class _Synth:
         complement = len(zeros) < len(ones)
         if complement:
             ones, zeros = zeros, ones  # cover not-f, then XOR the constant cube
-        best: list = []  # the first split always sets it (i == 0 is never pruned)
+        best: list[_Literals] = []  # the first split always sets it (i == 0 is never pruned)
         best_cost = 0
         for i, var in enumerate(splits):
             bit = 1 << var
             rest = variables[:i] + variables[i + 1:]
             ones1 = frozenset(filter(bit.__and__, ones))
             zeros1 = frozenset(filter(bit.__and__, zeros))
-            cubes = [c + ((var, 0),) for c in self._half(ones - ones1, zeros - zeros1, rest)]
+            cubes: list[_Literals] = [c + ((var, 0),) for c in self._half(ones - ones1, zeros - zeros1, rest)]
             if complement:
                 cubes.insert(0, ())
             if i and _tuple_cost(cubes) >= best_cost:
@@ -143,7 +150,8 @@ class _Synth:
             self.memo[key] = best
         return best
 
-    def _half(self, ones: frozenset, zeros: frozenset, variables: tuple[int, ...]) -> list:
+    def _half(self, ones: _Samples, zeros: _Samples, variables: tuple[int, ...]
+              ) -> list[_Literals]:
         if not ones:
             return []
         if not zeros:
@@ -151,13 +159,14 @@ class _Synth:
         return self.solve(ones, zeros, variables)
 
 
-def _drop_free_variables(ones: frozenset, zeros: frozenset, variables: tuple[int, ...]):
+def _drop_free_variables(ones: _Samples, zeros: _Samples, variables: tuple[int, ...]
+                         ) -> tuple[_Samples, _Samples, tuple[int, ...]]:
     """Project away, in order, each variable f does not depend on over its samples.
 
     A variable f depends on stays so after others are dropped, so one pass
     gives what dropping the first free variable and recursing would.
     """
-    kept = []
+    kept: list[int] = []
     for var in variables:
         bit = 1 << var
         small, big = (ones, zeros) if len(ones) <= len(zeros) else (zeros, ones)
@@ -170,7 +179,7 @@ def _drop_free_variables(ones: frozenset, zeros: frozenset, variables: tuple[int
     return ones, zeros, tuple(kept)
 
 
-def _tuple_cost(cubes) -> int:
+def _tuple_cost(cubes: list[_Literals]) -> int:
     return sum(mcx_cost(len(c)) for c in cubes)
 
 

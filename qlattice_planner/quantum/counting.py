@@ -37,9 +37,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:  # the circuit functions import qiskit themselves (a light import for the rest)
-    from qiskit import QuantumCircuit
+    from collections.abc import Sequence
 
-    from .oracle import Oracle
+    from qiskit import QuantumCircuit
+    from qiskit.circuit import Qubit
+
+    from .oracle import Gate, Oracle
 
 
 @dataclass(frozen=True)
@@ -174,7 +177,8 @@ def phase_estimation_distribution(phase: float, counting_qubits: int) -> np.ndar
     den = (size ** 2) * np.sin(np.pi * delta) ** 2
     exact = np.isclose(np.sin(np.pi * delta), 0.0, atol=1e-15)
     p = np.where(exact, 1.0, num / np.where(exact, 1.0, den))
-    return p / p.sum()
+    distribution: np.ndarray = p / p.sum()
+    return distribution
 
 
 def counting_distribution(num_marked: int, space: int, counting_qubits: int) -> np.ndarray:
@@ -182,8 +186,9 @@ def counting_distribution(num_marked: int, space: int, counting_qubits: int) -> 
     +-theta/pi of G (M = 0 or M = N give one eigenvalue, 1 or -1)."""
     theta = math.asin(math.sqrt(min(max(num_marked / space, 0.0), 1.0)))
     phase = theta / math.pi
-    return 0.5 * (phase_estimation_distribution(phase, counting_qubits)
-                  + phase_estimation_distribution(-phase, counting_qubits))
+    distribution: np.ndarray = 0.5 * (phase_estimation_distribution(phase, counting_qubits)
+                                      + phase_estimation_distribution(-phase, counting_qubits))
+    return distribution
 
 
 def _distributions(counts: np.ndarray, space: int, counting_qubits: int) -> np.ndarray:
@@ -199,12 +204,15 @@ def _distributions(counts: np.ndarray, space: int, counting_qubits: int) -> np.n
         exact = np.isclose(sin, 0.0, atol=1e-15)
         p = np.where(exact, 1.0, np.sin(np.pi * size * delta) ** 2
                      / np.where(exact, 1.0, size ** 2 * sin ** 2))
-        return p / p.sum(axis=1, keepdims=True)
+        rows: np.ndarray = p / p.sum(axis=1, keepdims=True)
+        return rows
 
-    return 0.5 * (pe(phase) + pe(-phase))
+    distributions: np.ndarray = 0.5 * (pe(phase) + pe(-phase))
+    return distributions
 
 
-def _controlled_grover(oracle: Oracle, qc: QuantumCircuit, control, qubits) -> None:
+def _controlled_grover(oracle: Oracle, qc: QuantumCircuit, control: Qubit,
+                       qubits: Sequence[Qubit]) -> None:
     """Append controlled-G (G = (2|s><s| - I) O) with ``control`` as the extra control."""
     from qiskit.circuit.library import MCXGate
     layout = oracle.layout
@@ -226,7 +234,8 @@ def _controlled_grover(oracle: Oracle, qc: QuantumCircuit, control, qubits) -> N
     qc.z(control)  # I - 2|s><s| is -(2|s><s| - I): undo the -1 when the control is 1
 
 
-def _append_gate(qc: QuantumCircuit, qubits, gate, extra_control=None) -> None:
+def _append_gate(qc: QuantumCircuit, qubits: Sequence[Qubit], gate: Gate,
+                 extra_control: Qubit | None = None) -> None:
     from qiskit.circuit.library import MCXGate
     controls = [qubits[c] for c in gate.controls]
     state = gate.ctrl_state

@@ -33,7 +33,9 @@ from __future__ import annotations
 import importlib.util
 import os
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from types import ModuleType
 from typing import Any, ClassVar
 
 from qiskit import QuantumCircuit, transpile
@@ -204,17 +206,17 @@ class FaultTolerantEstimate:
         return self.counts.t_count
 
 
-
-def _qdk():
+def _qdk() -> ModuleType:
+    """The estimator's package, imported with its telemetry off (one-line error without it)."""
     if not available():
         raise EstimatorUnavailableError(
             "the fault-tolerant resource estimator is not installed: pip install "
             "'qlattice_planner[ft]' (Microsoft's qdk, offline)")
     os.environ.setdefault("QDK_PYTHON_TELEMETRY", "none")
     os.environ.setdefault("QSHARP_PYTHON_TELEMETRY", "none")
-    import qdk.estimator
-    import qdk.qiskit
-    return qdk
+    importlib.import_module("qdk.estimator")
+    importlib.import_module("qdk.qiskit")
+    return importlib.import_module("qdk")
 
 
 def clifford_t(circuit: QuantumCircuit) -> QuantumCircuit:
@@ -233,7 +235,7 @@ def _result(what: str, report: dict[str, Any]) -> FaultTolerantEstimate:
         int(br["physicalQubitsForAlgorithm"]), int(br["physicalQubitsForTfactories"]))
 
 
-def _run(call, what: str) -> FaultTolerantEstimate:
+def _run(call: Callable[[ModuleType], dict[str, Any]], what: str) -> FaultTolerantEstimate:
     lib = _qdk()
     try:
         with warnings.catch_warnings():

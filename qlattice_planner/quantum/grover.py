@@ -13,13 +13,18 @@ from __future__ import annotations
 
 from collections.abc import Collection
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 from qiskit import ClassicalRegister, QuantumCircuit, transpile
 from qiskit.circuit.library import MCXGate
 from qiskit.transpiler import CouplingMap
 
-from .oracle import Oracle
+from .oracle import Gate, Oracle
+
+if TYPE_CHECKING:
+    from qiskit.providers import BackendV2
+    from qiskit.quantum_info import Statevector
+    from qiskit.transpiler import StagedPassManager
 
 
 def diffuser(num_qubits: int) -> QuantumCircuit:
@@ -69,11 +74,11 @@ def native_oracle_circuit(oracle: Oracle) -> QuantumCircuit:
     bit = {q: qc.qubits[i] for i, q in enumerate(order)}
     inverted: set[int] = set()
 
-    def flips(gate) -> list[int]:
+    def flips(gate: Gate) -> list[int]:
         need = {c for i, c in enumerate(gate.controls) if not (gate.ctrl_state >> i) & 1}
         return sorted(need.symmetric_difference(inverted & set(gate.controls)))
 
-    def emit(gate) -> None:
+    def emit(gate: Gate) -> None:
         for q in flips(gate):
             qc.x(bit[q])
             inverted.symmetric_difference_update({q})
@@ -119,17 +124,18 @@ class IterationBlock:
 
     @property
     def num_qubits(self) -> int:
-        return self.body.num_qubits
+        n: int = self.body.num_qubits
+        return n
 
 
 #: Preset pass managers (optimization level 1, seed 0, ``qubits_initially_zero=False``)
 #: per noiseless simulator configuration. Building one reads the simulator's whole target,
 #: most of what a ``transpile`` call costs (~0.05-0.3 s per segment, 1 s and more the first
 #: time); running a kept one gives the same circuit (test_time_budget checks it).
-_PASS_MANAGERS: dict[str, Any] = {}
+_PASS_MANAGERS: dict[str, StagedPassManager] = {}
 
 
-def _pass_manager(simulator) -> Any:
+def _pass_manager(simulator: BackendV2) -> StagedPassManager:
     """What ``transpile(body, simulator, optimization_level=1, seed_transpiler=0,
     qubits_initially_zero=False)`` runs, kept per simulator configuration (not with a
     noise model, whose target it would have to compare)."""
@@ -146,7 +152,7 @@ def _pass_manager(simulator) -> Any:
     return pm
 
 
-def plain_block(oracle: Oracle, simulator=None) -> IterationBlock:
+def plain_block(oracle: Oracle, simulator: BackendV2 | None = None) -> IterationBlock:
     """The iteration on the oracle's own qubit order; transpiled once against
     ``simulator`` when given (``qubits_initially_zero=False``: transpiled on its
     own, synthesis must not take the |-> qubit or any other for a clean ancilla)."""
@@ -190,7 +196,7 @@ def line_routed_block(oracle: Oracle, seed: int = 0) -> IterationBlock:
 
 def repeated_circuit(block: IterationBlock, iterations: int, measure: bool = True,
                      save_each: bool = False, saves: Collection[int] = (),
-                     initial_state=None, start: int = 0,
+                     initial_state: Statevector | None = None, start: int = 0,
                      save_state: bool = False) -> QuantumCircuit:
     """|s> on the primitives, |-> on the phase qubit, the block ``iterations`` times,
     then measurement into ``meas`` (bit i = primitive qubit i).

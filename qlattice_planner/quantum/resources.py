@@ -102,11 +102,12 @@ def qasm_text(circuit: QuantumCircuit, version: int) -> str:
     has none); QASM 3 renames a register called ``phase`` (a standard gate there) to
     ``phase_0``."""
     if version == 2:
-        text = qasm2.dumps(circuit)
+        text: str = qasm2.dumps(circuit)
         head = 'include "qelib1.inc";\n'
         return text.replace(head, head + _QASM2_U + "\n", 1)
     if version == 3:
-        return qasm3.dumps(circuit)
+        text3: str = qasm3.dumps(circuit)
+        return text3
     raise ValueError(f"OpenQASM version must be 2 or 3, got {version!r}")
 
 

@@ -195,7 +195,7 @@ def _relabelled_codes(next_enc: np.ndarray, codes: np.ndarray, m: int) -> np.nda
     has it; then it takes the smallest value in 0..2^m-1 not yet used for that
     next state. None when more than 2^m samples share a next state.
     """
-    g = codes.copy()
+    g: np.ndarray = codes.copy()
     used: dict[int, set[int]] = {}
     clashes = []
     for i, (n, c) in enumerate(zip(next_enc.tolist(), codes.tolist())):

@@ -26,7 +26,8 @@ def encode(scenario: Scenario, compact: np.ndarray) -> np.ndarray:
     rest = compact // lat.width
     y = rest % lat.height
     c = rest // lat.height
-    return x | (y << lat.x_bits) | (c << (lat.x_bits + lat.y_bits))
+    codes: np.ndarray = x | (y << lat.x_bits) | (c << (lat.x_bits + lat.y_bits))
+    return codes
 
 
 @dataclass(frozen=True)
