@@ -77,7 +77,7 @@ def run_pair(grid, prims, s, g, options, with_astar: bool) -> dict:
     out = {"reached": r.reached, "length": r.length_m, "time": r.planning_time_s,
            "classical": r.classical_time_s, "simulation": r.simulation_time_s,
            "segments": len(r.segments), "oracle": r.oracle_calls,
-           "qubits": max((seg.circuit_qubits for seg in r.segments), default=0),
+           "qubits": max((seg.accounting.circuit_qubits for seg in r.segments), default=0),
            "fallbacks": len(r.fallbacks), "status": r.status_name}
     tol = options.goal_tolerance_m
     if r.reached:
@@ -268,8 +268,8 @@ def gate_level() -> None:
     runs = [x for s in r.segments for x in s.runs]
     print(f"\nGate-level plan (aer-statevector, every segment): lse_arena, 4-connected moves, "
           f"lattice 0.25 m, depth 2: {r.status_name}, {len(r.segments)} segments, "
-          f"{len(runs)} Grover runs, circuit qubits max {max(x.circuit_qubits for x in runs)}, "
-          f"fidelity {sorted({x.fidelity for x in runs})}, {r.length_m:.2f} m, {el:.2f} s "
+          f"{len(runs)} Grover runs, circuit qubits max {max(x.accounting.circuit_qubits for x in runs)}, "
+          f"fidelity {sorted({x.accounting.fidelity for x in runs})}, {r.length_m:.2f} m, {el:.2f} s "
           f"(simulation {r.simulation_time_s:.2f} s).")
 
 

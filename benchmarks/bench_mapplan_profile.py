@@ -67,7 +67,7 @@ for k in range(1 + int(sys.argv[5])):
     total_prof = max(st[k][3] for k in st if k[2] == "plan_on_map")
     rows.append({"wall": wall, "profiled": total_prof, "reached": r.reached,
                  "length_m": r.length_m, "segments": len(r.segments),
-                 "backend": sorted({x.backend for q in r.segments for x in q.runs}), **share})
+                 "backend": sorted({x.accounting.backend for q in r.segments for x in q.runs}), **share})
 print(json.dumps(rows))
 """
 

@@ -214,7 +214,7 @@ def plan_widths(data: Path, maps: list[str], pairs: int, seed: int = 3) -> dict:
                 print(f"{name}: pair skipped ({exc})", file=sys.stderr)
                 continue
             runs = [r for s in result.segments for r in s.runs] + list(result.unused_runs)
-            widths += [r.circuit_qubits for r in runs]
+            widths += [r.accounting.circuit_qubits for r in runs]
             segments += len(result.segments)
             reached += bool(result.reached)
         out[name] = {"widths": widths, "segments": segments, "reached": reached}

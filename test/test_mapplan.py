@@ -126,13 +126,13 @@ def test_lse_arena_plans_on_every_kind_of_backend(backend):
     result = plan_on_map(grid, s, g, MapPlanOptions(prims, depth=2, config=config))
     check_plan(result, map_data, s, g, 0.25, RADIUS, prims)
     runs = [r for seg in result.segments for r in seg.runs]
-    assert runs and all(r.backend == backend for r in runs)
-    assert max(r.circuit_qubits for r in runs) <= 16
+    assert runs and all(r.accounting.backend == backend for r in runs)
+    assert max(r.accounting.circuit_qubits for r in runs) <= 16
     if backend == "aer-statevector":
-        assert all(r.fidelity == "gate-level" for r in runs)
+        assert all(r.accounting.fidelity == "gate-level" for r in runs)
         # Aer holds at most the circuit's qubits (fewer where the transpiler removes a
         # computation that nothing reads, so a qubit is never touched)
-        assert all(0 < r.simulated_qubits <= r.circuit_qubits for r in runs)
+        assert all(0 < r.accounting.simulated_qubits <= r.accounting.circuit_qubits for r in runs)
 
 
 def test_path_follows_the_primitive_geometry(diff):
@@ -271,6 +271,6 @@ def test_auto_segments_over_the_gate_level_time_are_emulated():
         result = plan_on_map(grid, s, g, MapPlanOptions(prims, depth=2, config=config))
         check_plan(result, map_data, s, g, 0.25, RADIUS, prims)
         runs = [r for seg in result.segments for r in seg.runs]
-        assert runs and {r.backend for r in runs} == {expected}
+        assert runs and {r.accounting.backend for r in runs} == {expected}
         assert all(("gate_level_max_seconds" in r.backend_reason) == (seconds < 1)
                    for r in runs)

@@ -238,7 +238,7 @@ def cmd_plan_map(args: argparse.Namespace) -> int:
 
 def _print_plan(result: MapPlanResult) -> None:
     acc, t = result.accounting, result.times
-    widths = [s.circuit_qubits for s in result.segments]
+    widths = [s.accounting.circuit_qubits for s in result.segments]
     print(f"{result.status_name}: {result.message}")
     if result.expansions is not None:
         print(f"  lattice A* (classical): path {result.length_m:.2f} m ({len(result.path)} "

@@ -44,26 +44,6 @@ class RunReport:
     #: Why this backend ran (``auto``: the circuit width, or gate_level_max_seconds).
     backend_reason: str = ""
 
-    @property
-    def backend(self) -> str:
-        return self.accounting.backend
-
-    @property
-    def circuit_qubits(self) -> int:
-        return self.accounting.circuit_qubits
-
-    @property
-    def simulated_qubits(self) -> int:
-        return self.accounting.simulated_qubits
-
-    @property
-    def fidelity(self) -> str:
-        return self.accounting.fidelity
-
-    @property
-    def oracle_calls(self) -> int:
-        return self.accounting.oracle_calls
-
     def to_dict(self) -> dict[str, Any]:
         acc = self.accounting
         return {"goal_set": self.goal_set, "margin_cells": self.margin_cells,
@@ -106,18 +86,6 @@ class SegmentReport:
     @property
     def accounting(self) -> Accounting:
         return Accounting.combine(r.accounting for r in self.runs)
-
-    @property
-    def circuit_qubits(self) -> int:
-        return self.accounting.circuit_qubits
-
-    @property
-    def simulated_qubits(self) -> int:
-        return self.accounting.simulated_qubits
-
-    @property
-    def oracle_calls(self) -> int:
-        return self.accounting.oracle_calls
 
     def to_dict(self) -> dict[str, Any]:
         acc = self.accounting
@@ -358,8 +326,8 @@ class MapPlanResult:
                                    else self.reachability_check.to_dict()),
             "unused_runs": [r.to_dict() for r in self.unused_runs],
             "refused_circuit_qubits": self.refused_circuit_qubits,
-            "circuit_qubits": _max_median([s.circuit_qubits for s in self.segments]),
-            "simulated_qubits": _max_median([s.simulated_qubits for s in self.segments]),
+            "circuit_qubits": _max_median([s.accounting.circuit_qubits for s in self.segments]),
+            "simulated_qubits": _max_median([s.accounting.simulated_qubits for s in self.segments]),
             "fidelity": [f.value for f in acc.fidelities],
             "backends_run": self.backends_run,
             "oracle_calls_by_fidelity": self.oracle_calls_by_fidelity,

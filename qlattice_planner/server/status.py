@@ -76,13 +76,13 @@ def plan_summary(plan: MapPlanResult | None,
     plans = legs or (plan,)
     acc = Accounting.combine(p.accounting for p in plans)
     segments = [s for p in plans for s in p.segments]
-    width = max(max((s.circuit_qubits for s in segments), default=0),
+    width = max(max((s.accounting.circuit_qubits for s in segments), default=0),
                 max((p.refused_circuit_qubits or 0) for p in plans))
     expansions = [p.expansions for p in plans if p.expansions is not None]
     return PlanSummary(
         backend=acc.backend or plan.backend, policy=plan.policy,
         circuit_qubits=width or None,
-        simulated_qubits=max((s.simulated_qubits for s in segments), default=0) or None,
+        simulated_qubits=max((s.accounting.simulated_qubits for s in segments), default=0) or None,
         fidelity=acc.fidelity or None, search_space=acc.search_space or None,
         iterations_used=acc.iterations_used, oracle_calls=acc.oracle_calls,
         simulated_iterations=acc.simulated_iterations,
