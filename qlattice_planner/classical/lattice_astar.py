@@ -128,7 +128,7 @@ class SuccessorTable:
         widest = max((len(p) for p in primitives.by_class), default=0)
         dtype = np.uint8 if widest <= 8 else np.uint16 if widest <= 16 else np.uint32
         self._dtype = dtype
-        #: per class: its bit masks over the padded cells, as bytes or an array of ints
+        # per class: its bit masks over the padded cells, as bytes or an array of ints
         self.valid: list[bytes | array.array[int]] = []
         #: (classes, cells) bit masks, for vectorised reads
         self.bits = np.zeros((len(primitives.by_class), n), dtype=dtype)
