@@ -76,7 +76,7 @@ def run_pair(grid, prims, s, g, options, with_astar: bool) -> dict:
     r = plan_on_map(grid, s, g, options)
     out = {"reached": r.reached, "length": r.length_m, "time": r.planning_time_s,
            "classical": r.classical_time_s, "simulation": r.simulation_time_s,
-           "segments": len(r.segments), "oracle": r.oracle_calls,
+           "segments": len(r.segments), "oracle": r.accounting.oracle_calls,
            "qubits": max((seg.accounting.circuit_qubits for seg in r.segments), default=0),
            "fallbacks": len(r.fallbacks), "status": r.status_name}
     tol = options.goal_tolerance_m
