@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..mapplan import Fallback, MapPlanResult, MapPlanTimes, PlannerKind
-from ..results import OMIT_IF_NONE, Accounting, ErrorCode, Fidelity, as_json
+from ..results import OMIT_IF_NONE, Accounting, ErrorCode, Fidelity, as_json, json_meta
 from .dispatcher import Outcome
 
 
@@ -130,24 +130,14 @@ class StatusDocument:
     replans: int
     planner: PlannerKind
     warnings: tuple[str, ...]
-    summary: PlanSummary
+    summary: PlanSummary = field(metadata=json_meta(flatten=True))
     planner_id: str
     worker_pid: int | None
     moving_obstacles: dict[str, Any]
     search_time_s: float | None = field(default=None, metadata=OMIT_IF_NONE)
     planning_window: tuple[str, ...] | None = field(default=None, metadata=OMIT_IF_NONE)
-    path: PathSummary | None = field(default=None, metadata=OMIT_IF_NONE)
-
-    def to_json(self) -> dict[str, Any]:
-        """The JSON object: the fields in order, ``summary`` and ``path`` flattened."""
-        doc = as_json(self)
-        flat = {}
-        for key, value in doc.items():
-            if key in ("summary", "path"):
-                flat.update(value)
-            else:
-                flat[key] = value
-        return flat
+    path: PathSummary | None = field(default=None,
+                                     metadata=json_meta(omit_if_none=True, flatten=True))
 
 
 def status_document(outcome: Outcome, interface: str, goal_stamp_s: float,
@@ -182,7 +172,7 @@ def status_document(outcome: Outcome, interface: str, goal_stamp_s: float,
 
 def status_json(status: StatusDocument) -> str:
     """One line of JSON; non-finite numbers become null (JSON has none)."""
-    return json.dumps(_json_safe(status.to_json()), separators=(", ", ": "), allow_nan=False)
+    return json.dumps(_json_safe(as_json(status)), separators=(", ", ": "), allow_nan=False)
 
 
 def _json_safe(value: Any) -> Any:
