@@ -8,7 +8,7 @@
 - :mod:`.problem`   one segment's window, terminal cost and goal sets
 - :mod:`.planner`   :func:`plan_on_map`, the segment loop and its steps
 - :mod:`.geometry`  path poses in metres from the primitives' own geometry
-- :mod:`.report`    per run / segment / plan reports, ``to_dict`` for JSON
+- :mod:`.report`    per run / segment / plan reports, written as JSON by ``as_json``
 - :mod:`.motions`   per-primitive validity over a whole grid (lattice A*, reach, fallback)
 - :mod:`.potential` the cost-to-go the segments descend (grid, final approach, lattice)
 - :mod:`.smoother`  Nav2's path smoother, never into an obstacle

@@ -61,7 +61,14 @@ from .motions import successor_table
 from .options import MapPlanOptions, Pose2D, ProgressInfo
 from .potential import LocalCostToGo, Potential, approach_cost_to_go
 from .problem import segment_problem
-from .report import Fallback, MapPlanResult, MapPlanTimes, ReachabilityCheck, SegmentReport
+from .report import (
+    Fallback,
+    MapPlanResult,
+    MapPlanTimes,
+    ReachabilityCheck,
+    SegmentReport,
+    StepTiming,
+)
 from .segment import (
     SearchOutcome,
     SegmentStopError,
@@ -415,8 +422,10 @@ def _segment_report(inputs: PlanInputs, state: PlanState, win: Window, outcome: 
     end = win.to_global(traj.configurations[-1])
     poses = path_poses(seg_steps, seg_steps[0][0], inputs.primitives, inputs.resolution_m,
                        inputs.grid.origin_xy_m)
-    moving = bool(inputs.options.moving_obstacles)
-    step_codes = tuple(traj.step_codes or traj.codes) if moving else ()
+    timing = None
+    if inputs.options.moving_obstacles:
+        codes = tuple(traj.step_codes or traj.codes)
+        timing = StepTiming(state.steps_done, len(codes), codes)
     return SegmentReport(
         index=len(state.segments), start=inputs.conf(state.cur), end=inputs.conf(end),
         codes=list(traj.codes),
@@ -425,8 +434,7 @@ def _segment_report(inputs: PlanInputs, state: PlanState, win: Window, outcome: 
         window=win.rect, goal_set=goal_set.kind, runs=tuple(outcome.runs),
         simulation_time_s=outcome.simulation_time_s,
         classical_time_s=time.perf_counter() - ts - outcome.simulation_time_s,
-        poses_m=[list(p) for p in poses], first_step=state.steps_done if moving else None,
-        steps=len(step_codes), step_codes=step_codes)
+        poses_m=[list(p) for p in poses], timing=timing)
 
 
 # --------------------------------------------------------------------- the answer

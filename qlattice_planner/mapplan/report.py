@@ -2,8 +2,10 @@
 
 Each Grover run keeps the :class:`~qlattice_planner.results.Accounting` its planner
 made; a segment and a plan combine those records (:attr:`SegmentReport.accounting`,
-:meth:`MapPlanResult.accounting`), so every counter is computed once. ``to_dict``
-of each is the command line's JSON.
+:attr:`MapPlanResult.accounting`), so every counter is computed once. The records are
+written by :func:`~qlattice_planner.results.as_json` from their fields' export rules;
+:meth:`MapPlanResult.to_dict`, the command line's JSON object of a plan, adds the values
+derived over its segments (widths' maximum and median, counts by fidelity, totals).
 """
 
 from __future__ import annotations
@@ -14,7 +16,18 @@ from typing import Any
 
 import numpy as np
 
-from ..results import OMIT_IF_NONE, Accounting, ErrorCode, Fidelity, Limit, as_json, status_name
+from ..results import (
+    NOT_IN_JSON,
+    OMIT_IF_NONE,
+    Accounting,
+    ErrorCode,
+    Fidelity,
+    Limit,
+    as_json,
+    json_key,
+    json_meta,
+    status_name,
+)
 from .kinds import GoalSetKind, PotentialKind
 from .options import PlannerKind
 from .smoother import SmoothingReport
@@ -22,6 +35,12 @@ from .smoother import SmoothingReport
 #: A configuration as the reports write it: [x, y, class name] (the name None on
 #: lattices of one class without headings).
 ConfigurationList = list[int | str | None]
+#: The accounting figures a run's JSON object carries (flattened into it).
+RUN_KEYS = ("backend", "circuit_qubits", "simulated_qubits", "fidelity", "search_space",
+            "iterations_used", "oracle_calls", "simulated_iterations", "attempts", "shots")
+#: The accounting figures a segment's JSON object carries (flattened into it).
+SEGMENT_KEYS = ("circuit_qubits", "simulated_qubits", "fidelities", "attempts", "oracle_calls",
+                "simulated_iterations", "shots")
 
 
 @dataclass(frozen=True)
@@ -40,7 +59,7 @@ class RunReport:
     goal_configurations: int
     found: bool
     policy: str
-    accounting: Accounting
+    accounting: Accounting = field(metadata=json_meta(select=RUN_KEYS, flatten=True))
     time_s: float
     message: str = ""
     #: Grover adaptive search: cost + cost-to-go of the end after each improvement.
@@ -48,18 +67,15 @@ class RunReport:
     #: Why this backend ran (``auto``: the circuit width, or gate_level_max_seconds).
     backend_reason: str = ""
 
-    def to_dict(self) -> dict[str, Any]:
-        acc = self.accounting
-        return {"goal_set": self.goal_set, "margin_cells": self.margin_cells,
-                "goal_configurations": self.goal_configurations, "found": self.found,
-                "backend": acc.backend, "policy": self.policy, "qubits": acc.circuit_qubits,
-                "circuit_qubits": acc.circuit_qubits, "simulated_qubits": acc.simulated_qubits,
-                "fidelity": acc.fidelity, "search_space": acc.search_space,
-                "iterations_used": list(acc.iterations_used), "oracle_calls": acc.oracle_calls,
-                "simulated_iterations": acc.simulated_iterations,
-                "attempts": acc.attempts, "shots": acc.shots, "time_s": self.time_s,
-                "message": self.message, "cost_history": list(self.cost_history),
-                "backend_reason": self.backend_reason}
+
+@dataclass(frozen=True)
+class StepTiming:
+    """A segment's absolute time among moving obstacles: the step it starts at (the steps
+    of the segments before), its steps (waits included) and its code per step (0 = wait)."""
+
+    first_step: int
+    steps: int
+    codes_per_step: tuple[int, ...]
 
 
 @dataclass(frozen=True)
@@ -69,7 +85,7 @@ class SegmentReport:
     index: int
     start: ConfigurationList
     end: ConfigurationList
-    codes: list[int]
+    codes: list[int] = field(metadata=json_key("primitives"))
     configurations: list[ConfigurationList]
     cost: float
     cost_to_go_start: float
@@ -79,35 +95,17 @@ class SegmentReport:
     runs: tuple[RunReport, ...] = ()
     classical_time_s: float = 0.0
     simulation_time_s: float = 0.0
-    #: The segment's poses [x, y, yaw] in metres (for pictures; not in ``to_dict``).
-    poses_m: list[list[float]] = field(default_factory=list, repr=False)
-    #: Among moving obstacles: the absolute step it starts at (the steps of the segments
-    #: before), its steps (waits included) and its code per step (0 = wait); None otherwise.
-    first_step: int | None = None
-    steps: int = 0
-    step_codes: tuple[int, ...] = ()
+    #: The segment's poses [x, y, yaw] in metres (for pictures; not in the JSON).
+    poses_m: list[list[float]] = field(default_factory=list, repr=False, metadata=NOT_IN_JSON)
+    #: Among moving obstacles: the segment's absolute time (None otherwise).
+    timing: StepTiming | None = field(default=None,
+                                      metadata=json_meta(omit_if_none=True, flatten=True))
+    #: Its runs' accounting combined (made with the report: never out of step with ``runs``).
+    accounting: Accounting = field(init=False, metadata=json_meta(select=SEGMENT_KEYS,
+                                                                  flatten=True))
 
-    @property
-    def accounting(self) -> Accounting:
-        return Accounting.combine(r.accounting for r in self.runs)
-
-    def to_dict(self) -> dict[str, Any]:
-        acc = self.accounting
-        timed = ({} if self.first_step is None else
-                 {"first_step": self.first_step, "steps": self.steps,
-                  "codes_per_step": list(self.step_codes)})
-        return {**timed, "index": self.index, "start": self.start, "end": self.end,
-                "primitives": self.codes,
-                "configurations": self.configurations, "cost": self.cost,
-                "cost_to_go_start": self.cost_to_go_start, "cost_to_go_end": self.cost_to_go_end,
-                "window": self.window, "goal_set": self.goal_set,
-                "circuit_qubits": acc.circuit_qubits, "simulated_qubits": acc.simulated_qubits,
-                "fidelity": [f.value for f in acc.fidelities],
-                "grover_runs": acc.attempts, "oracle_calls": acc.oracle_calls,
-                "simulated_iterations": acc.simulated_iterations,
-                "shots": acc.shots, "classical_time_s": self.classical_time_s,
-                "simulation_time_s": self.simulation_time_s,
-                "runs": [r.to_dict() for r in self.runs]}
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "accounting", Accounting.combine(r.accounting for r in self.runs))
 
 
 def _max_median(values: list[int]) -> dict[str, float]:
@@ -200,7 +198,7 @@ class MapPlanResult:
     #: The circuit width a segment was refused for (QUBIT_BUDGET), if any.
     refused_circuit_qubits: int | None = None
     lattice_resolution_m: float = 0.0
-    #: The grid cost-to-go h[y, x] in cells (for pictures and markers; not in ``to_dict``).
+    #: The grid cost-to-go h[y, x] in cells (for pictures and markers; not in the JSON).
     cost_to_go: np.ndarray | None = field(default=None, repr=False)
     depth: int = 0
     #: The backend asked for (``auto`` or a name); ``backends_run`` says what ran.
@@ -299,7 +297,7 @@ class MapPlanResult:
             "num_segments": len(self.segments),
             "num_discarded_segments": len(self.discarded_segments),
             "reachability_check": as_json(self.reachability_check),
-            "unused_runs": [r.to_dict() for r in self.unused_runs],
+            "unused_runs": as_json(self.unused_runs),
             "refused_circuit_qubits": self.refused_circuit_qubits,
             "circuit_qubits": _max_median([s.accounting.circuit_qubits for s in self.segments]),
             "simulated_qubits": _max_median([s.accounting.simulated_qubits for s in self.segments]),
@@ -315,7 +313,7 @@ class MapPlanResult:
             "smoothing": as_json(self.smoothing),
             "classical_inputs": list(self.classical_inputs),
             "time": as_json(self.times),
-            "segments": [s.to_dict() for s in self.segments],
+            "segments": as_json(self.segments),
             **({"moving_obstacles": self.moving_obstacles, "step_duration_s": self.step_duration_s,
                 "path_steps": self.path_steps, "duration_s": self.path_steps * self.step_duration_s,
                 "path_times_s": list(self.path_times_s)} if self.moving_obstacles else {}),
