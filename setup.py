@@ -80,6 +80,9 @@ setup(
         # extra of the checker, but its road-boundary check and valid_solution need it.
         "commonroad": ["commonroad-io==2024.3", "commonroad-drivability-checker==2025.4.0",
                        "triangle", "commonroad-route-planner", "commonroad-vehicle-models"],
+        # The CommonRoad benchmark's reference planner only (benchmarks/bench_commonroad.py):
+        # CommonRoad's reactive planner; 2025.1 resolves with the pins above, no downgrade.
+        "commonroad-reference": ["commonroad-reactive-planner==2025.1"],
         # The suite, its style checks and the documentation build (Sphinx + MyST, sphinx -W).
         "test": ["pytest>=8", "hypothesis>=6", "ruff", "mypy", "types-PyYAML",
                  "colcon-common-extensions", "colcon-ros", "qiskit-qasm3-import>=0.6",

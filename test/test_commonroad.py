@@ -43,6 +43,13 @@ def prims():
     return crp.primitives_for(0.1)
 
 
+def _options(planner: crp.RoadPlannerKind) -> crp.RoadPlanOptions:
+    return crp.RoadPlanOptions.defaults().replaced(planner=planner.value)
+
+
+ASTAR = _options(crp.RoadPlannerKind.ASTAR)
+
+
 def _ks_trajectory(states: np.ndarray):
     from commonroad.scenario.state import KSState
     from commonroad.scenario.trajectory import Trajectory
@@ -121,10 +128,12 @@ def test_scenario_loading(scenarios):
         crp.load_problem(scenarios["slower"], 7)
 
 
-@pytest.mark.parametrize("planner", list(crp.RoadPlannerKind))
+@pytest.mark.parametrize("planner", [
+    crp.RoadPlannerKind.ASTAR,
+    pytest.param(crp.RoadPlannerKind.GROVER, marks=pytest.mark.slow)])  # ~10-28 s here
 def test_plans_are_checker_valid(scenarios, planner):
     problem = crp.load_problem(scenarios["slower"])
-    result, solution = crp.plan_problem(problem, planner, config=PlannerConfig(seed=3))
+    result, solution = crp.plan_problem(problem, _options(planner), config=PlannerConfig(seed=3))
     assert result.status is crp.RoadPlanStatus.SOLVED, result.message
     assert result.verdict is not None and result.verdict.valid
     assert {c.check for c in result.verdict.checks} == set(Check)
@@ -136,7 +145,7 @@ def test_plans_are_checker_valid(scenarios, planner):
 
 def test_solution_round_trip(scenarios, tmp_path):
     problem = crp.load_problem(scenarios["straight"])
-    result, solution = crp.plan_problem(problem, crp.RoadPlannerKind.ASTAR, check=False)
+    result, solution = crp.plan_problem(problem, ASTAR, check=False)
     path = write_solution(solution, tmp_path / "solution.xml")
     back = read_solution(path)
     a = solution.planning_problem_solutions[0]
@@ -159,12 +168,11 @@ def test_crossing_car_must_be_waited_for(scenarios, tmp_path):
     """With a car crossing ahead the valid plan passes the crossing later than the plan on
     the same road without it (the independent fact: the free road's own optimum)."""
     problem = crp.load_problem(scenarios["crossing"])
-    result, _ = crp.plan_problem(problem, crp.RoadPlannerKind.ASTAR)
+    result, _ = crp.plan_problem(problem, ASTAR)
     assert result.solved, result.message
     scen, pps = cr_helpers.road_scenario("Free", 38.0, 0.0, (70.0, 100.0), lanes=1, goal_steps=(0, 120))
     free = cr_helpers.write_scenario(scen, pps, tmp_path / "free.xml")
-    free_result, _ = crp.plan_problem(crp.load_problem(free), crp.RoadPlannerKind.ASTAR,
-                                      check=False)
+    free_result, _ = crp.plan_problem(crp.load_problem(free), ASTAR, check=False)
     assert _passing_step(result, 50.0) > _passing_step(free_result, 50.0) + 5
     assert result.lattice_cost > free_result.lattice_cost
 
@@ -175,12 +183,12 @@ def test_a_trajectory_the_checker_rejects_is_not_success(scenarios, monkeypatch)
     problem = crp.load_problem(scenarios["slower"])
     monkeypatch.setattr(RoadLattice, "_collides",
                         lambda self, configs, ok, step: np.zeros(ok.shape, dtype=bool))
-    result, solution = crp.plan_problem(problem, crp.RoadPlannerKind.ASTAR)
+    result, solution = crp.plan_problem(problem, ASTAR)
     assert result.status is crp.RoadPlanStatus.INVALID
     failed = {c.check for c in result.verdict.failed}
     assert Check.COLLISION in failed and "collision" in result.message
     lattice = RoadLattice.build(problem, crp.primitives_for(0.1))
-    assert not check_solution(lattice, solution).valid
+    assert not check_solution(lattice.problem, solution).valid
 
 
 def test_cli_exit_codes(scenarios, capsys):
@@ -232,3 +240,36 @@ def test_grover_segment_marks_exactly_the_valid_sequences(scenarios):
     other = next(c for c in range(len(win.codes)) if c + win.class_lo != win.frame_class)
     assert not win.scenario.step_tables(0).valid[0, other * win.scenario.lattice.width
                                                  * win.scenario.lattice.height]
+
+
+def test_a_tiny_timeout_bounds_the_whole_command(scenarios, capsys):
+    """--timeout covers loading too: a limit shorter than reading the scenario answers
+    TIMEOUT (the forked command's bound), exit status 1, JSON and text alike."""
+    from qlattice_planner.cli import main
+    from qlattice_planner.cli.deadline import EXIT_TIMEOUT
+    path = str(scenarios["slower"])
+    assert main(["commonroad", path, "--timeout", "0.001"]) == EXIT_TIMEOUT
+    assert "TIMEOUT" in capsys.readouterr().out
+    assert main(["commonroad", path, "--timeout", "0.001", "--json"]) == EXIT_TIMEOUT
+    assert '"status": "TIMEOUT"' in capsys.readouterr().out
+
+
+def test_every_stage_checks_the_deadline(scenarios, capsys):
+    """In the work itself (no fork): a deadline already passed stops reading the problem
+    (CommonRoadTimeoutError, the TIMEOUT code) and planning (a TIMEOUT result, no solution)."""
+    import time
+
+    from qlattice_planner.cli import build_parser
+    from qlattice_planner.cli.commonroad import cmd_commonroad
+    from qlattice_planner.results import ErrorCode, Limit
+    past = time.perf_counter() - 1.0
+    with pytest.raises(crp.CommonRoadTimeoutError) as info:
+        crp.load_problem(scenarios["slower"], deadline_s=past)
+    assert info.value.code is ErrorCode.TIMEOUT and info.value.limit is Limit.TIME
+    problem = crp.load_problem(scenarios["slower"])
+    result, solution = crp.plan_problem(problem, ASTAR, deadline_s=past)
+    assert result.status is crp.RoadPlanStatus.TIMEOUT and solution is None
+    assert "time limit passed while" in result.message
+    args = build_parser(["commonroad"]).parse_args(["commonroad", str(scenarios["slower"])])
+    assert cmd_commonroad(args, deadline_s=past) == 1
+    assert "TIMEOUT" in capsys.readouterr().out

@@ -8,46 +8,76 @@ was found or the checker rejects it (the failed check is printed), 2 on bad inpu
 from __future__ import annotations
 
 import argparse
+import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
+from .deadline import EXIT_TIMEOUT
 from .output import EXIT_USAGE, UsageError, print_json
 
 
+def _option_type(name: str) -> Callable[[str], Any]:
+    """The argparse type of a CommonRoad setting: its declaration's parse and check."""
+    from ..commonroad.options import PARAMETERS
+    param = PARAMETERS[name]
+
+    def parse(text: str) -> Any:
+        try:
+            return param.parse(text)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+    parse.__name__ = name
+    return parse
+
+
 def add_commonroad_args(p: argparse.ArgumentParser) -> None:
+    """The command's options; every default is ``config/commonroad.yaml``'s (an option not
+    given stays None here and the file's value is used)."""
+    from ..commonroad.options import PARAMETERS, default
+
+    def option(flag: str, name: str, metavar: str | None = None) -> None:
+        param = PARAMETERS[name]
+        p.add_argument(flag, type=_option_type(name), default=None, metavar=metavar,
+                       dest=name,
+                       help=f"{param.description} (default {default(name)})")
     p.add_argument("--planning-problem", type=int, default=None, metavar="ID",
                    help="planning problem id (default: the lowest)")
-    p.add_argument("--planner", choices=("grover", "astar"), default="grover",
-                   help="Grover segments (default) or the classical lattice A*")
-    p.add_argument("--depth", type=int, default=None,
-                   help="lattice steps per Grover segment (default 3; 3 qubits a step)")
-    p.add_argument("--timeout", type=float, default=None, metavar="S",
-                   help="planning time limit in seconds (default 30)")
-    p.add_argument("--seed", type=int, default=None, help="seed of Grover's sampling")
+    option("--planner", "planner", "{" + ",".join(PARAMETERS["planner"].choices) + "}")
+    option("--depth", "depth", "N")
+    option("--timeout", "timeout_s", "S")
+    option("--seed", "seed", "N")
     p.add_argument("--solution", type=Path, default=None, metavar="FILE.xml",
                    help="write the CommonRoad solution file")
     p.add_argument("--plot", type=Path, default=None, metavar="FILE",
                    help="write a time-sliced figure of scenario, trajectory and traffic")
 
 
-def cmd_commonroad(args: argparse.Namespace) -> int:
-    """Run the command (module doc); raises ValueError / UsageError on bad input."""
+def cmd_commonroad(args: argparse.Namespace, deadline_s: float | None = None) -> int:
+    """Run the command (module doc); raises ValueError / UsageError on bad input.
+
+    ``deadline_s`` (``time.perf_counter``) is the whole command's: every stage checks it
+    (reading, route, obstacles, search, checker) and a plan past it is a TIMEOUT."""
     if args.scenario is None:
         raise UsageError("commonroad: a scenario XML file is required")
-    if args.depth is not None and args.depth < 1:
-        raise UsageError(f"--depth must be >= 1, got {args.depth}")
-    if args.timeout is not None and not args.timeout > 0:
-        raise UsageError(f"--timeout must be > 0, got {args.timeout}")
     try:
         from ..commonroad import planner as crp
     except ImportError as exc:
         raise UsageError(f"commonroad needs the commonroad extra "
                          f"(pip install qlattice_planner[commonroad]): {exc}") from None
-    from ..planning import PlannerConfig
-    problem = crp.load_problem(args.scenario, args.planning_problem)
-    config = PlannerConfig() if args.seed is None else PlannerConfig(seed=args.seed)
-    result, solution = crp.plan_problem(
-        problem, crp.RoadPlannerKind(args.planner), args.depth or crp.DEFAULT_DEPTH, config,
-        args.timeout or crp.DEFAULT_TIMEOUT_S)
+    options = crp.RoadPlanOptions.defaults().replaced(
+        planner=args.planner, depth=args.depth, timeout_s=args.timeout_s, seed=args.seed)
+    if deadline_s is None:  # not bounded by the command's fork: the limit counts from here
+        deadline_s = time.perf_counter() + options.timeout_s
+    try:
+        problem = crp.load_problem(args.scenario, args.planning_problem, options, deadline_s)
+    except crp.CommonRoadTimeoutError as exc:
+        if args.json:
+            print_json({"status": "TIMEOUT", "reached": False, "message": exc.message})
+        else:
+            print(f"no trajectory: TIMEOUT: {exc.message}")
+        return EXIT_TIMEOUT
+    result, solution = crp.plan_problem(problem, options, deadline_s=deadline_s)
     if args.solution is not None and solution is not None:
         from ..commonroad.solution import write_solution
         write_solution(solution, args.solution)
@@ -58,7 +88,7 @@ def cmd_commonroad(args: argparse.Namespace) -> int:
         print_json(result.to_dict())
     else:
         _print(result, args)
-    return 0 if result.solved else 1
+    return 0 if result.solved else 1   # 1 is EXIT_TIMEOUT too: no trajectory
 
 
 def _print(result, args: argparse.Namespace) -> None:

@@ -147,7 +147,7 @@ def _answer(work: Callable[[], int]) -> int:
 
 
 def _parse_and_run(argv: list[str], started_s: float, from_process: bool) -> int:
-    """Parse, then run the command; with ``--timeout`` (plan, astar) in a child, forked
+    """Parse, then run the command; with ``--timeout`` (plan, astar, commonroad) in a child, forked
     before the command's imports, that is abandoned at the limit counted from
     ``started_s``, or from the process's start when the command is the process
     (:mod:`.deadline`)."""
@@ -157,8 +157,10 @@ def _parse_and_run(argv: list[str], started_s: float, from_process: bool) -> int
     from .deadline import EXIT_TIMEOUT, CommandTimeout, exit_now, process_started_s, run_within
     if from_process:  # the command is this process: its limit counts from its start
         started_s = min(started_s, process_started_s() or started_s)
-    answer = run_within(lambda: _answer(lambda: _run(build_parser(argv).parse_args(argv))),
-                        started_s + limit_s, started_s, _command_of(argv), limit_s)
+    deadline_s = started_s + limit_s
+    answer = run_within(lambda: _answer(lambda: _run(build_parser(argv).parse_args(argv),
+                                                     deadline_s)),
+                        deadline_s, started_s, _command_of(argv), limit_s)
     if not isinstance(answer, CommandTimeout):
         return answer
     if "--json" in argv:
@@ -171,7 +173,7 @@ def _parse_and_run(argv: list[str], started_s: float, from_process: bool) -> int
 
 
 #: The commands whose ``--timeout`` bounds the whole command.
-BOUNDED_COMMANDS = ("plan", "astar")
+BOUNDED_COMMANDS = ("plan", "astar", "commonroad")
 
 
 def _command_of(argv: list[str]) -> str:
@@ -179,10 +181,12 @@ def _command_of(argv: list[str]) -> str:
 
 
 def timeout_option(argv: list[str]) -> float | None:
-    """The ``--timeout`` seconds of a plan or astar command line, read before parsing (so
-    that the bound covers the command's imports too); None without a positive finite
-    one (the parser then reports a bad value itself)."""
-    if _command_of(argv) not in BOUNDED_COMMANDS:
+    """The ``--timeout`` seconds of a plan, astar or commonroad command line, read before
+    parsing (so that the bound covers the command's imports too); None without a positive
+    finite one (the parser then reports a bad value itself). A commonroad command
+    without ``--timeout`` is bounded by ``config/commonroad.yaml``'s ``timeout_s``."""
+    command = _command_of(argv)
+    if command not in BOUNDED_COMMANDS:
         return None
     text = None
     for i, arg in enumerate(argv):
@@ -190,6 +194,9 @@ def timeout_option(argv: list[str]) -> float | None:
             text = argv[i + 1]
         elif arg.startswith("--timeout="):
             text = arg.split("=", 1)[1]
+    if text is None and command == "commonroad":
+        from ..commonroad.options import default
+        return float(default("timeout_s"))
     try:
         value = float(text) if text is not None else math.nan
     except ValueError:
@@ -197,14 +204,15 @@ def timeout_option(argv: list[str]) -> float | None:
     return value if math.isfinite(value) and value > 0 else None
 
 
-def _run(args: argparse.Namespace) -> int:
-    """Run the parsed command (its module imported only now)."""
+def _run(args: argparse.Namespace, deadline_s: float | None = None) -> int:
+    """Run the parsed command (its module imported only now); ``deadline_s``: the bounded
+    command's deadline (``time.perf_counter``), for the commands whose stages check it."""
     if args.command in ("plan", "astar") and args.map is not None:
         from .map_plan import cmd_plan_map
         return cmd_plan_map(args)
     if args.command == "commonroad":  # a CommonRoad XML, not a scenario YAML
         from .commonroad import cmd_commonroad
-        return cmd_commonroad(args)
+        return cmd_commonroad(args, deadline_s)
     from ..scenario import default_scenario_path, load_scenario
     scenario = load_scenario(args.scenario or default_scenario_path())
     command = COMMANDS[args.command]

@@ -5,6 +5,7 @@ packages at import time).
 
 May import: results, params, lattice, scenario, classical, quantum, backends, planning, vehicle
 
+- :mod:`.options`   the settings and their defaults (``config/commonroad.yaml``)
 - :mod:`.problem`   commonroad-io scenario and planning problem -> RoadProblem
 - :mod:`.frenet`    the route's reference path and road-aligned coordinates
 - :mod:`.lattice`   configurations (station, lateral, speed class), validity per step, goal

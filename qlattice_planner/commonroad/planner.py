@@ -20,17 +20,18 @@ import numpy as np
 
 from ..params.files import config_dir
 from ..planning import PlannerConfig
+from ..results import ErrorCode, FixedCodeError, Limit
 from ..vehicle import (
     KSParameters,
     RoadLatticeSpec,
     RoadPrimitiveSet,
-    VehicleType,
     generate_primitives,
     load_primitives,
 )
 from .astar import RoadStep, road_astar
 from .grover import SegmentReport, plan_grover
 from .lattice import RoadLattice
+from .options import RoadPlannerKind, RoadPlanOptions
 from .problem import CommonRoadInputError, RoadProblem, read_scenario, road_problem
 from .solution import (
     Verdict,
@@ -42,17 +43,19 @@ from .solution import (
     solution_cost,
 )
 
-#: Lattice steps per Grover segment (3 qubits a step).
-DEFAULT_DEPTH = 3
-#: Planning time limit per problem (s), every stage included.
-DEFAULT_TIMEOUT_S = 30.0
-#: Vehicle type of the plans (CommonRoad's BMW 320i).
-DEFAULT_VEHICLE = VehicleType.BMW_320i
+
+class CommonRoadTimeoutError(FixedCodeError, TimeoutError):
+    """The time limit passed before the plan was made and checked."""
+
+    CODE = ErrorCode.TIMEOUT
+    LIMIT = Limit.TIME
 
 
-class RoadPlannerKind(str, Enum):
-    GROVER = "grover"
-    ASTAR = "astar"
+def check_deadline(deadline_s: float | None, stage: str) -> None:
+    """Raise :class:`CommonRoadTimeoutError` naming ``stage`` when ``deadline_s``
+    (``time.perf_counter``) has passed: every stage of a plan calls it between its steps."""
+    if deadline_s is not None and time.perf_counter() > deadline_s:
+        raise CommonRoadTimeoutError(f"the time limit passed while {stage}")
 
 
 class RoadPlanStatus(str, Enum):
@@ -116,30 +119,63 @@ class CommonRoadResult:
 
 
 @lru_cache(maxsize=4)
-def primitives_for(dt_s: float, vehicle: VehicleType = DEFAULT_VEHICLE) -> RoadPrimitiveSet:
-    """The cached primitive file of this dt and vehicle (config/primitives/car), else the set
-    generated now (the commonroad extra's published parameters)."""
+def primitives_for(dt_s: float, options: RoadPlanOptions | None = None) -> RoadPrimitiveSet:
+    """The cached primitive file of this dt and the options' vehicle (config/primitives/car)
+    when it has the options' primitive duration, else the set generated now (the
+    commonroad extra's published parameters)."""
+    opts = options or RoadPlanOptions.defaults()
+    vehicle = opts.vehicle_type
     path = config_dir() / "primitives" / "car" / f"ks_vehicle{int(vehicle)}_dt{dt_s:g}.json"
     if path.is_file():
-        return load_primitives(path)
-    return generate_primitives(RoadLatticeSpec(dt_s=dt_s), KSParameters.published(vehicle))
+        cached = load_primitives(path)
+        if cached.spec.steps_per_primitive == opts.steps_per_primitive:
+            return cached
+    spec = RoadLatticeSpec(dt_s=dt_s, steps_per_primitive=opts.steps_per_primitive)
+    return generate_primitives(spec, KSParameters.published(vehicle))
 
 
-def load_problem(path: str | Path, problem_id: int | None = None) -> RoadProblem:
+def load_problem(path: str | Path, problem_id: int | None = None,
+                 options: RoadPlanOptions | None = None,
+                 deadline_s: float | None = None) -> RoadProblem:
+    """Read one planning problem (the lowest id when ``problem_id`` is None); raises
+    :class:`CommonRoadTimeoutError` when ``deadline_s`` passes while reading."""
+    opts = options or RoadPlanOptions.defaults()
     scenario, pps = read_scenario(path)
-    return road_problem(scenario, pps, problem_id, name=Path(path).stem)
+    check_deadline(deadline_s, "reading the scenario")
+    return road_problem(scenario, pps, problem_id, horizon_steps=opts.horizon_steps,
+                        name=Path(path).stem,
+                        checkpoint=lambda stage: check_deadline(deadline_s, stage))
 
 
-def plan_problem(problem: RoadProblem, planner: RoadPlannerKind = RoadPlannerKind.ASTAR,
-                 depth: int = DEFAULT_DEPTH, config: PlannerConfig | None = None,
-                 timeout_s: float = DEFAULT_TIMEOUT_S,
+def plan_problem(problem: RoadProblem, options: RoadPlanOptions | None = None,
+                 config: PlannerConfig | None = None,
                  should_cancel: Callable[[], bool] | None = None,
-                 check: bool = True) -> tuple[CommonRoadResult, Any]:
+                 check: bool = True,
+                 deadline_s: float | None = None) -> tuple[CommonRoadResult, Any]:
     """Plan, build the trajectory, check it; (result, commonroad-io Solution or None)."""
+    opts = options or RoadPlanOptions.defaults()
+    planner = opts.planner
     t0 = time.perf_counter()
-    deadline = t0 + timeout_s
-    prims = primitives_for(problem.dt_s)
+    deadline = t0 + opts.timeout_s if deadline_s is None else min(deadline_s,
+                                                                  t0 + opts.timeout_s)
+    try:
+        return _plan(problem, opts, config, should_cancel, check, t0, deadline)
+    except CommonRoadTimeoutError as exc:
+        return CommonRoadResult(problem.name, problem.planning_problem_id, planner,
+                                RoadPlanStatus.TIMEOUT, exc.message,
+                                time.perf_counter() - t0, 0.0,
+                                start_speed_mps=problem.start_speed_mps), None
+
+
+def _plan(problem: RoadProblem, opts: RoadPlanOptions, config: PlannerConfig | None,
+          should_cancel: Callable[[], bool] | None, check: bool, t0: float,
+          deadline: float) -> tuple[CommonRoadResult, Any]:
+    """:func:`plan_problem`'s stages, each checking ``deadline``."""
+    planner = opts.planner
+    prims = primitives_for(problem.dt_s, opts)
+    check_deadline(deadline, "reading the primitives")
     lattice = RoadLattice.build(problem, prims)
+    check_deadline(deadline, "building the lattice")
     base = CommonRoadResult(problem.name, problem.planning_problem_id, planner,
                             RoadPlanStatus.NOT_FOUND, "", 0.0, 0.0,
                             start_speed_mps=problem.start_speed_mps,
@@ -150,11 +186,12 @@ def plan_problem(problem: RoadProblem, planner: RoadPlannerKind = RoadPlannerKin
     expansions = 0
     if planner is RoadPlannerKind.ASTAR:
         out = road_astar(lattice, (0, 0, lattice.start_class), deadline=deadline,
-                         should_stop=should_cancel)
+                         should_stop=should_cancel, max_expansions=opts.astar_max_expansions)
         steps, expansions = out.steps, out.expansions
         why = "" if out.found else (out.stopped or "no trajectory within the horizon")
     else:
-        seg_steps, reports, why = plan_grover(lattice, depth, config or PlannerConfig(),
+        seg_steps, reports, why = plan_grover(lattice, opts.depth,
+                                              config or PlannerConfig(seed=opts.seed),
                                               deadline, should_cancel)
         steps, segments = tuple(seg_steps), tuple(reports)
     planning = time.perf_counter() - t0
@@ -164,12 +201,14 @@ def plan_problem(problem: RoadProblem, planner: RoadPlannerKind = RoadPlannerKin
         return replace(base, status=status, message=why, planning_time_s=planning,
                        steps=tuple(steps), segments=segments, expansions=expansions,
                        lattice_cost=cost), None
+    check_deadline(deadline, "searching")
     plane = plane_states(lattice, road_states(lattice, steps))
     trajectory = cr_trajectory(lattice, plane)
     solution = make_solution(lattice, trajectory)
+    check_deadline(deadline, "building the trajectory")  # never an unchecked success
     t1 = time.perf_counter()
-    verdict = check_solution(lattice, solution) if check else None
-    jb1 = solution_cost(lattice, solution) if check else None
+    verdict = check_solution(problem, solution) if check else None
+    jb1 = solution_cost(problem, solution) if check else None
     check_time = time.perf_counter() - t1
     if verdict is None or verdict.valid:
         status, message = RoadPlanStatus.SOLVED, "solved" + ("" if check else " (not checked)")
@@ -182,5 +221,6 @@ def plan_problem(problem: RoadProblem, planner: RoadPlannerKind = RoadPlannerKin
                    num_states=len(trajectory.state_list), plane=plane), solution
 
 
-__all__ = ["CommonRoadInputError", "CommonRoadResult", "DEFAULT_DEPTH", "DEFAULT_TIMEOUT_S",
-           "RoadPlanStatus", "RoadPlannerKind", "load_problem", "plan_problem", "primitives_for"]
+__all__ = ["CommonRoadInputError", "CommonRoadResult", "CommonRoadTimeoutError", "RoadPlanOptions",
+           "RoadPlanStatus", "RoadPlannerKind", "check_deadline", "load_problem", "plan_problem",
+           "primitives_for"]

@@ -9,6 +9,7 @@ one-line message naming what is wrong (the CLI exits 2 on it).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -17,6 +18,7 @@ import numpy as np
 
 from ..results import ErrorCode, FixedCodeError
 from .frenet import ReferencePath
+from .options import default
 
 #: A route's reference path is extended straight by this much at both ends (m).
 ROUTE_EXTENSION_M = 30.0
@@ -147,7 +149,7 @@ def _goal_states(problem) -> tuple[GoalState, ...]:
     return tuple(out)
 
 
-def _route_polyline(scenario, problem) -> np.ndarray:
+def route_polyline(scenario, problem) -> np.ndarray:
     """The route planner's reference path; without a route (e.g. a goal without position),
     the initial lanelet and its longest chain of successors."""
     try:
@@ -171,9 +173,20 @@ def _route_polyline(scenario, problem) -> np.ndarray:
     return np.vstack([lanelet.center_vertices for lanelet in chain])
 
 
-def _obstacle_discs(scenario, first: int, last: int) -> dict[int, DiscCover]:
+#: Called between the stages of reading a problem with the stage's name; raises to stop
+#: (e.g. at a time limit).
+Checkpoint = Callable[[str], None]
+
+
+def _no_checkpoint(stage: str) -> None:
+    """A :data:`Checkpoint` that never stops."""
+
+
+def _obstacle_discs(scenario, first: int, last: int,
+                    checkpoint: Checkpoint = _no_checkpoint) -> dict[int, DiscCover]:
     per_step: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}
     for obstacle in list(scenario.static_obstacles) + list(scenario.dynamic_obstacles):
+        checkpoint("reading the obstacles")
         for step in range(first, last + 1):
             occ = obstacle.occupancy_at_time(step)
             if occ is not None:
@@ -197,9 +210,13 @@ def read_scenario(path: str | Path):
 
 
 def road_problem(scenario, planning_problem_set, problem_id: int | None = None,
-                 horizon_steps: int = 200, name: str = "") -> RoadProblem:
+                 horizon_steps: int | None = None, name: str = "",
+                 checkpoint: Checkpoint = _no_checkpoint) -> RoadProblem:
     """The :class:`RoadProblem` of one planning problem (the first when ``problem_id`` is None),
-    with obstacles over ``horizon_steps`` time steps (or up to the last goal time)."""
+    with obstacles over ``horizon_steps`` time steps (or up to the last goal time; None:
+    ``config/commonroad.yaml``'s), ``checkpoint`` called between the stages."""
+    if horizon_steps is None:
+        horizon_steps = int(default("horizon_steps"))
     from shapely.ops import unary_union
     problems = planning_problem_set.planning_problem_dict
     if not problems:
@@ -220,18 +237,20 @@ def road_problem(scenario, planning_problem_set, problem_id: int | None = None,
         raise CommonRoadInputError("the scenario has no lanelets")
     drivable = unary_union([ll.polygon.shapely_object.buffer(LANELET_MERGE_M)
                             for ll in lanelets])
+    checkpoint("building the drivable area")
     goals = _goal_states(problem)
     first = int(init.time_step)
     last_goal = max((g.time_steps[1] for g in goals if g.time_steps is not None),
                     default=first + horizon_steps)
     last = min(last_goal, first + horizon_steps)
-    reference = ReferencePath.from_polyline(_route_polyline(scenario, problem), ROUTE_EXTENSION_M)
+    reference = ReferencePath.from_polyline(route_polyline(scenario, problem), ROUTE_EXTENSION_M)
+    checkpoint("planning the route")
     return RoadProblem(
         name or str(scenario.scenario_id), scenario, planning_problem_set, problem,
         float(scenario.dt), reference, drivable, first,
         (float(init.position[0]), float(init.position[1])), float(init.orientation),
-        float(init.velocity), goals, _obstacle_discs(scenario, first, last))
+        float(init.velocity), goals, _obstacle_discs(scenario, first, last, checkpoint))
 
 
-__all__ = ["CommonRoadInputError", "DiscCover", "GoalState", "ROUTE_EXTENSION_M", "RoadProblem",
-           "read_scenario", "rectangle_discs", "road_problem", "shape_discs"]
+__all__ = ["Checkpoint", "CommonRoadInputError", "DiscCover", "GoalState", "ROUTE_EXTENSION_M", "RoadProblem",
+           "read_scenario", "rectangle_discs", "route_polyline", "road_problem", "shape_discs"]

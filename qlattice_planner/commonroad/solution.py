@@ -27,6 +27,7 @@ import numpy as np
 
 from .astar import RoadStep
 from .lattice import MOVES, RoadLattice
+from .problem import RoadProblem
 
 
 class Check(str, Enum):
@@ -142,15 +143,17 @@ def read_solution(path: str | Path):
     return CommonRoadSolutionReader.open(str(path))
 
 
-def _one_problem_set(lattice: RoadLattice):
+def _one_problem_set(problem: RoadProblem):
     from commonroad.planning.planning_problem import PlanningProblemSet
-    return PlanningProblemSet([lattice.problem.planning_problem])
+    return PlanningProblemSet([problem.planning_problem])
 
 
-def check_solution(lattice: RoadLattice, solution) -> Verdict:
-    """The drivability checker's verdict, check by check (module doc)."""
+def check_solution(problem: RoadProblem, solution) -> Verdict:
+    """The drivability checker's verdict, check by check (module doc), on ``problem``'s
+    scenario and planning problem; any planner's solution (the benchmark's reference
+    planner's too) goes through the same checks."""
     from commonroad_dc.feasibility import solution_checker as sc
-    scenario, pps = lattice.problem.scenario, _one_problem_set(lattice)
+    scenario, pps = problem.scenario, _one_problem_set(problem)
     runs = [
         (Check.GOAL, lambda: sc.goal_reached(scenario, pps, solution), True),
         (Check.START, lambda: sc.starts_at_correct_state(solution, pps), True),
@@ -163,7 +166,7 @@ def check_solution(lattice: RoadLattice, solution) -> Verdict:
     for check, run, want in runs:
         try:
             got = bool(run())
-            detail = "" if got == want else _why(check, lattice, solution)
+            detail = "" if got == want else _why(check, solution)
             out.append(CheckVerdict(check, got == want, detail))
         except Exception as exc:  # noqa: BLE001 - the checker raises its own exceptions on failure
             first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
@@ -171,7 +174,7 @@ def check_solution(lattice: RoadLattice, solution) -> Verdict:
     return Verdict(tuple(out))
 
 
-def _why(check: Check, lattice: RoadLattice, solution) -> str:
+def _why(check: Check, solution) -> str:
     traj = solution.planning_problem_solutions[0].trajectory
     last = traj.state_list[-1]
     if check is Check.GOAL:
@@ -184,12 +187,12 @@ def _why(check: Check, lattice: RoadLattice, solution) -> str:
     return "the KS model with the vehicle's limits cannot drive a transition"
 
 
-def solution_cost(lattice: RoadLattice, solution) -> float | None:
+def solution_cost(problem: RoadProblem, solution) -> float | None:
     """CommonRoad's JB1 cost of the solution (None when the evaluator fails)."""
     try:
         from commonroad_dc.costs.evaluation import CostFunctionEvaluator
         evaluator = CostFunctionEvaluator.init_from_solution(solution)
-        result = evaluator.evaluate_solution(lattice.problem.scenario, _one_problem_set(lattice),
+        result = evaluator.evaluate_solution(problem.scenario, _one_problem_set(problem),
                                              solution)
         return float(result.total_costs)
     except Exception:  # noqa: BLE001 - the evaluator's partial costs need optional properties
