@@ -36,6 +36,7 @@ from functools import cached_property
 import numpy as np
 
 from ..vehicle import MoveKind, RoadPrimitiveSet
+from .options import default
 from .problem import CommonRoadInputError, RoadProblem, rectangle_discs
 
 #: The road test's rectangle is longer by this (half a station cell each side, so the
@@ -81,7 +82,11 @@ class RoadLattice:
 
     @staticmethod
     def build(problem: RoadProblem, primitives: RoadPrimitiveSet,
-              max_time_s: float = 20.0) -> RoadLattice:
+              max_time_s: float | None = None) -> RoadLattice:
+        """The lattice of ``problem``; its horizon the goal's last time step, or without a
+        time limit ``max_time_s`` (None: ``config/commonroad.yaml``'s horizon_steps)."""
+        if max_time_s is None:
+            max_time_s = int(default("horizon_steps")) * problem.dt_s
         spec = primitives.spec
         if abs(spec.dt_s - problem.dt_s) > 1e-9:
             raise CommonRoadInputError(f"the primitives are for dt = {spec.dt_s:g} s, the "

@@ -174,7 +174,7 @@ def _plan(problem: RoadProblem, opts: RoadPlanOptions, config: PlannerConfig | N
     planner = opts.planner
     prims = primitives_for(problem.dt_s, opts)
     check_deadline(deadline, "reading the primitives")
-    lattice = RoadLattice.build(problem, prims)
+    lattice = RoadLattice.build(problem, prims, opts.horizon_steps * problem.dt_s)
     check_deadline(deadline, "building the lattice")
     base = CommonRoadResult(problem.name, problem.planning_problem_id, planner,
                             RoadPlanStatus.NOT_FOUND, "", 0.0, 0.0,
