@@ -12,9 +12,10 @@ benchmark's machine has 2 cores), on the reference path of the project's road la
 (the route planner's, :func:`~qlattice_planner.commonroad.problem.route_polyline`).
 
 It stops when its state meets the goal (CommonRoad's own test), when a cycle finds no
-trajectory, when the goal's last time step has passed, or at the time limit (checked
-between cycles: a cycle itself is not interrupted, so its time can pass the limit by one
-cycle, which the reported time shows).
+trajectory, when the goal's last time step has passed, or at the time limit: checked
+between cycles, and the planner runs in a forked child that is killed at the limit (a
+cycle itself cannot be interrupted). The checker runs afterwards, as for the project's
+planners.
 """
 
 from __future__ import annotations
@@ -94,18 +95,24 @@ def extended(points: np.ndarray, back_m: float, ahead_m: float) -> np.ndarray:
     return np.vstack([points[0] + back_m * first, points, points[-1] + ahead_m * last])
 
 
-def _planner(problem: RoadProblem) -> Any:
-    """A reactive planner on a copy of the scenario (it may add obstacles to its own)."""
+def _config(dt_s: float) -> Any:
+    """The planner's published defaults at ``dt_s``, on one process, quiet."""
     import logging
 
-    from commonroad_rp.reactive_planner import ReactivePlanner
     from commonroad_rp.utility.config import ReactivePlannerConfiguration
     config = ReactivePlannerConfiguration()
-    config.planning.dt = problem.dt_s
+    config.planning.dt = dt_s
     config.debug.multiproc = False
     config.debug.show_plots = config.debug.save_plots = False
     config.debug.logging_level = "ERROR"
     logging.getLogger("RP_LOGGER").setLevel(logging.ERROR)
+    return config
+
+
+def _planner(problem: RoadProblem) -> Any:
+    """A reactive planner on a copy of the scenario (it may add obstacles to its own)."""
+    from commonroad_rp.reactive_planner import ReactivePlanner
+    config = _config(problem.dt_s)
     config.update(scenario=copy.deepcopy(problem.scenario),
                   planning_problem=copy.deepcopy(problem.planning_problem))
     from commonroad_rp.utility.utils_coordinate_system import create_coordinate_system
@@ -154,7 +161,62 @@ def _drive(planner: Any, problem: RoadProblem, deadline_s: float) -> tuple[str, 
     return "", cycles
 
 
-def _solution(planner: Any, problem: RoadProblem) -> Any:
+@dataclass(frozen=True)
+class _Driven:
+    """What the re-planning loop drove: why it stopped ("" at the goal), the states."""
+
+    why: str
+    cycles: int
+    states: tuple[Any, ...]
+    planning_s: float
+
+
+def _run(problem: RoadProblem, deadline_s: float) -> _Driven:
+    t0 = time.perf_counter()
+    try:
+        planner = _planner(problem)
+        why, cycles = _drive(planner, problem, deadline_s)
+    except Exception as exc:  # noqa: BLE001 - the planner asserts and raises its own kinds
+        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        return _Driven(f"the reactive planner failed: {type(exc).__name__}: {first}", 0, (),
+                       time.perf_counter() - t0)
+    return _Driven(why, cycles, tuple(planner.record_state_list), time.perf_counter() - t0)
+
+
+def _run_within(problem: RoadProblem, deadline_s: float) -> _Driven:
+    """:func:`_run` in a forked child killed at ``deadline_s`` (a planning cycle is not
+    interruptible: on a busy machine one took several seconds), so the reference keeps
+    the same limit as the project's planners; in this process where fork is missing."""
+    import multiprocessing
+    if "fork" not in multiprocessing.get_all_start_methods():
+        return _run(problem, deadline_s)
+    t0 = time.perf_counter()
+    ctx = multiprocessing.get_context("fork")
+    receive, send = ctx.Pipe(duplex=False)
+    child = ctx.Process(target=_child, args=(problem, deadline_s, send), daemon=True)
+    child.start()
+    send.close()
+    try:
+        if receive.poll(max(0.0, deadline_s - time.perf_counter())):
+            try:
+                driven: _Driven = receive.recv()
+                return driven
+            except EOFError:
+                return _Driven("the reactive planner's process ended without an answer", 0, (),
+                               time.perf_counter() - t0)
+        child.kill()
+        return _Driven("timeout", 0, (), time.perf_counter() - t0)
+    finally:
+        child.join(1.0)
+        receive.close()
+
+
+def _child(problem: RoadProblem, deadline_s: float, send: Any) -> None:
+    send.send(_run(problem, deadline_s))
+    send.close()
+
+
+def _solution(states: tuple[Any, ...], problem: RoadProblem) -> Any:
     """The driven states as a CommonRoad solution (KS, BMW 320i, JB1), positions moved
     from the rear axle to the centre (CommonRoad's convention), as the planner's own
     evaluation does."""
@@ -162,28 +224,21 @@ def _solution(planner: Any, problem: RoadProblem) -> Any:
         create_full_solution_trajectory,
         create_planning_problem_solution,
     )
-    trajectory = create_full_solution_trajectory(planner.config, planner.record_state_list)
-    return create_planning_problem_solution(planner.config, trajectory, problem.scenario,
+    config = _config(problem.dt_s)
+    trajectory = create_full_solution_trajectory(config, list(states))
+    return create_planning_problem_solution(config, trajectory, problem.scenario,
                                             problem.planning_problem)
 
 
 def plan_reference(problem: RoadProblem, timeout_s: float) -> ReferenceResult:
-    """Plan ``problem`` with the reactive planner and check the result (module doc)."""
-    t0 = time.perf_counter()
-    try:
-        planner = _planner(problem)
-        why, cycles = _drive(planner, problem, t0 + timeout_s)
-    except Exception as exc:  # noqa: BLE001 - the planner asserts and raises its own kinds
-        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
-        return ReferenceResult(RoadPlanStatus.NOT_FOUND,
-                               f"the reactive planner failed: {type(exc).__name__}: {first}",
-                               time.perf_counter() - t0)
-    planning_s = time.perf_counter() - t0
-    if why:
-        status = RoadPlanStatus.TIMEOUT if why == "timeout" else RoadPlanStatus.NOT_FOUND
-        return ReferenceResult(status, why, planning_s, cycles=cycles,
-                               num_states=len(planner.record_state_list))
-    solution = _solution(planner, problem)
+    """Plan ``problem`` with the reactive planner within ``timeout_s`` and check the result
+    (module doc)."""
+    driven = _run_within(problem, time.perf_counter() + timeout_s)
+    if driven.why:
+        status = RoadPlanStatus.TIMEOUT if driven.why == "timeout" else RoadPlanStatus.NOT_FOUND
+        return ReferenceResult(status, driven.why, driven.planning_s, cycles=driven.cycles,
+                               num_states=len(driven.states))
+    solution = _solution(driven.states, problem)
     t1 = time.perf_counter()
     verdict = check_solution(problem, solution)
     cost = solution_cost(problem, solution)
@@ -193,8 +248,8 @@ def plan_reference(problem: RoadProblem, timeout_s: float) -> ReferenceResult:
     else:
         status = RoadPlanStatus.INVALID
         message = "; ".join(f"{c.check.value}: {c.detail}" for c in verdict.failed)
-    return ReferenceResult(status, message, planning_s, check_s, cycles,
-                           len(planner.record_state_list), verdict, cost)
+    return ReferenceResult(status, message, driven.planning_s, check_s, driven.cycles,
+                           len(driven.states), verdict, cost)
 
 
 __all__ = ["BACK_EXTENSION_M", "ReferenceResult", "SPEED_MARGIN_MPS", "UNBOUNDED_GOAL_STEPS",

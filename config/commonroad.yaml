@@ -6,7 +6,6 @@ commonroad:
   depth: 3                     # lattice steps per Grover segment (3 qubits a step)
   timeout_s: 30.0              # one problem, every stage: loading, route, obstacles, search, checker
   horizon_steps: 200           # obstacle time steps read when the goal has no time limit
-  steps_per_primitive: 10      # scenario time steps per primitive (1 s at dt = 0.1 s)
   vehicle_type: 2              # CommonRoad vehicle type: 1 Ford Escort, 2 BMW 320i, 3 VW Vanagon
   astar_max_expansions: 200000 # most expansions of one A* search
   seed: -1                     # seed of Grover's sampling (-1: random)

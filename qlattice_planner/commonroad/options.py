@@ -44,8 +44,6 @@ PARAMETERS: dict[str, Param] = {p.name: p for p in (
           "included (loading, route, obstacles, search, checker)", low=1e-3, high=86400),
     Param("horizon_steps", Kind.INT, "time steps of obstacles read when the goal has no "
           "time limit", low=1, high=100_000),
-    Param("steps_per_primitive", Kind.INT, "scenario time steps per primitive (even, >= 4)",
-          low=4, high=200),
     Param("vehicle_type", Kind.INT, "CommonRoad vehicle type of the plans (1 Ford Escort, "
           "2 BMW 320i, 3 VW Vanagon)", low=1, high=3, enum=VehicleType),
     Param("astar_max_expansions", Kind.INT, "most expansions of one A* search", low=1,
@@ -84,7 +82,6 @@ class RoadPlanOptions:
     depth: int
     timeout_s: float
     horizon_steps: int
-    steps_per_primitive: int
     vehicle_type: VehicleType
     astar_max_expansions: int
     seed: int | None

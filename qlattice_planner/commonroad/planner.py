@@ -25,6 +25,7 @@ from ..vehicle import (
     KSParameters,
     RoadLatticeSpec,
     RoadPrimitiveSet,
+    VehicleType,
     generate_primitives,
     load_primitives,
 )
@@ -118,20 +119,21 @@ class CommonRoadResult:
         }
 
 
-@lru_cache(maxsize=4)
 def primitives_for(dt_s: float, options: RoadPlanOptions | None = None) -> RoadPrimitiveSet:
-    """The cached primitive file of this dt and the options' vehicle (config/primitives/car)
-    when it has the options' primitive duration, else the set generated now (the
-    commonroad extra's published parameters)."""
+    """The primitives of this dt and the options' vehicle: the cached file
+    (config/primitives/car, made by ``tools/car_primitives.py`` with the primitive duration
+    chosen for that dt), else the set generated now (the commonroad extra's published
+    parameters, :class:`~qlattice_planner.vehicle.RoadLatticeSpec`'s duration)."""
     opts = options or RoadPlanOptions.defaults()
-    vehicle = opts.vehicle_type
+    return _primitives(dt_s, opts.vehicle_type)
+
+
+@lru_cache(maxsize=4)
+def _primitives(dt_s: float, vehicle: VehicleType) -> RoadPrimitiveSet:
     path = config_dir() / "primitives" / "car" / f"ks_vehicle{int(vehicle)}_dt{dt_s:g}.json"
     if path.is_file():
-        cached = load_primitives(path)
-        if cached.spec.steps_per_primitive == opts.steps_per_primitive:
-            return cached
-    spec = RoadLatticeSpec(dt_s=dt_s, steps_per_primitive=opts.steps_per_primitive)
-    return generate_primitives(spec, KSParameters.published(vehicle))
+        return load_primitives(path)
+    return generate_primitives(RoadLatticeSpec(dt_s=dt_s), KSParameters.published(vehicle))
 
 
 def load_problem(path: str | Path, problem_id: int | None = None,
