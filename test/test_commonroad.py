@@ -273,3 +273,16 @@ def test_every_stage_checks_the_deadline(scenarios, capsys):
     args = build_parser(["commonroad"]).parse_args(["commonroad", str(scenarios["slower"])])
     assert cmd_commonroad(args, deadline_s=past) == 1
     assert "TIMEOUT" in capsys.readouterr().out
+
+
+def test_primitives_are_the_cached_file_of_the_scenarios_dt():
+    """Each dt's file is used as generated (its own primitive duration: 6 steps at dt 0.2),
+    whatever planner the options name."""
+    from qlattice_planner.params.files import config_dir
+    from qlattice_planner.vehicle import load_primitives
+    path = config_dir() / "primitives" / "car" / "ks_vehicle2_dt0.2.json"
+    cached = load_primitives(path)
+    for planner in crp.RoadPlannerKind:
+        got = crp.primitives_for(0.2, _options(planner))
+        assert got.spec == cached.spec and got.vehicle == cached.vehicle
+        assert [len(m) for m in got.by_class] == [len(m) for m in cached.by_class]
