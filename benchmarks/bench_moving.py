@@ -143,7 +143,7 @@ def lattice_rows(repeats: int, tmp: Path) -> list[dict]:
             result = plan(sc.with_changes(), PlannerConfig(backend="aer-statevector",
                                                            policy="bbht", seed=seed))
             times.append(time.perf_counter() - t0)
-            calls.append(result.oracle_calls)
+            calls.append(result.accounting.oracle_calls)
             if result.found:
                 ok += 1
                 codes = list(result.trajectory.step_codes or result.trajectory.codes)
@@ -433,7 +433,7 @@ def map_rows(repeats: int, counts: tuple[int, ...] = (0, 1, 2, 4, 8)) -> list[di
             t0 = time.perf_counter()
             r = plan_on_map(grid, s_pose, g_pose, opts)
             times.append(time.perf_counter() - t0)
-            calls.append(r.oracle_calls)
+            calls.append(r.accounting.oracle_calls)
             if r.reached:
                 ok += 1
                 timed = [(t, p[0], p[1]) for t, p in zip(r.path_times_s, r.path)]

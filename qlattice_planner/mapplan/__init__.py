@@ -4,9 +4,11 @@
 - :mod:`.costtogo`  the classical cost-to-go (grid Dijkstra; exact lattice fallback)
 - :mod:`.goals`     the goal region and the start configuration
 - :mod:`.segment`   one Grover segment: window, goal sets, margin ladder, choice
-- :mod:`.planner`   :func:`plan_on_map`, the segment loop
+- :mod:`.state`     a request's inputs (frozen) and the plan state the segments change
+- :mod:`.problem`   one segment's window, terminal cost and goal sets
+- :mod:`.planner`   :func:`plan_on_map`, the segment loop and its steps
 - :mod:`.geometry`  path poses in metres from the primitives' own geometry
-- :mod:`.report`    per run / segment / plan reports, ``to_dict`` for JSON
+- :mod:`.report`    per run / segment / plan reports, written as JSON by ``as_json``
 - :mod:`.motions`   per-primitive validity over a whole grid (lattice A*, reach, fallback)
 - :mod:`.potential` the cost-to-go the segments descend (grid, final approach, lattice)
 - :mod:`.smoother`  Nav2's path smoother, never into an obstacle
@@ -16,6 +18,7 @@ May import: results, params, lattice, maps, scenario, classical, quantum, noise,
     planning
 """
 
+from ..params import ResolutionPolicy
 from .geometry import path_length_m, path_poses, trajectory_poses
 from .options import (
     MapPlanError,
@@ -23,7 +26,6 @@ from .options import (
     PlannerKind,
     Pose2D,
     ProgressInfo,
-    ResolutionPolicy,
     options_from_parameters,
 )
 from .planner import plan_on_map
