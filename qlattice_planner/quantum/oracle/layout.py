@@ -242,16 +242,16 @@ def _plan_update(machine: StateMachine, here: StepCodes, after: StepCodes, bits:
     return StepUpdate(UpdateKind.OUT_OF_PLACE, word, nxt | (codes << bits), ())
 
 
-def goal_codes(machine: StateMachine, states: np.ndarray) -> list[np.ndarray]:
-    """Per state before the last step: the codes whose step is valid and accepted."""
-    acc = machine.accept[:, states]
-    return [np.flatnonzero(acc[:, i]) for i in range(len(states))]
-
-
 def _mark_kind(machine: StateMachine, reach: tuple[np.ndarray, ...], depth: int) -> MarkKind:
     if depth == 1:
         return MarkKind.DIRECT
-    single = all(len(a) <= 1 for a in goal_codes(machine, reach[depth - 1]))
+    return _mark_from_accept(machine.accept[:, reach[depth - 1]])
+
+
+def _mark_from_accept(accept_last: np.ndarray) -> MarkKind:
+    """MATCH when every state before the last step has at most one goal code
+    (``accept_last``: codes x those states), else LOOKAHEAD (depth >= 2)."""
+    single = not accept_last.size or int(accept_last.sum(axis=0).max()) <= 1
     return MarkKind.MATCH if single else MarkKind.LOOKAHEAD
 
 
@@ -305,7 +305,8 @@ def _flag_steps(machine: StateMachine, reach: tuple[np.ndarray, ...], depth: int
     """Steps before the last whose primitive can be invalid at a reachable state (a folded
     LOOKAHEAD checks step d-2 in its mark: no flag there)."""
     last_flag = depth - 3 if folded and mark is MarkKind.LOOKAHEAD else depth - 2
-    return tuple(k for k in range(last_flag + 1) if (~machine.valid[:, reach[k]]).any())
+    valid = machine.valid
+    return tuple(k for k in range(last_flag + 1) if not valid[:, reach[k]].all())
 
 
 def plan_oracle(scenario: Scenario, machine: StateMachine, max_orders: int) -> OraclePlan:
@@ -412,12 +413,31 @@ def goal_set_layout(plan: OraclePlan, scenario: Scenario) -> OracleLayout:
     only the mark's kind and, with it, the flags and ``acc`` are decided again; the result
     equals :func:`oracle_layout` of ``scenario`` exactly. ``scenario`` must share
     ``plan``'s lattice tables, start, depth and moving obstacles, and have no cost bound.
+
+    Without moving obstacles a state is a configuration, so the accept table is needed
+    only at the states before the last step: ``valid & goal[next]`` there, read from the
+    scenario's tables without building its machine (the machine's accept is that table
+    over every configuration, see :func:`.machine.plain_machine`).
     """
-    machine = oracle_machine(scenario, None)
-    if machine.valid.shape != plan.machine.valid.shape or machine.start != plan.machine.start:
-        raise ValueError("goal_set_layout: the scenario's tables or start differ from the plan's")
     d = scenario.depth
-    mark = _mark_kind(machine, plan.reach, d)
+    if scenario.time_tables.time_dependent:
+        machine = oracle_machine(scenario, None)
+        if machine.valid.shape != plan.machine.valid.shape or \
+                machine.start != plan.machine.start:
+            raise ValueError("goal_set_layout: the scenario's tables or start differ from "
+                             "the plan's")
+        mark = _mark_kind(machine, plan.reach, d)
+    else:
+        tab = scenario.static_tables
+        if tab.valid.shape != plan.machine.valid.shape or \
+                scenario.start_index != plan.machine.start:
+            raise ValueError("goal_set_layout: the scenario's tables or start differ from "
+                             "the plan's")
+        machine = plan.machine
+        if d == 1:
+            mark = MarkKind.DIRECT
+        else:
+            last = plan.reach[d - 1]
+            mark = _mark_from_accept(tab.valid[:, last] & scenario.goal_mask[tab.next[:, last]])
     flags = _flag_steps(machine, plan.reach, d, plan.folded, mark)
-    return allocate(replace(plan, machine=machine, mark=mark, flag_steps=flags), d,
-                    scenario.bits_per_step)
+    return allocate(replace(plan, mark=mark, flag_steps=flags), d, scenario.bits_per_step)
