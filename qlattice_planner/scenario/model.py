@@ -30,6 +30,8 @@ from .values import DEFAULT_CLASS
 
 #: Duration of one time step when a scenario gives none (seconds).
 DEFAULT_STEP_DURATION_S = 1.0
+#: Sequences whose :meth:`Scenario.follow` answer one scenario keeps.
+FOLLOW_MEMO_SIZE = 4096
 
 
 #: The fields that step tables are built from: a copy that changes one drops adopted ones.
@@ -258,6 +260,11 @@ class Scenario:
         values.update(changes)
         return Scenario(**values)
 
+    @cached_property
+    def _followed(self) -> dict[tuple[int, ...], Trajectory | None]:
+        """:meth:`follow`'s answers so far (at most :data:`FOLLOW_MEMO_SIZE`)."""
+        return {}
+
     def follow(self, codes: Iterable[int]) -> Trajectory | None:
         """Decode a code sequence (nulls allowed); None if any step is invalid.
 
@@ -267,8 +274,22 @@ class Scenario:
         of :attr:`static_tables` (:meth:`sequence_cost`), so that traversal costs of
         adopted tables (a costmap, ``cost_weight``) count in every cost comparison, as
         they do in the cost-bounded oracle, whatever was built before.
+
+        A scenario is immutable, so the answer for a sequence is kept and returned again
+        (the classical check of a Grover search follows the same measured sequences in
+        attempt after attempt; the trajectory is immutable too).
         """
-        codes = [int(c) for c in codes]
+        key = tuple(int(c) for c in codes)
+        memo = self._followed
+        if key in memo:
+            return memo[key]
+        traj = self._follow(list(key))
+        if len(memo) < FOLLOW_MEMO_SIZE:
+            memo[key] = traj
+        return traj
+
+    def _follow(self, codes: list[int]) -> Trajectory | None:
+        """:meth:`follow` without its memo."""
         traj = follow(self.lattice, self.primitives, self.occupied, self.start, codes)
         if traj is not None and (self.moving_obstacles or self.prebuilt_step_tables is not None):
             if not self._valid_in_time(codes):

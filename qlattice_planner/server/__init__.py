@@ -11,6 +11,7 @@
                       the :class:`PlannerSettings` the node passes to the dispatcher
 - :mod:`.dispatcher`  latest wins, exactly one :class:`Outcome` per request
 - :mod:`.status`      the status document of an answered request
+- :mod:`.windows`     planning windows of big maps kept by content (per-grid caches hit)
 
 May import: results, params, lattice, maps, scenario, classical, quantum, noise, backends,
     planning, mapplan

@@ -35,6 +35,7 @@ from ..maps.lattice_builder import LatticeGrid, window
 from ..maps.moving import MetricObstacle
 from ..results import Accounting, ErrorCode, Limit, PlanningError
 from .request import MovingInputs, PlanRequest
+from .windows import WINDOWS
 
 #: Lattices of more cells than this are planned on windows around start and goal.
 WINDOW_MIN_CELLS = 250_000
@@ -172,7 +173,8 @@ def planning_window(grid: LatticeGrid, start: Pose2D, goal: Pose2D,
                     margin_cells: int) -> tuple[LatticeGrid, tuple[int, int]] | None:
     """The sub-grid holding the start and goal cells with ``margin_cells`` around their
     box (clipped to the grid), or None when it would be the whole grid or a pose lies
-    outside (the planner then answers for the whole grid)."""
+    outside (the planner then answers for the whole grid). A window of the same content
+    as a recent one is that one (:mod:`.windows`)."""
     a = grid.world_to_cell(start.x_m, start.y_m)
     b = grid.world_to_cell(goal.x_m, goal.y_m)
     if a is None or b is None:
@@ -181,7 +183,10 @@ def planning_window(grid: LatticeGrid, start: Pose2D, goal: Pose2D,
     h = abs(a[1] - b[1]) + 1 + 2 * margin_cells
     if w >= grid.width and h >= grid.height:
         return None
-    return window(grid, [a, b], min(w, grid.width), min(h, grid.height))
+    w, h = min(w, grid.width), min(h, grid.height)
+    # the same window again (same content): the same grid object, so that what is built
+    # once per grid (successor table, cost graphs) is reused
+    return WINDOWS.window(grid, (*a, *b, w, h), lambda: window(grid, [a, b], w, h))
 
 
 def _first_margin(grid: LatticeGrid, start: Pose2D, goal: Pose2D) -> int:

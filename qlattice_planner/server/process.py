@@ -89,6 +89,7 @@ def _worker_main(conn, err, cancel) -> None:
     os.dup2(err.fileno(), 2)
     from .job import run_job
     from .memory import trim  # no pinned mmap threshold here: it slows Aer's allocations
+    from .windows import WINDOWS
     info: dict = {"pid": os.getpid()}
     try:
         warm_up()
@@ -110,6 +111,7 @@ def _worker_main(conn, err, cancel) -> None:
         if msg[0] == "map":
             grid = None  # the old grid goes before the new one is held
             version, grid, refused = msg[1], msg[2], None
+            WINDOWS.digest(grid)  # the windows' content key, before the first job needs it
             trim()
             continue
         job: PlanJob = msg[1]
