@@ -185,6 +185,16 @@ class _Search:
         self.samples = self.samples + more
         self.record(t, 1, runs=shots)
 
+    def oracle_cx(self) -> int | None:
+        """CX of the widest oracle a backend of this request built (None: none built, as
+        on the ``ideal`` emulation). Counted from the built circuit transpiled as every
+        count is (cx + u, level 1)."""
+        oracles = [b.oracle for b, _ in self.runners if b.oracle is not None]
+        if not oracles:
+            return None
+        from ..quantum.resources import oracle_cx  # Qiskit: only where a circuit was built
+        return max(oracle_cx(o) for o in oracles)
+
     def result(self, num_solutions: int | None, classical: list[str],
                estimate: ResourceEstimate | None, t0: float) -> PlanResult:
         b = self.backend
@@ -195,7 +205,7 @@ class _Search:
             attempts=len(self.iterations), shots=self.shots,
             iterations_used=tuple(self.iterations),
             classical_inputs=tuple(classical + b.classical_inputs),
-            simulation_time_s=time.perf_counter() - t0)
+            simulation_time_s=time.perf_counter() - t0, oracle_cx=self.oracle_cx())
         return PlanResult(
             self.code, accounting, self.config.policy.value, num_solutions, limit=self.limit,
             backend_requested=b.requested or b.name, backend_reason=b.reason,

@@ -54,6 +54,11 @@ class GateCounts:
         return {"cx": self.cx, "u": self.u, "depth": self.depth, "ops": dict(self.ops)}
 
 
+def oracle_cx(oracle: Oracle) -> int:
+    """CX count of the oracle's circuit as counted (:func:`counted_circuit`)."""
+    return int(counted_circuit(oracle.circuit()).count_ops().get("cx", 0))
+
+
 def transpile_counts(circuit: QuantumCircuit) -> dict:
     """CX, U, depth and op counts of :func:`counted_circuit` (a dict, for benchmarks)."""
     return GateCounts.of(counted_circuit(circuit)).to_dict()

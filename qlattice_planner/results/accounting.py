@@ -63,6 +63,11 @@ class Accounting:
         emulation, the classical check of each measured sequence.
     classical_time_s : float
         Other classical work around it (cost-to-go, windows, tables, choosing).
+    oracle_cx : int or None
+        CX count of the oracle of the circuit that ran (transpiled to cx + u at level 1,
+        :func:`~qlattice_planner.quantum.resources.counted_circuit`), the largest of
+        the runs that built one; None: not counted, no run built a circuit (the
+        ``ideal`` emulation synthesises no gates).
     """
 
     backends: tuple[str, ...] = ()
@@ -79,6 +84,7 @@ class Accounting:
     classical_inputs: tuple[str, ...] = ()
     simulation_time_s: float = 0.0
     classical_time_s: float = 0.0
+    oracle_cx: int | None = None
 
     @property
     def backend(self) -> str:
@@ -134,4 +140,6 @@ class Accounting:
             iterations_used=tuple(t for p in parts for t in p.iterations_used),
             classical_inputs=tuple(inputs),
             simulation_time_s=sum(p.simulation_time_s for p in parts),
-            classical_time_s=sum(p.classical_time_s for p in parts))
+            classical_time_s=sum(p.classical_time_s for p in parts),
+            oracle_cx=max((p.oracle_cx for p in parts if p.oracle_cx is not None),
+                          default=None))
