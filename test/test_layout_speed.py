@@ -4,6 +4,8 @@
   within its budget, and keeps answers by the content of its inputs: checked against
   both searches run as before (:func:`_two_phase_reference`, written from the rule of
   the module doc with the module's own search steps), with random budgets.
+- the relabelling of merged codes and the packing of varying bits, vectorised, equal
+  the sample-by-sample and bit-by-bit rules they replace (written out here).
 - :func:`goal_set_layout` reads the accept table at the states before the last step from
   the scenario's tables instead of building the goal set's machine: checked against
   :func:`oracle_layout` of the goal set (which builds it), with and without moving
@@ -19,6 +21,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from qlattice_planner.quantum.oracle import goal_set_layout, layout_plan, oracle_layout
+from qlattice_planner.quantum.oracle import layout as layout_mod
 from qlattice_planner.quantum.oracle import order as order_mod
 from qlattice_planner.scenario import Goal, load_scenario
 
@@ -107,3 +110,49 @@ def test_goal_set_layout_reuses_one_plan_for_many_goal_sets(spec, seed):
     for _ in range(3):
         target = scenario.with_changes(goals=_goals_of(scenario, rng))
         assert goal_set_layout(plan, target) == oracle_layout(target)
+
+
+def _relabelled_one_by_one(next_enc, codes, m):
+    g = codes.copy()
+    used: dict[int, set[int]] = {}
+    clashes = []
+    for i, (n, c) in enumerate(zip(next_enc.tolist(), codes.tolist())):
+        taken = used.setdefault(n, set())
+        if c in taken:
+            clashes.append(i)
+        else:
+            taken.add(c)
+    for i in clashes:
+        taken = used[int(next_enc[i])]
+        free = next((v for v in range(1 << m) if v not in taken), None)
+        if free is None:
+            return None
+        taken.add(free)
+        g[i] = free
+    return g
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(1, 3), st.lists(st.tuples(st.integers(0, 6), st.integers(0, 7)), max_size=40))
+def test_relabelled_codes_equal_the_sample_by_sample_rule(m, samples):
+    nxt = np.array([n for n, _ in samples], dtype=np.int64)
+    codes = np.array([c % (1 << m) for _, c in samples], dtype=np.int64)
+    want = _relabelled_one_by_one(nxt, codes, m)
+    got = layout_mod._relabelled_codes(nxt, codes, m)
+    assert (got is None) == (want is None)
+    if want is not None:
+        assert got.tolist() == want.tolist()
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.integers(0, 2**12 - 1), max_size=30), st.lists(st.integers(0, 2**12 - 1),
+                                                                   max_size=30))
+def test_pack_varying_equals_the_bit_by_bit_rule(held, values):
+    held_a, values_a = np.array(held, dtype=np.int64), np.array(values, dtype=np.int64)
+    varying = [b for b in range(12)
+               if held_a.size and ((held_a >> b) & 1).min() != ((held_a >> b) & 1).max()]
+    want = np.zeros_like(values_a)
+    for i, b in enumerate(varying):
+        want |= ((values_a >> b) & 1) << i
+    got, width = layout_mod._pack_varying(values_a, held_a, 12)
+    assert width == len(varying) and got.tolist() == want.tolist()

@@ -194,18 +194,27 @@ def _relabelled_codes(next_enc: np.ndarray, codes: np.ndarray, m: int) -> np.nda
     A sample keeps its code unless an earlier sample with the same next state
     has it; then it takes the smallest value in 0..2^m-1 not yet used for that
     next state. None when more than 2^m samples share a next state.
+
+    The samples that keep their code are the first of each (next, code) pair (found at
+    once by sorting); only the others, the clashes, are walked one by one, in order.
     """
     g = codes.copy()
+    if not codes.size:
+        return g
+    nxt = np.asarray(next_enc, dtype=np.int64)
+    key = nxt * (int(codes.max()) + 1) + codes
+    _, first = np.unique(key, return_index=True)
+    clash = np.ones(codes.size, dtype=bool)
+    clash[first] = False
+    clashes = np.flatnonzero(clash)
+    if not clashes.size:
+        return g
+    kept = ~clash
     used: dict[int, set[int]] = {}
-    clashes = []
-    for i, (n, c) in enumerate(zip(next_enc.tolist(), codes.tolist())):
-        taken = used.setdefault(n, set())
-        if c in taken:
-            clashes.append(i)
-        else:
-            taken.add(c)
-    for i in clashes:
-        taken = used[int(next_enc[i])]
+    for n in np.unique(nxt[clashes]).tolist():
+        used[n] = set(codes[kept & (nxt == n)].tolist())
+    for i in clashes.tolist():
+        taken = used[int(nxt[i])]
         free = next((v for v in range(1 << m) if v not in taken), None)
         if free is None:
             return None
@@ -257,8 +266,10 @@ def _mark_from_accept(accept_last: np.ndarray) -> MarkKind:
 
 def _pack_varying(values: np.ndarray, held: np.ndarray, bits: int) -> tuple[np.ndarray, int]:
     """``values`` with only the bits that vary over ``held`` kept, packed; and their count."""
-    varying = [b for b in range(bits)
-               if held.size and ((held >> b) & 1).min() != ((held >> b) & 1).max()]
+    # a bit varies when some value has it and some does not
+    differ = (int(np.bitwise_or.reduce(held)) ^ int(np.bitwise_and.reduce(held))
+              if held.size else 0)
+    varying = [b for b in range(bits) if differ >> b & 1]
     packed = np.zeros_like(values)
     for i, b in enumerate(varying):
         packed |= ((values >> b) & 1) << i
