@@ -11,6 +11,7 @@ Which register holds a state, and in which code, is the layout's decision
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -66,9 +67,30 @@ def plain_machine(scenario: Scenario) -> StateMachine:
     if scenario.time_tables.time_dependent:
         return timed_machine(scenario)
     tab = scenario.static_tables
-    ids = np.arange(scenario.lattice.num_configurations)
     return StateMachine(tab.valid, tab.next, tab.valid & scenario.goal_mask[tab.next],
-                        encode(scenario, ids), scenario.lattice.config_bits, scenario.start_index)
+                        _all_codes(scenario), scenario.lattice.config_bits, scenario.start_index)
+
+
+#: Bit-field codes of every configuration, per lattice shape (the last few shapes).
+_CODES: OrderedDict[tuple[int, int, int, int, int], np.ndarray] = OrderedDict()
+_CODES_KEPT = 16
+
+
+def _all_codes(scenario: Scenario) -> np.ndarray:
+    """:func:`encode` of every configuration index, kept per lattice shape (it depends on
+    the width, height and number of classes alone; read-only)."""
+    lat = scenario.lattice
+    key = (lat.width, lat.height, lat.num_classes, lat.x_bits, lat.y_bits)
+    codes = _CODES.get(key)
+    if codes is None:
+        codes = encode(scenario, np.arange(lat.num_configurations))
+        codes.setflags(write=False)
+        _CODES[key] = codes
+        if len(_CODES) > _CODES_KEPT:
+            _CODES.popitem(last=False)
+    else:
+        _CODES.move_to_end(key)
+    return codes
 
 
 def timed_machine(scenario: Scenario) -> StateMachine:
