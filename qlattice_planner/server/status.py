@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..mapplan import Fallback, MapPlanResult, MapPlanTimes, PlannerKind
-from ..results import OMIT_IF_NONE, Accounting, ErrorCode, Fidelity, as_json
+from ..results import OMIT_IF_NONE, Accounting, ErrorCode, Fidelity, as_json, json_meta
 from .dispatcher import Outcome
 
 
@@ -76,13 +76,13 @@ def plan_summary(plan: MapPlanResult | None,
     plans = legs or (plan,)
     acc = Accounting.combine(p.accounting for p in plans)
     segments = [s for p in plans for s in p.segments]
-    width = max(max((s.circuit_qubits for s in segments), default=0),
+    width = max(max((s.accounting.circuit_qubits for s in segments), default=0),
                 max((p.refused_circuit_qubits or 0) for p in plans))
     expansions = [p.expansions for p in plans if p.expansions is not None]
     return PlanSummary(
         backend=acc.backend or plan.backend, policy=plan.policy,
         circuit_qubits=width or None,
-        simulated_qubits=max((s.simulated_qubits for s in segments), default=0) or None,
+        simulated_qubits=max((s.accounting.simulated_qubits for s in segments), default=0) or None,
         fidelity=acc.fidelity or None, search_space=acc.search_space or None,
         iterations_used=acc.iterations_used, oracle_calls=acc.oracle_calls,
         simulated_iterations=acc.simulated_iterations,
@@ -130,24 +130,14 @@ class StatusDocument:
     replans: int
     planner: PlannerKind
     warnings: tuple[str, ...]
-    summary: PlanSummary
+    summary: PlanSummary = field(metadata=json_meta(flatten=True))
     planner_id: str
     worker_pid: int | None
     moving_obstacles: dict[str, Any]
     search_time_s: float | None = field(default=None, metadata=OMIT_IF_NONE)
     planning_window: tuple[str, ...] | None = field(default=None, metadata=OMIT_IF_NONE)
-    path: PathSummary | None = field(default=None, metadata=OMIT_IF_NONE)
-
-    def to_json(self) -> dict[str, Any]:
-        """The JSON object: the fields in order, ``summary`` and ``path`` flattened."""
-        doc = as_json(self)
-        flat = {}
-        for key, value in doc.items():
-            if key in ("summary", "path"):
-                flat.update(value)
-            else:
-                flat[key] = value
-        return flat
+    path: PathSummary | None = field(default=None,
+                                     metadata=json_meta(omit_if_none=True, flatten=True))
 
 
 def status_document(outcome: Outcome, interface: str, goal_stamp_s: float,
@@ -182,7 +172,7 @@ def status_document(outcome: Outcome, interface: str, goal_stamp_s: float,
 
 def status_json(status: StatusDocument) -> str:
     """One line of JSON; non-finite numbers become null (JSON has none)."""
-    return json.dumps(_json_safe(status.to_json()), separators=(", ", ": "), allow_nan=False)
+    return json.dumps(_json_safe(as_json(status)), separators=(", ", ": "), allow_nan=False)
 
 
 def _json_safe(value: Any) -> Any:

@@ -198,7 +198,7 @@ def _relabelled_codes(next_enc: np.ndarray, codes: np.ndarray, m: int) -> np.nda
     The samples that keep their code are the first of each (next, code) pair (found at
     once by sorting); only the others, the clashes, are walked one by one, in order.
     """
-    g = codes.copy()
+    g: np.ndarray = codes.copy()
     if not codes.size:
         return g
     nxt = np.asarray(next_enc, dtype=np.int64)
