@@ -24,6 +24,8 @@
     predicted_objects_topic: perception/object_recognition/objects
                                       # Autoware PredictedObjects (moving obstacles; "": off)
     predicted_objects_max_age: 1.0    # predictions older than this (s) are dropped
+    trajectory_topic: planning/scenario_planning/trajectory
+                                      # Autoware Trajectory of every published plan ("": off)
     expected_planner_frequency: 1.0   # Nav2's: action requests slower than 1/this are warned
                                       # about (0.0: no warnings, warned at configure)
     # the lattice

@@ -3,10 +3,11 @@
 
     python3 tools/build_interfaces.py [--venv .venv] [--force]
 
-Nav2's planner actions ``nav2_msgs/action/ComputePathToPose`` and ``ComputePathThroughPoses`` and
-Autoware's ``autoware_perception_msgs/msg/PredictedObjects`` are not on PyPI.
-``interfaces/nav2_msgs`` and ``interfaces/autoware_perception_msgs`` hold their unchanged
-definitions as ament_cmake packages; this script configures, builds and installs each with cmake
+Nav2's planner actions ``nav2_msgs/action/ComputePathToPose`` and ``ComputePathThroughPoses``,
+Autoware's ``autoware_perception_msgs/msg/PredictedObjects`` and
+``autoware_planning_msgs/msg/Trajectory`` are not on PyPI. ``interfaces/nav2_msgs``,
+``interfaces/autoware_perception_msgs`` and ``interfaces/autoware_planning_msgs`` hold their
+unchanged definitions as ament_cmake packages; this script configures, builds and installs each with cmake
 and the system C/C++ compiler into the virtual environment's prefix, where
 the ros-jazzy wheels keep their own files (``lib/`` for the shared libraries, ``site-packages``
 for the Python package, ``share/`` for the ament index and CMake configs). The wheels carry no
@@ -103,8 +104,11 @@ AUTOWARE_PERCEPTION_MSGS = Bundle(
     "autoware_perception_msgs", "msg", ("PredictedObjects", "PredictedObject", "Shape"),
     ("_predicted_objects.py", "_predicted_object.py", "_predicted_path.py", "_shape.py"),
     "PredictedObjects and its messages")
+AUTOWARE_PLANNING_MSGS = Bundle(
+    "autoware_planning_msgs", "msg", ("Trajectory", "TrajectoryPoint"),
+    ("_trajectory.py", "_trajectory_point.py"), "Trajectory and TrajectoryPoint")
 #: Every bundled package, in build order.
-BUNDLES = (NAV2_MSGS, AUTOWARE_PERCEPTION_MSGS)
+BUNDLES = (NAV2_MSGS, AUTOWARE_PERCEPTION_MSGS, AUTOWARE_PLANNING_MSGS)
 
 # nav2_msgs' names, as before there were several bundles.
 PACKAGE = NAV2_MSGS.name

@@ -278,6 +278,9 @@ PARAMETERS: dict[str, Param] = _params(
     Param("predicted_objects_max_age", Kind.FLOAT, "predicted objects older than this "
           "(seconds, their header stamp against the request's time) are dropped, never "
           "planned with", low=0.0, high=3600.0, group=_LIFECYCLE),
+    Param("trajectory_topic", Kind.STR, "Autoware autoware_planning_msgs/msg/Trajectory topic "
+          "every published plan also goes to (the Path's poses and stamps with velocities and "
+          "accelerations from them; empty: off; taken at the first configure)", group=_LIFECYCLE),
     Param("expected_planner_frequency", Kind.FLOAT, "Nav2 planner_server's: an action "
           "request slower than 1/this is warned about (0: no warning, warned at configure)",
           low=0.0, high=1000.0, group=_LIFECYCLE),

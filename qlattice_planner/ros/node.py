@@ -8,8 +8,8 @@ Interfaces (while active):
   or a Nav2 costmap), ``initialpose``, ``amcl_pose`` and ``start_pose`` (the start),
   ``goal_topic`` (``goal_pose``; plans from the last start with the first planner,
   ``<goal_topic>/<planner_id>`` with that one; off in Nav2 mode);
-- topics out: ``plan`` (nav_msgs/Path), ``~/plan_status`` (one JSON object per goal),
-  ``~/lattice_markers``.
+- topics out: ``plan`` (nav_msgs/Path), ``trajectory_topic`` (Autoware Trajectory of the same
+  plan, :mod:`.trajectory`), ``~/plan_status`` (one JSON object per goal), ``~/lattice_markers``.
 
 Lifecycle (rclpy.lifecycle, driven by the standard services or by ``autostart``):
 configure starts the planning processes and succeeds only once one is warm (FAILURE
@@ -71,6 +71,7 @@ from .parameters import PARAMETERS, Settings
 from .planners import ParameterState
 from .predicted import PredictionStore, lattice_resolution_bound
 from .startup import declare_parameters, goal_subscriptions, run_node
+from .trajectory import TrajectoryOut
 
 __all__ = ["PARAMETERS", "PlannerNode", "Settings", "main"]
 
@@ -263,6 +264,7 @@ class PlannerNode(LifecycleNode):
                                                 reliability=ReliabilityPolicy.RELIABLE))
         self._marker_pub = self.create_lifecycle_publisher(MarkerArray, "~/lattice_markers",
                                                            latched)
+        self._trajectory = TrajectoryOut(self, self._settings.trajectory_topic)
 
     def _wait_ready(self, transition: str) -> bool:
         """True once a planning process is warm (logged); False, logged in one line, after
@@ -533,7 +535,7 @@ class PlannerNode(LifecycleNode):
                 outcome.finished - outcome.head.received, path))
             self._warn_rate(outcome, s)
         if path is not None:
-            self._publish(self._path_pub, path)
+            self._trajectory.publish(path, self._publish, self._path_pub)  # Path, then Trajectory
             self._markers.on_path(outcome.map_version, path, self._maps, s.map_frame,
                                   req.received_ns, self._marker_pub, self)
         self._publish_status(outcome, status, path)

@@ -62,6 +62,7 @@ class NodeParameters:
     goal_topic: str
     predicted_objects_topic: str
     predicted_objects_max_age: float
+    trajectory_topic: str
     expected_planner_frequency: float
     primitives_file: str
     lattice_resolution: float

@@ -34,7 +34,7 @@ from .parameters import Settings, normalize_value
 #: Parameters with one value per node (interfaces and the map's lattice grid).
 NODE_SCOPE = ("autostart", "startup_timeout", "planner_id", "map_topic", "map_frame", "goal_topic",
               "expected_planner_frequency", "predicted_objects_topic",
-              "predicted_objects_max_age") + GRID_PARAMETERS
+              "predicted_objects_max_age", "trajectory_topic") + GRID_PARAMETERS
 #: Changes that cannot change a plan: no re-plan of the request in flight.
 PLAN_NEUTRAL = ("planning_timeout", "max_memory_mb") + tuple(
     n for n in NODE_SCOPE if n not in GRID_PARAMETERS)
