@@ -356,7 +356,8 @@ def test_colcon_workspace_sees_only_the_planner(tmp_path):
 
     assert names(src) == ["qlattice_planner"]
     # the crawler does find the package where it is pointed at it: the check above is not vacuous
-    assert names(src / "qlattice_planner" / "interfaces") == ["autoware_perception_msgs", "nav2_msgs"]
+    assert names(src / "qlattice_planner" / "interfaces") == ["autoware_perception_msgs",
+                                                              "autoware_planning_msgs", "nav2_msgs"]
 
 
 # ------------------------------------------------------------------ ComputePathThroughPoses
