@@ -93,14 +93,22 @@ def test_message_carries_the_paths_poses_frame_and_stamps():
 
 
 class _FakeNode:
-    """Records what TrajectoryOut asks of a node."""
+    """Records what TrajectoryOut asks of a node; refuses topic names with a space (as rcl)."""
 
     def __init__(self):
-        self.created, self.warnings = [], []
+        self.created, self.errors = [], []
 
     def create_lifecycle_publisher(self, msg_type, topic, depth):
+        if " " in topic:
+            raise ValueError(f"Invalid topic name: '{topic}'\n  details")
         self.created.append((msg_type.__name__, topic, depth))
         return object()
+
+    def get_logger(self):
+        return self
+
+    def error(self, line):
+        self.errors.append(line)
 
 
 def test_an_empty_topic_makes_no_publisher_and_publishes_nothing():
@@ -115,6 +123,9 @@ def test_an_empty_topic_makes_no_publisher_and_publishes_nothing():
     assert node.created == [("Trajectory", "planning/scenario_planning/trajectory", 10)]
     assert sent[1] == ("path publisher", path) and len(sent) == 3
     assert [p.pose for p in sent[2][1].points] == [p.pose for p in path.poses]
+    bad = TrajectoryOut(node, "not a topic")
+    assert bad.topic == "" and len(node.created) == 1 and len(node.errors) == 1
+    assert "trajectory_topic 'not a topic'" in node.errors[0] and "\n" not in node.errors[0]
 
 
 # --------------------------------------------------------------------------- across processes

@@ -118,15 +118,22 @@ class TrajectoryOut:
     Path the node publishes (so from the same result, never from stale inputs)."""
 
     def __init__(self, node, topic: str) -> None:
-        """A lifecycle publisher of ``node`` on ``topic``; none for an empty topic or without
-        the message type (one warning)."""
+        """A lifecycle publisher of ``node`` on ``topic``; none for an empty topic, without
+        the message type (one warning) or for an invalid topic name (one error line)."""
         self.topic = topic if Trajectory is not None else ""
         self._pub = None
         if topic and Trajectory is None:  # pragma: no cover - the bundled build is part of setup
             node.get_logger().warning(f"trajectory_topic '{topic}': autoware_planning_msgs is not "
                                       "importable; no Trajectory is published")
-        if self.topic:
+        if not self.topic:
+            return
+        try:
             self._pub = node.create_lifecycle_publisher(Trajectory, self.topic, 10)
+        except Exception as exc:  # an invalid topic name: said in one line, the node lives on
+            reason = (str(exc).strip().splitlines() or [repr(exc)])[0]
+            node.get_logger().error(f"trajectory_topic '{topic}' is not a valid topic ({reason}); "
+                                    "no Trajectory is published")
+            self.topic = ""
 
     def publish(self, path, publish, path_pub) -> None:
         """Publish ``path`` on ``path_pub``, then its Trajectory, with the node's guarded
