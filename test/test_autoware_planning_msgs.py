@@ -13,6 +13,7 @@ files with rosidl alone; REP-2011's hash recomputed with this test suite's own c
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -109,3 +110,54 @@ def test_messages_import_in_a_clean_environment(tmp_path):
     assert Path(found["module"]).resolve().is_relative_to(site.resolve())
     for name, fields in AUTOWARE_FIELDS.items():
         assert found["types"][name] == [[n, _PY_TYPES[t]] for t, n in fields], name
+
+
+# ------------------------------------------------------------------ the build (setup time)
+
+
+def test_a_steps_cpu_counts_the_descendants_it_waited_for(tmp_path):
+    """The CPU seconds of a step include a grandchild's (the compilers under make): here a
+    process that starts one that spins for 0.3 s of its own CPU time."""
+    spin = "import time\nwhile time.process_time() < 0.3:\n    pass\n"
+    outer = f"import subprocess, sys; subprocess.run([sys.executable, '-S', '-c', {spin!r}])"
+    with (tmp_path / "log").open("w") as log:
+        rc, cpu_s = build_interfaces._run_timed([sys.executable, "-S", "-c", outer], {}, log, tmp_path)
+    assert rc == 0 and cpu_s >= 0.3
+
+
+def test_bundles_that_need_a_build_are_built_side_by_side(tmp_path, monkeypatch):
+    """ensure_interfaces builds every package that needs it at once (a barrier both builds
+    must reach together: one after the other it would break), each with make -j CPUs / builds;
+    one failing build is raised after the other finished, which stays built."""
+    import threading
+
+    fake = tmp_path / "venv"
+    (fake / "bin").mkdir(parents=True)
+    (fake / "bin" / "python").symlink_to(sys.executable)
+    monkeypatch.setattr(build_interfaces, "is_up_to_date",
+                        lambda venv, b: b.name == "autoware_perception_msgs")
+    monkeypatch.setattr(build_interfaces, "real_package", lambda venv, b: None)
+    together = threading.Barrier(2, timeout=60)
+    calls, finished = [], []
+
+    def fake_build(venv, bundle, jobs=None):
+        calls.append((bundle.name, jobs))
+        together.wait()
+        if bundle.name == "nav2_msgs" and fail:
+            raise build_interfaces.InterfaceBuildError("build of the bundled nav2_msgs failed")
+        finished.append(bundle.name)
+        return build_interfaces.BuildTime((build_interfaces.StepTime(bundle.name, "build", 2.0, 1.5),))
+
+    monkeypatch.setattr(build_interfaces, "build", fake_build)
+    jobs = max(1, (os.cpu_count() or 1) // 2)
+    fail = False
+    done = build_interfaces.ensure_interfaces(fake)
+    assert done == {"nav2_msgs": build_interfaces.Outcome.BUILT,
+                    "autoware_perception_msgs": build_interfaces.Outcome.UP_TO_DATE,
+                    "autoware_planning_msgs": build_interfaces.Outcome.BUILT}
+    assert sorted(calls) == [("autoware_planning_msgs", jobs), ("nav2_msgs", jobs)]
+    calls.clear(), finished.clear(), together.reset()
+    fail = True
+    with pytest.raises(build_interfaces.InterfaceBuildError, match="nav2_msgs failed"):
+        build_interfaces.ensure_interfaces(fake)
+    assert finished == ["autoware_planning_msgs"] and len(calls) == 2

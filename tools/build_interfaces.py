@@ -15,6 +15,13 @@ RPATH: their ``ros_wheels_bootstrapper.pth`` re-executes the interpreter once wi
 ``<prefix>/lib`` on ``LD_LIBRARY_PATH``, and the libraries built here, installed the same way,
 are found the same way, without sourcing anything.
 
+Only what a Python client uses is built (the packages' CMakeLists.txt drop the C++ generators
+and type supports; rclpy needs the Python bindings over the C type support;
+:data:`PYTHON_RECIPE`), and the packages that need a build are built side by side: the same
+type descriptions, hashes and Python modules as rosidl_default_generators' whole set, in less
+than half the CPU time (``benchmarks/bench_interfaces.py`` measures both, per package
+and per generator; each step prints its wall and CPU seconds).
+
 A package's build is skipped when a real one is importable (a sourced ROS 2 Jazzy install with
 Nav2 or Autoware) and when its stamp in the prefix matches the current sources.
 ``tools/dev.py setup`` calls :func:`ensure_interfaces` after its pip install. Only the standard
@@ -34,6 +41,7 @@ import shutil
 import subprocess
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -127,8 +135,58 @@ print(json.dumps({"purelib": paths["purelib"], "include": paths["include"],
 """
 
 
+@dataclass(frozen=True)
+class Recipe:
+    """Which generators are built: with ``cpp`` the C++ generators and type supports too
+    (``QLATTICE_CPP_INTERFACES`` of the packages' CMakeLists.txt). Both at CMake's Release
+    flags: -O1 instead of -O3 saved no measurable CPU time (docs/benchmarks.md)."""
+
+    name: str
+    cpp: bool
+
+    def cmake_arguments(self) -> list[str]:
+        return [f"-DQLATTICE_CPP_INTERFACES={'ON' if self.cpp else 'OFF'}"]
+
+
+#: What setup builds: the generators a Python client needs.
+PYTHON_RECIPE = Recipe("Python's generators", cpp=False)
+#: rosidl_default_generators' whole set (the build before; compared in
+#: benchmarks/bench_interfaces.py).
+FULL_RECIPE = Recipe("all generators", cpp=True)
+
+
 class InterfaceBuildError(RuntimeError):
     """The bundled interface package could not be built; the message is one line."""
+
+
+@dataclass(frozen=True)
+class StepTime:
+    """One build step of one bundle: wall-clock and CPU seconds (user + system of the step's
+    process and everything it waited for: cmake, make, the generators, the compilers; NaN
+    where the platform has no ``os.wait4``)."""
+
+    bundle: str
+    step: str
+    wall_s: float
+    cpu_s: float
+
+    def line(self) -> str:
+        return f"build_interfaces: {self.bundle} {self.step} {self.wall_s:.1f} s (CPU {self.cpu_s:.1f} s)"
+
+
+@dataclass(frozen=True)
+class BuildTime:
+    """The steps of one bundle's build, in order."""
+
+    steps: tuple[StepTime, ...]
+
+    @property
+    def wall_s(self) -> float:
+        return sum(s.wall_s for s in self.steps)
+
+    @property
+    def cpu_s(self) -> float:
+        return sum(s.cpu_s for s in self.steps)
 
 
 class Outcome(enum.Enum):
@@ -315,22 +373,35 @@ def _first_error(log_text: str) -> str:
     return ""
 
 
-def _step(bundle: Bundle, name: str, cmd: list[str], env: dict, log) -> None:
-    log.write(f"\n$ {' '.join(cmd)}\n")
-    log.flush()
-    start = bundle.log.stat().st_size
-    began = time.perf_counter()
-    print(f"build_interfaces: {bundle.name} {name} ...", end="", flush=True)
-    rc = subprocess.run(cmd, env=env, stdout=log, stderr=subprocess.STDOUT,
-                        cwd=bundle.build_dir).returncode
-    print(f" {time.perf_counter() - began:.1f} s", flush=True)
-    if rc != 0:
+def _run_timed(cmd: list[str], env: dict, log, cwd: Path) -> tuple[int, float]:
+    """Run ``cmd``; its exit status and CPU seconds (user + system, its waited-for
+    descendants included: ``os.wait4`` reports them per child, so builds running side by side
+    in threads are each counted apart). NaN CPU where there is no ``os.wait4``."""
+    proc = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT, cwd=cwd)
+    if not hasattr(os, "wait4"):
+        return proc.wait(), float("nan")
+    _, status, usage = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    return proc.returncode, usage.ru_utime + usage.ru_stime
+
+
+def _step(bundle: Bundle, name: str, cmd: list[str], env: dict, build_dir: Path) -> StepTime:
+    log_path = build_dir.with_name(f"{build_dir.name}.log")
+    with log_path.open("a") as log:
+        log.write(f"\n$ {' '.join(cmd)}\n")
         log.flush()
-        with bundle.log.open() as fh:
+        start = log_path.stat().st_size
+        began = time.perf_counter()
+        rc, cpu_s = _run_timed(cmd, env, log, build_dir)
+    took = StepTime(bundle.name, name, time.perf_counter() - began, cpu_s)
+    print(took.line(), flush=True)
+    if rc != 0:
+        with log_path.open() as fh:
             fh.seek(start)
             detail = _first_error(fh.read())
         raise InterfaceBuildError(f"{name} of the bundled {bundle.name} failed (exit {rc}); see "
-                                  f"{bundle.log}" + (f": {detail}" if detail else ""))
+                                  f"{log_path}" + (f": {detail}" if detail else ""))
+    return took
 
 
 def _check_import(prefix: Prefix, bundle: Bundle) -> None:
@@ -345,43 +416,87 @@ def _check_import(prefix: Prefix, bundle: Bundle) -> None:
             f"the installed {bundle.name} does not import in a clean environment: {last}")
 
 
-def build(venv: Path, bundle: Bundle = NAV2_MSGS) -> float:
-    """Configure, build and install ``bundle`` into ``venv``; return the seconds taken.
+def compile_bundle(venv: Path, bundle: Bundle, build_dir: Path, jobs: int | None = None,
+                   recipe: Recipe = PYTHON_RECIPE, destdir: Path | None = None,
+                   extra: tuple[str, ...] = ()) -> BuildTime:
+    """Configure, build (``make -j jobs``, default: the CPU count) and install ``bundle``
+    against ``venv`` from a fresh ``build_dir`` (its log beside it, ``<build_dir>.log``);
+    each step's wall and CPU seconds.
 
-    The stamp is removed first and written last, so a failure at any step leaves no stamp and the
-    next call builds again from a clean build folder.
+    ``destdir`` installs under that folder instead (CMake's DESTDIR: the venv's paths below
+    it), leaving the venv as it is; ``extra`` are more CMake arguments. Nothing is checked or
+    stamped here (:func:`build` does).
     """
-    started = time.perf_counter()
     venv = venv.resolve()
-    (venv / bundle.stamp_name).unlink(missing_ok=True)
     toolchain = find_toolchain(venv)
     prefix = query_prefix(venv)
-    shutil.rmtree(bundle.build_dir, ignore_errors=True)
-    bundle.build_dir.mkdir(parents=True)
+    shutil.rmtree(build_dir, ignore_errors=True)
+    build_dir.mkdir(parents=True)
+    build_dir.with_name(f"{build_dir.name}.log").write_text("")
     env = _build_environment(prefix.root, toolchain)
+    if destdir is not None:
+        env["DESTDIR"] = str(destdir)
     configure = [
-        str(toolchain.cmake), "-S", str(bundle.source), "-B", str(bundle.build_dir),
+        str(toolchain.cmake), "-S", str(bundle.source), "-B", str(build_dir),
         "-G", "Unix Makefiles", f"-DCMAKE_MAKE_PROGRAM={toolchain.make}",
         f"-DCMAKE_C_COMPILER={toolchain.c_compiler}", f"-DCMAKE_CXX_COMPILER={toolchain.cxx_compiler}",
-        "-DCMAKE_BUILD_TYPE=Release", "-DBUILD_TESTING=OFF",
+        "-DCMAKE_BUILD_TYPE=Release", "-DBUILD_TESTING=OFF", *recipe.cmake_arguments(),
         f"-DCMAKE_INSTALL_PREFIX={prefix.root}", f"-DCMAKE_PREFIX_PATH={prefix.root}",
         f"-DPython3_EXECUTABLE={prefix.python}", f"-DPYTHON_INSTALL_DIR={prefix.python_install_dir}",
         f"-DCMAKE_PROJECT_INCLUDE={FIXUP}",
         f"-DQLATTICE_PYTHON_INCLUDE_DIR={prefix.python_include}",
-        f"-DQLATTICE_NUMPY_INCLUDE_DIR={prefix.numpy_include}",
+        f"-DQLATTICE_NUMPY_INCLUDE_DIR={prefix.numpy_include}", *extra,
     ]
-    jobs = str(max(1, os.cpu_count() or 1))
-    with bundle.log.open("w") as log:
-        _step(bundle, "configure", configure, env, log)
-        _step(bundle, "build", [str(toolchain.cmake), "--build", str(bundle.build_dir), "-j", jobs],
-              env, log)
-        _step(bundle, "install", [str(toolchain.cmake), "--install", str(bundle.build_dir)], env, log)
+    parallel = str(jobs or max(1, os.cpu_count() or 1))
+    return BuildTime((
+        _step(bundle, "configure", configure, env, build_dir),
+        _step(bundle, "build", [str(toolchain.cmake), "--build", str(build_dir), "-j", parallel],
+              env, build_dir),
+        _step(bundle, "install", [str(toolchain.cmake), "--install", str(build_dir)], env,
+              build_dir)))
+
+
+def build(venv: Path, bundle: Bundle = NAV2_MSGS, jobs: int | None = None) -> BuildTime:
+    """Configure, build (``make -j jobs``, default: the CPU count) and install ``bundle``
+    into ``venv``; return each step's wall and CPU seconds.
+
+    :data:`PYTHON_RECIPE`: only the generators a Python client needs (the same type
+    descriptions, hashes and Python modules as the full set, in less than half its CPU time;
+    docs/benchmarks.md). The stamp is removed first and written last, so a failure at any step
+    leaves no stamp and the next call builds again from a clean build folder.
+    """
+    venv = venv.resolve()
+    (venv / bundle.stamp_name).unlink(missing_ok=True)
+    took = compile_bundle(venv, bundle, bundle.build_dir, jobs)
+    prefix = query_prefix(venv)
     _check_import(prefix, bundle)
     stamp = prefix.root / bundle.stamp_name
     tmp = stamp.with_suffix(".tmp")
     tmp.write_text(source_digest(bundle))
     os.replace(tmp, stamp)
-    return time.perf_counter() - started
+    return took
+
+
+def _needs_build(venv: Path, bundle: Bundle, force: bool) -> Outcome | None:
+    """UP_TO_DATE or REAL_PACKAGE when ``bundle`` needs no build (said so), else None."""
+    if not venv_python(venv).exists():
+        raise InterfaceBuildError(f"{venv} is not a virtual environment (no {venv_python(venv)})")
+    if not force and is_up_to_date(venv, bundle):
+        return Outcome.UP_TO_DATE
+    real = real_package(venv, bundle)
+    if real is not None:
+        print(f"build_interfaces: using the installed {bundle.name} at {real.parent}", flush=True)
+        return Outcome.REAL_PACKAGE
+    return None
+
+
+def _build_announced(venv: Path, bundle: Bundle, jobs: int | None = None) -> Outcome:
+    print(f"build_interfaces: building the bundled {bundle.name} ({bundle.summary}) into {venv}: "
+          "configure, build, install", flush=True)
+    took = build(venv, bundle, jobs)
+    print(f"build_interfaces: {bundle.name} built and installed in {took.wall_s:.1f} s "
+          f"(CPU {took.cpu_s:.1f} s)", flush=True)
+    return Outcome.BUILT
 
 
 def ensure_bundle(venv: Path, bundle: Bundle, force: bool = False) -> Outcome:
@@ -391,24 +506,28 @@ def ensure_bundle(venv: Path, bundle: Bundle, force: bool = False) -> Outcome:
     outside the venv (a sourced Nav2 or Autoware install) already provides its types, else builds.
     Raises InterfaceBuildError with a one-line message when the build is impossible or fails.
     """
-    if not venv_python(venv).exists():
-        raise InterfaceBuildError(f"{venv} is not a virtual environment (no {venv_python(venv)})")
-    if not force and is_up_to_date(venv, bundle):
-        return Outcome.UP_TO_DATE
-    real = real_package(venv, bundle)
-    if real is not None:
-        print(f"build_interfaces: using the installed {bundle.name} at {real.parent}", flush=True)
-        return Outcome.REAL_PACKAGE
-    print(f"build_interfaces: building the bundled {bundle.name} ({bundle.summary}) into {venv}: "
-          "configure, build, install (about a minute on 2 cores)", flush=True)
-    seconds = build(venv, bundle)
-    print(f"build_interfaces: {bundle.name} built and installed in {seconds:.1f} s", flush=True)
-    return Outcome.BUILT
+    return _needs_build(venv, bundle, force) or _build_announced(venv, bundle)
 
 
 def ensure_interfaces(venv: Path, force: bool = False) -> dict[str, Outcome]:
-    """:func:`ensure_bundle` for every bundled package, in order; what each did by name."""
-    return {bundle.name: ensure_bundle(venv, bundle, force) for bundle in BUNDLES}
+    """:func:`ensure_bundle` for every bundled package; what each did by name.
+
+    The packages that need a build are built side by side, one thread each (they do not
+    depend on one another), sharing the CPUs: ``make -j`` of each is the CPU count over the
+    number of builds, at least 1, so one package's serial steps (configure, the generators'
+    chain, install) overlap another's compiling. A failure is raised (one line) after every
+    build has ended; the packages that built stay installed and stamped.
+    """
+    done = {b.name: _needs_build(venv, b, force) for b in BUNDLES}
+    todo = [b for b in BUNDLES if done[b.name] is None]
+    if todo:
+        jobs = max(1, (os.cpu_count() or 1) // len(todo))
+        with ThreadPoolExecutor(max_workers=len(todo)) as pool:
+            futures = {b.name: pool.submit(_build_announced, venv, b, jobs) for b in todo}
+        for future in futures.values():
+            future.result()  # the first failure (one line), after every build has ended
+        done.update({name: f.result() for name, f in futures.items()})
+    return {name: outcome for name, outcome in done.items() if outcome is not None}
 
 
 def main(argv: list[str]) -> int:

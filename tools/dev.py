@@ -9,10 +9,10 @@
 
 The environment lives in ``.venv`` and is reused while ``setup.py`` is unchanged.
 ``QLATTICE_AER=gpu`` installs qiskit-aer-gpu (CUDA 12) instead of the CPU qiskit-aer. Setup also
-builds the bundled ``nav2_msgs`` and ``autoware_perception_msgs`` interface packages into it
-(``tools/build_interfaces.py``; once, about one to two minutes each on 2 cores) unless real ones are
-importable. Both print their
-progress as they go.
+builds the bundled ``nav2_msgs``, ``autoware_perception_msgs`` and ``autoware_planning_msgs``
+interface packages into it (``tools/build_interfaces.py``: once, side by side, the generators a
+Python client needs; about a minute in all on 2 idle cores) unless real ones are importable.
+Both print their progress as they go.
 """
 
 from __future__ import annotations

@@ -8,8 +8,8 @@ Interfaces (while active):
   or a Nav2 costmap), ``initialpose``, ``amcl_pose`` and ``start_pose`` (the start),
   ``goal_topic`` (``goal_pose``; plans from the last start with the first planner,
   ``<goal_topic>/<planner_id>`` with that one; off in Nav2 mode);
-- topics out: ``plan`` (nav_msgs/Path), ``trajectory_topic`` (Autoware Trajectory of the same
-  plan, :mod:`.trajectory`), ``~/plan_status`` (one JSON object per goal), ``~/lattice_markers``.
+- topics out: ``plan`` (nav_msgs/Path), ``trajectory_topic`` (Autoware Trajectory,
+  :mod:`qlattice_planner.ros.trajectory`), ``~/plan_status`` (JSON), ``~/lattice_markers``.
 
 Lifecycle (rclpy.lifecycle, driven by the standard services or by ``autostart``):
 configure starts the planning processes and succeeds only once one is warm (FAILURE
