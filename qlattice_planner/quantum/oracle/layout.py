@@ -194,18 +194,27 @@ def _relabelled_codes(next_enc: np.ndarray, codes: np.ndarray, m: int) -> np.nda
     A sample keeps its code unless an earlier sample with the same next state
     has it; then it takes the smallest value in 0..2^m-1 not yet used for that
     next state. None when more than 2^m samples share a next state.
+
+    The samples that keep their code are the first of each (next, code) pair (found at
+    once by sorting); only the others, the clashes, are walked one by one, in order.
     """
     g: np.ndarray = codes.copy()
+    if not codes.size:
+        return g
+    nxt = np.asarray(next_enc, dtype=np.int64)
+    key = nxt * (int(codes.max()) + 1) + codes
+    _, first = np.unique(key, return_index=True)
+    clash = np.ones(codes.size, dtype=bool)
+    clash[first] = False
+    clashes = np.flatnonzero(clash)
+    if not clashes.size:
+        return g
+    kept = ~clash
     used: dict[int, set[int]] = {}
-    clashes = []
-    for i, (n, c) in enumerate(zip(next_enc.tolist(), codes.tolist())):
-        taken = used.setdefault(n, set())
-        if c in taken:
-            clashes.append(i)
-        else:
-            taken.add(c)
-    for i in clashes:
-        taken = used[int(next_enc[i])]
+    for n in np.unique(nxt[clashes]).tolist():
+        used[n] = set(codes[kept & (nxt == n)].tolist())
+    for i in clashes.tolist():
+        taken = used[int(nxt[i])]
         free = next((v for v in range(1 << m) if v not in taken), None)
         if free is None:
             return None
@@ -242,23 +251,25 @@ def _plan_update(machine: StateMachine, here: StepCodes, after: StepCodes, bits:
     return StepUpdate(UpdateKind.OUT_OF_PLACE, word, nxt | (codes << bits), ())
 
 
-def goal_codes(machine: StateMachine, states: np.ndarray) -> list[np.ndarray]:
-    """Per state before the last step: the codes whose step is valid and accepted."""
-    acc = machine.accept[:, states]
-    return [np.flatnonzero(acc[:, i]) for i in range(len(states))]
-
-
 def _mark_kind(machine: StateMachine, reach: tuple[np.ndarray, ...], depth: int) -> MarkKind:
     if depth == 1:
         return MarkKind.DIRECT
-    single = all(len(a) <= 1 for a in goal_codes(machine, reach[depth - 1]))
+    return _mark_from_accept(machine.accept[:, reach[depth - 1]])
+
+
+def _mark_from_accept(accept_last: np.ndarray) -> MarkKind:
+    """MATCH when every state before the last step has at most one goal code
+    (``accept_last``: codes x those states), else LOOKAHEAD (depth >= 2)."""
+    single = not accept_last.size or int(accept_last.sum(axis=0).max()) <= 1
     return MarkKind.MATCH if single else MarkKind.LOOKAHEAD
 
 
 def _pack_varying(values: np.ndarray, held: np.ndarray, bits: int) -> tuple[np.ndarray, int]:
     """``values`` with only the bits that vary over ``held`` kept, packed; and their count."""
-    varying = [b for b in range(bits)
-               if held.size and ((held >> b) & 1).min() != ((held >> b) & 1).max()]
+    # a bit varies when some value has it and some does not
+    differ = (int(np.bitwise_or.reduce(held)) ^ int(np.bitwise_and.reduce(held))
+              if held.size else 0)
+    varying = [b for b in range(bits) if differ >> b & 1]
     packed = np.zeros_like(values)
     for i, b in enumerate(varying):
         packed |= ((values >> b) & 1) << i
@@ -305,7 +316,8 @@ def _flag_steps(machine: StateMachine, reach: tuple[np.ndarray, ...], depth: int
     """Steps before the last whose primitive can be invalid at a reachable state (a folded
     LOOKAHEAD checks step d-2 in its mark: no flag there)."""
     last_flag = depth - 3 if folded and mark is MarkKind.LOOKAHEAD else depth - 2
-    return tuple(k for k in range(last_flag + 1) if (~machine.valid[:, reach[k]]).any())
+    valid = machine.valid
+    return tuple(k for k in range(last_flag + 1) if not valid[:, reach[k]].all())
 
 
 def plan_oracle(scenario: Scenario, machine: StateMachine, max_orders: int) -> OraclePlan:
@@ -412,12 +424,31 @@ def goal_set_layout(plan: OraclePlan, scenario: Scenario) -> OracleLayout:
     only the mark's kind and, with it, the flags and ``acc`` are decided again; the result
     equals :func:`oracle_layout` of ``scenario`` exactly. ``scenario`` must share
     ``plan``'s lattice tables, start, depth and moving obstacles, and have no cost bound.
+
+    Without moving obstacles a state is a configuration, so the accept table is needed
+    only at the states before the last step: ``valid & goal[next]`` there, read from the
+    scenario's tables without building its machine (the machine's accept is that table
+    over every configuration, see :func:`.machine.plain_machine`).
     """
-    machine = oracle_machine(scenario, None)
-    if machine.valid.shape != plan.machine.valid.shape or machine.start != plan.machine.start:
-        raise ValueError("goal_set_layout: the scenario's tables or start differ from the plan's")
     d = scenario.depth
-    mark = _mark_kind(machine, plan.reach, d)
+    if scenario.time_tables.time_dependent:
+        machine = oracle_machine(scenario, None)
+        if machine.valid.shape != plan.machine.valid.shape or \
+                machine.start != plan.machine.start:
+            raise ValueError("goal_set_layout: the scenario's tables or start differ from "
+                             "the plan's")
+        mark = _mark_kind(machine, plan.reach, d)
+    else:
+        tab = scenario.static_tables
+        if tab.valid.shape != plan.machine.valid.shape or \
+                scenario.start_index != plan.machine.start:
+            raise ValueError("goal_set_layout: the scenario's tables or start differ from "
+                             "the plan's")
+        machine = plan.machine
+        if d == 1:
+            mark = MarkKind.DIRECT
+        else:
+            last = plan.reach[d - 1]
+            mark = _mark_from_accept(tab.valid[:, last] & scenario.goal_mask[tab.next[:, last]])
     flags = _flag_steps(machine, plan.reach, d, plan.folded, mark)
-    return allocate(replace(plan, machine=machine, mark=mark, flag_steps=flags), d,
-                    scenario.bits_per_step)
+    return allocate(replace(plan, mark=mark, flag_steps=flags), d, scenario.bits_per_step)
