@@ -38,6 +38,7 @@ from typing import Any
 
 from benchmarks.common import ROOT, busy_cores
 from benchmarks.ros_stack import Node, cell, setup
+from qlattice_planner.ros.storm import StormError
 
 #: Busy-looping processes beside the node (the issue's "4 busy processes on 2 cores").
 BUSY_PROCESSES = 4
@@ -213,7 +214,7 @@ def _measure(row_type: type, tree: str, load: str, fn: Any, *args: Any) -> Any:
     try:
         values = fn(*args)
         row = row_type(tree=tree, load=load, loadavg=Load(start, os.getloadavg()[0]), **values)
-    except (RuntimeError, AssertionError, TimeoutError) as exc:
+    except (RuntimeError, AssertionError, TimeoutError, StormError) as exc:
         row = FailedRow(tree, load, Load(start, os.getloadavg()[0]),
                         " ".join(str(exc).split())[:120])
     print(json.dumps(asdict(row)), file=sys.stderr, flush=True)

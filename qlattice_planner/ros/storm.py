@@ -32,6 +32,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..results import FixedCodeError
+
 #: Where each state may go on the way back to ``active`` (shutdown is never drawn).
 NEXT_TRANSITIONS: dict[str, tuple[str, ...]] = {
     "active": ("deactivate",),
@@ -56,8 +58,9 @@ READY_LINE = "storm-sender ready"
 ACTIONS = ("compute_path_to_pose", "compute_path_through_poses")
 
 
-class StormError(RuntimeError):
-    """A sender process did not start, or did not report."""
+class StormError(FixedCodeError):
+    """A goal sender of the storm did not start, or did not report (the driver's failure,
+    not an answer of the node: code UNKNOWN, as every project exception has a code)."""
 
 
 @dataclass(frozen=True)
