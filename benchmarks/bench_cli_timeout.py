@@ -28,10 +28,10 @@ import time
 from pathlib import Path
 
 from benchmarks.common import (
-    ROOT,
     busy_cores,
     checkout_env,
     checkout_python,
+    compared_trees,
     markdown_table,
     write_section,
 )
@@ -115,9 +115,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="another checkout measured side by side (e.g. ../main)")
     parser.add_argument("--write", action="store_true", help="update docs/benchmarks.md")
     args = parser.parse_args(argv)
-    trees = {"this tree": ROOT}
-    if args.baseline is not None:
-        trees[f"baseline ({args.baseline.name})"] = args.baseline.resolve()
+    trees = compared_trees(args.baseline)
     busy = [int(b) for b in args.busy.split(",")]
     rows = measure(trees, busy, args.runs, args.limit)
     text = (f"`plan --map` of a 4 x 1000-cell corridor on aer-statevector with `--timeout "

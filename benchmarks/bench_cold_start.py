@@ -26,7 +26,14 @@ import statistics
 import time
 from pathlib import Path
 
-from benchmarks.common import ROOT, archived_tree, markdown_table, run_in_checkout, write_section
+from benchmarks.common import (
+    ROOT,
+    archived_tree,
+    compared_trees,
+    markdown_table,
+    run_in_checkout,
+    write_section,
+)
 
 LSE = ROOT / "test" / "data" / "maps" / "lse_arena" / "lse_arena.yaml"
 MAP_ARGS = ["--map", str(LSE), "--start", "0.5,0.5,0", "--goal", "3.4,2.4,1.57",
@@ -123,9 +130,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="a commit of this repository measured side by side (git archive)")
     parser.add_argument("--write", action="store_true", help="update docs/benchmarks.md")
     args = parser.parse_args(argv)
-    trees = {"this tree": ROOT}
-    if args.baseline is not None:
-        trees[f"baseline ({args.baseline.name})"] = args.baseline.resolve()
+    trees = compared_trees(args.baseline)
     with archived_tree(args.baseline_commit or "HEAD") as old:
         if args.baseline_commit is not None and old is not None:
             trees[f"commit {args.baseline_commit[:10]}"] = old

@@ -57,16 +57,26 @@ def _deep_scenario(folder: Path) -> Path:
     return path
 
 
-def _huge_lattice(folder: Path) -> Path:
-    path = folder / "huge.yaml"
+def paper_lattice_file(folder: Path, name: str, width: int, height: int, depth: int) -> Path:
+    """A scenario file ``<name>.yaml`` on the paper's velocity primitives over a lattice of
+    the given size and depth (start (0, 0, low), goal (1, 5)): the oversized inputs that
+    this benchmark times and test_cli's guard tests check."""
+    path = folder / f"{name}.yaml"
     path.write_text(yaml.safe_dump({
-        "lattice": {"width": 30000, "height": 30000, "classes": ["low", "high"]},
+        "lattice": {"width": width, "height": height, "classes": ["low", "high"]},
         "primitives": str(CONFIG / "primitives" / "paper_velocity.yaml"),
-        "start": [0, 0, "low"], "goals": [[1, 5]], "depth": 3}))
+        "start": [0, 0, "low"], "goals": [[1, 5]], "depth": depth}))
     return path
 
 
-def _long_primitive(folder: Path) -> Path:
+def huge_lattice(folder: Path) -> Path:
+    """A 30000x30000 lattice, refused while reading."""
+    return paper_lattice_file(folder, "huge", 30000, 30000, 3)
+
+
+def long_primitive(folder: Path) -> Path:
+    """A scenario file with a primitive 1e8 cells long, refused while reading (shared with
+    test_cli's size-guard test)."""
     path = folder / "long.yaml"
     path.write_text(yaml.safe_dump({
         "lattice": {"width": 4, "height": 8},
@@ -100,7 +110,7 @@ def rows(repeats: int, folder: Path) -> list[tuple[str, str, float, float, int]]
          lambda: _cli_s("plan", "--backend", "aer-statevector", "--policy", "fixed",
                         "--iterations", "100000")),
     ]
-    for name, make in (("30000x30000 lattice", _huge_lattice), ("primitive dy 1e8", _long_primitive)):
+    for name, make in (("30000x30000 lattice", huge_lattice), ("primitive dy 1e8", long_primitive)):
         path = make(folder)
         for command in ("solutions", "astar", "plan", "resources", "sweep"):
             cases.append((f"{name}: {command} (refused)", "in process",

@@ -107,6 +107,15 @@ def suite_helper(name: str) -> ModuleType:
 # ------------------------------------------------------------------ another checkout
 
 
+def compared_trees(baseline: Path | None) -> dict[str, Path]:
+    """The trees a side-by-side benchmark runs, by table label: this one, and ``baseline``
+    (another checkout, given by ``--baseline``) where one is named."""
+    trees = {"this tree": ROOT}
+    if baseline is not None:
+        trees[f"baseline ({baseline.name})"] = baseline.resolve()
+    return trees
+
+
 def checkout_python(tree: Path) -> str:
     """The interpreter of ``tree``'s own virtual environment, else this one."""
     python = tree / ".venv" / "bin" / "python"

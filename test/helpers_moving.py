@@ -136,6 +136,16 @@ def write_moving_scenario(spec: Spec, obstacles: list[ObstacleSpec], directory: 
     return path
 
 
+def load_moving_case(case: tuple[Spec, list[ObstacleSpec]], tmp_path_factory):
+    """A :func:`moving_cases` draw as ``(spec, obstacles, scenario)``: the scenario loaded by
+    the package from the file :func:`write_moving_scenario` writes (the package is imported
+    here only, so the brute force above stays independent of it)."""
+    from qlattice_planner.scenario import load_scenario
+    spec, obstacles = case
+    path = write_moving_scenario(spec, obstacles, tmp_path_factory.mktemp("moving"))
+    return spec, obstacles, load_scenario(path)
+
+
 # ---------------------------------------------------------------- strategies
 
 @st.composite

@@ -8,7 +8,6 @@ import math
 import os
 import random
 import shutil
-import signal
 import subprocess
 import sys
 import time
@@ -18,7 +17,9 @@ import pytest
 import yaml
 from helpers_lattice import load_paper_spec, naive_solutions
 
+from benchmarks.bench_refusals import huge_lattice, long_primitive, paper_lattice_file
 from qlattice_planner.cli import main
+from qlattice_planner.demo import stop
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "config"
@@ -157,45 +158,27 @@ def test_module_subprocess_errors(tmp_path, contents, key):
 
 # ---------------------------------------------------------------- guards before allocation
 
-def _huge_lattice(tmp_path) -> Path:
-    path = tmp_path / "huge.yaml"
-    path.write_text(yaml.safe_dump({
-        "lattice": {"width": 30000, "height": 30000, "classes": ["low", "high"]},
-        "primitives": str(CONFIG / "primitives" / "paper_velocity.yaml"),
-        "start": [0, 0, "low"], "goals": [[1, 5]], "depth": 3}))
-    return path
-
-
-def _long_primitive(tmp_path) -> Path:
-    path = tmp_path / "long.yaml"
-    path.write_text(yaml.safe_dump({
-        "lattice": {"width": 4, "height": 8},
-        "primitives": [{"dx": 0, "dy": 10 ** 8}, {"dx": 0, "dy": 1}],
-        "start": [0, 0], "goals": [[0, 5]], "depth": 3}))
-    return path
+def _assert_refused_in_one_line(capsys, argv: list[str], needle: str) -> None:
+    """``main(argv)`` exits 2 with nothing on stdout and one stderr line holding ``needle``."""
+    assert main(argv) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1 and needle in err, err
 
 
 def _wide_deep(tmp_path) -> Path:
-    path = tmp_path / "deep.yaml"
-    path.write_text(yaml.safe_dump({
-        "lattice": {"width": 100000, "height": 8, "classes": ["low", "high"]},
-        "primitives": str(CONFIG / "primitives" / "paper_velocity.yaml"),
-        "start": [0, 0, "low"], "goals": [[1, 5]], "depth": 12}))
-    return path
+    return paper_lattice_file(tmp_path, "deep", 100000, 8, 12)
 
 
 @pytest.mark.parametrize("command", ["solutions", "astar", "plan", "resources", "sweep"])
 @pytest.mark.parametrize("make, needle", [
-    (_huge_lattice, "lattice: lattice of 30000x30000 cells x 2 classes has 1,800,000,000 "
+    (huge_lattice, "lattice: lattice of 30000x30000 cells x 2 classes has 1,800,000,000 "
                     "configurations"),
-    (_long_primitive, "primitives[0]: primitive (0, 100000000) is longer than 1024 cells"),
+    (long_primitive, "primitives[0]: primitive (0, 100000000) is longer than 1024 cells"),
 ], ids=["30000x30000-lattice", "primitive-dy-1e8"])
 def test_size_guards_answer_one_line_before_allocating(tmp_path, capsys, command, make, needle):
     """Lattices and primitives above the limits are refused while reading the file: one
     line, exit 2, no MemoryError and no hang (how fast: benchmarks/bench_refusals.py)."""
-    assert main([command, str(make(tmp_path))]) == 2
-    out, err = capsys.readouterr()
-    assert out == "" and err.count("\n") == 1 and needle in err, err
+    _assert_refused_in_one_line(capsys, [command, str(make(tmp_path))], needle)
 
 
 @pytest.mark.parametrize("command, needle", [
@@ -205,9 +188,7 @@ def test_size_guards_answer_one_line_before_allocating(tmp_path, capsys, command
 def test_enumeration_and_width_guards_on_a_wide_deep_lattice(tmp_path, capsys, command, needle):
     """Width 100000 itself is fine (1.6 M configurations); depth 12 over it is refused by
     the enumeration limit and by the circuit-width budget, in one line."""
-    assert main([command, str(_wide_deep(tmp_path))]) == 2
-    out, err = capsys.readouterr()
-    assert out == "" and err.count("\n") == 1 and needle in err, err
+    _assert_refused_in_one_line(capsys, [command, str(_wide_deep(tmp_path))], needle)
 
 
 @pytest.mark.parametrize("value, needle", [
@@ -226,9 +207,7 @@ def test_plot_writes_exactly_the_named_file_or_fails(tmp_path, capsys, value, ne
         argv = ["plan", "--map", str(ROOT / "test" / "data" / "maps" / "lse_arena" /
                                      "lse_arena.yaml"), "--start", "0,0", "--goal", "1,1",
                 "--plot", plot]
-    assert main(argv) == 2
-    out, err = capsys.readouterr()
-    assert out == "" and err.count("\n") == 1 and needle in err, err
+    _assert_refused_in_one_line(capsys, argv, needle)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
 
 
@@ -362,9 +341,4 @@ def test_colcon_build_installs_runnable_package(tmp_path):
         # defaults and primitives come from the install tree, not from this checkout
         assert primitives in log.read_text(), log.read_text()
     finally:
-        started.send_signal(signal.SIGINT)
-        try:
-            started.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            started.kill()
-            started.wait()
+        stop(started, timeout_s=15.0)

@@ -12,6 +12,7 @@ from helpers_lattice import PrimSpec, Spec, lattice_specs, pack
 from helpers_moving import (
     ObstacleSpec,
     line_offsets,
+    load_moving_case,
     moving_cases,
     naive_timed_solutions,
     naive_timed_walk,
@@ -33,18 +34,13 @@ SETTINGS = settings(max_examples=200, deadline=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 
-def _load(spec, obstacles, tmp_path_factory):
-    return load_scenario(write_moving_scenario(spec, obstacles, tmp_path_factory.mktemp("mov")))
-
-
 # ---------------------------------------------------------------- brute force
 
 @pytest.mark.slow
 @SETTINGS
 @given(moving_cases(lattice_specs(max_depth=3, max_prims=5, max_side=5)))
 def test_solutions_match_spatiotemporal_brute_force(tmp_path_factory, case):
-    spec, obstacles = case
-    scenario = _load(spec, obstacles, tmp_path_factory)
+    spec, obstacles, scenario = load_moving_case(case, tmp_path_factory)
     naive = naive_timed_solutions(spec, obstacles)
     enum = enumerate_sequences(scenario)
     assert {tuple(s) for s in enum.solutions} == set(naive)
@@ -57,8 +53,7 @@ def test_solutions_match_spatiotemporal_brute_force(tmp_path_factory, case):
 @SETTINGS
 @given(moving_cases(lattice_specs(max_depth=3, max_prims=5, max_side=5)))
 def test_astar_is_the_cheapest_timed_solution(tmp_path_factory, case):
-    spec, obstacles = case
-    scenario = _load(spec, obstacles, tmp_path_factory)
+    spec, obstacles, scenario = load_moving_case(case, tmp_path_factory)
     naive = naive_timed_solutions(spec, obstacles)
     res = astar(scenario)
     assert res.found == bool(naive)
@@ -85,8 +80,7 @@ def test_astar_is_the_cheapest_timed_solution(tmp_path_factory, case):
 def test_follow_checks_every_step_in_time(tmp_path_factory, case):
     """Scenario.follow (what checks every measured sequence) agrees with the brute force on
     every sequence, and keeps the timing of the valid ones."""
-    spec, obstacles = case
-    scenario = _load(spec, obstacles, tmp_path_factory)
+    spec, obstacles, scenario = load_moving_case(case, tmp_path_factory)
     m, d = scenario.bits_per_step, scenario.depth
     for index in range(scenario.search_space):
         codes = unpack_codes(index, m, d)
@@ -105,8 +99,7 @@ def test_follow_checks_every_step_in_time(tmp_path_factory, case):
 def test_occupancy_and_step_tables_from_the_definitions(tmp_path_factory, case):
     """The occupancy per step is the definitions' (cells outside dropped); V_k is the static
     V less every move whose cells meet that step's occupancy."""
-    spec, obstacles = case
-    scenario = _load(spec, obstacles, tmp_path_factory)
+    spec, obstacles, scenario = load_moving_case(case, tmp_path_factory)
     occ = scenario.moving_occupancy(spec.depth)
     for k in range(spec.depth):
         expected = set().union(*(occupied_during(o, k) for o in obstacles)) if obstacles else set()

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from helpers_lattice import lattice_specs, pack
-from helpers_moving import moving_cases, naive_timed_solutions, write_moving_scenario
+from helpers_moving import load_moving_case, moving_cases, naive_timed_solutions
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -31,10 +31,6 @@ SETTINGS = settings(max_examples=120, deadline=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 
-def _load(spec, obstacles, tmp_path_factory):
-    return load_scenario(write_moving_scenario(spec, obstacles, tmp_path_factory.mktemp("mo")))
-
-
 def _marked(oracle) -> list[int]:
     check = run_oracle(oracle.circuit(), oracle.layout.prim_qubits, oracle.layout.phase)
     assert check.dirty_qubits == [] and check.phase_errors == 0, check.dirty_qubits
@@ -45,8 +41,7 @@ def _marked(oracle) -> list[int]:
 @SETTINGS
 @given(moving_cases(lattice_specs(max_depth=3, max_prims=5, max_side=5)))
 def test_oracle_marks_the_timed_brute_force_on_every_basis_state(tmp_path_factory, case):
-    spec, obstacles = case
-    scenario = _load(spec, obstacles, tmp_path_factory)
+    spec, obstacles, scenario = load_moving_case(case, tmp_path_factory)
     m = scenario.bits_per_step
     expected = sorted(pack(codes, m) for codes in naive_timed_solutions(spec, obstacles))
     oracle = build_oracle(scenario)
@@ -59,8 +54,7 @@ def test_oracle_marks_the_timed_brute_force_on_every_basis_state(tmp_path_factor
 @given(moving_cases(lattice_specs(max_depth=3, max_prims=4, max_side=5)), st.floats(0.0, 8.0))
 def test_cost_bounded_oracle_with_moving_obstacles(tmp_path_factory, case, bound):
     """Grover adaptive search's oracle marks the timed solutions cheaper than the bound."""
-    spec, obstacles = case
-    scenario = _load(spec, obstacles, tmp_path_factory)
+    spec, obstacles, scenario = load_moving_case(case, tmp_path_factory)
     m = scenario.bits_per_step
     expected = sorted(pack(codes, m) for codes, cost in
                       naive_timed_solutions(spec, obstacles).items() if cost < bound - 1e-9)
@@ -72,8 +66,7 @@ def test_cost_bounded_oracle_with_moving_obstacles(tmp_path_factory, case, bound
 @given(moving_cases(lattice_specs(max_depth=4, max_prims=3, max_side=4)))
 def test_deeper_oracles_with_moving_obstacles(tmp_path_factory, case):
     """Depth 4: middle steps whose update is planned on each step's own V_k."""
-    spec, obstacles = case
-    scenario = _load(spec, obstacles, tmp_path_factory)
+    spec, obstacles, scenario = load_moving_case(case, tmp_path_factory)
     if scenario.search_space > 1 << 12:
         return
     m = scenario.bits_per_step

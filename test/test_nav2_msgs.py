@@ -16,7 +16,6 @@ import json
 import os
 import random
 import shutil
-import signal
 import subprocess
 import sys
 import time
@@ -25,6 +24,8 @@ from pathlib import Path
 
 import pytest
 from helpers_interfaces import check_regenerated, hash_of, installed_description, rihs01, share_directory
+
+from qlattice_planner.demo import stop
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE_DIR = ROOT / "interfaces" / "nav2_msgs"
@@ -312,12 +313,7 @@ def test_goal_and_result_between_two_processes(tmp_path):
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown(context=context)
-        server.send_signal(signal.SIGINT)
-        try:
-            server.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            server.kill()
-            server.wait()
+        stop(server, timeout_s=15.0)
         for k, v in saved.items():
             if v is None:
                 os.environ.pop(k, None)

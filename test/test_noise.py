@@ -9,7 +9,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-import yaml
+from helpers_noise import write_small_scenario
 
 from qlattice_planner.backends import make_backend
 from qlattice_planner.backends.aer import AerStatevectorBackend, _simulator
@@ -42,13 +42,7 @@ def small(paper):
 @pytest.fixture(scope="module")
 def small_file(tmp_path_factory, paper):
     root = tmp_path_factory.mktemp("noise")
-    (root / "prims.yaml").write_text(yaml.safe_dump(
-        {"classes": ["low", "high"], "speeds_mps": {"low": 0.5, "high": 1.0}, "primitives": PRIMS}))
-    (root / "small.yaml").write_text(yaml.safe_dump(
-        {"name": "small", "lattice": {"width": 4, "height": 8, "classes": ["low", "high"]},
-         "primitives": "prims.yaml", "start": [0, 0, "low"], "goals": [[1, 2]], "depth": 2,
-         "obstacles": []}))
-    return str(root / "small.yaml")
+    return str(write_small_scenario(root, PRIMS))
 
 
 def test_small_scenario_is_what_the_tests_assume(small):

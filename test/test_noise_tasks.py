@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 import pytest
-import yaml
+from helpers_noise import write_small_scenario
 
 pytestmark = [pytest.mark.aer, pytest.mark.slow]
 
@@ -25,13 +25,7 @@ PRIMS = {"low": [{"dx": 0, "dy": 1, "to": "low"}, {"dx": -1, "dy": 1, "to": "low
 @pytest.fixture(scope="module")
 def small_file(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("noise_tasks")
-    (root / "prims.yaml").write_text(yaml.safe_dump(
-        {"classes": ["low", "high"], "speeds_mps": {"low": 0.5, "high": 1.0}, "primitives": PRIMS}))
-    (root / "small.yaml").write_text(yaml.safe_dump(
-        {"name": "small", "lattice": {"width": 4, "height": 8, "classes": ["low", "high"]},
-         "primitives": "prims.yaml", "start": [0, 0, "low"], "goals": [[1, 2]], "depth": 2,
-         "obstacles": []}))
-    return root / "small.yaml"
+    return write_small_scenario(root, PRIMS)
 
 
 def sweep(small_file: Path, *extra: str) -> subprocess.CompletedProcess:

@@ -145,11 +145,8 @@ def test_depth_one_and_single_configuration_lattices(tmp_path):
     _check(s.with_changes(depth=3), enumerate_sequences(s.with_changes(depth=3)).solution_indices.tolist())
 
 
-@settings(max_examples=60, deadline=None)
-@given(lattice_specs(max_depth=3), st.floats(0.0, 8.0))
-def test_cost_bounded_oracle_matches_naive_enumeration(spec, bound):
-    """Grover adaptive search's oracle marks exactly the solutions cheaper than the bound."""
-    scenario = build_scenario(spec)
+def _check_cost_bounded(spec, scenario, bound: float) -> None:
+    """The oracle below ``bound`` marks exactly the naive solutions cheaper than it, clean."""
     m = scenario.bits_per_step
     expected = [pack(codes, m) for codes, cost in naive_solutions(spec).items()
                 if cost < bound - 1e-9]
@@ -157,6 +154,14 @@ def test_cost_bounded_oracle_matches_naive_enumeration(spec, bound):
     check = run_oracle(oracle.circuit(), oracle.layout.prim_qubits, oracle.layout.phase)
     assert check.dirty_qubits == []
     assert sorted(np.flatnonzero(check.marked).tolist()) == sorted(expected)
+
+
+@settings(max_examples=60, deadline=None)
+@given(lattice_specs(max_depth=3), st.floats(0.0, 8.0))
+def test_cost_bounded_oracle_matches_naive_enumeration(spec, bound):
+    """Grover adaptive search's oracle marks exactly the solutions cheaper than the bound."""
+    scenario = build_scenario(spec)
+    _check_cost_bounded(spec, scenario, bound)
 
 
 @settings(max_examples=25, deadline=None)
@@ -166,13 +171,7 @@ def test_deeper_cost_bounded_oracle_matches_naive_enumeration(spec, bound):
     scenario = build_scenario(spec)
     if scenario.search_space > 1 << 12:
         return
-    m = scenario.bits_per_step
-    expected = [pack(codes, m) for codes, cost in naive_solutions(spec).items()
-                if cost < bound - 1e-9]
-    oracle = build_oracle(scenario, cost_below=bound)
-    check = run_oracle(oracle.circuit(), oracle.layout.prim_qubits, oracle.layout.phase)
-    assert check.dirty_qubits == []
-    assert sorted(np.flatnonzero(check.marked).tolist()) == sorted(expected)
+    _check_cost_bounded(spec, scenario, bound)
 
 
 def _naive_reach(spec, k: int) -> set:

@@ -187,12 +187,20 @@ def node_process(tmp_path_factory, *ros_args, params=REFERENCE, ready="ready",
         assert rc in (0, -signal.SIGINT), f"node exit status {rc}\n{log.read_text()}"
 
 
-@pytest.fixture(scope="module")
-def node(tmp_path_factory):
+@contextmanager
+def ready_node(tmp_path_factory):
+    """A node on the reference parameters, its topics and action server matched and the
+    reference map restored (the module fixture of this file and of test_ros_server.py)."""
     with node_process(tmp_path_factory) as h:
         assert h.client.wait_for_node(30.0), "node topics not matched"
         assert h.client.wait_for_action(30.0), "action server not matched"
         h.restore()
+        yield h
+
+
+@pytest.fixture(scope="module")
+def node(tmp_path_factory):
+    with ready_node(tmp_path_factory) as h:
         yield h
 
 

@@ -35,35 +35,18 @@ from test_ros_node import (  # noqa: E402
     node_process,
     path_cells,
     pid_alive,
+    ready_node,
     reference_map,
     wait_for,
     wait_for_log,
     xy,
 )
 
+from benchmarks.ros_stack import descendants  # noqa: E402
 from qlattice_planner.maps.lattice_builder import LatticeGrid  # noqa: E402
 from qlattice_planner.ros.burst import send_burst  # noqa: E402
 
 BURST = 200
-
-
-def _descendants(pid: int) -> set[int]:
-    """Every living process below ``pid`` (by parent pid, from /proc)."""
-    parents = {}
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                with open(f"/proc/{entry}/stat") as fh:
-                    fields = fh.read().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if fields[0] != "Z":
-                parents[int(entry)] = int(fields[1])
-    found, frontier = set(), {pid}
-    while frontier:
-        frontier = {p for p, parent in parents.items() if parent in frontier} - found
-        found |= frontier
-    return found
 
 
 def _worker_pids(log: Path) -> tuple[list[int], int | None]:
@@ -78,10 +61,7 @@ def _worker_pids(log: Path) -> tuple[list[int], int | None]:
 
 @pytest.fixture(scope="module")
 def node(tmp_path_factory):
-    with node_process(tmp_path_factory) as h:
-        assert h.client.wait_for_node(30.0), "node topics not matched"
-        assert h.client.wait_for_action(30.0), "action server not matched"
-        h.restore()
+    with ready_node(tmp_path_factory) as h:
         yield h
 
 
@@ -189,7 +169,7 @@ def test_transitions_answer_the_goal_in_flight(tmp_path_factory, transition):
         workers, forkserver = _worker_pids(h.log)
         assert len(workers) == 2 and all(pid_alive(p) for p in workers), h.log.read_text()
         handle, result, n_status = _goal_in_flight(c)
-        below = _descendants(h.proc.pid)
+        below = descendants(h.proc.pid)
         assert set(workers) | {forkserver} <= below
         assert c.change_state(transition)  # answered within its 30 s (the drain bounds it)
         assert c.spin_until(result.done, 10.0), "no action result"
@@ -210,7 +190,7 @@ def test_transitions_answer_the_goal_in_flight(tmp_path_factory, transition):
         rejected = c.send_action_goal(*xy(GOAL))
         assert not rejected.accepted
         assert c.change_state("cleanup") and c.lifecycle_state() == "unconfigured"
-        assert forkserver is not None and wait_for(lambda: not _descendants(forkserver), 30.0), \
+        assert forkserver is not None and wait_for(lambda: not descendants(forkserver), 30.0), \
             "no planning process is left (the idle forkserver stays for the next configure)"
         # a topic goal in flight at deactivate gets its status too
         assert c.change_state("configure") and c.change_state("activate")

@@ -34,16 +34,25 @@ ENUMERATION_S_PER_SEQUENCE_STEP = 2e-8
 DEFAULT_MEMORY_SHARE = 0.75
 
 
-@lru_cache(maxsize=1)
-def available_memory_mb() -> float:
-    """Memory available to new allocations now (``MemAvailable``), in MB."""
+def proc_field_mb(path: str, key: str) -> float | None:
+    """The ``key:`` line of a Linux ``/proc`` memory file (``/proc/meminfo``,
+    ``/proc/<pid>/status``; values in kB) in MB; None where the file or line is absent."""
     try:
-        with open("/proc/meminfo") as fh:
+        with open(path) as fh:
             for line in fh:
-                if line.startswith("MemAvailable:"):
+                if line.startswith(f"{key}:"):
                     return int(line.split()[1]) / 1024.0
     except OSError:
         pass
+    return None
+
+
+@lru_cache(maxsize=1)
+def available_memory_mb() -> float:
+    """Memory available to new allocations now (``MemAvailable``), in MB."""
+    available_mb = proc_field_mb("/proc/meminfo", "MemAvailable")
+    if available_mb is not None:
+        return available_mb
     try:
         return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") / MB
     except (ValueError, OSError, AttributeError):

@@ -11,9 +11,11 @@ import argparse
 import math
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from ..params import PARAMETERS, Kind
+
+N = TypeVar("N", int, float)
 
 #: Picture formats every plot command writes (matplotlib picks the format from the suffix).
 PLOT_SUFFIXES = (".png", ".svg", ".pdf", ".jpg", ".jpeg")
@@ -42,45 +44,39 @@ def check_written(path: Path) -> None:
         raise OSError(f"the plot {str(path)!r} was not written")
 
 
+def checked_number(text: str, convert: Callable[[str], N], accept: Callable[[N], bool],
+                   wanted: str) -> N:
+    """``convert(text)`` where it parses and ``accept`` holds it, else one argparse line
+    ``expected <wanted>, got '<text>'`` (the one parse-and-check every number type shares)."""
+    try:
+        value = convert(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected {wanted}, got {text!r}") from None
+    if not accept(value):
+        raise argparse.ArgumentTypeError(f"expected {wanted}, got {text!r}")
+    return value
+
+
 def positive_int(text: str) -> int:
     """An integer >= 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return value
+    return checked_number(text, int, lambda v: v >= 1, "a positive integer")
 
 
 def non_negative_int(text: str) -> int:
     """An integer >= 0."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
-    return value
+    return checked_number(text, int, lambda v: v >= 0, "an integer >= 0")
 
 
 def non_negative_float(text: str) -> float:
     """A finite number >= 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
-    if not math.isfinite(value) or value < 0:
-        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
-    return value
+    return checked_number(text, float, lambda v: math.isfinite(v) and v >= 0,
+                          "a finite number >= 0")
 
 
 def positive_float(text: str) -> float:
     """A finite number > 0."""
-    value = non_negative_float(text)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
-    return value
+    return checked_number(text, float, lambda v: math.isfinite(v) and v > 0,
+                          "a finite number > 0")
 
 
 def int_list(text: str) -> list[int]:

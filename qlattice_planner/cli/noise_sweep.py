@@ -17,7 +17,7 @@ from ..noise.spec import DEFAULT_P1_RATIO
 from ..params import Device
 from ..results import as_json
 from ..scenario import Scenario
-from .args import check_written, int_range, plot_file, positive_int
+from .args import check_written, checked_number, int_range, plot_file, positive_int
 from .output import print_json
 from .tasks import add_task_args, study_seed, task_engine
 
@@ -40,13 +40,7 @@ def _probability_list(text: str) -> list[float]:
 
 
 def _probability(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a probability, got {text!r}") from None
-    if not 0.0 <= value <= 1.0:
-        raise argparse.ArgumentTypeError(f"expected a probability in 0..1, got {text!r}")
-    return value
+    return checked_number(text, float, lambda v: 0.0 <= v <= 1.0, "a probability in 0..1")
 
 
 def _names(text: str) -> list[str]:

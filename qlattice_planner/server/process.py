@@ -28,6 +28,7 @@ from multiprocessing.connection import Connection
 from multiprocessing.process import BaseProcess
 from typing import Any
 
+from ..backends.estimates import proc_field_mb
 from ..results import ErrorCode
 from .job import MEMORY_FAILURE_MARKERS, JobResult, PlanJob
 
@@ -53,14 +54,7 @@ class Death:
 
 def _vm_size_mb() -> float:
     """This process's virtual memory size (VmSize), MB; 0 when unknown."""
-    try:
-        with open("/proc/self/status") as fh:
-            for line in fh:
-                if line.startswith("VmSize:"):
-                    return int(line.split()[1]) / 1024.0
-    except OSError:
-        pass
-    return 0.0
+    return proc_field_mb("/proc/self/status", "VmSize") or 0.0
 
 
 def warm_up() -> None:
@@ -314,11 +308,4 @@ class PlanningProcess:
 
     def rss_mb(self) -> float:
         """Resident memory of the child (VmRSS), MB; 0 when unknown."""
-        try:
-            with open(f"/proc/{self.pid}/status") as fh:
-                for line in fh:
-                    if line.startswith("VmRSS:"):
-                        return int(line.split()[1]) / 1024.0
-        except OSError:
-            pass
-        return 0.0
+        return proc_field_mb(f"/proc/{self.pid}/status", "VmRSS") or 0.0
