@@ -23,18 +23,19 @@ from collections.abc import Callable
 import numpy as np
 
 from ..classical.lattice_astar import LatticePath, cost_per_cell, lattice_astar
-from ..classical.spacetime_astar import spacetime_lattice_astar
+from ..classical.spacetime_astar import TimedLatticePath, spacetime_lattice_astar
 from ..lattice import Configuration
 from ..maps.lattice_builder import LatticeGrid
 from ..maps.moving import RasterStoppedError, rasterise
 from ..results import ErrorCode, Limit
 from .costtogo import ASTAR_CORRIDOR_FACTOR, goal_directed_cost_to_go
 from .geometry import path_length_m, timed_path_poses
-from .goals import cell_of, goal_region, start_class
+from .goals import GoalRegion, goal_region, start_class
 from .motions import successor_table
-from .options import MapPlanError, MapPlanOptions, PlannerKind, Pose2D, ResolutionPolicy
+from .options import MapPlanOptions, PlannerKind, Pose2D
 from .report import MapPlanResult, MapPlanTimes
 from .smoother import smooth_path
+from .state import check_request, configuration_list
 
 
 def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: MapPlanOptions,
@@ -45,21 +46,9 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
     """
     t0 = time.perf_counter()
     prims, res = options.primitives, grid.lattice_resolution_m
-    warnings: list[str] = []
-    note = prims.resolution_mismatch(res)
-    if note:
-        if options.resolution_policy is ResolutionPolicy.REFUSE:
-            raise MapPlanError(ErrorCode.INVALID_PARAMETER,
-                               note + "; refused (resolution_policy: refuse)")
-        warnings.append(note)
-    sx, sy = cell_of(grid, start, "start")
-    if grid.occupied[sy, sx]:
-        raise MapPlanError(ErrorCode.START_OCCUPIED, f"start ({start.x_m:.3f}, {start.y_m:.3f}) m "
-                           f"lies in occupied lattice cell ({sx}, {sy})")
-    region = goal_region(grid, prims, goal, options.goal_tolerance_m,
-                         options.goal_yaw_tolerance_rad)
-    if goal.yaw_rad is not None and not prims.has_headings:
-        warnings.append("goal yaw ignored: the primitives have no heading classes")
+    checked = check_request(grid, start, goal, options)
+    warnings, region = list(checked.warnings), checked.region
+    sx, sy = checked.start_cell
     deadline = None if options.timeout_s is None else t0 + options.timeout_s
     code, message = ErrorCode.NONE, ""
     ended_by: Limit | None = None   # the limit that ended the search, if one did
@@ -133,7 +122,7 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
     return MapPlanResult(
         code, limit=ended_by, reached=bool(found is not None and found.found),
         path=[list(p) for p in poses], length_m=path_length_m(poses),
-        start_configuration=_conf(prims, origin), goal_cell=list(region.goal_cell),
+        start_configuration=configuration_list(prims, origin), goal_cell=list(region.goal_cell),
         goal_classes=[prims.classes[c] for c in region.classes],
         cost_to_go_start_m=h0 * res if math.isfinite(h0) else None,
         times=MapPlanTimes(cost_to_go_s, total, 0.0, total),
@@ -151,8 +140,9 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
                           if moving else ()))
 
 
-def _spacetime(grid: LatticeGrid, options: MapPlanOptions, start: Configuration, region,
-               h: np.ndarray, should_stop: Callable[[], bool]):
+def _spacetime(grid: LatticeGrid, options: MapPlanOptions, start: Configuration,
+               region: GoalRegion, h: np.ndarray, should_stop: Callable[[], bool]
+               ) -> LatticePath | TimedLatticePath:
     """The spatiotemporal lattice A* among the moving obstacles. Waits cost nothing, so
     its states repeat a configuration at every step: the horizon is bounded by twice the
     steps of the static lattice A*'s path plus four segments of ``depth`` (a path that
@@ -166,8 +156,9 @@ def _spacetime(grid: LatticeGrid, options: MapPlanOptions, start: Configuration,
     horizon = 2 * len(static.steps) + 4 * options.depth
 
     def during(k: int) -> np.ndarray:
-        return rasterise(grid, options.moving_obstacles, options.robot_radius_m,
-                         options.step_duration_s, 1, first_step=k, should_stop=should_stop)[0]
+        frames = rasterise(grid, options.moving_obstacles, options.robot_radius_m,
+                           options.step_duration_s, 1, first_step=k, should_stop=should_stop)
+        return np.asarray(frames[0], dtype=bool)
 
     heuristic = np.where(np.isfinite(h), h * cost_per_cell(prims), np.inf)
     try:
@@ -176,11 +167,6 @@ def _spacetime(grid: LatticeGrid, options: MapPlanOptions, start: Configuration,
                                        should_stop=should_stop)
     except RasterStoppedError:
         return LatticePath(False, math.inf, stopped="should_stop")
-
-
-def _conf(prims, conf: Configuration) -> list:
-    name = prims.classes[conf.c] if prims.has_headings or len(prims.classes) > 1 else None
-    return [conf.x, conf.y, name]
 
 
 def goal_configurations(grid: LatticeGrid, options: MapPlanOptions, goal: Pose2D) -> np.ndarray:
