@@ -13,7 +13,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
 
-from ..params import PARAMETERS, Kind
+from ..params import PARAMETERS, Kind, Param
 
 N = TypeVar("N", int, float)
 
@@ -104,18 +104,23 @@ def int_range(text: str) -> list[int]:
     return int_list(text)
 
 
-def param_type(name: str) -> Callable[[str], Any]:
-    """The argparse type of a node parameter: its declaration's parse and check, so the
-    command line refuses exactly what the node refuses, with the same message."""
-    param = PARAMETERS[name]
+def declared_type(param: Param) -> Callable[[str], Any]:
+    """The argparse type of a declared setting (a node parameter or a CommonRoad option):
+    its declaration's parse and check, so the command line refuses exactly what the
+    declaration refuses, with the same message."""
 
     def parse(text: str) -> Any:
         try:
             return param.parse(text)
         except ValueError as exc:
             raise argparse.ArgumentTypeError(str(exc)) from None
-    parse.__name__ = name  # argparse names the type in "invalid <name> value" messages
+    parse.__name__ = param.name  # argparse names the type in "invalid <name> value" messages
     return parse
+
+
+def param_type(name: str) -> Callable[[str], Any]:
+    """The argparse type of the node parameter ``name`` (:func:`declared_type`)."""
+    return declared_type(PARAMETERS[name])
 
 
 def param_option(parser: argparse.ArgumentParser | argparse._ArgumentGroup, flag: str,

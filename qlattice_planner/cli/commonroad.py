@@ -13,6 +13,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from .args import declared_type
 from .deadline import EXIT_TIMEOUT
 from .output import EXIT_USAGE, UsageError, print_json
 
@@ -20,15 +21,7 @@ from .output import EXIT_USAGE, UsageError, print_json
 def _option_type(name: str) -> Callable[[str], Any]:
     """The argparse type of a CommonRoad setting: its declaration's parse and check."""
     from ..commonroad.options import PARAMETERS
-    param = PARAMETERS[name]
-
-    def parse(text: str) -> Any:
-        try:
-            return param.parse(text)
-        except ValueError as exc:
-            raise argparse.ArgumentTypeError(str(exc)) from None
-    parse.__name__ = name
-    return parse
+    return declared_type(PARAMETERS[name])
 
 
 def add_commonroad_args(p: argparse.ArgumentParser) -> None:
