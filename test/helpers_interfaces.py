@@ -1,4 +1,5 @@
-"""The interface-hash check shared by test_nav2_msgs.py and test_autoware_msgs.py.
+"""The interface-hash check and the .msg/.action text parser that test_nav2_msgs.py and
+test_autoware_msgs.py share.
 
 An installed interface package carries, per type, a JSON type description and its REP-2011
 hash. Checked against independent facts: the hash recomputed here from the description
@@ -79,3 +80,20 @@ def check_regenerated(package_dir: Path, package: str, kind: str, names: Sequenc
         type_name = f"{package}/{kind}/{name}"
         assert regenerated["type_description_msg"]["type_description"]["type_name"] == type_name
         assert rihs01(regenerated["type_description_msg"]) == hash_of(installed, type_name)
+
+
+def parse_msg(text: str) -> tuple[list[tuple[str, str]], dict[str, int]]:
+    """(type, name) fields and integer constants of a .msg text or one section of an .action
+    text (``#`` comments dropped; ``TYPE NAME=VALUE`` is a constant)."""
+    fields, constants = [], {}
+    for raw in text.splitlines():
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        kind, rest = line.split(None, 1)
+        if "=" in rest:
+            name, value = (s.strip() for s in rest.split("=", 1))
+            constants[name] = int(value)
+        else:
+            fields.append((kind, rest.split()[0]))
+    return fields, constants

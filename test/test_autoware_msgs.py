@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from helpers_interfaces import check_regenerated
+from helpers_interfaces import check_regenerated, parse_msg
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE_DIR = ROOT / "interfaces" / "autoware_perception_msgs"
@@ -45,22 +45,6 @@ def _build_interfaces():
 build_interfaces = _build_interfaces()
 BUNDLE = build_interfaces.AUTOWARE_PERCEPTION_MSGS
 VENV = Path(sys.prefix)
-
-
-def parse_msg(text: str) -> tuple[list[tuple[str, str]], dict[str, int]]:
-    """(type, name) fields and integer constants of a .msg text (``#`` comments dropped)."""
-    fields, constants = [], {}
-    for raw in text.splitlines():
-        line = raw.split("#", 1)[0].strip()
-        if not line:
-            continue
-        kind, rest = line.split(None, 1)
-        if "=" in rest:
-            name, value = (s.strip() for s in rest.split("=", 1))
-            constants[name] = int(value)
-        else:
-            fields.append((kind, rest.split()[0]))
-    return fields, constants
 
 
 def test_bundled_definitions_are_autowares_unchanged():

@@ -23,7 +23,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
-from helpers_interfaces import check_regenerated, hash_of, installed_description, rihs01, share_directory
+from helpers_interfaces import (
+    check_regenerated,
+    hash_of,
+    installed_description,
+    parse_msg,
+    rihs01,
+    share_directory,
+)
 
 from qlattice_planner.demo import stop
 
@@ -79,24 +86,12 @@ def parse_action(text: str) -> ActionText:
     for raw in text.splitlines():
         if raw.strip() == "---":
             sections.append([])
-            continue
-        line = raw.split("#", 1)[0].strip()
-        if line:
-            sections[-1].append(line)
+        else:
+            sections[-1].append(raw)
     assert len(sections) == 3, f"an action has 3 sections, found {len(sections)}"
-    fields: list[tuple[tuple[str, str], ...]] = []
-    constants: list[dict] = []
-    for lines in sections:
-        found, consts = [], {}
-        for line in lines:
-            kind, rest = line.split(None, 1)
-            if "=" in rest:
-                name, value = (s.strip() for s in rest.split("=", 1))
-                consts[name] = int(value)
-            else:
-                found.append((kind, rest.split()[0]))
-        fields.append(tuple(found))
-        constants.append(consts)
+    parsed = [parse_msg("\n".join(lines)) for lines in sections]
+    fields = [tuple(found) for found, _ in parsed]
+    constants = [consts for _, consts in parsed]
     assert not constants[0] and not constants[2], "only the result defines constants here"
     return ActionText(fields[0], fields[1], fields[2], constants[1])
 
