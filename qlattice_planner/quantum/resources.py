@@ -52,6 +52,11 @@ class GateCounts:
                           tuple(sorted(ops.items())))
 
 
+def oracle_cx(oracle: Oracle) -> int:
+    """CX count of the oracle's circuit as counted (:func:`counted_circuit`)."""
+    return int(counted_circuit(oracle.circuit()).count_ops().get("cx", 0))
+
+
 def transpile_counts(circuit: QuantumCircuit) -> dict[str, Any]:
     """CX, U, depth and op counts of :func:`counted_circuit` (a dict, for benchmarks)."""
     counts: dict[str, Any] = as_json(GateCounts.of(counted_circuit(circuit)))
