@@ -19,8 +19,8 @@ import sys
 from pathlib import Path
 
 import pytest
-from helpers_interfaces import check_regenerated, hash_of, installed_description, rihs01
-from test_autoware_msgs import build_interfaces, parse_msg
+from helpers_interfaces import check_regenerated, hash_of, installed_description, parse_msg, rihs01
+from test_autoware_msgs import build_interfaces
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE_DIR = ROOT / "interfaces" / "autoware_planning_msgs"
