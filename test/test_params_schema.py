@@ -38,7 +38,8 @@ CLASSES = {Target.LIMITS: BackendLimits, Target.PLANNER: PlannerConfig,
 NOT_PARAMETERS = {
     Target.LIMITS: set(),
     Target.PLANNER: {f.name for f in dataclasses.fields(BackendLimits)},  # LIMITS' own
-    Target.MAP_PLAN: {"primitives", "config", "timeout_s", "start_class", "moving_obstacles"},
+    Target.MAP_PLAN: {"primitives", "config", "timeout_s", "start_class", "moving_obstacles",
+                      "footprint_m"},
     Target.NODE: set(),
 }
 #: Valid values different from the defaults, where the generic choice below cannot know.

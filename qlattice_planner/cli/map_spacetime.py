@@ -34,7 +34,7 @@ def plot_map_spacetime(grid: LatticeGrid, result: MapPlanResult, options: MapPla
                            int(hi[1] - lo[1] + 1))
     steps = max(1, result.path_steps)
     dt = options.step_duration_s
-    moving = rasterise(sub, options.moving_obstacles, options.robot_radius_m, dt, steps)
+    moving = rasterise(sub, options.moving_obstacles, options.vehicle_radius_m, dt, steps)
     boundary = []
     for k in range(steps + 1):
         t = k * dt

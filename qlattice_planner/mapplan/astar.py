@@ -44,7 +44,8 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
     Raises MapPlanError like :func:`~qlattice_planner.mapplan.planner.plan_on_map`.
     """
     t0 = time.perf_counter()
-    prims, res = options.primitives, grid.lattice_resolution_m
+    res = grid.lattice_resolution_m
+    prims = options.primitives_on(res)
     warnings: list[str] = []
     note = prims.resolution_mismatch(res)
     if note:
@@ -124,7 +125,8 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
     moving = len(options.moving_obstacles)
     if options.smooth and steps and not moving:
         # the smoother moves the poses one for one: each keeps its planned time
-        poses, smoothing = smooth_path(poses, grid, prims.has_headings, should_stop)
+        poses, smoothing = smooth_path(poses, grid, prims.has_headings, should_stop,
+                                       options.footprint_clearance_m)
         if smoothing.interrupted:
             warnings.append("smoothing stopped early (a cancel or the deadline): the rest of "
                             "the path keeps the primitives' poses")
@@ -157,7 +159,7 @@ def _spacetime(grid: LatticeGrid, options: MapPlanOptions, start: Configuration,
     its states repeat a configuration at every step: the horizon is bounded by twice the
     steps of the static lattice A*'s path plus four segments of ``depth`` (a path that
     must wait longer is not searched for; the message says the horizon)."""
-    prims = options.primitives
+    prims = options.primitives_on(grid.lattice_resolution_m)
     goal = region.configurations(len(prims.classes))
     static = lattice_astar(successor_table(grid, prims, options.cost_weight), None, start, goal,
                            heuristic=h, should_stop=should_stop)
@@ -166,7 +168,7 @@ def _spacetime(grid: LatticeGrid, options: MapPlanOptions, start: Configuration,
     horizon = 2 * len(static.steps) + 4 * options.depth
 
     def during(k: int) -> np.ndarray:
-        return rasterise(grid, options.moving_obstacles, options.robot_radius_m,
+        return rasterise(grid, options.moving_obstacles, options.vehicle_radius_m,
                          options.step_duration_s, 1, first_step=k, should_stop=should_stop)[0]
 
     heuristic = np.where(np.isfinite(h), h * cost_per_cell(prims), np.inf)

@@ -9,6 +9,8 @@ from enum import Enum
 from typing import Any
 
 from ..lattice import PrimitiveSet
+from ..maps.map_server import MapError
+from ..maps.swept import check_polygon, footprint_primitives
 from ..params import ResolutionPolicy, Target, check_fields, field_default, fields_of
 from ..planning import PlannerConfig
 from ..results import ErrorCode, PlanningError
@@ -123,6 +125,11 @@ class MapPlanOptions:
     step_duration_s: float = _default("step_duration_s")
     #: The vehicle's radius the moving obstacles are rasterised with (``robot_radius``).
     robot_radius_m: float = _default("robot_radius_m")
+    #: The vehicle's footprint polygon (x, y) in metres in the robot frame (Nav2's
+    #: ``footprint``); empty: the disc of ``robot_radius_m``, which the grid's inflation
+    #: carries. With a polygon the grid must not be inflated (``robot_radius`` 0 for the
+    #: grid): the primitives sweep the footprint's cells (:meth:`primitives_on`).
+    footprint_m: tuple[tuple[float, float], ...] = ()
 
     def __post_init__(self) -> None:
         problems = check_fields(self, Target.MAP_PLAN)
@@ -130,8 +137,37 @@ class MapPlanOptions:
             problems.append(f"timeout_s must be > 0 (or None), got {self.timeout_s!r}")
         if self.start_class is not None and not 0 <= self.start_class < len(self.primitives.classes):
             problems.append(f"start_class {self.start_class} is not a class of the primitives")
+        if self.footprint_m:
+            try:
+                object.__setattr__(self, "footprint_m", check_polygon(self.footprint_m))
+            except MapError as exc:
+                problems.append(str(exc))
         if problems:
             raise ValueError("; ".join(problems))
+
+    def primitives_on(self, resolution_m: float) -> PrimitiveSet:
+        """The primitives the planners search with on a lattice of ``resolution_m`` cells:
+        with a footprint polygon each primitive's swept cells are the footprint's along it
+        (:func:`~qlattice_planner.maps.swept.footprint_primitives`, cached), else the
+        primitives themselves (the disc is the grid's inflation)."""
+        if not self.footprint_m:
+            return self.primitives
+        return footprint_primitives(self.primitives, self.footprint_m, float(resolution_m))
+
+    @property
+    def vehicle_radius_m(self) -> float:
+        """The radius of a disc holding the vehicle: ``robot_radius_m``, or the polygon's
+        circumscribed radius (moving obstacles are rasterised and smoothed paths kept clear
+        with it: conservative for a polygon)."""
+        if not self.footprint_m:
+            return self.robot_radius_m
+        return max(math.hypot(x, y) for x, y in self.footprint_m)
+
+    @property
+    def footprint_clearance_m(self) -> float:
+        """How far smoothed poses keep from occupied cells beyond the grid's own rule: 0 for
+        the disc (the grid is inflated by it), the circumscribed radius for a polygon."""
+        return self.vehicle_radius_m if self.footprint_m else 0.0
 
 
 def options_from_parameters(values: Mapping[str, Any], primitives: PrimitiveSet,

@@ -201,7 +201,7 @@ class _MapPlanner:
         self.t0 = time.perf_counter()
         self.grid, self.start_pose, self.goal, self.options = grid, start, goal, options
         self.should_cancel, self.progress = should_cancel, progress
-        self.prims, self.config = options.primitives, options.config
+        self.prims, self.config = options.primitives_on(grid.lattice_resolution_m), options.config
         self.res = grid.lattice_resolution_m
         self.deadline = None if options.timeout_s is None else self.t0 + options.timeout_s
         self.adaptive = self.config.policy is IterationPolicy.ADAPTIVE
@@ -533,7 +533,8 @@ class _MapPlanner:
         smoothing = None
         if self.options.smooth and self.steps and not moving:
             # the smoother moves the poses one for one: each keeps its planned time
-            poses, smoothing = smooth_path(poses, grid, prims.has_headings, self.stop_requested)
+            poses, smoothing = smooth_path(poses, grid, prims.has_headings, self.stop_requested,
+                                           self.options.footprint_clearance_m)
         elif self.options.smooth and moving:
             self.warnings.append("path not smoothed: with moving obstacles it keeps the "
                                  "checked cells and times of its steps")

@@ -22,6 +22,13 @@ last path before the infeasibility too). The grid is
 conservative (a lattice cell is occupied when any map cell in it is within
 the robot radius of an obstacle), and the tests check the smoothed paths with
 an independent collision checker on the map itself.
+
+**A footprint polygon** (``clearance_m`` > 0: its circumscribed radius; the grid is
+then not inflated, the planners' primitives sweep the polygon's cells): the checked
+points must keep more than ``clearance_m`` from every occupied cell (the grid
+dilated by that radius plus one cell diagonal), so a smoothed pose's footprint is
+free at any yaw. A piece in a passage only the polygon fits through does not pass
+itself and keeps the planner's poses, which the planner checked with the footprint.
 """
 
 from __future__ import annotations
@@ -32,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..maps.lattice_builder import LatticeGrid
+from ..maps.lattice_builder import LatticeGrid, inflate_mask
 
 #: Nav2's SmootherParams defaults (nav2_smac_planner): w_smooth, w_data, tolerance,
 #: max_iterations, refinement passes.
@@ -94,8 +101,14 @@ def pieces(poses: np.ndarray) -> list[tuple[int, int]]:
 class _FreeCheck:
     """Whether points and segments lie in free cells of the lattice grid."""
 
-    def __init__(self, grid: LatticeGrid) -> None:
-        self.free = ~grid.occupied
+    def __init__(self, grid: LatticeGrid, clearance_m: float = 0.0) -> None:
+        occupied = grid.occupied
+        if clearance_m > 0:
+            # a point anywhere in a free cell is more than clearance_m from every point of
+            # an occupied cell: centres more than clearance + one cell diagonal apart
+            occupied = inflate_mask(occupied, clearance_m / grid.lattice_resolution_m
+                                    + math.sqrt(2.0))
+        self.free = ~occupied
         self.ox, self.oy = grid.origin_xy_m
         self.res = grid.lattice_resolution_m
 
@@ -165,7 +178,7 @@ def _tuples(arr: np.ndarray) -> list[tuple[float, float, float]]:
 
 
 def smooth_path(poses, grid: LatticeGrid, keep_yaws: bool = True,
-                should_stop: Callable[[], bool] | None = None
+                should_stop: Callable[[], bool] | None = None, clearance_m: float = 0.0
                 ) -> tuple[list[tuple[float, float, float]], SmoothingReport]:
     """The smoothed path (module docstring) and what was done.
 
@@ -179,7 +192,7 @@ def smooth_path(poses, grid: LatticeGrid, keep_yaws: bool = True,
     before = _length(arr[:, :2])
     if len(arr) < 3:
         return _tuples(arr), SmoothingReport(1, 0, 0, 0, before, before)
-    check = _FreeCheck(grid)
+    check = _FreeCheck(grid, clearance_m)
     first_yaw, last_yaw = float(arr[0, 2]), float(arr[-1, 2])
     parts = pieces(arr)
     smoothed = stopped = iterations = 0

@@ -31,7 +31,7 @@ def with_moving_obstacles(win: Window, options: MapPlanOptions, first_step: int)
     place an obstacle is about to sweep over (and a next segment can always wait there)."""
     depth = win.scenario.depth
     ahead = LOOKAHEAD_SEGMENTS * depth
-    during = rasterise(win.grid, options.moving_obstacles, options.robot_radius_m,
+    during = rasterise(win.grid, options.moving_obstacles, options.vehicle_radius_m,
                        options.step_duration_s, depth + ahead, first_step=first_step)
     steps = during[:depth].copy()
     steps[-1] |= during[depth:].any(axis=0)

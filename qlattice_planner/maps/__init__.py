@@ -9,8 +9,9 @@ and the map -> lattice rules (inflation, downsampling, windows). ROS-free.
 - :mod:`.movingai`         Moving AI grid benchmarks
 - :mod:`.lattice_builder`  LatticeGrid: C_obs and cell costs at the lattice resolution
 - :mod:`.moving`           moving obstacles in metres, rasterised per time step
+- :mod:`.swept`            a footprint polygon's swept cells along each primitive
 
-May import: results
+May import: results, lattice
 """
 
 from .lattice_builder import (

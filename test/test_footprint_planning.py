@@ -1,0 +1,223 @@
+"""Footprint polygons in the map planners, against independent checkers.
+
+- the swept cells of a placed polygon (:func:`qlattice_planner.maps.swept.polygon_cells`)
+  against brute force: every cell holding a point of the polygon (sampled densely on its
+  edges and inside) is among them, and for an axis-aligned rectangle they are exactly the
+  cells whose squares meet it (interval arithmetic);
+- whole plans of both planners (LatticeAStar and the Grover segments) against the costmap's
+  own IsPathValid footprint check (``qlattice_planner.costmap.check_path``: map cells, centres
+  inside the polygon plus the outline's Bresenham cells, separate code): a rectangle passes a
+  gap a disc of its circumradius cannot, and on random maps no planned pose's footprint
+  touches a lethal cell;
+- the disc (``robot_radius``) stays the grid's inflation, the primitives untouched;
+- smoothing with a polygon keeps every smoothed point farther than the circumscribed radius
+  from every occupied cell (brute-force distances).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from qlattice_planner.cli.map_plan import default_options
+from qlattice_planner.costmap import CostmapSettings, build_costmap, check_path, footprint_from_string
+from qlattice_planner.mapplan import Pose2D, plan_on_map
+from qlattice_planner.mapplan.astar import plan_astar_on_map
+from qlattice_planner.mapplan.smoother import smooth_path
+from qlattice_planner.maps import lattice_grid
+from qlattice_planner.maps.model import MapData
+from qlattice_planner.maps.swept import footprint_primitives, placed_polygon, polygon_cells
+from qlattice_planner.planning import PlannerConfig
+
+RES = 0.05
+RECT = ((0.3, 0.15), (0.3, -0.15), (-0.3, -0.15), (-0.3, 0.15))
+RECT_TEXT = "[[0.3, 0.15], [0.3, -0.15], [-0.3, -0.15], [-0.3, 0.15]]"
+CIRCUMRADIUS_M = math.hypot(0.3, 0.15)
+
+
+def _options(**changes):
+    return replace(default_options(config=PlannerConfig(seed=1)), **changes)
+
+
+def _brute_cells(poly: np.ndarray, per_unit: int = 40) -> set[tuple[int, int]]:
+    """Cells holding a point of the polygon: points on its edges every 1/per_unit cell and
+    a grid of points inside it (even-odd by a ray cast written here)."""
+    pts = []
+    n = len(poly)
+    for i in range(n):
+        a, b = poly[i], poly[(i + 1) % n]
+        k = max(1, int(math.ceil(np.hypot(*(b - a)) * per_unit)))
+        pts += [a + (b - a) * t / k for t in range(k + 1)]
+    lo, hi = poly.min(axis=0), poly.max(axis=0)
+    for x in np.arange(lo[0], hi[0], 1 / per_unit):
+        for y in np.arange(lo[1], hi[1], 1 / per_unit):
+            inside = False
+            for i in range(n):
+                (ax, ay), (bx, by) = poly[i], poly[(i + 1) % n]
+                if (ay > y) != (by > y) and x < ax + (y - ay) * (bx - ax) / (by - ay):
+                    inside = not inside
+            if inside:
+                pts.append(np.array([x, y]))
+    out = set()
+    for p in pts:   # a point on a square's border belongs to both squares
+        for i in {math.floor(p[0] + 0.5), math.ceil(p[0] - 0.5)}:
+            for j in {math.floor(p[1] + 0.5), math.ceil(p[1] - 0.5)}:
+                out.add((int(i), int(j)))
+    return out
+
+
+coords = st.floats(-4.0, 4.0, allow_nan=False)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(coords, coords), min_size=3, max_size=6))
+def test_polygon_cells_hold_every_point_of_the_polygon(points):
+    poly = np.array(points)
+    assert _brute_cells(poly) <= polygon_cells(poly)
+
+
+@settings(max_examples=60, deadline=None)
+@given(coords, coords, st.floats(0.05, 3.0), st.floats(0.05, 3.0))
+def test_polygon_cells_of_a_rectangle_are_the_squares_it_meets(x0, y0, w, h):
+    poly = np.array([(x0, y0), (x0 + w, y0), (x0 + w, y0 + h), (x0, y0 + h)])
+
+    def meets(lo: float, hi: float) -> set[int]:  # squares [i - 0.5, i + 0.5] meeting [lo, hi]
+        return set(range(math.ceil(lo - 0.5 - 1e-9), math.floor(hi + 0.5 + 1e-9) + 1))
+
+    expected = {(i, j) for i in meets(x0, x0 + w) for j in meets(y0, y0 + h)}
+    assert polygon_cells(poly) == expected
+
+
+def test_footprint_primitives_hold_the_footprint_at_every_pose_and_keep_the_rest():
+    prims = default_options().primitives
+    wide = footprint_primitives(prims, RECT, RES)
+    for p, q in zip(prims, wide):
+        assert (q.dx, q.dy, q.start_class, q.end_class, q.cost, q.poses) == \
+            (p.dx, p.dy, p.start_class, p.end_class, p.cost, p.poses)
+        if p.is_null:
+            assert q == p
+            continue
+        cells = set(q.cells) | {(0, 0)}
+        assert set(p.cells) <= cells
+        for pose in p.poses:
+            assert polygon_cells(placed_polygon(RECT, pose, RES)) <= cells
+        start = (0.0, 0.0, prims.class_headings_rad[p.start_class])
+        assert polygon_cells(placed_polygon(RECT, start, RES)) <= cells
+
+
+def test_the_disc_keeps_the_primitives_and_the_polygon_its_radius():
+    disc = _options(robot_radius_m=0.2)
+    assert disc.primitives_on(RES) is disc.primitives
+    assert disc.vehicle_radius_m == 0.2 and disc.footprint_clearance_m == 0.0
+    rect = _options(footprint_m=RECT)
+    assert rect.vehicle_radius_m == pytest.approx(CIRCUMRADIUS_M)
+    assert rect.footprint_clearance_m == pytest.approx(CIRCUMRADIUS_M)
+    assert rect.primitives_on(RES) is footprint_primitives(rect.primitives, RECT, RES)
+
+
+@pytest.mark.parametrize("bad", [((0.0, 0.0), (1.0, 0.0)), ((0.0, 0.0), (1.0, math.nan), (0.0, 1.0))])
+def test_a_bad_footprint_is_refused_in_one_line(bad):
+    with pytest.raises(ValueError, match="footprint") as err:
+        _options(footprint_m=bad)
+    assert "\n" not in str(err.value)
+
+
+def _gap_map() -> MapData:
+    """5 x 3 m, a wall across at x 2.4..2.65 m with one 0.5 m gap (y 1.25..1.75 m)."""
+    occ = np.zeros((60, 100), dtype=np.int8)
+    occ[:, 48:53] = 100
+    occ[25:35, 48:53] = 0
+    occ[0, :] = occ[-1, :] = 100
+    return MapData(occupancy=occ, resolution_m=RES, origin_xy_m=(0.0, 0.0))
+
+
+def _checker(data: MapData):
+    fp = footprint_from_string(RECT_TEXT)
+    cm = build_costmap(data, CostmapSettings(fp, plugins=("static_layer",)))
+    return lambda path: check_path(cm, [tuple(p) for p in path], fp, False)
+
+
+@pytest.mark.parametrize("planner", [plan_astar_on_map, plan_on_map])
+def test_a_rectangle_passes_a_gap_its_circumradius_disc_cannot(planner):
+    data = _gap_map()
+    start, goal = Pose2D(1.025, 1.525, 0.0), Pose2D(4.025, 1.525, 0.0)
+    disc_grid, _ = lattice_grid(data, RES, robot_radius_m=CIRCUMRADIUS_M)
+    disc = planner(disc_grid, start, goal, _options(robot_radius_m=CIRCUMRADIUS_M))
+    assert not disc.reached
+    grid, _ = lattice_grid(data, RES, robot_radius_m=0.0)
+    for smooth in (False, True):
+        rect = planner(grid, start, goal, _options(footprint_m=RECT, robot_radius_m=0.0,
+                                                   smooth=smooth))
+        assert rect.reached, rect.message
+        crossing = [p for p in rect.path if 2.4 <= p[0] <= 2.65]
+        assert crossing and all(1.25 < p[1] < 1.75 for p in crossing)
+        validity = _checker(data)(rect.path)
+        assert validity.is_valid, validity.reason
+
+
+def _random_map(seed: int) -> MapData:
+    rng = np.random.default_rng(seed)
+    occ = np.zeros((50, 70), dtype=np.int8)
+    for _ in range(int(rng.integers(3, 9))):
+        x, y = int(rng.integers(0, 66)), int(rng.integers(0, 46))
+        occ[y:y + int(rng.integers(2, 14)), x:x + int(rng.integers(2, 14))] = 100
+    return MapData(occupancy=occ, resolution_m=RES, origin_xy_m=(0.0, 0.0))
+
+
+def _random_pair(grid, prims, rng):
+    """Start and goal where the footprint is free at any yaw (cells centred more than its
+    circumradius from every obstacle), at heading-class yaws."""
+    free = np.argwhere(~grid.occupied)
+    headings = prims.class_headings_rad
+    (y1, x1), (y2, x2) = free[rng.integers(len(free))], free[rng.integers(len(free))]
+    return (Pose2D(*grid.cell_center(int(x1), int(y1)), headings[int(rng.integers(len(headings)))]),
+            Pose2D(*grid.cell_center(int(x2), int(y2)), headings[int(rng.integers(len(headings)))]))
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 10_000), st.booleans())
+def test_no_planned_pose_touches_lethal_on_random_maps_lattice_astar(seed, smooth):
+    _no_lethal(plan_astar_on_map, seed, smooth)
+
+
+@pytest.mark.slow
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 10_000))
+def test_no_planned_pose_touches_lethal_on_random_maps_grover(seed):
+    _no_lethal(plan_on_map, seed, True)
+
+
+def _no_lethal(planner, seed: int, smooth: bool) -> None:
+    data = _random_map(seed)
+    grid, _ = lattice_grid(data, RES, robot_radius_m=0.0)
+    options = _options(footprint_m=RECT, robot_radius_m=0.0, smooth=smooth, timeout_s=20.0)
+    clear, _ = lattice_grid(data, RES, robot_radius_m=CIRCUMRADIUS_M)
+    start, goal = _random_pair(clear, options.primitives, np.random.default_rng(seed))
+    result = planner(grid, start, goal, options)
+    if result.reached:
+        validity = _checker(data)(result.path)
+        assert validity.is_valid, validity.reason
+
+
+def test_smoothing_with_a_polygon_keeps_the_circumradius_from_occupied_cells():
+    occ = np.zeros((40, 80), dtype=bool)
+    occ[:6, 30:34] = True
+    occ[34:, 50:54] = True
+    grid, _ = lattice_grid(MapData(occupancy=np.where(occ, 100, 0).astype(np.int8),
+                                   resolution_m=RES), RES)
+    xs = np.linspace(0.3, 3.7, 60)
+    ys = 1.0 + 0.25 * np.sin(xs * 7)  # a wiggle that smoothing straightens
+    poses = [(float(x), float(y), 0.0) for x, y in zip(xs, ys)]
+    clearance = 0.3
+    smoothed, report = smooth_path(poses, grid, clearance_m=clearance)
+    assert report.smoothed_pieces >= 1
+    oy, ox = np.nonzero(occ)
+    for x, y, _ in smoothed:   # distance to the nearest point of every occupied square
+        dx = np.maximum(np.abs(x - (ox + 0.5) * RES) - RES / 2, 0.0)
+        dy = np.maximum(np.abs(y - (oy + 0.5) * RES) - RES / 2, 0.0)
+        assert np.hypot(dx, dy).min() > clearance
