@@ -87,7 +87,8 @@
     # global_costmap/costmap and costmap_raw, get_costmap, the clearing services, is_path_valid
     global_costmap:
       resolution: 0.05                # without a map only: a static map sets size and resolution
-      robot_radius: 0.22              # round robot (m), when footprint is "[]" (Nav2's bringup)
+      robot_radius: 0.1               # round robot (m), when footprint is "[]" (costmap_2d's default,
+                                      # the node-level robot_radius: keep them equal)
       footprint: "[]"                 # polygon "[[x, y], ...]" (m), robot frame; "[]": robot_radius
       footprint_padding: 0.01         # moves the footprint's points away from the centre (m)
       plugins: ["static_layer", "inflation_layer"]

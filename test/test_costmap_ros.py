@@ -71,21 +71,24 @@ def occupancy_of(cost: int) -> int:
     return {0: 0, 253: 99, 254: 100, 255: -1}.get(cost, 1 + (97 * (cost - 1)) // 251)
 
 
-def params_file(tmp: Path, costmap: dict) -> Path:
+def params_file(tmp: Path, costmap: dict, robot_radius: float) -> Path:
+    """The costmap block, and a 0.05 m lattice (the map's cells: a 0.1 m lattice leaves the
+    gap 0.4 m of whole free cells) with the planners' disc ``robot_radius``."""
     path = tmp / "costmap.yaml"
     path.write_text(yaml.safe_dump({"/**/qlattice_planner": {"ros__parameters": {
-        "backend": "ideal", "goal_topic": "", "global_costmap": costmap}}}))
+        "backend": "ideal", "goal_topic": "", "lattice_resolution": RES,
+        "robot_radius": robot_radius, "global_costmap": costmap}}}))
     return path
 
 
 @contextmanager
-def node_process(tmp: Path, costmap: dict, domain: int):
+def node_process(tmp: Path, costmap: dict, domain: int, robot_radius: float = 0.1):
     namespace = f"/qltcm{os.getpid()}_{random.SystemRandom().randint(0, 1 << 30)}"
     env = ros_environment(domain_id=domain)
     log = tmp / "node.log"
     cmd = [sys.executable, "-m", "qlattice_planner.ros.node", "--ros-args", "-r",
            f"__ns:={namespace}", "--params-file", str(config_dir() / "planner.yaml"),
-           "--params-file", str(params_file(tmp, costmap))]
+           "--params-file", str(params_file(tmp, costmap, robot_radius))]
     with open(log, "w") as fh:
         proc = subprocess.Popen(cmd, env=env, stdout=fh, stderr=subprocess.STDOUT)
     try:
@@ -161,7 +164,8 @@ def nodes(tmp_path_factory):
     clients = []
     try:
         with node_process(tmp_path_factory.mktemp("rect"), rect, domain) as (ns_rect, *_), \
-                node_process(tmp_path_factory.mktemp("disc"), disc, domain) as (ns_disc, *_):
+                node_process(tmp_path_factory.mktemp("disc"), disc, domain,
+                             CIRCUMRADIUS) as (ns_disc, *_):
             for ns in (ns_rect, ns_disc):
                 c = Client(ns)
                 clients.append(c)
@@ -238,6 +242,30 @@ def test_rectangle_passes_the_gap_its_circumscribed_disc_does_not(nodes):
     assert xs and min(xs) > 3.0 - CIRCUMRADIUS - 0.06 and max(xs) < 3.05 + CIRCUMRADIUS + 0.06
     # turned across the gap the rectangle (0.82 m long) touches the wall
     assert not rect.is_valid(straight(1.5, math.pi / 2)).is_valid
+
+
+@pytest.mark.parametrize("planner_id", ["GridBased", "LatticeAStar"])
+def test_both_planners_take_the_rectangle_through_the_gap_the_disc_cannot(nodes, planner_id):
+    """The planners check the costmap's footprint: the rectangle node plans through the gap
+    and its own is_path_valid (the costmap's footprint check) accepts every pose; the disc
+    node (robot_radius = the rectangle's circumradius) finds no path."""
+    from nav2_msgs.action import ComputePathToPose
+    rect, disc = nodes
+    start, goal = (1.025, 1.525, 0.0), (5.025, 1.525, 0.0)
+    handle = rect.base.send_action_goal(*goal, start=start, planner_id=planner_id)
+    assert handle.accepted
+    _, result = rect.base.action_result(handle, timeout_s=120.0)
+    assert result.error_code == ComputePathToPose.Result.NONE, result.error_msg
+    poses = [(p.pose.position.x, p.pose.position.y,
+              2 * math.atan2(p.pose.orientation.z, p.pose.orientation.w))
+             for p in result.path.poses]
+    assert any(3.0 <= x <= 3.05 for x, _, _ in poses)
+    answer = rect.is_valid(poses)
+    assert answer.is_valid, list(answer.invalid_pose_indices)
+    handle = disc.base.send_action_goal(*goal, start=start, planner_id=planner_id)
+    assert handle.accepted
+    _, result = disc.base.action_result(handle, timeout_s=120.0)
+    assert result.error_code != ComputePathToPose.Result.NONE
 
 
 def test_is_path_valid_on_valid_invalid_and_unknown_paths(nodes):

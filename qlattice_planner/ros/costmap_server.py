@@ -12,7 +12,12 @@ Names as in Nav2 Jazzy (relative to the node's namespace):
 The costmap is built from the map the node plans on (:meth:`CostmapServer.on_map`, the one
 entry point), with the ``global_costmap.*`` parameters of
 :data:`~qlattice_planner.params.COSTMAP_PARAMETERS`; the planners then plan on the costmap
-(its OccupancyGrid values: >= 99 blocks, 1..98 costs). Entities are created once, at the
+(its OccupancyGrid values: >= 99 blocks, 1..98 costs). The planners take the costmap's
+footprint (:meth:`CostmapServer.vehicle_options`, :meth:`CostmapServer.grid_parameters`): a
+``footprint`` polygon sweeps its cells along every primitive (the lattice grid then not
+inflated); without one they check the disc of the node-level ``robot_radius`` (the grid's
+inflation), which is warned about at startup when it differs from
+``global_costmap.robot_radius``. Entities are created once, at the
 first configure, and destroyed with the node (never from a transition, which would race the
 executor's wait set); the lifecycle publishers publish only while the node is active.
 """
@@ -22,6 +27,7 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 from nav2_msgs.msg import Costmap as CostmapMsg
@@ -51,8 +57,10 @@ from ..costmap import (
     footprint_from_string,
 )
 from ..costmap.footprint import is_footprint_given
+from ..mapplan.options import MapPlanOptions
 from ..maps.model import MapData
 from ..params import COSTMAP_PARAMETERS
+from ..server.mapstore import GridParameters
 from .conversions import PlanarPose, RequestError, ns_to_time, pose_to_planar
 from .startup import descriptor
 
@@ -139,6 +147,7 @@ class CostmapServer:
             values[name] = param.check(node.declare_parameter(name, param.default, d).value)
         frame = node.get_parameter("map_frame").value
         self.settings = settings_from_values(values, frame)   # ValueError: bad parameters
+        self._warn_duplicate_radius(float(values[_G + "robot_radius"]))
         self._frequency_hz = float(values[_G + "publish_frequency"])
         self._lock = threading.Lock()
         self._static: MapData | None = None
@@ -152,6 +161,40 @@ class CostmapServer:
         #: False while the node's own map input is ``global_costmap/costmap`` (a standalone
         #: costmap owns that topic): publishing there would feed the node its own output.
         self.publish_grid = True
+
+    # ----------------------------------------------------------------- the planners' robot
+
+    @property
+    def polygon_m(self) -> tuple[tuple[float, float], ...]:
+        """The footprint polygon the planners check (padded), () for the disc case."""
+        footprint = self.settings.footprint
+        return () if footprint.is_disc else footprint.points_m
+
+    def vehicle_options(self, options: MapPlanOptions) -> MapPlanOptions:
+        """A planner's options with the costmap's footprint polygon (unchanged for a disc)."""
+        if not self.polygon_m:
+            return options
+        return replace(options, footprint_m=self.polygon_m, robot_radius_m=0.0)
+
+    def grid_parameters(self, params: GridParameters) -> GridParameters:
+        """The lattice grid's parameters with its inflation radius: the node's
+        ``robot_radius`` for the disc, 0 with a polygon (its primitives carry it)."""
+        return replace(params, robot_radius_m=0.0) if self.polygon_m else params
+
+    def _warn_duplicate_radius(self, costmap_radius_m: float) -> None:
+        try:
+            node_radius = float(self._node.get_parameter("robot_radius").value)
+        except Exception:  # not declared (a node without the planners' parameters)
+            return
+        if self.polygon_m:
+            self._node.get_logger().info(
+                f"planners check global_costmap.footprint ({len(self.polygon_m)} points); "
+                f"robot_radius {node_radius:g} m is not used")
+        elif abs(node_radius - costmap_radius_m) > 1e-12:
+            self._node.get_logger().warning(
+                f"robot_radius {node_radius:g} m (the planners' disc) differs from "
+                f"global_costmap.robot_radius {costmap_radius_m:g} m (the hosted costmap's "
+                "inflation and is_path_valid): set them equal")
 
     # ----------------------------------------------------------------- entities
 

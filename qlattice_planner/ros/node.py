@@ -209,13 +209,13 @@ class PlannerNode(LifecycleNode):
         return self._params.first.settings
 
     def _grid_parameters(self) -> GridParameters:
-        return GridParameters(*self._settings.grid_parameters)
+        return self._costmap.grid_parameters(GridParameters(*self._settings.grid_parameters))
 
     def _planner_settings(self) -> dict[str, PlannerSettings]:
         """What the dispatcher plans each planner id with (pushed to it on every change)."""
         with self._lock:
             planners = dict(self._params.planners)
-        return {pid: PlannerSettings(p.version, p.settings.job_settings(),
+        return {pid: PlannerSettings(p.version, self._costmap.vehicle_options(p.settings.job_settings()),
                                      p.settings.planning_timeout or None,
                                      memory_limit_mb(p.settings.config.max_memory_mb))
                 for pid, p in planners.items()}
