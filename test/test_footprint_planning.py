@@ -221,3 +221,25 @@ def test_smoothing_with_a_polygon_keeps_the_circumradius_from_occupied_cells():
         dx = np.maximum(np.abs(x - (ox + 0.5) * RES) - RES / 2, 0.0)
         dy = np.maximum(np.abs(y - (oy + 0.5) * RES) - RES / 2, 0.0)
         assert np.hypot(dx, dy).min() > clearance
+
+
+def test_cli_astar_plans_with_a_footprint_through_the_gap(tmp_path, capsys):
+    """``astar --map --footprint``: the rectangle passes the gap, every pose valid by the
+    costmap's check; a bad footprint is one line and exit 2."""
+    import json
+
+    from qlattice_planner.cli import main
+    from qlattice_planner.maps import save_map_yaml
+    data = _gap_map()
+    save_map_yaml(data, tmp_path / "gap.yaml")
+    common = ["--map", str(tmp_path / "gap.yaml"), "--start", "1.025,1.525,0",
+              "--goal", "4.025,1.525,0", "--lattice-resolution", "0.05", "--json"]
+    assert main(["astar", *common, "--footprint", RECT_TEXT]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["reached"]
+    assert _checker(data)(result["path"]).is_valid
+    assert main(["astar", *common, "--robot-radius", f"{CIRCUMRADIUS_M:.4f}"]) in (0, 1)
+    assert not json.loads(capsys.readouterr().out)["reached"]
+    assert main(["astar", *common, "--footprint", "[[0, 0], [1, 0]]"]) == 2
+    err = capsys.readouterr().err
+    assert "--footprint" in err and "at least 3" in err and err.count("\n") == 1

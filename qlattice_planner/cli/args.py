@@ -153,6 +153,19 @@ def pose_values(text: str) -> tuple[float, ...]:
     return values
 
 
+def footprint_polygon(text: str) -> tuple[tuple[float, float], ...]:
+    """``--footprint``: Nav2's ``"[[x, y], [x, y], ...]"``, at least 3 finite points (m)."""
+    import json
+
+    from ..maps.map_server import MapError
+    from ..maps.swept import check_polygon
+    try:
+        return check_polygon(json.loads(text))
+    except (ValueError, MapError) as exc:
+        message = str(exc) if isinstance(exc, MapError) else "not of the form [[x, y], ...]"
+        raise argparse.ArgumentTypeError(f"{text!r}: {message}") from None
+
+
 #: Options that take X,Y[,YAW] values, which often start with a minus sign.
 POSE_FLAGS = ("--start", "--goal")
 

@@ -44,7 +44,7 @@ from ..params import config_dir, default
 from ..planning import PlannerConfig
 from ..results import ErrorCode
 from ..scenario import load_primitive_file
-from .args import check_written, param_option, plot_file, pose_values, positive_float
+from .args import check_written, footprint_polygon, param_option, plot_file, pose_values, positive_float
 from .config import parameter_values
 from .output import UsageError, print_json, simulated_text
 
@@ -65,6 +65,9 @@ def add_map_plan_args(p: argparse.ArgumentParser) -> None:
                    help="lattice cell size in metres (default lattice_resolution, at least "
                         "the map resolution)")
     param_option(g, "--robot-radius", "robot_radius")
+    g.add_argument("--footprint", type=footprint_polygon, default=(),
+                   help='robot polygon "[[x, y], ...]" (m, robot frame; Nav2\'s footprint): '
+                        'checked instead of the robot_radius disc (the grid is not inflated)')
     param_option(g, "--map-type", "map_type")
     param_option(g, "--occupied-threshold", "occupied_threshold")
     param_option(g, "--allow-unknown", "allow_unknown")
@@ -170,12 +173,15 @@ def _request(args: argparse.Namespace):
         grid, notes = default_grid(map_data, lattice_resolution=args.lattice_resolution,
                                    occupied_threshold=args.occupied_threshold,
                                    allow_unknown=args.allow_unknown,
-                                   robot_radius=args.robot_radius, map_type=args.map_type)
+                                   robot_radius=0.0 if args.footprint else args.robot_radius,
+                                   map_type=args.map_type)
         start = _to_pose(args.start, movingai, map_data.height)
         goal = _to_pose(args.goal, movingai, map_data.height)
         timeout = args.planning_timeout or None   # --timeout (planning_timeout), 0: none
         options = options_from_parameters(parameter_values(args), prims, timeout_s=timeout,
                                           moving_obstacles=_moving(args.moving_obstacles))
+        if args.footprint:
+            options = replace(options, footprint_m=args.footprint, robot_radius_m=0.0)
     except MovingObstacleError as exc:
         raise UsageError(str(exc)) from None
     except MapError as exc:
