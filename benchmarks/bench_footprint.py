@@ -18,7 +18,8 @@ minimum clearance (distance from a pose's centre to the nearest lethal map cell,
 poses the costmap's own IsPathValid footprint check (``costmap.check_path``, the rectangle)
 rejects, and planning CPU time (median and p90, ``time.process_time``: on a loaded machine
 wall time measures the other jobs). Defaults otherwise (``config/planner.yaml``: 0.1 m
-lattice, smoothing on, 5 s planning_timeout).
+lattice, smoothing on) but the wall-clock limit: ``--timeout`` (30 s), so that a loaded
+machine does not decide which pairs are reached.
 """
 
 from __future__ import annotations
@@ -56,7 +57,7 @@ def _clearance(path, dist_m: np.ndarray, res: float) -> float:
     return out
 
 
-def run_map(name: str, n_pairs: int, planners: list[str]) -> list[list[object]]:
+def run_map(name: str, n_pairs: int, planners: list[str], timeout_s: float) -> list[list[object]]:
     from scipy.ndimage import distance_transform_edt
 
     from qlattice_planner.cli.map_plan import default_grid, default_options
@@ -84,7 +85,7 @@ def run_map(name: str, n_pairs: int, planners: list[str]) -> list[list[object]]:
     pairs, _ = nav2_pairs(cost, md.resolution_m, n_pairs, usable)
     fns = {"astar": ("LatticeAStar", plan_astar_on_map), "grover": ("GridBased", plan_on_map)}
     rows = []
-    base = default_options()
+    base = replace(default_options(), timeout_s=timeout_s)
     for key in planners:
         label, fn = fns[key]
         for robot, _, changes in _robots():
@@ -127,6 +128,7 @@ def main(argv=None) -> int:
     parser.add_argument("--maps", default="100by100_20")
     parser.add_argument("--pairs", type=int, default=30)
     parser.add_argument("--planners", default="astar,grover")
+    parser.add_argument("--timeout", type=float, default=30.0, help="wall-clock limit per plan (s)")
     parser.add_argument("--record", action="store_true", help="write docs/benchmarks.md's section")
     args = parser.parse_args(argv)
     if shared_data("nav2/planner_benchmarking") is None:
@@ -134,7 +136,7 @@ def main(argv=None) -> int:
         return 0
     rows = []
     for name in args.maps.split(","):
-        rows += run_map(name, args.pairs, args.planners.split(","))
+        rows += run_map(name, args.pairs, args.planners.split(","), args.timeout)
     table = markdown_table(HEADER, rows, "llllrrrrrr")
     print(table)
     if args.record:

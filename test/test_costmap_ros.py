@@ -73,11 +73,12 @@ def occupancy_of(cost: int) -> int:
 
 def params_file(tmp: Path, costmap: dict, robot_radius: float) -> Path:
     """The costmap block, and a 0.05 m lattice (the map's cells: a 0.1 m lattice leaves the
-    gap 0.4 m of whole free cells) with the planners' disc ``robot_radius``."""
+    gap 0.4 m of whole free cells) with the planners' disc ``robot_radius``; a planning
+    timeout no loaded machine reaches (the first plan builds the swept cells, ~1 s of CPU)."""
     path = tmp / "costmap.yaml"
     path.write_text(yaml.safe_dump({"/**/qlattice_planner": {"ros__parameters": {
         "backend": "ideal", "goal_topic": "", "lattice_resolution": RES,
-        "robot_radius": robot_radius, "global_costmap": costmap}}}))
+        "robot_radius": robot_radius, "planning_timeout": 60.0, "global_costmap": costmap}}}))
     return path
 
 

@@ -3,7 +3,8 @@
 - the swept cells of a placed polygon (:func:`qlattice_planner.maps.swept.polygon_cells`)
   against brute force: every cell holding a point of the polygon (sampled densely on its
   edges and inside) is among them, and for an axis-aligned rectangle they are exactly the
-  cells whose squares meet it (interval arithmetic);
+  cells whose squares, grown by Nav2's half-cell outline margin, meet it (interval
+  arithmetic); a cell blocked for the grid estimate has no free heading;
 - whole plans of both planners (LatticeAStar and the Grover segments) against the costmap's
   own IsPathValid footprint check (``qlattice_planner.costmap.check_path``: map cells, centres
   inside the polygon plus the outline's Bresenham cells, separate code): a rectangle passes a
@@ -21,7 +22,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from qlattice_planner.cli.map_plan import default_options
@@ -31,7 +32,13 @@ from qlattice_planner.mapplan.astar import plan_astar_on_map
 from qlattice_planner.mapplan.smoother import smooth_path
 from qlattice_planner.maps import lattice_grid
 from qlattice_planner.maps.model import MapData
-from qlattice_planner.maps.swept import footprint_primitives, placed_polygon, polygon_cells
+from qlattice_planner.maps.swept import (
+    centre_blocked,
+    footprint_primitives,
+    inscribed_radius_m,
+    placed_polygon,
+    polygon_cells,
+)
 from qlattice_planner.planning import PlannerConfig
 
 RES = 0.05
@@ -83,11 +90,11 @@ def test_polygon_cells_hold_every_point_of_the_polygon(points):
 
 @settings(max_examples=60, deadline=None)
 @given(coords, coords, st.floats(0.05, 3.0), st.floats(0.05, 3.0))
-def test_polygon_cells_of_a_rectangle_are_the_squares_it_meets(x0, y0, w, h):
+def test_polygon_cells_of_a_rectangle_are_the_grown_squares_it_meets(x0, y0, w, h):
     poly = np.array([(x0, y0), (x0 + w, y0), (x0 + w, y0 + h), (x0, y0 + h)])
 
-    def meets(lo: float, hi: float) -> set[int]:  # squares [i - 0.5, i + 0.5] meeting [lo, hi]
-        return set(range(math.ceil(lo - 0.5 - 1e-9), math.floor(hi + 0.5 + 1e-9) + 1))
+    def meets(lo: float, hi: float) -> set[int]:  # squares [i - 1, i + 1] meeting [lo, hi]
+        return set(range(math.ceil(lo - 1.0 - 1e-9), math.floor(hi + 1.0 + 1e-9) + 1))
 
     expected = {(i, j) for i in meets(x0, x0 + w) for j in meets(y0, y0 + h)}
     assert polygon_cells(poly) == expected
@@ -108,6 +115,32 @@ def test_footprint_primitives_hold_the_footprint_at_every_pose_and_keep_the_rest
             assert polygon_cells(placed_polygon(RECT, pose, RES)) <= cells
         start = (0.0, 0.0, prims.class_headings_rad[p.start_class])
         assert polygon_cells(placed_polygon(RECT, start, RES)) <= cells
+
+
+def test_inscribed_radius_is_the_centre_s_distance_to_the_nearest_edge():
+    assert inscribed_radius_m(RECT) == pytest.approx(0.15)
+    assert inscribed_radius_m(((1.0, 1.0), (2.0, 1.0), (2.0, 2.0))) == 0.0  # centre outside
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 10_000), st.floats(0.0, 4.0), st.floats(-math.pi, math.pi))
+def test_a_centre_blocked_cell_has_no_free_heading(seed, radius_cells, yaw):
+    """Brute force: blocked exactly where the centre is closer than the radius to an occupied
+    square; there a polygon holding that disc overlaps an occupied cell at any yaw."""
+    rng = np.random.default_rng(seed)
+    occ = rng.random((9, 11)) < 0.1
+    blocked = centre_blocked(occ, radius_cells)
+    oy, ox = np.nonzero(occ)
+    for y in range(9):
+        for x in range(11):
+            gaps = np.hypot(np.maximum(np.abs(ox - x) - 0.5, 0), np.maximum(np.abs(oy - y) - 0.5, 0))
+            assert blocked[y, x] == (occ[y, x] or bool((gaps < radius_cells - 1e-9).any()))
+    # a square of half side = the radius holds the disc
+    r = radius_cells * RES
+    square = ((r, r), (r, -r), (-r, -r), (-r, r))
+    for y, x in zip(*np.nonzero(blocked)):
+        cells = polygon_cells(placed_polygon(square, (float(x), float(y), yaw), RES))
+        assert any(0 <= i < 11 and 0 <= j < 9 and occ[j, i] for i, j in cells)
 
 
 def test_the_disc_keeps_the_primitives_and_the_polygon_its_radius():
@@ -181,6 +214,7 @@ def _random_pair(grid, prims, rng):
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.integers(0, 10_000), st.booleans())
+@example(2796, False)   # an edge's Bresenham cells beyond the polygon (OUTLINE_MARGIN_CELLS)
 def test_no_planned_pose_touches_lethal_on_random_maps_lattice_astar(seed, smooth):
     _no_lethal(plan_astar_on_map, seed, smooth)
 

@@ -31,7 +31,7 @@ from ..results import ErrorCode, Limit
 from .costtogo import ASTAR_CORRIDOR_FACTOR, goal_directed_cost_to_go
 from .geometry import path_length_m, timed_path_poses
 from .goals import cell_of, goal_region, start_class
-from .motions import successor_table
+from .motions import estimate_occupied, successor_table
 from .options import MapPlanError, MapPlanOptions, PlannerKind, Pose2D, ResolutionPolicy
 from .report import MapPlanResult, MapPlanTimes
 from .smoother import smooth_path
@@ -70,7 +70,8 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
                     or (deadline is not None and time.perf_counter() > deadline))
 
     tc = time.perf_counter()
-    ctg = goal_directed_cost_to_go(grid.occupied, region.cells, (sx, sy), grid.cell_cost,
+    ctg = goal_directed_cost_to_go(estimate_occupied(grid, options.footprint_m), region.cells,
+                                   (sx, sy), grid.cell_cost,
                                    options.cost_weight, should_stop,
                                    corridor_factor=ASTAR_CORRIDOR_FACTOR, with_lower_bound=True)
     h = ctg.h

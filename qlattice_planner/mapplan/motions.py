@@ -24,6 +24,7 @@ import numpy as np
 from ..classical.lattice_astar import SuccessorTable
 from ..lattice import Configuration, LatticeTables, MotionPrimitive, PrimitiveSet
 from ..maps.lattice_builder import LatticeGrid
+from ..maps.swept import centre_blocked, inscribed_radius_m
 
 
 @dataclass(frozen=True)
@@ -194,3 +195,29 @@ def reach_tables(table: SuccessorTable, got: Reach, offset: tuple[int, int], wid
                     weighted[gidx[i] + cy * table.stride + cx] for cx, cy in prim.cells)
         cost[codes, conf] = move_cost
     return LatticeTables(valid=valid, next=nxt, cost=cost)
+
+
+#: Grid estimates' occupancy per grid and footprint: (id of the occupancy array, polygon) ->
+#: (weak reference to the array, the blocked cells).
+_ESTIMATES: dict[tuple, tuple[Any, np.ndarray]] = {}
+
+
+def estimate_occupied(grid: LatticeGrid, footprint_m: tuple[tuple[float, float], ...]) -> np.ndarray:
+    """The occupancy the grid cost-to-go (the 8-connected estimate both planners descend or
+    search with) runs on: the grid's for the disc (inflated already); with a footprint
+    polygon also every cell whose centre is closer than the polygon's inscribed radius to
+    an occupied cell (:func:`~qlattice_planner.maps.swept.centre_blocked`: no heading fits
+    there), so the estimate does not lead into passages only a point fits and stays a lower
+    bound. One array per grid and polygon (the cost-to-go caches by it)."""
+    if not footprint_m:
+        return grid.occupied
+    key = (id(grid.occupied), footprint_m)
+    hit = _ESTIMATES.get(key)
+    if hit is not None and hit[0]() is grid.occupied:
+        return hit[1]
+    blocked = centre_blocked(grid.occupied, inscribed_radius_m(footprint_m)
+                             / grid.lattice_resolution_m)
+    blocked.setflags(write=False)
+    _ESTIMATES[key] = (weakref.ref(grid.occupied), blocked)
+    weakref.finalize(grid.occupied, _ESTIMATES.pop, key, None)
+    return blocked

@@ -46,7 +46,7 @@ from .costtogo import grid_lattice_cost_to_go, request_cost_to_go
 from .geometry import path_length_m, path_poses, timed_path_poses
 from .goals import GoalRegion, cell_of, goal_region, start_class
 from .kinds import GoalSetKind, PotentialKind
-from .motions import successor_table
+from .motions import estimate_occupied, successor_table
 from .options import MapPlanError, MapPlanOptions, Pose2D, ProgressInfo, ResolutionPolicy
 from .potential import LocalCostToGo, Potential, approach_cost_to_go, terminal_costs
 from .report import (
@@ -248,7 +248,8 @@ class _MapPlanner:
         if self.goal.yaw_rad is not None and not prims.has_headings:
             self.warnings.append("goal yaw ignored: the primitives have no heading classes")
         tc = time.perf_counter()
-        h, next_cell, _ = request_cost_to_go(grid.occupied, region.cells, (sx, sy),
+        h, next_cell, _ = request_cost_to_go(estimate_occupied(grid, self.options.footprint_m),
+                                             region.cells, (sx, sy),
                                              grid.cell_cost, self.options.cost_weight,
                                              self.stop_requested)
         self.potential = Potential(h, next_cell)

@@ -26,8 +26,9 @@ an independent collision checker on the map itself.
 **A footprint polygon** (``clearance_m`` > 0: its circumscribed radius; the grid is
 then not inflated, the planners' primitives sweep the polygon's cells): the checked
 points must keep more than ``clearance_m`` from every occupied cell (the grid
-dilated by that radius plus one cell diagonal), so a smoothed pose's footprint is
-free at any yaw. A piece in a passage only the polygon fits through does not pass
+dilated by that radius plus one and a half cell diagonals: the cell a point lies in, and
+the half cell beyond the polygon that Nav2's outline check reads), so a smoothed pose's
+footprint is free at any yaw. A piece in a passage only the polygon fits through does not pass
 itself and keeps the planner's poses, which the planner checked with the footprint.
 """
 
@@ -40,6 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..maps.lattice_builder import LatticeGrid, inflate_mask
+from ..maps.swept import OUTLINE_MARGIN_CELLS
 
 #: Nav2's SmootherParams defaults (nav2_smac_planner): w_smooth, w_data, tolerance,
 #: max_iterations, refinement passes.
@@ -105,9 +107,10 @@ class _FreeCheck:
         occupied = grid.occupied
         if clearance_m > 0:
             # a point anywhere in a free cell is more than clearance_m from every point of
-            # an occupied cell: centres more than clearance + one cell diagonal apart
+            # an occupied cell (centres more than clearance + one cell diagonal apart), and
+            # from the cells Nav2's outline check reads half a cell beyond the polygon
             occupied = inflate_mask(occupied, clearance_m / grid.lattice_resolution_m
-                                    + math.sqrt(2.0))
+                                    + math.sqrt(2.0) * (1.0 + OUTLINE_MARGIN_CELLS))
         self.free = ~occupied
         self.ox, self.oy = grid.origin_xy_m
         self.res = grid.lattice_resolution_m

@@ -2,11 +2,16 @@
 
 A footprint is a polygon in the robot frame (metres, x forward, y left; Nav2's
 ``footprint``). At a pose ``(x, y, yaw)`` in lattice cells (relative to a cell centre) it
-covers every lattice cell whose closed square overlaps the placed polygon
-(:func:`polygon_cells`: the square's centre lies inside the polygon, or an edge of the
-polygon meets the square). This is conservative at the lattice resolution: every map
-cell the polygon touches lies in a covered lattice cell, and a lattice cell is occupied
-when any of its map cells is (:mod:`.lattice_builder`, rule 3).
+covers every lattice cell whose closed square, grown by :data:`OUTLINE_MARGIN_CELLS` on
+each side, overlaps the placed polygon (:func:`polygon_cells`: the square's centre lies
+inside the polygon, or an edge of the polygon meets the grown square). The margin is
+Nav2's: its footprint check (``FootprintCollisionChecker``, and this package's
+``costmap.check_path``) reads the Bresenham cells between the cells of the polygon's
+vertices, which lie up to half a map cell (per axis) beyond the polygon's edges; with a
+map no coarser than the lattice every such cell lies in a covered lattice cell, as does
+every map cell the polygon itself touches, and a lattice cell is occupied when any of its
+map cells is (:mod:`.lattice_builder`, rule 3). So a pose the planners accept is one
+Nav2's check accepts.
 
 A primitive's swept cells (:func:`footprint_primitive`) are the union of the cells covered
 at its start pose (the start class's heading), at each of its own poses and at poses
@@ -29,8 +34,9 @@ import numpy as np
 from ..lattice import MotionPrimitive, PrimitiveSet
 from .map_server import MapError
 
-__all__ = ["SAMPLE_SPACING_CELLS", "footprint_primitive", "footprint_primitives",
-           "placed_polygon", "polygon_cells", "polygons_cells"]
+__all__ = ["OUTLINE_MARGIN_CELLS", "SAMPLE_SPACING_CELLS", "centre_blocked", "footprint_primitive",
+           "footprint_primitives", "inscribed_radius_m", "placed_polygon", "polygon_cells",
+           "polygons_cells"]
 
 #: Largest motion (lattice cells) of any footprint point between two sampled poses.
 SAMPLE_SPACING_CELLS = 0.25
@@ -38,6 +44,9 @@ SAMPLE_SPACING_CELLS = 0.25
 POSES_PER_BATCH = 16
 #: Tolerance (cells) added to a square's half size: touching counts as overlapping.
 OVERLAP_TOL = 1e-9
+#: Cells (per axis) by which a cell's square is grown before the overlap test: Nav2's
+#: outline cells reach half a map cell beyond the polygon (module docstring).
+OUTLINE_MARGIN_CELLS = 0.5
 
 Polygon = tuple[tuple[float, float], ...]
 
@@ -80,9 +89,10 @@ def _inside(polys: np.ndarray, px: np.ndarray, py: np.ndarray) -> np.ndarray:
 
 
 def _edges_meet(polys: np.ndarray, cx: np.ndarray, cy: np.ndarray) -> np.ndarray:
-    """bool (polygons, squares): an edge of the polygon meets the closed unit square centred
-    at (cx, cy) (Liang-Barsky clipping of every edge to every square)."""
-    half = 0.5 + OVERLAP_TOL
+    """bool (polygons, squares): an edge of the polygon meets the closed square of half side
+    0.5 + :data:`OUTLINE_MARGIN_CELLS` centred at (cx, cy) (Liang-Barsky clipping of every
+    edge to every square)."""
+    half = 0.5 + OUTLINE_MARGIN_CELLS + OVERLAP_TOL
     d = np.roll(polys, -1, axis=1) - polys            # (polygons, n, 2)
     shape = (len(polys), cx.size, polys.shape[1])      # polygons x squares x edges
     lo, hi = np.zeros(shape), np.ones(shape)
@@ -101,12 +111,13 @@ def _edges_meet(polys: np.ndarray, cx: np.ndarray, cy: np.ndarray) -> np.ndarray
 
 
 def polygons_cells(polys: np.ndarray) -> set[tuple[int, int]]:
-    """The cells (i, j) whose closed square [i - 0.5, i + 0.5] x [j - 0.5, j + 0.5] overlaps
-    any of the polygons (in cells, array (polygons, n, 2)): its centre inside one, or an
-    edge of one meeting it."""
+    """The cells (i, j) whose closed square [i - g, i + g] x [j - g, j + g], g = 0.5 +
+    :data:`OUTLINE_MARGIN_CELLS`, overlaps any of the polygons (in cells, array (polygons,
+    n, 2)): its centre inside one, or an edge of one meeting it."""
     polys = np.asarray(polys, dtype=np.float64)
-    x0, y0 = np.floor(polys.reshape(-1, 2).min(axis=0) - 0.5).astype(int)
-    x1, y1 = np.ceil(polys.reshape(-1, 2).max(axis=0) + 0.5).astype(int)
+    grow = 0.5 + OUTLINE_MARGIN_CELLS
+    x0, y0 = np.floor(polys.reshape(-1, 2).min(axis=0) - grow).astype(int)
+    x1, y1 = np.ceil(polys.reshape(-1, 2).max(axis=0) + grow).astype(int)
     gx, gy = np.meshgrid(np.arange(x0, x1 + 1), np.arange(y0, y1 + 1))
     cx, cy = gx.ravel().astype(np.float64), gy.ravel().astype(np.float64)
     hit = (_inside(polys, cx, cy) | _edges_meet(polys, cx, cy)).any(axis=0)
@@ -177,3 +188,34 @@ def footprint_primitives(primitives: PrimitiveSet, points_m: Polygon,
     by_class = tuple(tuple(footprint_primitive(p, primitives, pts, resolution_m) for p in prims)
                      for prims in primitives.by_class)
     return replace(primitives, by_class=by_class)
+
+
+def inscribed_radius_m(points_m: Polygon) -> float:
+    """Radius of the largest disc about the robot's centre inside the polygon (0 when the
+    centre lies outside it): the distance from the centre to the nearest edge."""
+    poly = np.asarray(points_m, dtype=np.float64)
+    if not _inside(poly[None], np.zeros(1), np.zeros(1))[0, 0]:
+        return 0.0
+    a, b = poly, np.roll(poly, -1, axis=0)
+    d = b - a
+    length_sq = (d * d).sum(axis=1)
+    t = np.clip(np.where(length_sq > 0, -(a * d).sum(axis=1) / np.where(length_sq > 0,
+                                                                        length_sq, 1.0), 0.0),
+                0.0, 1.0)
+    return float(np.hypot(*(a + t[:, None] * d).T).min())
+
+
+def centre_blocked(occupied: np.ndarray, radius_cells: float) -> np.ndarray:
+    """Cells whose centre lies closer than ``radius_cells`` to an occupied cell's square: a
+    footprint holding that disc about its centre overlaps the square at every heading, so
+    no configuration there is valid (:func:`polygon_cells`' rule). A grid cost-to-go over
+    the other cells is still a lower bound of every valid path's."""
+    occ = np.asarray(occupied, dtype=bool)
+    reach = math.ceil(radius_cells + 0.5)
+    if radius_cells <= OVERLAP_TOL or reach < 1:
+        return occ.copy()
+    off = np.arange(-reach, reach + 1)
+    gap = np.maximum(np.abs(off) - 0.5, 0.0)
+    structure = np.hypot(gap[None, :], gap[:, None]) < radius_cells - OVERLAP_TOL
+    from scipy.ndimage import binary_dilation
+    return np.asarray(binary_dilation(occ, structure=structure))
