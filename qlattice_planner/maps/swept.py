@@ -102,7 +102,7 @@ def _edges_meet(polys: np.ndarray, cx: np.ndarray, cy: np.ndarray) -> np.ndarray
         step = np.broadcast_to(d[:, None, :, axis], shape)
         flat = np.abs(step) < 1e-15
         ok &= ~flat | (np.abs(start) <= half)
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             t1 = (-half - start) / step
             t2 = (half - start) / step
         lo = np.where(flat, lo, np.maximum(lo, np.minimum(t1, t2)))
