@@ -277,3 +277,30 @@ def test_cli_astar_plans_with_a_footprint_through_the_gap(tmp_path, capsys):
     assert main(["astar", *common, "--footprint", "[[0, 0], [1, 0]]"]) == 2
     err = capsys.readouterr().err
     assert "--footprint" in err and "at least 3" in err and err.count("\n") == 1
+
+
+@pytest.mark.slow
+def test_moving_obstacles_keep_the_polygon_s_circumradius_from_the_robot(capsys):
+    """``astar --map --footprint`` among the crossing carts of ``config/moving``: the robot's
+    centre stays farther than the polygon's circumradius from every obstacle's footprint at
+    every time (``helpers_metric.clearance``, the obstacles from the file), so the polygon
+    never meets one."""
+    import json
+    from pathlib import Path
+
+    import yaml
+    from helpers_metric import clearance
+
+    from qlattice_planner.cli import main
+    root = Path(__file__).resolve().parents[1]
+    crossing = root / "config" / "moving" / "lse_crossing.yaml"
+    small = "[[0.15, 0.08], [0.15, -0.08], [-0.15, -0.08], [-0.15, 0.08]]"
+    rc = main(["astar", "--map", str(root / "test" / "data" / "maps" / "lse_arena" / "lse_arena.yaml"),
+               "--start", "0.5,0.5,0", "--goal", "3.4,2.4,1.57", "--footprint", small,
+               "--timeout", "0", "--moving-obstacles", str(crossing), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0 and out["status"] == "FOUND", out["message"]
+    timed = [(t, p[0], p[1]) for t, p in zip(out["path_times_s"], out["path"])]
+    best, when = clearance(yaml.safe_load(crossing.read_text())["moving_obstacles"], timed,
+                           samples_per_s=200)
+    assert best > math.hypot(0.15, 0.08), (best, when)
