@@ -22,7 +22,6 @@
     map_topic: map
     map_frame: map
     lattice_resolution: 0.1
-    robot_radius: 0.22                # the planners' disc: global_costmap.robot_radius
     global_costmap:                   # Nav2 bringup's global costmap (nav2_params.yaml, Jazzy)
       resolution: 0.05
       robot_radius: 0.22

@@ -33,7 +33,8 @@
     lattice_resolution: 0.1           # lattice cell size (m), at least the map resolution
     occupied_threshold: 65            # map values >= this are occupied (0..100)
     allow_unknown: false              # unknown map cells (-1) free instead of occupied
-    robot_radius: 0.1                 # obstacle inflation radius (m); Nav2 costmap_2d's default
+    robot_radius: 0.1                 # obstacle inflation radius (m); Nav2 costmap_2d's default; node:
+                                      # deprecated, global_costmap.robot_radius is used at this default
     map_type: auto                    # occupancy | costmap (Nav2 costmap: inflated already, >= 99
                                       # blocks, robot_radius not applied again) | auto (by values)
     step_duration: 1.0                # seconds per primitive step (waits too): Path stamps,
@@ -87,8 +88,8 @@
     # global_costmap/costmap and costmap_raw, get_costmap, the clearing services, is_path_valid
     global_costmap:
       resolution: 0.05                # without a map only: a static map sets size and resolution
-      robot_radius: 0.1               # round robot (m), when footprint is "[]" (costmap_2d's default,
-                                      # the node-level robot_radius: keep them equal)
+      robot_radius: 0.1               # round robot (m), when footprint is "[]" (costmap_2d's default):
+                                      # the planners' disc too
       footprint: "[]"                 # polygon "[[x, y], ...]" (m), robot frame; "[]": robot_radius
       footprint_padding: 0.01         # moves the footprint's points away from the centre (m)
       plugins: ["static_layer", "inflation_layer"]

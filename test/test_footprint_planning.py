@@ -304,3 +304,14 @@ def test_moving_obstacles_keep_the_polygon_s_circumradius_from_the_robot(capsys)
     best, when = clearance(yaml.safe_load(crossing.read_text())["moving_obstacles"], timed,
                            samples_per_s=200)
     assert best > math.hypot(0.15, 0.08), (best, when)
+
+
+def test_the_planners_disc_is_the_costmap_s_unless_the_deprecated_alias_is_set():
+    from qlattice_planner.costmap.footprint import planner_disc
+    assert planner_disc(0.22, 0.1, 0.1).radius_m == 0.22          # alias at its default
+    assert planner_disc(0.22, 0.1, 0.1).note == ""
+    assert planner_disc(0.22, 0.22, 0.1).note == ""               # set, but equal
+    disc = planner_disc(0.22, 0.3, 0.1)                           # set to another value
+    assert disc.radius_m == 0.3
+    assert "deprecated" in disc.note and "global_costmap.robot_radius" in disc.note
+    assert "\n" not in disc.note

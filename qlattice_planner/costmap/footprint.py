@@ -134,3 +134,28 @@ def footprint_from_string(text: str, padding_m: float = 0.0) -> Footprint:
 def is_footprint_given(text: str) -> bool:
     """Nav2's rule: a footprint string other than "" and "[]" replaces robot_radius."""
     return text.strip() not in ("", "[]")
+
+
+@dataclass(frozen=True)
+class PlannerDisc:
+    """The disc radius the planners check, and why (one line; "" when nothing to say)."""
+
+    radius_m: float
+    note: str = ""
+
+
+def planner_disc(costmap_radius_m: float, node_radius_m: float,
+                 node_default_m: float) -> PlannerDisc:
+    """One source of truth for the planners' disc: ``global_costmap.robot_radius``.
+
+    The node-level ``robot_radius`` is a deprecated alias: at its default it defers to the
+    costmap's; set to anything else (a parameter file or a change at run time) it still
+    wins, with a note naming the new parameter, unless it equals the costmap's anyway.
+    """
+    if abs(node_radius_m - node_default_m) <= 1e-12 or abs(node_radius_m - costmap_radius_m) <= 1e-12:
+        return PlannerDisc(costmap_radius_m)
+    return PlannerDisc(node_radius_m,
+                       f"robot_radius is deprecated: its {node_radius_m:g} m is used by the "
+                       f"planners instead of global_costmap.robot_radius {costmap_radius_m:g} m "
+                       "(the hosted costmap's inflation and is_path_valid); set "
+                       "global_costmap.robot_radius")

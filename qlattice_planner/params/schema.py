@@ -292,7 +292,10 @@ PARAMETERS: dict[str, Param] = _params(
           "positive values are traversal costs", low=0, high=100, group=_LATTICE),
     Param("allow_unknown", Kind.BOOL, "treat unknown map cells (-1) as free", group=_LATTICE),
     Param("robot_radius", Kind.FLOAT, "inflate obstacles by this radius, metres (a Nav2 "
-          "costmap is inflated already: see map_type)", low=0.0, high=100.0, group=_LATTICE,
+          "costmap is inflated already: see map_type); in the node a deprecated alias of "
+          "global_costmap.robot_radius, which the planners use while this stays at its "
+          "default (else this, with a warning); a global_costmap.footprint polygon replaces "
+          "both", low=0.0, high=100.0, group=_LATTICE,
           target=Target.MAP_PLAN, field="robot_radius_m"),
     Param("map_type", Kind.STR, "how map values are read: occupancy (threshold, inflate by "
           "robot_radius), costmap (a Nav2 costmap: >= 99 blocks, no second inflation), auto "

@@ -15,9 +15,9 @@ entry point), with the ``global_costmap.*`` parameters of
 (its OccupancyGrid values: >= 99 blocks, 1..98 costs). The planners take the costmap's
 footprint (:meth:`CostmapServer.vehicle_options`, :meth:`CostmapServer.grid_parameters`): a
 ``footprint`` polygon sweeps its cells along every primitive (the lattice grid then not
-inflated); without one they check the disc of the node-level ``robot_radius`` (the grid's
-inflation), which is warned about at startup when it differs from
-``global_costmap.robot_radius``. Entities are created once, at the
+inflated); without one the disc of ``global_costmap.robot_radius`` (the grid's inflation),
+the node-level ``robot_radius`` being its deprecated alias
+(:func:`~qlattice_planner.costmap.footprint.planner_disc`). Entities are created once, at the
 first configure, and destroyed with the node (never from a transition, which would race the
 executor's wait set); the lifecycle publishers publish only while the node is active.
 """
@@ -56,10 +56,10 @@ from ..costmap import (
     footprint_from_radius,
     footprint_from_string,
 )
-from ..costmap.footprint import is_footprint_given
+from ..costmap.footprint import is_footprint_given, planner_disc
 from ..mapplan.options import MapPlanOptions
 from ..maps.model import MapData
-from ..params import COSTMAP_PARAMETERS
+from ..params import COSTMAP_PARAMETERS, default
 from ..server.mapstore import GridParameters
 from .conversions import PlanarPose, RequestError, ns_to_time, pose_to_planar
 from .startup import descriptor
@@ -72,6 +72,8 @@ IS_PATH_VALID = "is_path_valid"
 CLEAR_SERVICES = {kind: f"global_costmap/{kind.value}" for kind in ClearKind}
 
 _G, _I = "global_costmap.", "global_costmap.inflation_layer."
+#: The node-level ``robot_radius``'s default: at it, the deprecated alias defers to the costmap.
+_NODE_RADIUS_DEFAULT = float(default("robot_radius"))
 
 
 def settings_from_values(values: dict, frame_id: str) -> CostmapSettings:
@@ -147,7 +149,11 @@ class CostmapServer:
             values[name] = param.check(node.declare_parameter(name, param.default, d).value)
         frame = node.get_parameter("map_frame").value
         self.settings = settings_from_values(values, frame)   # ValueError: bad parameters
-        self._warn_duplicate_radius(float(values[_G + "robot_radius"]))
+        self._costmap_radius_m = float(values[_G + "robot_radius"])
+        self._noted_radius: float | None = None
+        if self.polygon_m:
+            node.get_logger().info(f"planners check global_costmap.footprint "
+                                   f"({len(self.polygon_m)} points), not robot_radius")
         self._frequency_hz = float(values[_G + "publish_frequency"])
         self._lock = threading.Lock()
         self._static: MapData | None = None
@@ -171,30 +177,27 @@ class CostmapServer:
         return () if footprint.is_disc else footprint.points_m
 
     def vehicle_options(self, options: MapPlanOptions) -> MapPlanOptions:
-        """A planner's options with the costmap's footprint polygon (unchanged for a disc)."""
+        """A planner's options with the costmap's robot: its footprint polygon, or the disc
+        of :meth:`disc_radius_m` (the radius moving obstacles are rasterised with)."""
         if not self.polygon_m:
-            return options
+            return replace(options, robot_radius_m=self.disc_radius_m(options.robot_radius_m))
         return replace(options, footprint_m=self.polygon_m, robot_radius_m=0.0)
 
     def grid_parameters(self, params: GridParameters) -> GridParameters:
-        """The lattice grid's parameters with its inflation radius: the node's
-        ``robot_radius`` for the disc, 0 with a polygon (its primitives carry it)."""
-        return replace(params, robot_radius_m=0.0) if self.polygon_m else params
-
-    def _warn_duplicate_radius(self, costmap_radius_m: float) -> None:
-        try:
-            node_radius = float(self._node.get_parameter("robot_radius").value)
-        except Exception:  # not declared (a node without the planners' parameters)
-            return
+        """The lattice grid's parameters with its inflation radius: the disc of
+        :meth:`disc_radius_m`, 0 with a polygon (its primitives carry it)."""
         if self.polygon_m:
-            self._node.get_logger().info(
-                f"planners check global_costmap.footprint ({len(self.polygon_m)} points); "
-                f"robot_radius {node_radius:g} m is not used")
-        elif abs(node_radius - costmap_radius_m) > 1e-12:
-            self._node.get_logger().warning(
-                f"robot_radius {node_radius:g} m (the planners' disc) differs from "
-                f"global_costmap.robot_radius {costmap_radius_m:g} m (the hosted costmap's "
-                "inflation and is_path_valid): set them equal")
+            return replace(params, robot_radius_m=0.0)
+        return replace(params, robot_radius_m=self.disc_radius_m(params.robot_radius_m))
+
+    def disc_radius_m(self, node_radius_m: float) -> float:
+        """The planners' disc: ``global_costmap.robot_radius``, or the deprecated node-level
+        ``robot_radius`` where it is set to something else (warned once per value)."""
+        disc = planner_disc(self._costmap_radius_m, node_radius_m, _NODE_RADIUS_DEFAULT)
+        if disc.note and self._noted_radius != node_radius_m:
+            self._noted_radius = node_radius_m
+            self._node.get_logger().warning(disc.note)
+        return disc.radius_m
 
     # ----------------------------------------------------------------- entities
 
