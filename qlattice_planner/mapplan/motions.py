@@ -17,7 +17,6 @@ from __future__ import annotations
 import weakref
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any
 
 import numpy as np
 
@@ -88,7 +87,7 @@ class MoveTable:
 
 #: Successor tables per grid: (id of the occupancy array, primitives, weight, id of the cell
 #: costs) -> (weak reference to the occupancy array, table).
-_TABLES: dict[tuple, tuple[Any, SuccessorTable]] = {}
+_TABLES: dict[tuple[object, ...], tuple[weakref.ref[np.ndarray], SuccessorTable]] = {}
 
 
 def successor_table(grid: LatticeGrid, primitives: PrimitiveSet,
@@ -199,7 +198,7 @@ def reach_tables(table: SuccessorTable, got: Reach, offset: tuple[int, int], wid
 
 #: Grid estimates' occupancy per grid and footprint: (id of the occupancy array, polygon) ->
 #: (weak reference to the array, the blocked cells).
-_ESTIMATES: dict[tuple, tuple[Any, np.ndarray]] = {}
+_ESTIMATES: dict[tuple[object, ...], tuple[weakref.ref[np.ndarray], np.ndarray]] = {}
 
 
 def estimate_occupied(grid: LatticeGrid, footprint_m: tuple[tuple[float, float], ...]) -> np.ndarray:

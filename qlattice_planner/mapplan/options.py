@@ -10,6 +10,7 @@ from typing import Any
 
 from ..lattice import PrimitiveSet
 from ..maps.map_server import MapError
+from ..maps.moving import MetricObstacle
 from ..maps.swept import check_polygon, footprint_primitives
 from ..params import ResolutionPolicy, Target, check_fields, field_default, fields_of
 from ..planning import PlannerConfig
@@ -120,7 +121,7 @@ class MapPlanOptions:
     final_approach_m: float = _default("final_approach_m")
     #: Moving obstacles in metres, times in seconds from the plan start
     #: (:mod:`qlattice_planner.maps.moving`); the segments search in space-time.
-    moving_obstacles: tuple = ()
+    moving_obstacles: tuple[MetricObstacle, ...] = ()
     #: Seconds of every primitive step, waits included (``step_duration``).
     step_duration_s: float = _default("step_duration_s")
     #: The vehicle's radius the moving obstacles are rasterised with (``robot_radius``).
