@@ -36,11 +36,12 @@ from .smoother import SmoothingReport
 #: lattices of one class without headings).
 ConfigurationList = list[int | str | None]
 #: The accounting figures a run's JSON object carries (flattened into it).
-RUN_KEYS = ("backend", "circuit_qubits", "simulated_qubits", "fidelity", "search_space",
-            "iterations_used", "oracle_calls", "simulated_iterations", "attempts", "shots")
+RUN_KEYS = ("backend", "circuit_qubits", "oracle_cx", "simulated_qubits", "fidelity",
+            "search_space", "iterations_used", "oracle_calls", "simulated_iterations", "attempts",
+            "shots")
 #: The accounting figures a segment's JSON object carries (flattened into it).
-SEGMENT_KEYS = ("circuit_qubits", "simulated_qubits", "fidelities", "attempts", "oracle_calls",
-                "simulated_iterations", "shots")
+SEGMENT_KEYS = ("circuit_qubits", "oracle_cx", "simulated_qubits", "fidelities", "attempts",
+                "oracle_calls", "simulated_iterations", "shots")
 
 
 @dataclass(frozen=True)
