@@ -155,7 +155,8 @@ class PlanInputs:
 
     @property
     def primitives(self) -> PrimitiveSet:
-        return self.options.primitives
+        """The primitives searched with (a footprint polygon's swept cells on this lattice)."""
+        return self.options.primitives_on(self.grid.lattice_resolution_m)
 
     @property
     def config(self) -> PlannerConfig:
