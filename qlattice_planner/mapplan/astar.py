@@ -31,7 +31,7 @@ from ..results import ErrorCode, Limit
 from .costtogo import ASTAR_CORRIDOR_FACTOR, goal_directed_cost_to_go
 from .geometry import path_length_m, timed_path_poses
 from .goals import GoalRegion, goal_region, start_class
-from .motions import successor_table
+from .motions import estimate_occupied, successor_table
 from .options import MapPlanOptions, PlannerKind, Pose2D
 from .report import MapPlanResult, MapPlanTimes
 from .smoother import smooth_path
@@ -45,7 +45,8 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
     Raises MapPlanError like :func:`~qlattice_planner.mapplan.planner.plan_on_map`.
     """
     t0 = time.perf_counter()
-    prims, res = options.primitives, grid.lattice_resolution_m
+    res = grid.lattice_resolution_m
+    prims = options.primitives_on(res)
     checked = check_request(grid, start, goal, options)
     warnings, region = list(checked.warnings), checked.region
     sx, sy = checked.start_cell
@@ -58,7 +59,8 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
                     or (deadline is not None and time.perf_counter() > deadline))
 
     tc = time.perf_counter()
-    ctg = goal_directed_cost_to_go(grid.occupied, region.cells, (sx, sy), grid.cell_cost,
+    ctg = goal_directed_cost_to_go(estimate_occupied(grid, options.footprint_m), region.cells,
+                                   (sx, sy), grid.cell_cost,
                                    options.cost_weight, should_stop,
                                    corridor_factor=ASTAR_CORRIDOR_FACTOR, with_lower_bound=True)
     h = ctg.h
@@ -113,7 +115,8 @@ def plan_astar_on_map(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: M
     moving = len(options.moving_obstacles)
     if options.smooth and steps and not moving:
         # the smoother moves the poses one for one: each keeps its planned time
-        poses, smoothing = smooth_path(poses, grid, prims.has_headings, should_stop)
+        poses, smoothing = smooth_path(poses, grid, prims.has_headings, should_stop,
+                                       options.footprint_clearance_m)
         if smoothing.interrupted:
             warnings.append("smoothing stopped early (a cancel or the deadline): the rest of "
                             "the path keeps the primitives' poses")
@@ -147,7 +150,7 @@ def _spacetime(grid: LatticeGrid, options: MapPlanOptions, start: Configuration,
     its states repeat a configuration at every step: the horizon is bounded by twice the
     steps of the static lattice A*'s path plus four segments of ``depth`` (a path that
     must wait longer is not searched for; the message says the horizon)."""
-    prims = options.primitives
+    prims = options.primitives_on(grid.lattice_resolution_m)
     goal = region.configurations(len(prims.classes))
     static = lattice_astar(successor_table(grid, prims, options.cost_weight), None, start, goal,
                            heuristic=h, should_stop=should_stop)
@@ -156,7 +159,7 @@ def _spacetime(grid: LatticeGrid, options: MapPlanOptions, start: Configuration,
     horizon = 2 * len(static.steps) + 4 * options.depth
 
     def during(k: int) -> np.ndarray:
-        frames = rasterise(grid, options.moving_obstacles, options.robot_radius_m,
+        frames = rasterise(grid, options.moving_obstacles, options.vehicle_radius_m,
                            options.step_duration_s, 1, first_step=k, should_stop=should_stop)
         return np.asarray(frames[0], dtype=bool)
 

@@ -57,7 +57,7 @@ from .costtogo import grid_lattice_cost_to_go, request_cost_to_go
 from .geometry import path_length_m, path_poses, timed_path_poses
 from .goals import GoalRegion, start_class
 from .kinds import GoalSetKind, PotentialKind
-from .motions import successor_table
+from .motions import estimate_occupied, successor_table
 from .options import MapPlanOptions, Pose2D, ProgressInfo
 from .potential import LocalCostToGo, Potential, approach_cost_to_go
 from .problem import segment_problem
@@ -125,10 +125,12 @@ def prepare(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: MapPlanOpti
     class and run the reachability check where the map is small enough: the request's
     inputs and the state at its start."""
     checked = check_request(grid, start, goal, options)
-    prims, warnings, region = options.primitives, list(checked.warnings), checked.region
+    prims = options.primitives_on(grid.lattice_resolution_m)
+    warnings, region = list(checked.warnings), checked.region
     sx, sy = checked.start_cell
     tc = time.perf_counter()
-    h, next_cell, _ = request_cost_to_go(grid.occupied, region.cells, (sx, sy), grid.cell_cost,
+    h, next_cell, _ = request_cost_to_go(estimate_occupied(grid, options.footprint_m),
+                                         region.cells, (sx, sy), grid.cell_cost,
                                          options.cost_weight, stop.requested)
     potential = Potential(h, next_cell)
     cost_to_go_time_s = time.perf_counter() - tc
@@ -158,7 +160,7 @@ def _reachability_check(grid: LatticeGrid, options: MapPlanOptions, region: Goal
                         h0: float, origin: Configuration) -> _Reachability:
     """The exact lattice cost-to-go and whether it reaches the start, where the map has
     at most ``reachability_check_max_configs`` free configurations."""
-    prims = options.primitives
+    prims = options.primitives_on(grid.lattice_resolution_m)
     free_configs = int(np.count_nonzero(~grid.occupied)) * len(prims.classes)
     if not (math.isfinite(h0) and options.lattice_fallback
             and free_configs <= options.reachability_check_max_configs):
@@ -451,7 +453,8 @@ def finish(inputs: PlanInputs, state: PlanState, end: PlanEnd) -> MapPlanResult:
     smoothing, warnings = None, list(state.warnings)
     if options.smooth and state.steps and not moving:
         # the smoother moves the poses one for one: each keeps its planned time
-        poses, smoothing = smooth_path(poses, grid, prims.has_headings, inputs.stop.requested)
+        poses, smoothing = smooth_path(poses, grid, prims.has_headings, inputs.stop.requested,
+                                       inputs.options.footprint_clearance_m)
     elif options.smooth and moving:
         warnings.append("path not smoothed: with moving obstacles it keeps the checked cells "
                         "and times of its steps")
