@@ -274,3 +274,47 @@ def test_auto_segments_over_the_gate_level_time_are_emulated():
         assert runs and {r.accounting.backend for r in runs} == {expected}
         assert all(("gate_level_max_seconds" in r.backend_reason) == (seconds < 1)
                    for r in runs)
+
+
+@pytest.mark.aer
+@pytest.mark.parametrize("measured", [False, True])
+def test_an_exact_fallback_that_cannot_fit_the_time_left_is_refused(monkeypatch, measured):
+    """The exact lattice cost-to-go cannot be stopped midway (scipy's Dijkstra): when its
+    estimate (before it starts, or predicted from its graph's build time) exceeds the time
+    left, the plan answers TIMEOUT / ESTIMATED_TIME at once instead of overrunning."""
+    from qlattice_planner.mapplan import costtogo
+    if measured:
+        monkeypatch.setattr(costtogo, "DIJKSTRA_PER_BUILD", 1e9)
+    else:
+        monkeypatch.setattr(costtogo, "LATTICE_SECONDS_PER_MOVE", 1.0)
+    prims = PrimitiveSet(("default",), ((make_primitive(1, 0, 0, 0),),))
+    map_data = load_map_yaml(DATA / "maps" / "lse_arena" / "lse_arena.yaml")
+    grid = map_to_occupied(map_data, 0.25, robot_radius_m=RADIUS)
+    config = PlannerConfig(backend="ideal", policy="bbht", shots=4, seed=1)
+    result = plan_on_map(grid, Pose2D(3.1, 0.6), Pose2D(0.6, 0.6),
+                         MapPlanOptions(prims, depth=2, config=config, timeout_s=60.0,
+                                        reachability_check_max_configs=0))
+    assert result.code is ErrorCode.TIMEOUT and result.limit is Limit.ESTIMATED_TIME
+    assert "exact lattice cost-to-go" in result.message and "does not fit" in result.message
+    assert ("build time" in result.message) is measured
+    assert not result.fallbacks
+
+
+def test_the_exact_cost_to_go_stops_between_moves():
+    """A stop requested while its graph is built: no answer, nothing cached; afterwards
+    the same call answers as one never stopped."""
+    from qlattice_planner.mapplan.costtogo import grid_lattice_cost_to_go, lattice_cost_to_go
+    from qlattice_planner.mapplan.motions import MoveTable
+    occupied = np.zeros((12, 15), dtype=bool)
+    occupied[3:9, 6] = True
+    prims = PrimitiveSet(("default",), ((make_primitive(1, 0, 0, 0), make_primitive(0, 1, 0, 0),
+                                         make_primitive(-1, 0, 0, 0)),))
+    goals = np.zeros((1, 12, 15), dtype=bool)
+    goals[0, 5, 12] = True
+    calls = []
+    assert grid_lattice_cost_to_go(occupied, prims, None, 0.0, goals,
+                                   lambda: calls.append(1) or True) is None
+    assert calls == [1]
+    full = grid_lattice_cost_to_go(occupied, prims, None, 0.0, goals, lambda: False, lambda: 1e9)
+    assert full is not None
+    np.testing.assert_array_equal(full, lattice_cost_to_go(MoveTable(occupied, prims), goals))

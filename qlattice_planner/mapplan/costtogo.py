@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import importlib
 import math
+import time
 import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -372,6 +373,7 @@ def lattice_cost_to_go(moves: MoveTable, goal_configs: np.ndarray) -> np.ndarray
     h, w = moves.shape
     n_classes = len(moves.primitives.classes)
     graph = _lattice_graph(moves)
+    assert graph is not None   # no stop callback: always built
     sources = np.flatnonzero(np.asarray(goal_configs, dtype=bool).ravel())
     if len(sources) == 0:
         return np.full((n_classes, h, w), np.inf)
@@ -379,17 +381,59 @@ def lattice_cost_to_go(moves: MoveTable, goal_configs: np.ndarray) -> np.ndarray
     return np.asarray(dist, dtype=np.float64).reshape(n_classes, h, w)
 
 
+#: CPU seconds per move of the exact lattice cost-to-go (the reversed move graph built and
+#: scipy's Dijkstra over it): 24.3 s for the 73 M moves of ``100by100_20`` at 0.1 m with 16
+#: headings (1000 x 1000 cells), measured at load 2. A switch to it is refused when this
+#: estimate exceeds the time left.
+LATTICE_SECONDS_PER_MOVE = 0.33e-6
+
+#: scipy's Dijkstra over the graph took 0.64 of the graph's build time in that measurement:
+#: the build time measured now (at this load) predicts the search that follows it.
+DIJKSTRA_PER_BUILD = 0.64
+
+
+def lattice_moves(occupied: np.ndarray, primitives: PrimitiveSet) -> int:
+    """An upper bound on the moves of the exact lattice cost-to-go: every free cell times
+    the primitives leaving all its classes."""
+    return int(np.count_nonzero(~np.asarray(occupied, dtype=bool))) \
+        * sum(len(p) for p in primitives.by_class)
+
+
+def lattice_seconds_estimate(occupied: np.ndarray, primitives: PrimitiveSet) -> float:
+    """What :func:`grid_lattice_cost_to_go` is estimated to take (CPU s) before it runs;
+    0 when its graph is already built for this occupancy array."""
+    if any(hit[0]() is occupied and key[2] == primitives for key, hit in _GRAPHS.items()
+           if key[0] == "lattice"):
+        return 0.0
+    return lattice_moves(occupied, primitives) * LATTICE_SECONDS_PER_MOVE
+
+
 def grid_lattice_cost_to_go(occupied: np.ndarray, primitives: PrimitiveSet, cell_cost: np.ndarray | None,
-                            cost_weight: float, goal_configs: np.ndarray) -> np.ndarray:
+                            cost_weight: float, goal_configs: np.ndarray,
+                            should_stop: Callable[[], bool] | None = None,
+                            seconds_left: Callable[[], float] | None = None
+                            ) -> np.ndarray | None:
     """:func:`lattice_cost_to_go` of a whole grid, its reversed move graph built once per
     occupancy array (the reachability check and the final approach of every request
-    on that map reuse it)."""
+    on that map reuse it).
+
+    ``should_stop`` is polled between the graph's moves; before the Dijkstra (which cannot
+    be stopped midway) ``seconds_left`` is compared with the search's estimate from the
+    build time just measured. None: stopped, or the search would not fit.
+    """
     # the primitives by content: a planning process receives them pickled with every job
     key = ("lattice", id(occupied), primitives, id(cell_cost), float(cost_weight))
     hit = _GRAPHS.get(key)
     if hit is None or hit[0]() is not occupied:
         moves = MoveTable(occupied, primitives, cell_cost, cost_weight)
-        _cache(key, occupied, _lattice_graph(moves))
+        tb = time.process_time()
+        graph = _lattice_graph(moves, should_stop)
+        if graph is None:
+            return None
+        build_s = time.process_time() - tb
+        _cache(key, occupied, graph)
+        if seconds_left is not None and DIJKSTRA_PER_BUILD * build_s > seconds_left():
+            return None
     from scipy.sparse.csgraph import dijkstra
     graph = _GRAPHS[key][1]
     h, w = np.shape(occupied)
@@ -409,15 +453,19 @@ def _cache(key: tuple[object, ...], occupied: np.ndarray, graph: csr_matrix) -> 
         _GRAPHS.pop(key, None)
 
 
-def _lattice_graph(moves: MoveTable) -> csr_matrix:
+def _lattice_graph(moves: MoveTable, should_stop: Callable[[], bool] | None = None
+                   ) -> csr_matrix | None:
     """The reversed move graph over (class, y, x): an edge from each move's end to its
-    start, weighted by its cost (Dijkstra from the goals walks moves backwards)."""
+    start, weighted by its cost (Dijkstra from the goals walks moves backwards); None when
+    ``should_stop`` answered true between two moves."""
     from scipy.sparse import coo_matrix
     h, w = moves.shape
     n_cells = h * w
     rows, cols, weights = [], [], []
     for c, class_moves in enumerate(moves.by_class):
         for move in class_moves:
+            if should_stop is not None and should_stop():
+                return None
             ys, xs = np.nonzero(move.valid)
             src = c * n_cells + ys * w + xs
             p = move.primitive

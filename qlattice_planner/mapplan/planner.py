@@ -53,7 +53,7 @@ import numpy as np
 from ..lattice import Configuration, Trajectory
 from ..maps.lattice_builder import LatticeGrid
 from ..results import ErrorCode, Limit
-from .costtogo import grid_lattice_cost_to_go, request_cost_to_go
+from .costtogo import grid_lattice_cost_to_go, lattice_seconds_estimate, request_cost_to_go
 from .geometry import path_length_m, path_poses, timed_path_poses
 from .goals import GoalRegion, start_class
 from .kinds import GoalSetKind, PotentialKind
@@ -140,7 +140,7 @@ def prepare(grid: LatticeGrid, start: Pose2D, goal: Pose2D, options: MapPlanOpti
         warnings.append(assumed)
     origin = Configuration(sx, sy, c0)
     h0 = potential.at(origin)
-    check = _reachability_check(grid, options, region, h0, origin)
+    check = _reachability_check(grid, options, region, h0, origin, stop)
     inputs = PlanInputs(grid, start, goal, options, stop, progress, t0, origin, region, h0,
                         table, cost_to_go_time_s, check.report)
     unreachable = check.report is not None and not check.report.reachable
@@ -157,7 +157,7 @@ class _Reachability(NamedTuple):
 
 
 def _reachability_check(grid: LatticeGrid, options: MapPlanOptions, region: GoalRegion,
-                        h0: float, origin: Configuration) -> _Reachability:
+                        h0: float, origin: Configuration, stop: StopToken) -> _Reachability:
     """The exact lattice cost-to-go and whether it reaches the start, where the map has
     at most ``reachability_check_max_configs`` free configurations."""
     prims = options.primitives_on(grid.lattice_resolution_m)
@@ -167,7 +167,10 @@ def _reachability_check(grid: LatticeGrid, options: MapPlanOptions, region: Goal
         return _Reachability(None, None)
     tr = time.perf_counter()
     exact_h = grid_lattice_cost_to_go(grid.occupied, prims, grid.cell_cost, options.cost_weight,
-                                      region.configurations(len(prims.classes)))
+                                      region.configurations(len(prims.classes)), stop.requested,
+                                      stop.seconds_left)
+    if exact_h is None:   # stopped, or its search would not fit: the segments go on without
+        return _Reachability(None, None)
     reachable = bool(math.isfinite(exact_h[origin.c, origin.y, origin.x]))
     return _Reachability(ReachabilityCheck(time.perf_counter() - tr, reachable, free_configs),
                          exact_h)
@@ -334,9 +337,14 @@ def switch_to_lattice(inputs: PlanInputs, state: PlanState, orienting: bool,
     grid, prims, options = inputs.grid, inputs.primitives, inputs.options
     tf = time.perf_counter()
     if state.exact_h is None:
+        if (end := _unaffordable_lattice(inputs)) is not None:
+            return end
         state.exact_h = grid_lattice_cost_to_go(
             grid.occupied, prims, grid.cell_cost, options.cost_weight,
-            inputs.region.configurations(len(prims.classes)))
+            inputs.region.configurations(len(prims.classes)), inputs.stop.requested,
+            inputs.stop.seconds_left)
+        if state.exact_h is None:
+            return check_stop(inputs, state) or _unaffordable_lattice(inputs, measured=True)
     state.potential = state.potential.with_lattice(state.exact_h)
     spent = time.perf_counter() - tf
     reason = (f"no segment of depth {depth} from {inputs.conf(state.cur)} "
@@ -355,6 +363,24 @@ def switch_to_lattice(inputs: PlanInputs, state: PlanState, orienting: bool,
                        f"region (lattice cost-to-go is infinite)")
     state.descend_afresh()
     return None
+
+
+def _unaffordable_lattice(inputs: PlanInputs, measured: bool = False) -> PlanEnd | None:
+    """TIMEOUT (ESTIMATED_TIME) when the exact lattice cost-to-go is estimated to take longer
+    than the time left (before it starts; ``measured``: its search, after the graph's build
+    time predicted it); None when it fits."""
+    grid, prims = inputs.grid, inputs.primitives
+    left = inputs.stop.seconds_left()
+    estimate = lattice_seconds_estimate(grid.occupied, prims)
+    if not measured and estimate <= left:
+        return None
+    configs = int(np.count_nonzero(~grid.occupied)) * len(prims.classes)
+    what = ("its search, predicted from its graph's build time," if measured
+            else f"estimated {estimate:.1f} s,")
+    return PlanEnd(ErrorCode.TIMEOUT,
+                   f"no segment makes progress and the exact lattice cost-to-go over {configs} "
+                   f"configurations ({what}) does not fit the {left:.2f} s left",
+                   Limit.ESTIMATED_TIME)
 
 
 def _dead_end(inputs: PlanInputs, state: PlanState) -> bool:

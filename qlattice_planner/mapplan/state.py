@@ -16,6 +16,7 @@ ended, or None to go on (:class:`PlanEnd`).
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -64,6 +65,12 @@ class StopToken:
     def requested(self) -> bool:
         """A cancel or the deadline (polled inside the cost-to-go search and the smoother)."""
         return self.canceled() or self.expired()
+
+    def seconds_left(self) -> float:
+        """Seconds to the deadline (inf without one, never below 0)."""
+        if self.deadline is None:
+            return math.inf
+        return max(0.0, self.deadline - time.perf_counter())
 
 
 def configuration_list(primitives: PrimitiveSet, conf: Configuration) -> ConfigurationList:
