@@ -99,3 +99,42 @@ def crossing(tmp: Path) -> Path:
     cars = [(46.0, -3.0, np.pi / 2, 1.5)]
     return write_scenario(*road_scenario("Crossing", 38.0, 0.0, (70.0, 100.0), lanes=1,
                                          goal_steps=(0, 120), cars=cars), tmp / "crossing.xml")
+
+
+def _curve_centerline(radius_m: float, straight_m: float) -> np.ndarray:
+    """A straight of ``straight_m`` along +x, a left quarter circle of ``radius_m``, a
+    straight of ``straight_m`` along +y (1 m spacing)."""
+    a = np.stack([np.arange(0.0, straight_m, 1.0), np.zeros(int(straight_m))], axis=1)
+    phi = np.linspace(-np.pi / 2, 0.0, int(radius_m * np.pi / 2) + 1)
+    b = np.stack([straight_m + radius_m * np.cos(phi), radius_m + radius_m * np.sin(phi)],
+                 axis=1)
+    ys = np.arange(1.0, straight_m + 1.0, 1.0)
+    c = np.stack([np.full_like(ys, straight_m + radius_m), radius_m + ys], axis=1)
+    return np.vstack([a, b, c])
+
+
+def curve(tmp: Path, radius_m: float = 9.0, start_speed: float = 6.0) -> Path:
+    """One lane with a tight left quarter turn (a junction's radius) between two straights;
+    ego at ``start_speed`` before it, the goal on the straight after it. Driven at the start
+    speed, the road's curvature change alone asks nearly the KS steering-rate limit."""
+    from commonroad.common.util import Interval
+    from commonroad.geometry.shape import Rectangle
+    from commonroad.planning.goal import GoalRegion
+    from commonroad.planning.planning_problem import PlanningProblem, PlanningProblemSet
+    from commonroad.scenario.lanelet import Lanelet, LaneletNetwork
+    from commonroad.scenario.scenario import Scenario, ScenarioID
+    from commonroad.scenario.state import CustomState, InitialState
+    center = _curve_centerline(radius_m, 40.0)
+    d = np.gradient(center, axis=0)
+    normal = np.stack([-d[:, 1], d[:, 0]], axis=1) / np.linalg.norm(d, axis=1)[:, None]
+    half = LANE_WIDTH_M / 2
+    lanelet = Lanelet(center + half * normal, center, center - half * normal, 100)
+    scenario = Scenario(0.1, ScenarioID(country_id="ZAM", map_name="Curve", map_id=1))
+    scenario.add_objects(LaneletNetwork.create_from_lanelet_list([lanelet]))
+    goal_center = np.array([40.0 + radius_m, radius_m + 25.0])
+    goal = CustomState(position=Rectangle(10.0, LANE_WIDTH_M, goal_center, np.pi / 2),
+                       time_step=Interval(0, 150))
+    init = InitialState(position=np.array([10.0, 0.0]), velocity=start_speed, orientation=0.0,
+                        yaw_rate=0.0, slip_angle=0.0, time_step=0)
+    problem = PlanningProblem(1, init, GoalRegion([goal]))
+    return write_scenario(scenario, PlanningProblemSet([problem]), tmp / "curve.xml")

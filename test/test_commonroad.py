@@ -143,6 +143,22 @@ def test_plans_are_checker_valid(scenarios, planner):
         assert all(0 < s.circuit_qubits <= 28 for s in result.segments)
 
 
+def test_a_tight_turn_is_driven_within_the_steering_rate(scenarios):
+    """A junction-radius turn at 6 m/s: keeping the speed through it needs about 0.48 rad/s
+    of steering rate from the road's curvature change alone (the BMW 320i allows 0.4); the
+    lattice drops such moves, so the plan slows down and the checker's KS feasibility
+    accepts it (before the steering-rate test it was INVALID)."""
+    from qlattice_planner.commonroad.lattice import STEERING_RATE_SHARE
+    problem = crp.load_problem(cr_helpers.curve(scenarios["dir"]))
+    result, _ = crp.plan_problem(problem, ASTAR)
+    assert result.status is crp.RoadPlanStatus.SOLVED, result.message
+    assert result.plane is not None
+    vehicle = crp.primitives_for(problem.dt_s).vehicle
+    rate = np.abs(np.diff(result.plane[:, 2])) / problem.dt_s
+    assert rate.max() <= STEERING_RATE_SHARE * vehicle.steering_rate_max_rad_s + 1e-9
+    assert np.abs(result.plane[:, 2]).max() > 0.2      # it did drive the turn
+
+
 def test_solution_round_trip(scenarios, tmp_path):
     problem = crp.load_problem(scenarios["straight"])
     result, solution = crp.plan_problem(problem, ASTAR, check=False)

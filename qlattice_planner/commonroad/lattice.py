@@ -55,6 +55,11 @@ GOAL_MARGIN_RAD = 0.01
 #: Share of a_max the friction circle (longitudinal and lateral acceleration) may use: the
 #: KS feasibility test rejects any state beyond a_max.
 FRICTION_SHARE = 0.9
+#: Share of the KS model's steering-rate limit a move may use as driven along the road (the
+#: road's curvature changes add to the primitive's own steering): the drivability checker
+#: rebuilds each transition's inputs from states mapped off the reference path, and on
+#: junction turns driven near the full rate (0.35 of 0.4 rad/s) it found no admissible input.
+STEERING_RATE_SHARE = 0.75
 #: Lateral cells each side of the reference path.
 LATERAL_HALF_CELLS = 24
 #: The moves in the order of their index in the validity arrays.
@@ -210,7 +215,7 @@ class RoadLattice:
             if kind.lateral_cells:
                 ok[:, mv] &= self._road_clear(targets[:, mv, 1], j0, j1)
         if ok.any():
-            ok &= self._within_friction(configs)
+            ok &= self._within_friction(configs) & self._within_steering(configs)
         if ok.any():
             ok &= ~self._collides(configs, ok, step)
         return ok
@@ -231,6 +236,28 @@ class RoadLattice:
         limit = FRICTION_SHARE * self.primitives.vehicle.acceleration_max_mps2
         total = lateral ** 2 + (accel[None, :, None]) ** 2
         return np.nan_to_num(total, nan=np.inf).max(axis=2) <= limit ** 2
+
+    def _within_steering(self, configs: np.ndarray) -> np.ndarray:
+        """(B, moves): the steering angle as driven along the road (:func:`~.solution.plane_states`)
+        stays within the KS limits and changes between consecutive states (the move's start
+        included: a primitive starts with zero steering of its own) by at most
+        :data:`STEERING_RATE_SHARE` of the steering-rate limit."""
+        states = self.move_states(configs)
+        ref = self.problem.reference
+        wheelbase = self.primitives.vehicle.wheelbase_m
+        vehicle = self.primitives.vehicle
+        s0, l0 = self.station_m(configs[:, 0]), self.lateral_m(configs[:, 1])
+        k0 = np.interp(s0, ref.station_m, ref.curvature_per_m)
+        start = np.arctan(wheelbase * k0 / (1.0 - k0 * l0))
+        kappa = np.interp(states[..., 0], ref.station_m, ref.curvature_per_m)
+        steer = np.arctan(np.tan(states[..., 2]) + wheelbase * kappa / (1.0 - kappa * states[..., 1]))
+        first = np.broadcast_to(start[:, None, None], steer.shape[:2] + (1,))
+        rate = np.abs(np.diff(np.concatenate([first, steer], axis=2), axis=2)) / self.spec.dt_s
+        rate_limit = STEERING_RATE_SHARE * min(-vehicle.steering_rate_min_rad_s,
+                                               vehicle.steering_rate_max_rad_s)
+        angle_ok = (steer >= vehicle.steering_min_rad) & (steer <= vehicle.steering_max_rad)
+        within = np.nan_to_num(rate, nan=np.inf) <= rate_limit
+        return (within & angle_ok).all(axis=2)
 
     def _collides(self, configs: np.ndarray, ok: np.ndarray, step: int) -> np.ndarray:
         states = self.move_states(configs)
