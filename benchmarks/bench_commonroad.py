@@ -53,6 +53,9 @@ class BenchPlanner(str, Enum):
 INPUT_ERROR = "input_error"
 #: Status of a reference run where its package is not installed (not counted).
 SKIPPED = "skipped"
+#: Status of a problem that loaded but that the road lattice cannot take (e.g. an initial
+#: heading more than 0.1 rad off the route's): counted, as a failure of the planner.
+UNSUPPORTED = "unsupported"
 
 
 @dataclass(frozen=True)
@@ -60,8 +63,9 @@ class Row:
     """One planner on one scenario, as printed.
 
     ``status`` is a :class:`~qlattice_planner.commonroad.planner.RoadPlanStatus` value,
-    :data:`INPUT_ERROR` or :data:`SKIPPED`; ``widths`` the circuit widths of the Grover
-    segments (qubits), ``gate_level`` / ``emulated`` how many of them ran each way.
+    :data:`INPUT_ERROR`, :data:`UNSUPPORTED` or :data:`SKIPPED`; ``widths`` the circuit
+    widths of the Grover segments (qubits), ``gate_level`` / ``emulated`` how many of them
+    ran each way.
     """
 
     scenario: str
@@ -143,7 +147,7 @@ def run_one(path: Path, planner: BenchPlanner, options) -> Row:
             problem, options.replaced(planner=planner.value),
             PlannerConfig(seed=options.seed), deadline_s=deadline_s)
     except ValueError as exc:
-        return Row(problem.name, planner, INPUT_ERROR, str(exc), load_s)
+        return Row(problem.name, planner, UNSUPPORTED, str(exc), load_s)
     segments = result.segments
     return Row(problem.name, planner, result.status.value, result.message, load_s,
                result.planning_time_s, result.check_time_s, result.cost_jb1,
