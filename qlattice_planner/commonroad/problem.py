@@ -149,25 +149,46 @@ def _goal_states(problem) -> tuple[GoalState, ...]:
     return tuple(out)
 
 
+#: Largest gap (rad) between the initial heading and the route's at the start that the
+#: lattice takes (CommonRoad's start tolerance).
+START_HEADING_TOLERANCE_RAD = 0.1
+
+
+def _heading_gap(polyline: np.ndarray, position: np.ndarray, heading: float) -> float:
+    """|initial heading - path heading| (rad) at the point of ``polyline`` nearest
+    ``position``."""
+    s, _, theta = ReferencePath.from_polyline(polyline).project(float(position[0]),
+                                                                float(position[1]))
+    return abs(math.remainder(heading - theta, 2 * math.pi))
+
+
 def route_polyline(scenario, problem) -> np.ndarray:
     """The route planner's reference path; without a route (e.g. a goal without position),
-    the initial lanelet and its longest chain of successors."""
+    or where that route starts on a lanelet heading elsewhere than the vehicle (overlapping
+    lanelets of a junction: more than :data:`START_HEADING_TOLERANCE_RAD` off), the
+    initial lanelet whose heading matches the vehicle's best and its longest chain of
+    successors."""
+    start = np.asarray(problem.initial_state.position, dtype=np.float64)
+    heading = float(problem.initial_state.orientation)
     try:
         from commonroad_route_planner.fast_api.fast_api import (
             generate_reference_path_from_lanelet_network_and_planning_problem,
         )
         ref = generate_reference_path_from_lanelet_network_and_planning_problem(
             scenario.lanelet_network, problem)
-        return np.asarray(ref.reference_path, dtype=np.float64)
+        route = np.asarray(ref.reference_path, dtype=np.float64)
+        if _heading_gap(route, start, heading) <= START_HEADING_TOLERANCE_RAD:
+            return route
     except Exception:  # noqa: BLE001 - the route planner raises bare Exceptions; fall back
         pass
     net = scenario.lanelet_network
-    start = np.asarray(problem.initial_state.position, dtype=np.float64)
     ids = net.find_lanelet_by_position([start])[0]
     if not ids:
         raise CommonRoadInputError("the initial position is on no lanelet and no route "
                                    "was found") from None
-    chain = [net.find_lanelet_by_id(ids[0])]
+    first = min((net.find_lanelet_by_id(i) for i in ids),
+                key=lambda ll: _heading_gap(ll.center_vertices, start, heading))
+    chain = [first]
     while chain[-1].successor and len(chain) < 50:
         chain.append(net.find_lanelet_by_id(chain[-1].successor[0]))
     return np.vstack([lanelet.center_vertices for lanelet in chain])
