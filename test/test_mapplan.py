@@ -96,7 +96,7 @@ def test_fixed_pairs_on_real_maps_reach_the_goal_collision_free(diff, map_file, 
     assert best.found and cost >= best.cost - 1e-9
     # report facts: every segment was measured from Grover runs
     assert all(seg.runs and seg.runs[-1].found is not None for seg in result.segments)
-    assert result.oracle_calls > 0 and result.simulation_time_s > 0
+    assert result.accounting.oracle_calls > 0 and result.simulation_time_s > 0
     assert result.planning_time_s == pytest.approx(result.classical_time_s +
                                                    result.simulation_time_s)
 
@@ -245,7 +245,7 @@ def test_kinematically_unreachable_goal_answers_before_any_segment():
                          MapPlanOptions(prims, depth=2, config=config))
     assert result.code is ErrorCode.NO_VALID_PATH and not result.reached
     assert "reachability check" in result.message
-    assert not result.segments and result.oracle_calls == 0
+    assert not result.segments and result.accounting.oracle_calls == 0
     assert result.reachability_check.reachable is False
     # without the check the segments find it out themselves: no configuration the
     # primitives reach from the start lowers the cost-to-go (every goal set is empty, so

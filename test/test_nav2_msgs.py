@@ -16,7 +16,6 @@ import json
 import os
 import random
 import shutil
-import signal
 import subprocess
 import sys
 import time
@@ -24,7 +23,16 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
-from helpers_interfaces import check_regenerated, hash_of, installed_description, rihs01, share_directory
+from helpers_interfaces import (
+    check_regenerated,
+    hash_of,
+    installed_description,
+    parse_msg,
+    rihs01,
+    share_directory,
+)
+
+from qlattice_planner.demo import stop
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE_DIR = ROOT / "interfaces" / "nav2_msgs"
@@ -78,24 +86,12 @@ def parse_action(text: str) -> ActionText:
     for raw in text.splitlines():
         if raw.strip() == "---":
             sections.append([])
-            continue
-        line = raw.split("#", 1)[0].strip()
-        if line:
-            sections[-1].append(line)
+        else:
+            sections[-1].append(raw)
     assert len(sections) == 3, f"an action has 3 sections, found {len(sections)}"
-    fields: list[tuple[tuple[str, str], ...]] = []
-    constants: list[dict] = []
-    for lines in sections:
-        found, consts = [], {}
-        for line in lines:
-            kind, rest = line.split(None, 1)
-            if "=" in rest:
-                name, value = (s.strip() for s in rest.split("=", 1))
-                consts[name] = int(value)
-            else:
-                found.append((kind, rest.split()[0]))
-        fields.append(tuple(found))
-        constants.append(consts)
+    parsed = [parse_msg("\n".join(lines)) for lines in sections]
+    fields = [tuple(found) for found, _ in parsed]
+    constants = [consts for _, consts in parsed]
     assert not constants[0] and not constants[2], "only the result defines constants here"
     return ActionText(fields[0], fields[1], fields[2], constants[1])
 
@@ -312,12 +308,7 @@ def test_goal_and_result_between_two_processes(tmp_path):
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown(context=context)
-        server.send_signal(signal.SIGINT)
-        try:
-            server.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            server.kill()
-            server.wait()
+        stop(server, timeout_s=15.0)
         for k, v in saved.items():
             if v is None:
                 os.environ.pop(k, None)
@@ -356,7 +347,8 @@ def test_colcon_workspace_sees_only_the_planner(tmp_path):
 
     assert names(src) == ["qlattice_planner"]
     # the crawler does find the package where it is pointed at it: the check above is not vacuous
-    assert names(src / "qlattice_planner" / "interfaces") == ["autoware_perception_msgs", "nav2_msgs"]
+    assert names(src / "qlattice_planner" / "interfaces") == ["autoware_perception_msgs",
+                                                              "autoware_planning_msgs", "nav2_msgs"]
 
 
 # ------------------------------------------------------------------ ComputePathThroughPoses
