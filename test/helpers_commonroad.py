@@ -138,3 +138,33 @@ def curve(tmp: Path, radius_m: float = 9.0, start_speed: float = 6.0) -> Path:
                         yaw_rate=0.0, slip_angle=0.0, time_step=0)
     problem = PlanningProblem(1, init, GoalRegion([goal]))
     return write_scenario(scenario, PlanningProblemSet([problem]), tmp / "curve.xml")
+
+
+def overlapping_start(heading_rad: float = 0.3):
+    """(scenario, planning problem set): two lanelets leave the same point, one along +x,
+    one ``heading_rad`` to the left of it (a junction's overlapping lanelets); the ego
+    stands 3 m along the first, on both, heading along +x; the goal lies at the far end of
+    the second, so a route to it starts off the ego's heading."""
+    from commonroad.common.util import Interval
+    from commonroad.geometry.shape import Rectangle
+    from commonroad.planning.goal import GoalRegion
+    from commonroad.planning.planning_problem import PlanningProblem, PlanningProblemSet
+    from commonroad.scenario.lanelet import Lanelet, LaneletNetwork
+    from commonroad.scenario.scenario import Scenario, ScenarioID
+    from commonroad.scenario.state import CustomState, InitialState
+    half = LANE_WIDTH_M / 2
+    out = []
+    for k, theta in enumerate((0.0, heading_rad)):
+        d = np.array([np.cos(theta), np.sin(theta)])
+        n = np.array([-d[1], d[0]])
+        center = np.outer(np.linspace(0.0, 100.0, 21), d)
+        out.append(Lanelet(center + half * n, center, center - half * n, 200 + k))
+    scenario = Scenario(0.1, ScenarioID(country_id="ZAM", map_name="Fork", map_id=1))
+    scenario.add_objects(LaneletNetwork.create_from_lanelet_list(out))
+    far = 90.0 * np.array([np.cos(heading_rad), np.sin(heading_rad)])
+    goal = CustomState(position=Rectangle(10.0, LANE_WIDTH_M, far, heading_rad),
+                       time_step=Interval(0, 150))
+    init = InitialState(position=np.array([3.0, 0.0]), velocity=5.0, orientation=0.0,
+                        yaw_rate=0.0, slip_angle=0.0, time_step=0)
+    problem = PlanningProblem(1, init, GoalRegion([goal]))
+    return scenario, PlanningProblemSet([problem])

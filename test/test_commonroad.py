@@ -159,6 +159,16 @@ def test_a_tight_turn_is_driven_within_the_steering_rate(scenarios):
     assert np.abs(result.plane[:, 2]).max() > 0.2      # it did drive the turn
 
 
+def test_a_route_starting_off_the_vehicles_heading_gives_way_to_its_own_lanelet():
+    from qlattice_planner.commonroad.frenet import ReferencePath
+    from qlattice_planner.commonroad.problem import route_polyline
+    scenario, problems = cr_helpers.overlapping_start(0.3)
+    problem = problems.planning_problem_dict[1]
+    path = ReferencePath.from_polyline(route_polyline(scenario, problem))
+    _, lateral, heading = path.project(3.0, 0.0)
+    assert abs(heading) < 0.05 and abs(lateral) < 0.05
+
+
 def test_solution_round_trip(scenarios, tmp_path):
     problem = crp.load_problem(scenarios["straight"])
     result, solution = crp.plan_problem(problem, ASTAR, check=False)
