@@ -169,6 +169,25 @@ def test_a_route_starting_off_the_vehicles_heading_gives_way_to_its_own_lanelet(
     assert abs(heading) < 0.05 and abs(lateral) < 0.05
 
 
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="needs fork")
+def test_a_check_that_crashes_its_process_fails_and_the_caller_lives_on():
+    import os
+    import signal
+
+    from qlattice_planner.commonroad.solution import isolated
+
+    def crash():
+        os.kill(os.getpid(), signal.SIGSEGV)
+
+    def raises():
+        raise ValueError("no lanelet\nsecond line")
+
+    assert isolated(crash) == (False, "the drivability checker crashed (SIGSEGV)")
+    assert isolated(raises) == (False, "ValueError: no lanelet")
+    assert isolated(lambda: 1) == (True, "")
+    assert isolated(lambda: []) == (False, "")
+
+
 def test_solution_round_trip(scenarios, tmp_path):
     problem = crp.load_problem(scenarios["straight"])
     result, solution = crp.plan_problem(problem, ASTAR, check=False)

@@ -13,12 +13,19 @@ ends at the first state CommonRoad's own goal test accepts.
 The verdict runs the checks of ``commonroad_dc.feasibility.solution_checker`` one by one on
 a planning-problem set of this one problem: goal (incl. time, velocity, orientation),
 start state, obstacle collision (time-varying), road boundary, KS feasibility of the
-declared vehicle type.
+declared vehicle type. Each check runs in a forked child process (where ``fork`` exists): the
+checker's C++ collision and boundary code can crash the process (a segmentation fault on
+DEU_Frankfurt-147_16_I-1's 90 vehicles); a crashed check fails, naming the signal, and the
+caller lives on.
 """
 
 from __future__ import annotations
 
 import math
+import os
+import pickle
+import signal
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
@@ -164,14 +171,53 @@ def check_solution(problem: RoadProblem, solution) -> Verdict:
     ]
     out = []
     for check, run, want in runs:
-        try:
-            got = bool(run())
+        got, error = isolated(run)
+        if error:
+            out.append(CheckVerdict(check, False, error))
+        else:
             detail = "" if got == want else _why(check, solution)
             out.append(CheckVerdict(check, got == want, detail))
-        except Exception as exc:  # noqa: BLE001 - the checker raises its own exceptions on failure
-            first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
-            out.append(CheckVerdict(check, False, f"{type(exc).__name__}: {first}"))
     return Verdict(tuple(out))
+
+
+def _outcome(run: Callable[[], object]) -> tuple[bool, str]:
+    """(bool(run()), "") or (False, the exception's first line)."""
+    try:
+        return bool(run()), ""
+    except Exception as exc:  # noqa: BLE001 - the checker raises its own exceptions on failure
+        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        return False, f"{type(exc).__name__}: {first}"
+
+
+def isolated(run: Callable[[], object]) -> tuple[bool, str]:
+    """:func:`_outcome` of ``run`` in a forked child (in this process where there is no
+    fork): a child killed by a signal gives (False, "the drivability checker crashed
+    (SIGSEGV)")."""
+    if not hasattr(os, "fork"):
+        return _outcome(run)
+    read_fd, write_fd = os.pipe()
+    pid = os.fork()
+    if pid == 0:       # the child: one result down the pipe, then leave at once
+        code = 0
+        try:
+            os.close(read_fd)
+            with os.fdopen(write_fd, "wb") as pipe:
+                pickle.dump(_outcome(run), pipe)
+        except BaseException:  # noqa: BLE001 - the child must never return into the caller
+            code = 1
+        os._exit(code)
+    os.close(write_fd)
+    with os.fdopen(read_fd, "rb") as pipe:
+        data = pipe.read()
+    _, status = os.waitpid(pid, 0)
+    if os.WIFSIGNALED(status):
+        name = signal.Signals(os.WTERMSIG(status)).name
+        return False, f"the drivability checker crashed ({name})"
+    try:
+        got, error = pickle.loads(data)
+    except Exception:  # noqa: BLE001 - a child that died before writing its result
+        return False, "the drivability checker's process ended without a result"
+    return bool(got), str(error)
 
 
 def _why(check: Check, solution) -> str:
@@ -200,5 +246,5 @@ def solution_cost(problem: RoadProblem, solution) -> float | None:
 
 
 __all__ = ["Check", "CheckVerdict", "Verdict", "check_solution", "cr_trajectory",
-           "make_solution", "plane_states", "read_solution", "road_states", "solution_cost",
+           "isolated", "make_solution", "plane_states", "read_solution", "road_states", "solution_cost",
            "write_solution"]
