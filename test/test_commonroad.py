@@ -188,6 +188,29 @@ def test_a_check_that_crashes_its_process_fails_and_the_caller_lives_on():
     assert isolated(lambda: []) == (False, "")
 
 
+def test_grover_falls_back_to_shallower_segments(scenarios, monkeypatch):
+    """Where depth-3 segments find no plan, the planner tries depth 2 and reports every
+    segment that ran; the real depth-2 run must then be checker-valid."""
+    from qlattice_planner.commonroad import planner as module
+    real = module.plan_grover
+    depths, reported = [], []
+
+    def fail_at_three(lattice, depth, config, deadline, should_cancel):
+        depths.append(depth)
+        steps, reports, why = real(lattice, depth, config, deadline, should_cancel)
+        reported.append(len(reports))
+        return ([], reports, "no goal within the horizon") if depth == 3 else (steps, reports,
+                                                                                why)
+
+    monkeypatch.setattr(module, "plan_grover", fail_at_three)
+    problem = crp.load_problem(scenarios["straight"])
+    options = _options(crp.RoadPlannerKind.GROVER).replaced(depth=3)
+    result, _ = crp.plan_problem(problem, options, config=PlannerConfig(seed=3))
+    assert depths == [3, 2]
+    assert result.status is crp.RoadPlanStatus.SOLVED, result.message
+    assert len(result.segments) == sum(reported) and reported[0] > 0
+
+
 def test_solution_round_trip(scenarios, tmp_path):
     problem = crp.load_problem(scenarios["straight"])
     result, solution = crp.plan_problem(problem, ASTAR, check=False)

@@ -192,10 +192,8 @@ def _plan(problem: RoadProblem, opts: RoadPlanOptions, config: PlannerConfig | N
         steps, expansions = out.steps, out.expansions
         why = "" if out.found else (out.stopped or "no trajectory within the horizon")
     else:
-        seg_steps, reports, why = plan_grover(lattice, opts.depth,
-                                              config or PlannerConfig(seed=opts.seed),
-                                              deadline, should_cancel)
-        steps, segments = tuple(seg_steps), tuple(reports)
+        steps, segments, why = _grover_with_fallback(lattice, opts, config, deadline,
+                                                     should_cancel)
     planning = time.perf_counter() - t0
     cost = sum(lattice.move_cost(s.move) for s in steps)
     if why:
@@ -221,6 +219,36 @@ def _plan(problem: RoadProblem, opts: RoadPlanOptions, config: PlannerConfig | N
                    check_time_s=check_time, steps=tuple(steps), segments=segments,
                    expansions=expansions, verdict=verdict, cost_jb1=jb1, lattice_cost=cost,
                    num_states=len(trajectory.state_list), plane=plane), solution
+
+
+#: The shallowest segment depth :func:`_grover_with_fallback` falls back to.
+MIN_FALLBACK_DEPTH = 2
+
+
+def _grover_with_fallback(lattice: RoadLattice, opts: RoadPlanOptions,
+                          config: PlannerConfig | None, deadline: float,
+                          should_cancel: Callable[[], bool] | None
+                          ) -> tuple[tuple[RoadStep, ...], tuple[SegmentReport, ...], str]:
+    """Grover segments of ``opts.depth`` steps; where they find no plan (a greedy segment
+    chose a branch that leaves the goal out of reach, or no sequence of that many steps is
+    safe from a fast start among traffic), again with one step fewer per segment, down to
+    :data:`MIN_FALLBACK_DEPTH`: shallower segments re-decide more often. Every segment of
+    every attempt ran and is reported; the message names the depths tried when all fail."""
+    segments: list[SegmentReport] = []
+    reasons = []
+    seg_steps: list[RoadStep] = []
+    for depth in range(opts.depth, min(opts.depth, MIN_FALLBACK_DEPTH) - 1, -1):
+        seg_steps, reports, why = plan_grover(lattice, depth,
+                                              config or PlannerConfig(seed=opts.seed),
+                                              deadline, should_cancel)
+        segments.extend(reports)
+        if not why:
+            return tuple(seg_steps), tuple(segments), ""
+        reasons.append(f"depth {depth}: {why}")
+        if why == "timeout":
+            return tuple(seg_steps), tuple(segments), why
+    message = reasons[0] if len(reasons) == 1 else "; ".join(reasons)
+    return tuple(seg_steps), tuple(segments), message
 
 
 __all__ = ["CommonRoadInputError", "CommonRoadResult", "CommonRoadTimeoutError", "RoadPlanOptions",
