@@ -143,6 +143,74 @@ def test_plans_are_checker_valid(scenarios, planner):
         assert all(0 < s.circuit_qubits <= 28 for s in result.segments)
 
 
+def test_a_tight_turn_is_driven_within_the_steering_rate(scenarios):
+    """A junction-radius turn at 6 m/s: keeping the speed through it needs about 0.48 rad/s
+    of steering rate from the road's curvature change alone (the BMW 320i allows 0.4); the
+    lattice drops such moves, so the plan slows down and the checker's KS feasibility
+    accepts it (before the steering-rate test it was INVALID)."""
+    from qlattice_planner.commonroad.lattice import STEERING_RATE_SHARE
+    problem = crp.load_problem(cr_helpers.curve(scenarios["dir"]))
+    result, _ = crp.plan_problem(problem, ASTAR)
+    assert result.status is crp.RoadPlanStatus.SOLVED, result.message
+    assert result.plane is not None
+    vehicle = crp.primitives_for(problem.dt_s).vehicle
+    rate = np.abs(np.diff(result.plane[:, 2])) / problem.dt_s
+    assert rate.max() <= STEERING_RATE_SHARE * vehicle.steering_rate_max_rad_s + 1e-9
+    assert np.abs(result.plane[:, 2]).max() > 0.2      # it did drive the turn
+
+
+def test_a_route_starting_off_the_vehicles_heading_gives_way_to_its_own_lanelet():
+    from qlattice_planner.commonroad.frenet import ReferencePath
+    from qlattice_planner.commonroad.problem import route_polyline
+    scenario, problems = cr_helpers.overlapping_start(0.3)
+    problem = problems.planning_problem_dict[1]
+    path = ReferencePath.from_polyline(route_polyline(scenario, problem))
+    _, lateral, heading = path.project(3.0, 0.0)
+    assert abs(heading) < 0.05 and abs(lateral) < 0.05
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="needs fork")
+def test_a_check_that_crashes_its_process_fails_and_the_caller_lives_on():
+    import os
+    import signal
+
+    from qlattice_planner.commonroad.solution import isolated
+
+    def crash():
+        os.kill(os.getpid(), signal.SIGSEGV)
+
+    def raises():
+        raise ValueError("no lanelet\nsecond line")
+
+    assert isolated(crash) == (False, "the drivability checker crashed (SIGSEGV)")
+    assert isolated(raises) == (False, "ValueError: no lanelet")
+    assert isolated(lambda: 1) == (True, "")
+    assert isolated(lambda: []) == (False, "")
+
+
+def test_grover_falls_back_to_shallower_segments(scenarios, monkeypatch):
+    """Where depth-3 segments find no plan, the planner tries depth 2 and reports every
+    segment that ran; the real depth-2 run must then be checker-valid."""
+    from qlattice_planner.commonroad import planner as module
+    real = module.plan_grover
+    depths, reported = [], []
+
+    def fail_at_three(lattice, depth, config, deadline, should_cancel):
+        depths.append(depth)
+        steps, reports, why = real(lattice, depth, config, deadline, should_cancel)
+        reported.append(len(reports))
+        return ([], reports, "no goal within the horizon") if depth == 3 else (steps, reports,
+                                                                                why)
+
+    monkeypatch.setattr(module, "plan_grover", fail_at_three)
+    problem = crp.load_problem(scenarios["straight"])
+    options = _options(crp.RoadPlannerKind.GROVER).replaced(depth=3)
+    result, _ = crp.plan_problem(problem, options, config=PlannerConfig(seed=3))
+    assert depths == [3, 2]
+    assert result.status is crp.RoadPlanStatus.SOLVED, result.message
+    assert len(result.segments) == sum(reported) and reported[0] > 0
+
+
 def test_solution_round_trip(scenarios, tmp_path):
     problem = crp.load_problem(scenarios["straight"])
     result, solution = crp.plan_problem(problem, ASTAR, check=False)
