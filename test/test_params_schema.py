@@ -161,3 +161,22 @@ def test_parameter_table_rows_are_the_schema():
         cls = next(c for t, c in CLASSES.items() if t.value == cls_name)
         assert field_name in {f.name for f in dataclasses.fields(cls)}
         assert row.default == values[row.name] and row.description and row.requirement
+
+
+def test_the_costmap_parameters_fill_one_typed_record():
+    """Every ``global_costmap.*`` parameter sets the CostmapParameters field named by the
+    last part of its name, from the defaults of config/planner.yaml; a bad value is one
+    line naming the parameter."""
+    from dataclasses import fields
+
+    from qlattice_planner.params import COSTMAP_PARAMETERS, CostmapParameters, costmap_parameters
+    defaults = {name: p.default for name, p in COSTMAP_PARAMETERS.items()}
+    record = costmap_parameters(defaults)
+    assert len(fields(CostmapParameters)) == len(COSTMAP_PARAMETERS)
+    for name, p in COSTMAP_PARAMETERS.items():
+        value = getattr(record, name.rsplit(".", 1)[-1])
+        assert value == (tuple(p.default) if isinstance(p.default, list) else p.default), name
+    bad = dict(defaults, **{"global_costmap.inflation_layer.inflation_radius": -1.0})
+    with pytest.raises(ValueError, match="inflation_radius") as err:
+        costmap_parameters(bad)
+    assert "\n" not in str(err.value)

@@ -23,6 +23,7 @@ from .choices import (
     ResolutionPolicy,
     canonical_backend,
 )
+from .costmap import CostmapParameters, costmap_parameters
 from .files import NODE_KEY, NODE_PATTERN, config_dir, default, planner_defaults
 from .schema import (
     ALIASES,
@@ -41,7 +42,8 @@ from .schema import (
     parameter_table,
 )
 
-__all__ = ["ALIASES", "COSTMAP_PARAMETERS", "DEPRECATED_BACKENDS", "GRID_PARAMETERS", "NODE_KEY",
+__all__ = ["ALIASES", "COSTMAP_PARAMETERS", "CostmapParameters", "costmap_parameters",
+           "DEPRECATED_BACKENDS", "GRID_PARAMETERS", "NODE_KEY",
            "NODE_PATTERN", "PARAMETERS", "BackendName", "DeprecatedNameWarning", "Device", "FieldForm",
            "IterationPolicy", "Kind", "MapType", "Param", "ParameterRow", "ResolutionPolicy",
            "Target", "canonical_backend", "check", "check_fields", "config_dir", "default",

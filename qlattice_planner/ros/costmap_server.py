@@ -59,7 +59,7 @@ from ..costmap import (
 from ..costmap.footprint import is_footprint_given, planner_disc
 from ..mapplan.options import MapPlanOptions
 from ..maps.model import MapData
-from ..params import COSTMAP_PARAMETERS, default
+from ..params import COSTMAP_PARAMETERS, CostmapParameters, costmap_parameters, default
 from ..server.mapstore import GridParameters
 from .conversions import PlanarPose, RequestError, ns_to_time, pose_to_planar
 from .startup import descriptor
@@ -71,26 +71,22 @@ GET_COSTMAP = "global_costmap/get_costmap"
 IS_PATH_VALID = "is_path_valid"
 CLEAR_SERVICES = {kind: f"global_costmap/{kind.value}" for kind in ClearKind}
 
-_G, _I = "global_costmap.", "global_costmap.inflation_layer."
 #: The node-level ``robot_radius``'s default: at it, the deprecated alias defers to the costmap.
 _NODE_RADIUS_DEFAULT = float(default("robot_radius"))
 
 
-def settings_from_values(values: dict, frame_id: str) -> CostmapSettings:
+def settings_from_values(values: CostmapParameters, frame_id: str) -> CostmapSettings:
     """CostmapSettings of checked ``global_costmap.*`` values; ValueError (one line) if bad."""
-    padding = values[_G + "footprint_padding"]
-    text = values[_G + "footprint"]
-    footprint = (footprint_from_string(text, padding) if is_footprint_given(text)
-                 else footprint_from_radius(values[_G + "robot_radius"], padding))
-    static = StaticLayerSettings(values[_G + "track_unknown_space"],
-                                 values[_G + "lethal_cost_threshold"],
-                                 values[_G + "unknown_cost_value"], values[_G + "trinary_costmap"])
-    inflation = InflationSettings(values[_I + "inflation_radius"],
-                                  values[_I + "cost_scaling_factor"],
-                                  values[_I + "inflate_unknown"],
-                                  values[_I + "inflate_around_unknown"])
-    return CostmapSettings(footprint, costmap_plugins(values[_G + "plugins"]), static, inflation,
-                           frame_id, values[_G + "resolution"])
+    padding = values.footprint_padding
+    footprint = (footprint_from_string(values.footprint, padding)
+                 if is_footprint_given(values.footprint)
+                 else footprint_from_radius(values.robot_radius, padding))
+    static = StaticLayerSettings(values.track_unknown_space, values.lethal_cost_threshold,
+                                 values.unknown_cost_value, values.trinary_costmap)
+    inflation = InflationSettings(values.inflation_radius, values.cost_scaling_factor,
+                                  values.inflate_unknown, values.inflate_around_unknown)
+    return CostmapSettings(footprint, costmap_plugins(values.plugins), static, inflation,
+                           frame_id, values.resolution)
 
 
 def costmap_message(costmap: Costmap | None, load_ns: int, update_ns: int,
@@ -142,19 +138,20 @@ class CostmapServer:
         self._node = node
         self._robot_pose = robot_pose
         self._allow_unknown = allow_unknown
-        values = {}
+        declared = {}
         for name, param in COSTMAP_PARAMETERS.items():
             d: ParameterDescriptor = descriptor(param)
             d.read_only = True
-            values[name] = param.check(node.declare_parameter(name, param.default, d).value)
+            declared[name] = node.declare_parameter(name, param.default, d).value
+        values = costmap_parameters(declared)   # ValueError: bad parameters
         frame = node.get_parameter("map_frame").value
-        self.settings = settings_from_values(values, frame)   # ValueError: bad parameters
-        self._costmap_radius_m = float(values[_G + "robot_radius"])
+        self.settings = settings_from_values(values, frame)
+        self._costmap_radius_m = float(values.robot_radius)
         self._noted_radius: float | None = None
         if self.polygon_m:
             node.get_logger().info(f"planners check global_costmap.footprint "
                                    f"({len(self.polygon_m)} points), not robot_radius")
-        self._frequency_hz = float(values[_G + "publish_frequency"])
+        self._frequency_hz = float(values.publish_frequency)
         self._lock = threading.Lock()
         self._static: MapData | None = None
         self._costmap: Costmap | None = None
