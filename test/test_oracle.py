@@ -20,7 +20,7 @@ from helpers_lattice import (
     naive_walk,
     pack,
 )
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from qlattice_planner.classical import enumerate_sequences
@@ -82,6 +82,19 @@ def test_random_scenarios_oracle_matches_naive_enumeration(spec):
     _check(scenario, expected)
 
 
+#: An out-of-place step 2 of a folded depth-5 oracle: conf holds 3 states (2 bits), conf3
+#: 5 states (3 bits); one width for both left a conf qubit that no gate touched.
+OUT_OF_PLACE_NARROWER_CONF = Spec(
+    width=1, height=5, classes=["low", "high"],
+    prims=[[PrimSpec(dx=0, dy=0, to=0, cells=None, cost=1.0),
+            PrimSpec(dx=0, dy=-1, to=0, cells=None, cost=None),
+            PrimSpec(dx=0, dy=2, to=1, cells=None, cost=None)],
+           [PrimSpec(dx=0, dy=0, to=0, cells=None, cost=None),
+            PrimSpec(dx=0, dy=0, to=0, cells=None, cost=None)]],
+    start=(0, 0, 0), goals=[(0, 0, None)], depth=5, obstacles=set())
+
+
+@example(spec=OUT_OF_PLACE_NARROWER_CONF)
 @settings(max_examples=40, deadline=None)
 @given(lattice_specs(max_depth=5, max_prims=3, max_side=5))
 def test_random_deeper_scenarios(spec):
@@ -231,6 +244,14 @@ def _naive_conf_bits(spec, steps) -> tuple[int, int]:
     return varying, (most - 1).bit_length()
 
 
+def _register_runs(layout, read: int) -> list[range]:
+    """The steps 2..read whose states each conf register holds (split after every
+    out-of-place update)."""
+    cuts = [k for k, u in enumerate(layout.updates, start=2) if u is UpdateKind.OUT_OF_PLACE]
+    return [range(lo, hi + 1) for lo, hi in zip([2] + [k + 1 for k in cuts], cuts + [read])]
+
+
+@example(spec=OUT_OF_PLACE_NARROWER_CONF, bound=None)
 @settings(max_examples=60, deadline=None)
 @given(lattice_specs(max_depth=5, max_prims=3, max_side=5), st.none() | st.floats(0.0, 8.0))
 def test_layout_without_synthesis_is_the_built_oracles(spec, bound):
@@ -243,9 +264,8 @@ def test_layout_without_synthesis_is_the_built_oracles(spec, bound):
     assert layout.num_qubits == oracle.num_qubits == oracle.circuit().num_qubits
     # The register formula of oracle_layout's docstring.
     d, m = spec.depth, bits_per_step(spec)
-    conf_bits = len(layout.conf_registers[0]) if layout.conf_registers else 0
-    out_of_place = sum(u is UpdateKind.OUT_OF_PLACE for u in layout.updates)
-    assert layout.num_qubits == (d * m + conf_bits * (1 + out_of_place) + len(layout.flags)
+    conf_bits = sum(len(reg) for reg in layout.conf_registers)
+    assert layout.num_qubits == (d * m + conf_bits + len(layout.flags)
                                  + (layout.mark is MarkKind.MATCH and layout.folded) + 1)
     assert (layout.acc is not None) == (layout.mark is MarkKind.MATCH and layout.folded)
     if d <= 3:
@@ -260,10 +280,15 @@ def test_layout_without_synthesis_is_the_built_oracles(spec, bound):
         last_flag = d - 3 if layout.folded and layout.mark is MarkKind.LOOKAHEAD else d - 2
         assert set(layout.flag_steps) == _naive_flag_steps(spec, last_flag)
         if read >= 2:
+            # the encoding is chosen over all of conf's steps, each register's width over
+            # the states it holds
             varying, numbered = _naive_conf_bits(spec, range(2, read + 1))
-            expected = numbered if layout.encoding is StateEncoding.NUMBERED else varying
-            assert conf_bits == expected and (layout.encoding is StateEncoding.NUMBERED) == (
-                numbered < varying)
+            assert (layout.encoding is StateEncoding.NUMBERED) == (numbered < varying)
+            for run in _register_runs(layout, read):
+                varying, numbered = _naive_conf_bits(spec, run)
+                assert all(len(layout.state_qubits[k]) == (
+                    numbered if layout.encoding is StateEncoding.NUMBERED else varying)
+                    for k in run)
     # no idle qubit: every conf qubit is read or written by some gate
     used = {q for g in oracle.gates for q in (*g.controls, g.target)}
     for reg in layout.conf_registers:

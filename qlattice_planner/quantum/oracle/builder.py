@@ -244,7 +244,7 @@ class _Builder:
         target = after[self.mc.next[code[ok], states[ok]]]
         variables = self.layout.state_qubits[1] + self.layout.prim[1]
         conf = self.layout.state_qubits[2]
-        for b in range(self.plan.bits):
+        for b in range(len(conf)):
             self.emit(self.synth(inputs[ok], (target >> b) & 1, self.order(nb, self.m)),
                       variables, conf[b])
 
@@ -252,14 +252,14 @@ class _Builder:
         """P of middle step k >= 2: in place, or into a fresh conf{k+1}."""
         update = self.plan.updates[k - 2]
         register = self.layout.state_qubits[k] + self.layout.prim[k]
-        bits = self.plan.bits
+        bits = self.plan.state_bits(k)
         if update.kind is UpdateKind.OUT_OF_PLACE:
             new = self.layout.state_qubits[k + 1]
-            for b in range(bits):
+            for b in range(len(new)):
                 self.emit(self.synth(update.word, (update.target >> b) & 1,
                                      self.order(bits, self.m)), register, new[b])
         else:
-            self._in_place(update, register)
+            self._in_place(update, register, bits)
 
     def _match(self, j: int, folded: bool) -> None:
         """The goal code of the state before the last step is XORed into p_{d-1}; the
@@ -316,25 +316,26 @@ class _Builder:
                   lay.state_qubits[j] + lay.prim[j] + last, lay.phase, extra=guard,
                   into=self.mark)
 
-    def _in_place(self, update: StepUpdate, register: tuple[int, ...]) -> None:
-        """Emit the cheapest of the update's feasible bit orders (the first of equal cost).
+    def _in_place(self, update: StepUpdate, register: tuple[int, ...], bits: int) -> None:
+        """Emit the cheapest of the update's feasible bit orders (the first of equal cost);
+        ``bits``: the width of the state part of ``register``.
 
         An in-place update has at least one order (:func:`.layout.plan_oracle`).
         """
-        plans = (self._in_place_plan(update.word, update.target, order) for order in update.orders)
+        plans = (self._in_place_plan(update.word, update.target, order, bits)
+                 for order in update.orders)
         best = min(plans, key=lambda plan: sum(esop_cost(c) for _, c in plan))
         for b, cubes in best:
             self.emit(cubes, register[:b] + register[b + 1:], register[b])
 
-    def _in_place_plan(self, word: np.ndarray, target: np.ndarray,
-                       order: tuple[int, ...]) -> list[tuple[int, list[Cube]]]:
+    def _in_place_plan(self, word: np.ndarray, target: np.ndarray, order: tuple[int, ...],
+                       bits: int) -> list[tuple[int, list[Cube]]]:
         """ESOPs that turn ``word`` into ``target`` one bit at a time, in ``order``.
 
         Bit b is flipped by a function of the other bits of the register; the
         order is feasible (:func:`.order.feasible_orders`), so the samples never conflict.
         """
         cur = word.copy()
-        bits = self.plan.bits
         plan: list[tuple[int, list[Cube]]] = []
         for b in order:
             flip = ((cur ^ target) >> b) & 1

@@ -12,7 +12,11 @@ step is marked:
   out of place from (p0, p1), then updated in place step after step. Its code
   is the bit-field of the configuration (only the bits that vary) or, when
   that is narrower, the state's rank among the states reachable before that
-  step (:class:`StateEncoding`).
+  step (:class:`StateEncoding`). Each register (``conf``, or a ``conf{k+1}``
+  of an out-of-place step) is as wide as the states *it* holds need: the bits
+  that vary over them, or ceil(log2) of the most of them before one step; a
+  bit that is constant there carries nothing, and would be a qubit no gate
+  touches (or only an uncontrolled X).
 - **The mark** reads the register of the state before the last step and
   ``p_{d-1}``. Where that state would need a register of its own (depth 3, or
   an update that cannot be made in place), the last two steps are *folded*:
@@ -173,8 +177,9 @@ class OraclePlan:
     """Everything the layout depends on: reachable states, flags, codes, updates, mark.
 
     ``codes[k]`` are the register values of the states before step k for k = 0 up
-    to the step the mark reads (step 0: the start, no register); ``bits`` is the
-    width of ``conf`` (0 below depth 4).
+    to the step the mark reads (step 0: the start, no register); ``conf_bits[i]`` is
+    the width of the register that holds the states before step i + 2 (empty below
+    depth 4): equal along in-place updates, a fresh width after an out-of-place one.
     """
 
     machine: StateMachine
@@ -183,9 +188,13 @@ class OraclePlan:
     mark: MarkKind
     folded: bool
     encoding: StateEncoding | None
-    bits: int
+    conf_bits: tuple[int, ...]
     codes: tuple[StepCodes, ...]
     updates: tuple[StepUpdate, ...]
+
+    def state_bits(self, k: int) -> int:
+        """Width of the ``conf`` register that holds the states before step k >= 2."""
+        return self.conf_bits[k - 2]
 
 
 def _relabelled_codes(next_enc: np.ndarray, codes: np.ndarray, m: int) -> np.ndarray | None:
@@ -232,8 +241,13 @@ def code_table(codes: StepCodes, num_states: int) -> np.ndarray:
 
 
 def _plan_update(machine: StateMachine, here: StepCodes, after: StepCodes, bits: int, m: int,
-                 max_orders: int) -> StepUpdate:
-    """Decide how P updates the register at a middle step (the rule of the module doc)."""
+                 max_orders: int, fresh_bits: int | None = None) -> StepUpdate:
+    """Decide how P updates the register at a middle step (the rule of the module doc).
+
+    ``bits`` is the width of the register that holds ``here``. With ``fresh_bits`` the
+    update is already known to go out of place (:func:`_conf_plan`), into a register of
+    that width; without, ``after`` is tried in place, in the same register.
+    """
     n_codes = machine.valid.shape[0]
     states = here.states
     valid = machine.valid[:, states]
@@ -241,6 +255,8 @@ def _plan_update(machine: StateMachine, here: StepCodes, after: StepCodes, bits:
     cur = np.broadcast_to(here.values[None, :], valid.shape)[valid]
     nxt = code_table(after, machine.valid.shape[1])[machine.next[:, states][valid]]
     word = cur | (codes << bits)
+    if fresh_bits is not None:
+        return StepUpdate(UpdateKind.OUT_OF_PLACE, word, nxt | (codes << fresh_bits), ())
     g = _relabelled_codes(nxt, codes, m)
     if g is not None:
         target = nxt | (g << bits)
@@ -279,36 +295,66 @@ def _pack_varying(values: np.ndarray, held: np.ndarray, bits: int) -> tuple[np.n
 _NUMBER = True
 
 
-def _conf_codes(machine: StateMachine, reach: tuple[np.ndarray, ...],
-                last: int) -> tuple[StateEncoding | None, int, list[StepCodes]]:
-    """The codes of the states before steps 2..last in ``conf``: bit-field unless the
-    numbering is narrower."""
-    steps = range(2, last + 1)
-    if last < 2:
-        return None, 0, []
+def _conf_codes(machine: StateMachine, reach: tuple[np.ndarray, ...], steps: range,
+                numbered: bool) -> tuple[int, list[StepCodes]]:
+    """The codes of the states before ``steps`` in one register and its width: numbered
+    (the rank before each step) or the bit-field bits that vary over them all."""
+    if numbered:
+        width = max(int(np.ceil(np.log2(len(reach[k])))) if len(reach[k]) > 1 else 0
+                    for k in steps)
+        return width, [StepCodes(reach[k], np.arange(len(reach[k]), dtype=np.int64))
+                       for k in steps]
     held = np.unique(np.concatenate([machine.encoding[reach[k]] for k in steps]))
     bit_field = []
     width = 0
     for k in steps:
         packed, width = _pack_varying(machine.encoding[reach[k]], held, machine.bits)
         bit_field.append(StepCodes(reach[k], packed))
-    numbered_width = max(int(np.ceil(np.log2(len(reach[k])))) if len(reach[k]) > 1 else 0
-                         for k in steps)
-    if numbered_width < width and _NUMBER:
-        return (StateEncoding.NUMBERED, numbered_width,
-                [StepCodes(reach[k], np.arange(len(reach[k]), dtype=np.int64)) for k in steps])
-    return StateEncoding.BIT_FIELD, width, bit_field
+    return width, bit_field
+
+
+def _conf_updates(machine: StateMachine, conf: list[StepCodes], widths: list[int], m: int,
+                  max_orders: int, cuts: frozenset[int] = frozenset()) -> tuple[StepUpdate, ...]:
+    """The P updates of the middle steps between consecutive ``conf`` codes (``widths``:
+    of the register holding each); those of the steps in ``cuts`` go out of place."""
+    return tuple(_plan_update(machine, conf[i], conf[i + 1], widths[i], m, max_orders,
+                              widths[i + 1] if i + 2 in cuts else None)
+                 for i in range(len(conf) - 1))
 
 
 def _conf_plan(machine: StateMachine, reach: tuple[np.ndarray, ...], last: int, m: int,
-               max_orders: int) -> tuple[StateEncoding | None, int, list[StepCodes],
-                                         tuple[StepUpdate, ...]]:
-    """The codes of the states before steps 2..last in ``conf`` and the in-place
-    updates of steps 2..last-1."""
-    encoding, bits, conf = _conf_codes(machine, reach, last)
-    updates = tuple(_plan_update(machine, conf[i], conf[i + 1], bits, m, max_orders)
-                    for i in range(len(conf) - 1))
-    return encoding, bits, conf, updates
+               max_orders: int) -> tuple[StateEncoding | None, tuple[int, ...],
+                                         list[StepCodes], tuple[StepUpdate, ...]]:
+    """The codes of the states before steps 2..last, the width of the register that holds
+    each, and the updates of steps 2..last-1.
+
+    First one code over all of steps 2..last (numbered when that is narrower than the
+    bit-field); then, where some update goes out of place, every run of steps between
+    out-of-place updates is coded again over its own states alone, so that no register
+    keeps a bit that is constant over what it holds. Within a run, dropping such bits
+    and packing the rest renames the bits monotonically and leaves every sample distinct
+    exactly where it was, so each in-place update stays in place (its order search sees
+    the same problem, renamed); the updates between runs stay out of place.
+    """
+    if last < 2:
+        return None, (), [], ()
+    steps = range(2, last + 1)
+    field_bits, field = _conf_codes(machine, reach, steps, numbered=False)
+    numbered_bits, numbered = _conf_codes(machine, reach, steps, numbered=True)
+    use_numbers = numbered_bits < field_bits and _NUMBER
+    encoding = StateEncoding.NUMBERED if use_numbers else StateEncoding.BIT_FIELD
+    width, conf = (numbered_bits, numbered) if use_numbers else (field_bits, field)
+    updates = _conf_updates(machine, conf, [width] * len(conf), m, max_orders)
+    cuts = [k for k, u in enumerate(updates, start=2) if u.kind is UpdateKind.OUT_OF_PLACE]
+    if not cuts:
+        return encoding, (width,) * len(conf), conf, updates
+    conf, widths = [], []
+    for lo, hi in zip([2] + [k + 1 for k in cuts], cuts + [last]):
+        run_bits, run = _conf_codes(machine, reach, range(lo, hi + 1), use_numbers)
+        conf += run
+        widths += [run_bits] * len(run)
+    return encoding, tuple(widths), conf, _conf_updates(machine, conf, widths, m, max_orders,
+                                                        frozenset(cuts))
 
 
 def _flag_steps(machine: StateMachine, reach: tuple[np.ndarray, ...], depth: int, folded: bool,
@@ -361,7 +407,7 @@ def allocate(plan: OraclePlan, depth: int, m: int) -> OracleLayout:
         return qubits
 
     prim = tuple(alloc(f"p{k}", m) for k in range(depth))
-    conf = alloc("conf", plan.bits) if len(plan.codes) >= 3 else ()
+    conf = alloc("conf", plan.state_bits(2)) if len(plan.codes) >= 3 else ()
     flags = alloc("flag", len(plan.flag_steps))
     acc = alloc("acc", 1)[0] if plan.mark is MarkKind.MATCH and plan.folded else None
     phase = alloc("phase", 1)[0]
@@ -372,7 +418,8 @@ def allocate(plan: OraclePlan, depth: int, m: int) -> OracleLayout:
         state.append(conf)
     for k, update in enumerate(plan.updates, start=2):
         out_of_place = update.kind is UpdateKind.OUT_OF_PLACE
-        state.append(alloc(f"conf{k + 1}", plan.bits) if out_of_place else state[-1])
+        state.append(alloc(f"conf{k + 1}", plan.state_bits(k + 1)) if out_of_place
+                     else state[-1])
     conf_regs = tuple(dict.fromkeys(r for r in state[2:] if r))
     return OracleLayout(prim=prim, conf_registers=conf_regs, state_qubits=tuple(state),
                         flags=flags, flag_steps=plan.flag_steps, phase=phase,
@@ -391,12 +438,15 @@ def oracle_layout(scenario: Scenario, cost_below: float | None = None) -> Oracle
     problems early. The width is
 
         num_qubits = d*m                      (primitive registers p0..p{d-1})
-                   + B * [d >= 4]             (conf: B = the varying bit-field bits of
+                   + B_conf * [d >= 4]        (conf: B = the varying bit-field bits of
                                                the states it holds, or ceil(log2) of
                                                the most states before one step when
-                                               that is fewer; with ``cost_below`` the
-                                               budget class too)
-                   + B * #out-of-place steps  (conf{k+1} of middle steps)
+                                               that is fewer over all of conf's
+                                               steps; with ``cost_below`` the budget
+                                               class too)
+                   + sum of B_conf{k+1}       (conf{k+1} of out-of-place middle steps,
+                                               each B over the states it holds, in
+                                               the same encoding)
                    + #flag steps              (steps before the last with an invalid
                                                code at a state reachable before them;
                                                not step d-2 of a folded LOOKAHEAD)
