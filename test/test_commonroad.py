@@ -176,7 +176,9 @@ def test_a_check_that_crashes_its_process_fails_and_the_caller_lives_on():
 
     from qlattice_planner.commonroad.solution import isolated
 
-    def crash():
+    def crash():   # pytest's faulthandler would print a "Fatal Python error" into the log
+        import faulthandler
+        faulthandler.disable()
         os.kill(os.getpid(), signal.SIGSEGV)
 
     def raises():
