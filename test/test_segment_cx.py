@@ -46,9 +46,10 @@ def test_combined_cx_is_the_largest_counted_one():
 
 
 @pytest.mark.aer
-def test_map_segments_report_the_cx_of_what_ran():
-    """A whole-map plan: gate-level segments count the CX of each run's own oracle
-    (some positive count, the segment's the largest of its runs); emulated ones none."""
+def test_map_segments_do_not_count_cx():
+    """A whole-map plan's segments say "not counted" (None) for CX on every backend: a
+    transpile per segment made gate-level map plans 7x slower (the node's corridor test
+    8 s -> over its 60 s limit); ``plan`` on one scenario counts it (above)."""
     moves = [(1, 0), (0, 1), (-1, 0), (0, -1)]
     prims = PrimitiveSet(("default",), (tuple(make_primitive(dx, dy, 0, 0) for dx, dy in moves),))
     grid = map_to_occupied(load_map_yaml(DATA / "maps" / "lse_arena" / "lse_arena.yaml"), 0.25,
@@ -61,8 +62,4 @@ def test_map_segments_report_the_cx_of_what_ran():
         assert out["segments"]
         for seg in out["segments"]:
             counts = [r["oracle_cx"] for r in seg["runs"]]
-            if backend == "ideal":
-                assert counts == [None] * len(counts) and seg["oracle_cx"] is None
-            else:
-                assert all(isinstance(n, int) and n > 0 for n in counts)
-                assert seg["oracle_cx"] == max(counts)
+            assert counts == [None] * len(counts) and seg["oracle_cx"] is None

@@ -210,7 +210,7 @@ def _run(win: Window, goal_set: GoalSet, config: PlannerConfig, deadline: float 
     try:
         result = plan(scen, config, backend=_emulator(win, scen, config),
                       timeout_s=remaining, should_cancel=should_cancel,
-                      candidate_shots=candidate_shots)
+                      candidate_shots=candidate_shots, count_cx=False)
     except QubitBudgetError as exc:
         raise SegmentStopError(exc.code, f"segment circuit: {exc}", exc.limit,
                                exc.needed) from None

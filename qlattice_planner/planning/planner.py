@@ -105,8 +105,9 @@ class _Search:
 
     def __init__(self, scenario: Scenario, config: PlannerConfig, backend: Backend,
                  deadline: float | None, timeout_s: float | None,
-                 should_cancel: Callable[[], bool] | None) -> None:
+                 should_cancel: Callable[[], bool] | None, count_cx: bool = True) -> None:
         self.scenario, self.config, self.backend = scenario, config, backend
+        self.count_cx = count_cx
         self.deadline, self.timeout_s, self.should_cancel = deadline, timeout_s, should_cancel
         self.rng = np.random.default_rng(config.seed)
         self.space = scenario.search_space
@@ -190,7 +191,7 @@ class _Search:
         on the ``ideal`` emulation). Counted from the built circuit transpiled as every
         count is (cx + u, level 1)."""
         oracles = [b.oracle for b, _ in self.runners if b.oracle is not None]
-        if not oracles:
+        if not oracles or not self.count_cx:
             return None
         from ..quantum.resources import oracle_cx  # Qiskit: only where a circuit was built
         return max(oracle_cx(o) for o in oracles)
@@ -320,7 +321,7 @@ def _improve(search: _Search) -> None:
 def plan(scenario: Scenario, config: PlannerConfig | None = None,
          backend: Backend | None = None, timeout_s: float | None = None,
          should_cancel: Callable[[], bool] | None = None,
-         candidate_shots: int = 1) -> PlanResult:
+         candidate_shots: int = 1, count_cx: bool = True) -> PlanResult:
     """Plan a trajectory by Grover search.
 
     Parameters
@@ -340,6 +341,10 @@ def plan(scenario: Scenario, config: PlannerConfig | None = None,
         With ``bbht``: measurements at the iteration count where BBHT succeeded,
         its own one included (more candidates for the caller to choose from,
         all in ``samples``).
+    count_cx : bool
+        Count the built oracle's CX (a transpile to cx + u: 15-50 ms per oracle, 1.4 s the
+        first time in a process); False: ``oracle_cx`` is None, "not counted" (the map
+        planner's segments, where a count per segment made gate-level plans 7x slower).
 
     Raises
     ------
@@ -365,7 +370,7 @@ def plan(scenario: Scenario, config: PlannerConfig | None = None,
     backend, estimate = budgeted_backend(backend, config.limits,
                                          planned_iterations(config, space, num_solutions),
                                          timeout_s, counting)
-    search = _Search(scenario, config, backend, deadline, timeout_s, should_cancel)
+    search = _Search(scenario, config, backend, deadline, timeout_s, should_cancel, count_cx)
     try:
         with typed_memory_failures():
             _run_policy(search, num_solutions, candidate_shots)
