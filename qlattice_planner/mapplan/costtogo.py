@@ -87,9 +87,8 @@ def _grid_graph(occupied: np.ndarray, cell_cost: np.ndarray | None, cost_weight:
     from one (cells, moves) table: no sort, no coo conversion."""
     from scipy.sparse import csr_matrix
     key = (id(occupied), id(cell_cost), float(cost_weight), connectivity)
-    hit = _GRAPHS.get(key)
-    if hit is not None and hit[0]() is occupied:
-        return hit[1]
+    if (cached := _cached_graph(key, occupied)) is not None:
+        return cached
     free = ~np.asarray(occupied, dtype=bool)
     h, w = free.shape
     n = h * w
@@ -369,11 +368,16 @@ def lattice_cost_to_go(moves: MoveTable, goal_configs: np.ndarray) -> np.ndarray
 
     ``goal_configs`` is bool (classes, height, width); costs are the moves' costs.
     """
-    from scipy.sparse.csgraph import dijkstra
-    h, w = moves.shape
-    n_classes = len(moves.primitives.classes)
     graph = _lattice_graph(moves)
     assert graph is not None   # no stop callback: always built
+    return _distances(graph, goal_configs, len(moves.primitives.classes), moves.shape)
+
+
+def _distances(graph: csr_matrix, goal_configs: np.ndarray, n_classes: int,
+               shape: tuple[int, int]) -> np.ndarray:
+    """scipy's Dijkstra over the reversed move graph from every goal configuration."""
+    from scipy.sparse.csgraph import dijkstra
+    h, w = shape
     sources = np.flatnonzero(np.asarray(goal_configs, dtype=bool).ravel())
     if len(sources) == 0:
         return np.full((n_classes, h, w), np.inf)
@@ -392,6 +396,17 @@ LATTICE_SECONDS_PER_MOVE = 0.33e-6
 DIJKSTRA_PER_BUILD = 0.64
 
 
+def _lattice_key(occupied: np.ndarray, primitives: PrimitiveSet, cell_cost: np.ndarray | None,
+                 cost_weight: float) -> tuple[object, ...]:
+    # the primitives by content: a planning process receives them pickled with every job
+    return ("lattice", id(occupied), primitives, id(cell_cost), float(cost_weight))
+
+
+def _cached_graph(key: tuple[object, ...], occupied: np.ndarray) -> csr_matrix | None:
+    hit = _GRAPHS.get(key)
+    return hit[1] if hit is not None and hit[0]() is occupied else None
+
+
 def lattice_moves(occupied: np.ndarray, primitives: PrimitiveSet) -> int:
     """An upper bound on the moves of the exact lattice cost-to-go: every free cell times
     the primitives leaving all its classes."""
@@ -399,11 +414,12 @@ def lattice_moves(occupied: np.ndarray, primitives: PrimitiveSet) -> int:
         * sum(len(p) for p in primitives.by_class)
 
 
-def lattice_seconds_estimate(occupied: np.ndarray, primitives: PrimitiveSet) -> float:
-    """What :func:`grid_lattice_cost_to_go` is estimated to take (CPU s) before it runs;
-    0 when its graph is already built for this occupancy array."""
-    if any(hit[0]() is occupied and key[2] == primitives for key, hit in _GRAPHS.items()
-           if key[0] == "lattice"):
+def lattice_seconds_estimate(occupied: np.ndarray, primitives: PrimitiveSet,
+                             cell_cost: np.ndarray | None, cost_weight: float) -> float:
+    """What :func:`grid_lattice_cost_to_go` with these arguments is estimated to take
+    (CPU s) before it runs; 0 when its graph is already built."""
+    key = _lattice_key(occupied, primitives, cell_cost, cost_weight)
+    if _cached_graph(key, occupied) is not None:
         return 0.0
     return lattice_moves(occupied, primitives) * LATTICE_SECONDS_PER_MOVE
 
@@ -421,28 +437,19 @@ def grid_lattice_cost_to_go(occupied: np.ndarray, primitives: PrimitiveSet, cell
     be stopped midway) ``seconds_left`` is compared with the search's estimate from the
     build time just measured. None: stopped, or the search would not fit.
     """
-    # the primitives by content: a planning process receives them pickled with every job
-    key = ("lattice", id(occupied), primitives, id(cell_cost), float(cost_weight))
-    hit = _GRAPHS.get(key)
-    if hit is None or hit[0]() is not occupied:
-        moves = MoveTable(occupied, primitives, cell_cost, cost_weight)
+    key = _lattice_key(occupied, primitives, cell_cost, cost_weight)
+    graph = _cached_graph(key, occupied)
+    if graph is None:
         tb = time.process_time()
-        graph = _lattice_graph(moves, should_stop)
+        graph = _lattice_graph(MoveTable(occupied, primitives, cell_cost, cost_weight),
+                               should_stop)
         if graph is None:
             return None
         build_s = time.process_time() - tb
         _cache(key, occupied, graph)
         if seconds_left is not None and DIJKSTRA_PER_BUILD * build_s > seconds_left():
             return None
-    from scipy.sparse.csgraph import dijkstra
-    graph = _GRAPHS[key][1]
-    h, w = np.shape(occupied)
-    n_classes = len(primitives.classes)
-    sources = np.flatnonzero(np.asarray(goal_configs, dtype=bool).ravel())
-    if len(sources) == 0:
-        return np.full((n_classes, h, w), np.inf)
-    dist = dijkstra(graph, directed=True, indices=sources, min_only=True)
-    return np.asarray(dist, dtype=np.float64).reshape(n_classes, h, w)
+    return _distances(graph, goal_configs, len(primitives.classes), np.shape(occupied))
 
 
 def _cache(key: tuple[object, ...], occupied: np.ndarray, graph: csr_matrix) -> None:

@@ -371,12 +371,15 @@ def _unaffordable_lattice(inputs: PlanInputs, measured: bool = False) -> PlanEnd
     time predicted it); None when it fits."""
     grid, prims = inputs.grid, inputs.primitives
     left = inputs.stop.seconds_left()
-    estimate = lattice_seconds_estimate(grid.occupied, prims)
-    if not measured and estimate <= left:
-        return None
+    if measured:
+        what = "its search, predicted from its graph's build time,"
+    else:
+        estimate = lattice_seconds_estimate(grid.occupied, prims, grid.cell_cost,
+                                            inputs.options.cost_weight)
+        if estimate <= left:
+            return None
+        what = f"estimated {estimate:.1f} s,"
     configs = int(np.count_nonzero(~grid.occupied)) * len(prims.classes)
-    what = ("its search, predicted from its graph's build time," if measured
-            else f"estimated {estimate:.1f} s,")
     return PlanEnd(ErrorCode.TIMEOUT,
                    f"no segment makes progress and the exact lattice cost-to-go over {configs} "
                    f"configurations ({what}) does not fit the {left:.2f} s left",
