@@ -97,3 +97,17 @@ def parse_msg(text: str) -> tuple[list[tuple[str, str]], dict[str, int]]:
         else:
             fields.append((kind, rest.split()[0]))
     return fields, constants
+
+
+def describe_in_clean_env(script: str, cwd: Path, installed_module: str) -> dict:
+    """Run ``script`` (it prints one JSON object last, with the imported package's
+    ``module`` file) in a child with an empty environment; its object, after checking that
+    the module came from the venv's install of ``installed_module``."""
+    import subprocess
+    proc = subprocess.run([sys.executable, "-c", script], env={}, cwd=cwd,
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    found: dict = json.loads(proc.stdout.strip().splitlines()[-1])
+    site = Path(installed_module).parents[2]
+    assert Path(found["module"]).resolve().is_relative_to(site.resolve())
+    return found

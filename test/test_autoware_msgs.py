@@ -12,13 +12,11 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
-import json
-import subprocess
 import sys
 from pathlib import Path
 
 import pytest
-from helpers_interfaces import check_regenerated, parse_msg
+from helpers_interfaces import check_regenerated, describe_in_clean_env, parse_msg
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE_DIR = ROOT / "interfaces" / "autoware_perception_msgs"
@@ -79,12 +77,8 @@ def test_messages_import_in_a_clean_environment(tmp_path):
         pytest.skip(f"autoware_perception_msgs comes from an install ({_real()})")
     assert build_interfaces.is_up_to_date(VENV, BUNDLE), \
         "tools/dev.py setup did not build autoware_perception_msgs"
-    proc = subprocess.run([sys.executable, "-c", _DESCRIBE % sorted(AUTOWARE_SHA256)], env={},
-                          cwd=tmp_path, capture_output=True, text=True, timeout=60)
-    assert proc.returncode == 0, proc.stderr
-    found = json.loads(proc.stdout.strip().splitlines()[-1])
-    site = Path(build_interfaces.installed_module(VENV, BUNDLE)).parents[2]
-    assert Path(found["module"]).resolve().is_relative_to(site.resolve())
+    found = describe_in_clean_env(_DESCRIBE % sorted(AUTOWARE_SHA256), tmp_path,
+                                  build_interfaces.installed_module(VENV, BUNDLE))
     for name in AUTOWARE_SHA256:
         fields, constants = parse_msg((PACKAGE_DIR / "msg" / f"{name}.msg").read_text())
         assert [f[0] for f in found["types"][name]] == [n for _, n in fields], name

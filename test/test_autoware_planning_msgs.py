@@ -12,14 +12,19 @@ files with rosidl alone; REP-2011's hash recomputed with this test suite's own c
 
 from __future__ import annotations
 
-import json
 import os
-import subprocess
 import sys
 from pathlib import Path
 
 import pytest
-from helpers_interfaces import check_regenerated, hash_of, installed_description, parse_msg, rihs01
+from helpers_interfaces import (
+    check_regenerated,
+    describe_in_clean_env,
+    hash_of,
+    installed_description,
+    parse_msg,
+    rihs01,
+)
 from test_autoware_msgs import build_interfaces
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -102,12 +107,8 @@ def test_messages_import_in_a_clean_environment(tmp_path):
         pytest.skip("autoware_planning_msgs comes from an install")
     assert build_interfaces.is_up_to_date(VENV, BUNDLE), \
         "tools/dev.py setup did not build autoware_planning_msgs"
-    proc = subprocess.run([sys.executable, "-c", _DESCRIBE % sorted(AUTOWARE_FIELDS)], env={},
-                          cwd=tmp_path, capture_output=True, text=True, timeout=60)
-    assert proc.returncode == 0, proc.stderr
-    found = json.loads(proc.stdout.strip().splitlines()[-1])
-    site = Path(build_interfaces.installed_module(VENV, BUNDLE)).parents[2]
-    assert Path(found["module"]).resolve().is_relative_to(site.resolve())
+    found = describe_in_clean_env(_DESCRIBE % sorted(AUTOWARE_FIELDS), tmp_path,
+                                  build_interfaces.installed_module(VENV, BUNDLE))
     for name, fields in AUTOWARE_FIELDS.items():
         assert found["types"][name] == [[n, _PY_TYPES[t]] for t, n in fields], name
 

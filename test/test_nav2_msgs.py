@@ -25,6 +25,7 @@ from pathlib import Path
 import pytest
 from helpers_interfaces import (
     check_regenerated,
+    describe_in_clean_env,
     hash_of,
     installed_description,
     parse_msg,
@@ -144,12 +145,7 @@ def test_action_imports_in_a_clean_environment(jazzy, tmp_path):
     if real is not None:
         pytest.skip(f"nav2_msgs comes from a ROS 2 install ({real}), not built into this venv")
     assert build_interfaces.is_up_to_date(VENV), "tools/dev.py setup did not build nav2_msgs"
-    proc = subprocess.run([sys.executable, "-c", _DESCRIBE], env={}, cwd=tmp_path,
-                          capture_output=True, text=True, timeout=60)
-    assert proc.returncode == 0, proc.stderr
-    found = json.loads(proc.stdout.strip().splitlines()[-1])
-    site = Path(build_interfaces.installed_module(VENV)).parents[2]
-    assert Path(found["module"]).resolve().is_relative_to(site.resolve())
+    found = describe_in_clean_env(_DESCRIBE, tmp_path, build_interfaces.installed_module(VENV))
     assert found["goal"] == _expected_fields(jazzy.goal)
     assert found["result"] == _expected_fields(jazzy.result)
     assert found["feedback"] == _expected_fields(jazzy.feedback) == []
