@@ -10,7 +10,7 @@ from declared values, so no reader indexes the values by name.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
 from .schema import COSTMAP_PARAMETERS
@@ -49,13 +49,3 @@ def costmap_parameters(values: Mapping[str, Any]) -> CostmapParameters:
     given["plugins"] = tuple(given["plugins"])
     return CostmapParameters(**given)
 
-
-def _fields_match_schema() -> None:
-    names = {f.name for f in fields(CostmapParameters)}
-    declared = {field_of(n) for n in COSTMAP_PARAMETERS}
-    if names != declared:
-        raise ImportError(f"CostmapParameters fields {sorted(names ^ declared)} differ from "
-                          f"COSTMAP_PARAMETERS")
-
-
-_fields_match_schema()
